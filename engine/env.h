@@ -1,0 +1,121 @@
+// The batch API: E foosball environments stepped in lockstep.
+//
+// The caller owns every output buffer (PufferLib style): observations, rewards, flags,
+// final observations and events are written straight into contiguous arrays, so a
+// rollout buffer can be handed over with zero copies. Environment i's trajectory depends
+// only on (seed, i, the actions it receives): never on the batch size, on i's position in
+// a thread's block, or on the number of threads.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+#include "engine/batch_state.h"
+#include "engine/table.h"
+
+namespace foos {
+
+// Bits of the per-environment event code written by step().
+enum Event : uint8_t {
+  kEventGoal = 1,             // terminal: the ball crossed the goal line inside the mouth
+  kEventBehindStriker = 2,    // terminal: the ball got behind the striker rod
+  kEventStopped = 4,          // terminal: the ball came to rest out of every rod's reach
+  kEventTimeout = 8,          // truncation: the time limit
+  kEventContactStriker = 16,  // a striker figure touched the ball during the step
+  kEventContactGoalkeeper = 32,
+};
+
+// Outputs of one step. Any pointer may be null (not written). Rows are per environment:
+// obs[r] is [E][obs_dim(r)] row-major, reward[r], terminated, truncated and events are [E].
+// final_obs[r] rows are written only for environments whose episode ended in this step
+// (terminated or truncated); obs[r] then holds the first observation of the next episode.
+struct StepOutputs {
+  float* obs[kNumRoles] = {nullptr, nullptr};
+  float* reward[kNumRoles] = {nullptr, nullptr};
+  uint8_t* terminated = nullptr;
+  uint8_t* truncated = nullptr;
+  float* final_obs[kNumRoles] = {nullptr, nullptr};
+  uint8_t* events = nullptr;
+  // [E] snapshots of the last state of every episode that ended in this step (the state
+  // before the auto-reset), for traces and replays; other entries are left untouched.
+  struct EnvSnapshot* final_snapshots = nullptr;
+};
+
+// One environment's physical state, for traces, replays and rendering.
+struct EnvSnapshot {
+  float time = 0;                       // s since the episode started
+  float ball_pos[3], ball_vel[3], ball_spin[3];
+  float rod_lateral[kNumRoles], rod_lateral_vel[kNumRoles];
+  float rod_angle[kNumRoles], rod_angular_vel[kNumRoles];
+  float command[kNumRoles][2];          // commands in [-1, 1] applied during the last step
+  uint8_t events = 0;                   // events of the last step
+  uint32_t episode = 0;                 // episodes this environment has started (0-based)
+  int32_t episode_step = 0;             // steps into the current episode
+};
+
+// An optional fixed start state for the ball (foos sim --ball), instead of the spawn lines.
+struct BallStart {
+  float pos[3];
+  float vel[3];
+};
+
+class BatchEnv {
+ public:
+  // threads: 0 = all cores. The batch is padded internally to a multiple of the SIMD width.
+  BatchEnv(const EnvConfig& cfg, int num_envs, uint64_t seed, int threads = 0);
+  ~BatchEnv();
+  BatchEnv(const BatchEnv&) = delete;
+  BatchEnv& operator=(const BatchEnv&) = delete;
+
+  int num_envs() const { return num_envs_; }
+  int obs_dim(Role r) const { return obs_dim_[int(r)]; }
+  const EnvConfig& config() const { return cfg_; }
+  const TableDesc& table() const { return cfg_.table; }
+  uint64_t seed() const { return seed_; }
+  int threads() const;
+
+  // Starts a fresh episode in every environment (episode counters restart at 0) and writes
+  // the first observations. obs[r] may be null.
+  void reset(float* obs_goalkeeper, float* obs_striker);
+
+  // Actions for environments [begin, begin + count) of one rod, [count][2] (lateral, angular).
+  // multi_discrete: bin indices in [0, bins); continuous: commands, clipped to [-1, 1].
+  // NaN, infinities and out-of-range bins throw std::invalid_argument naming the env and axis.
+  // Until set, a rod's command is 0 (hold still).
+  void set_actions_discrete(Role r, int begin, int count, const int32_t* bins);
+  void set_actions_continuous(Role r, int begin, int count, const float* commands);
+  // Commands in [-1, 1] regardless of the configured action space (scripted policies).
+  void set_commands(Role r, int begin, int count, const float* commands);
+
+  // Advances every environment by one control step (1 / control_hz s) and auto-resets ended ones.
+  void step(const StepOutputs& out);
+
+  // Every later episode starts from this ball state instead of the spawn lines; takes effect
+  // from the next reset() (call reset() right after to apply it to the current episodes).
+  void set_ball_start(const BallStart& start) { ball_start_ = start; has_ball_start_ = true; }
+
+  EnvSnapshot snapshot(int env) const;
+  // Read access to the arrays, for scripted policies and tests.
+  const BatchState& state() const { return state_; }
+  BatchState& mutable_state() { return state_; }  // tests only: place the ball, the rods
+
+  // Writes role r's observation of environment rows [0, E) into obs ([E][obs_dim]).
+  void write_observations(Role r, float* obs) const;
+  // One row (obs_dim(r) floats) for environment `env`.
+  void write_observation_row(Role r, int env, float* row) const;
+
+ private:
+  EnvConfig cfg_;
+  int num_envs_;
+  int padded_;
+  uint64_t seed_;
+  int obs_dim_[kNumRoles];
+  BatchState state_;
+  bool has_ball_start_ = false;
+  BallStart ball_start_{};
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace foos

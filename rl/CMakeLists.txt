@@ -1,0 +1,15 @@
+# PPO, rollouts, policies (sees the engine only through engine/env.h).
+file(GLOB FOOS_RL_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+if(FOOS_ENGINE_ONLY)
+  set(FOOS_RL_SOURCES "")
+endif()
+if(FOOS_RL_SOURCES)
+  add_library(foos_rl STATIC ${FOOS_RL_SOURCES})
+else()
+  add_library(foos_rl INTERFACE)
+endif()
+if(FOOS_RL_SOURCES)
+  target_include_directories(foos_rl PUBLIC ${PROJECT_SOURCE_DIR})
+  target_link_libraries(foos_rl PUBLIC foos_engine foos_schemas foos_options Eigen3::Eigen TBB::tbb
+                        nlohmann_json::nlohmann_json fmt::fmt)
+endif()

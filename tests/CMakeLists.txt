@@ -1,0 +1,34 @@
+# One GoogleTest executable per folder of tests/ (engine, rl, io, ...). Tests that drive the
+# foos command find it through FOOS_BIN; data files through FOOS_SOURCE_DIR.
+find_package(GTest REQUIRED)
+include(GoogleTest)
+file(GLOB FOOS_TEST_DIRS LIST_DIRECTORIES true ${CMAKE_CURRENT_SOURCE_DIR}/*)
+foreach(dir ${FOOS_TEST_DIRS})
+  get_filename_component(area ${dir} NAME)
+  if(FOOS_ENGINE_ONLY AND NOT area MATCHES "^engine")
+    continue()
+  endif()
+  if(IS_DIRECTORY ${dir})
+    file(GLOB srcs CONFIGURE_DEPENDS ${dir}/*.cpp)
+    if(srcs)
+      set(exe foos_${area}_tests)
+      add_executable(${exe} ${srcs})
+      target_include_directories(${exe} PRIVATE ${PROJECT_SOURCE_DIR})
+      target_link_libraries(${exe} PRIVATE foos_engine foos_rl foos_schemas foos_options
+                            GTest::gtest_main GTest::gmock nlohmann_json::nlohmann_json fmt::fmt TBB::tbb)
+      target_compile_definitions(${exe} PRIVATE FOOS_BIN="$<TARGET_FILE:foos>"
+                                 FOOS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+      add_dependencies(${exe} foos)
+      if(TARGET foos_view)
+        target_link_libraries(${exe} PRIVATE foos_view)
+      endif()
+      # Labels: the folder name; folders named *_heavy also get "heavy" (skipped under the
+      # sanitizers), tests/browser gets "browser" (run by scripts/test --browser only).
+      set(labels ${area})
+      if(area MATCHES "_heavy$")
+        list(APPEND labels heavy)
+      endif()
+      gtest_discover_tests(${exe} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "${labels}")
+    endif()
+  endif()
+endforeach()
