@@ -18,24 +18,31 @@
 namespace foos::bench {
 
 #ifdef FOOS_HAVE_MUJOCO
-bool mujoco_available() { return true; }
+bool mujoco_available() {
+  return true;
+}
 
 namespace {
 long g_warnings = 0;
-void count_warning(const char*) { ++g_warnings; }  // counted, reported once, not printed per step
+void count_warning(const char*) {
+  ++g_warnings;
+}  // counted, reported once, not printed per step
 }  // namespace
 
-double mujoco_env_steps_per_s(const EnvConfig& cfg, int envs, int threads, double seconds, int repeats) {
+double mujoco_env_steps_per_s(const EnvConfig& cfg, int envs, int threads, double seconds,
+                              int repeats) {
   mju_user_warning = count_warning;
   char err[1000] = "";
   mjModel* m = mj_loadXML(FOOS_MUJOCO_MODEL, nullptr, err, sizeof err);
-  if (!m) throw std::runtime_error(fmt::format("{}: MuJoCo could not load the model: {}", FOOS_MUJOCO_MODEL, err));
+  if (!m)
+    throw std::runtime_error(
+        fmt::format("{}: MuJoCo could not load the model: {}", FOOS_MUJOCO_MODEL, err));
   m->opt.timestep = cfg.table.substep_dt();
   const int substeps = cfg.table.substeps;
   std::vector<mjData*> data(envs);
   for (auto& d : data) d = mj_makeData(m);
-  const float limits[4] = {cfg.table.lateral_speed, cfg.table.angular_speed, cfg.table.lateral_speed,
-                           cfg.table.angular_speed};
+  const float limits[4] = {cfg.table.lateral_speed, cfg.table.angular_speed,
+                           cfg.table.lateral_speed, cfg.table.angular_speed};
   tbb::task_arena arena(threads);
   long step_counter = 0;
   auto run = [&](long steps) {
@@ -71,14 +78,17 @@ double mujoco_env_steps_per_s(const EnvConfig& cfg, int envs, int threads, doubl
     run(probe);
     rates.push_back(double(probe) * envs / std::chrono::duration<double>(Clock::now() - a).count());
   }
-  if (g_warnings > 0) fmt::print(stderr, "bench: MuJoCo reported {} warnings (instabilities)\n", g_warnings);
+  if (g_warnings > 0)
+    fmt::print(stderr, "bench: MuJoCo reported {} warnings (instabilities)\n", g_warnings);
   for (auto d : data) mj_deleteData(d);
   mj_deleteModel(m);
   std::sort(rates.begin(), rates.end());
   return rates[rates.size() / 2];
 }
 #else
-bool mujoco_available() { return false; }
+bool mujoco_available() {
+  return false;
+}
 double mujoco_env_steps_per_s(const EnvConfig&, int, int, double, int) {
   throw std::runtime_error("this build has no MuJoCo");
 }

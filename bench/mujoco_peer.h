@@ -9,6 +9,7 @@ namespace foos::bench {
 bool mujoco_available();
 // Median environment steps per second (one step = substeps mj_step calls) with random
 // commands for both rods, like measure_foos in cli/cmd_bench_sim.cpp.
-double mujoco_env_steps_per_s(const EnvConfig& cfg, int envs, int threads, double seconds, int repeats);
+double mujoco_env_steps_per_s(const EnvConfig& cfg, int envs, int threads, double seconds,
+                              int repeats);
 
 }  // namespace foos::bench

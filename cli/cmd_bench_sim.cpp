@@ -34,7 +34,8 @@ using Clock = std::chrono::steady_clock;
 // does) for about `seconds`, split into `repeats` timed windows; returns the median rate.
 double measure_foos(const EnvConfig& cfg, int envs, int threads, double seconds, int repeats) {
   BatchEnv env(cfg, envs, 7, threads);
-  std::vector<float> obs_s(size_t(envs) * env.obs_dim(Role::striker)), obs_g(size_t(envs) * env.obs_dim(Role::goalkeeper));
+  std::vector<float> obs_s(size_t(envs) * env.obs_dim(Role::striker)),
+      obs_g(size_t(envs) * env.obs_dim(Role::goalkeeper));
   std::vector<float> rew_s(envs), rew_g(envs), fin_s(obs_s.size()), fin_g(obs_g.size());
   std::vector<uint8_t> term(envs), trunc(envs), ev(envs);
   StepOutputs out;
@@ -91,15 +92,20 @@ double measure_foos(const EnvConfig& cfg, int envs, int threads, double seconds,
 
 void report(const BenchSimArgs& a, int envs, int threads, double rate, double mj_rate) {
   if (a.json) {
-    nlohmann::json j{{"envs", envs}, {"threads", threads}, {"env_steps_per_s", rate}, {"ns_per_step", 1e9 / rate}};
+    nlohmann::json j{{"envs", envs},
+                     {"threads", threads},
+                     {"env_steps_per_s", rate},
+                     {"ns_per_step", 1e9 / rate}};
     if (mj_rate > 0) {
       j["mujoco_env_steps_per_s"] = mj_rate;
       j["ratio"] = rate / mj_rate;
     }
     fmt::print("{}\n", j.dump());
   } else {
-    fmt::print("envs {:>6}  threads {}  {:>12.0f} env steps/s  {:>8.1f} ns/step", envs, threads, rate, 1e9 / rate);
-    if (mj_rate > 0) fmt::print("  | MuJoCo {:>10.0f} env steps/s  ratio {:>7.1f}x", mj_rate, rate / mj_rate);
+    fmt::print("envs {:>6}  threads {}  {:>12.0f} env steps/s  {:>8.1f} ns/step", envs, threads,
+               rate, 1e9 / rate);
+    if (mj_rate > 0)
+      fmt::print("  | MuJoCo {:>10.0f} env steps/s  ratio {:>7.1f}x", mj_rate, rate / mj_rate);
     fmt::print("\n");
   }
   std::fflush(stdout);
@@ -111,15 +117,18 @@ int run_bench_sim(const BenchSimArgs& a) {
   std::vector<int> env_list{a.envs}, thread_list{a.threads};
   if (a.sweep) env_list = {1, 64, 1024, 4096, 16384}, thread_list = {1, 2};
   if (!a.json)
-    fmt::print("foos bench sim: task {}, {} sub-steps of {:.3f} ms per 1/{} s step, median of {} windows\n", a.task,
-               cfg.table.substeps, 1e3 * cfg.table.substep_dt(), cfg.table.control_hz, a.repeats);
+    fmt::print(
+        "foos bench sim: task {}, {} sub-steps of {:.3f} ms per 1/{} s step, median of {} "
+        "windows\n",
+        a.task, cfg.table.substeps, 1e3 * cfg.table.substep_dt(), cfg.table.control_hz, a.repeats);
   for (int t : thread_list)
     for (int e : env_list) {
       double rate = measure_foos(cfg, e, t, a.seconds, a.repeats);
       double mj = 0;
       if (a.vs_mujoco) {
         if (!bench::mujoco_available())
-          throw std::runtime_error("--vs-mujoco: this build has no MuJoCo (install libmujoco-dev and rebuild)");
+          throw std::runtime_error(
+              "--vs-mujoco: this build has no MuJoCo (install libmujoco-dev and rebuild)");
         // MuJoCo is ~1000x slower per step: measure it on fewer environments (its cost is
         // linear in them: one mjData each) for the same wall time.
         mj = bench::mujoco_env_steps_per_s(cfg, std::min(e, 256 * t), t, a.seconds, a.repeats);
@@ -132,15 +141,26 @@ int run_bench_sim(const BenchSimArgs& a) {
 Registrar reg("bench", [](CLI::App& bench) {
   auto a = std::make_shared<BenchSimArgs>();
   CLI::App* c = bench.add_subcommand("sim", "Environment steps per second of the simulator");
-  c->add_option("--envs", a->envs, "Environments")->check(CLI::Range(1, 1 << 22))->capture_default_str();
-  c->add_option("--threads", a->threads, "Threads")->check(CLI::Range(1, 1024))->capture_default_str();
-  c->add_option("--seconds", a->seconds, "Measuring time per configuration")->check(CLI::Range(0.01, 3600.0))->capture_default_str();
-  c->add_option("--repeats", a->repeats, "Timed windows per configuration (the median is reported)")->check(CLI::Range(1, 1000))->capture_default_str();
-  c->add_option("--task", a->task, "striker or game (both rods)")->check(CLI::IsMember({"striker", "game"}))->capture_default_str();
+  c->add_option("--envs", a->envs, "Environments")
+      ->check(CLI::Range(1, 1 << 22))
+      ->capture_default_str();
+  c->add_option("--threads", a->threads, "Threads")
+      ->check(CLI::Range(1, 1024))
+      ->capture_default_str();
+  c->add_option("--seconds", a->seconds, "Measuring time per configuration")
+      ->check(CLI::Range(0.01, 3600.0))
+      ->capture_default_str();
+  c->add_option("--repeats", a->repeats, "Timed windows per configuration (the median is reported)")
+      ->check(CLI::Range(1, 1000))
+      ->capture_default_str();
+  c->add_option("--task", a->task, "striker or game (both rods)")
+      ->check(CLI::IsMember({"striker", "game"}))
+      ->capture_default_str();
   c->add_option("--config", a->config, "Table config JSON");
   c->add_flag("--sweep", a->sweep, "envs in {1, 64, 1024, 4096, 16384} x threads in {1, 2}");
   c->add_flag("--json", a->json, "One JSON line per measurement");
-  c->add_flag("--vs-mujoco", a->vs_mujoco, "Also step the equivalent MuJoCo model (bench/table.xml) and print the ratio");
+  c->add_flag("--vs-mujoco", a->vs_mujoco,
+              "Also step the equivalent MuJoCo model (bench/table.xml) and print the ratio");
   c->callback([a] { run_bench_sim(*a); });
 });
 

@@ -42,17 +42,21 @@ std::vector<float> parse_floats(const std::string& text, size_t n, const std::st
       throw std::invalid_argument(fmt::format("{}: '{}' is not a number", option, item));
     }
   }
-  if (v.size() != n) throw std::invalid_argument(fmt::format("{}: expected {} comma-separated numbers, got {}", option, n, v.size()));
+  if (v.size() != n)
+    throw std::invalid_argument(
+        fmt::format("{}: expected {} comma-separated numbers, got {}", option, n, v.size()));
   return v;
 }
 
 void trace_header(std::FILE* f) {
-  fmt::print(f,
-             "step,episode,episode_step,time,ball_x,ball_y,ball_z,ball_vx,ball_vy,ball_vz,ball_wx,ball_wy,ball_wz,"
-             "goalkeeper_lateral,goalkeeper_angle,goalkeeper_lateral_vel,goalkeeper_angular_vel,"
-             "goalkeeper_cmd_lateral,goalkeeper_cmd_angular,"
-             "striker_lateral,striker_angle,striker_lateral_vel,striker_angular_vel,striker_cmd_lateral,"
-             "striker_cmd_angular,events\n");
+  fmt::print(
+      f,
+      "step,episode,episode_step,time,ball_x,ball_y,ball_z,ball_vx,ball_vy,ball_vz,ball_wx,ball_wy,"
+      "ball_wz,"
+      "goalkeeper_lateral,goalkeeper_angle,goalkeeper_lateral_vel,goalkeeper_angular_vel,"
+      "goalkeeper_cmd_lateral,goalkeeper_cmd_angular,"
+      "striker_lateral,striker_angle,striker_lateral_vel,striker_angular_vel,striker_cmd_lateral,"
+      "striker_cmd_angular,events\n");
 }
 
 void trace_row(std::FILE* f, long step, const EnvSnapshot& s) {
@@ -61,8 +65,8 @@ void trace_row(std::FILE* f, long step, const EnvSnapshot& s) {
   for (int k = 0; k < 3; ++k) fmt::print(f, ",{:.9g}", s.ball_vel[k]);
   for (int k = 0; k < 3; ++k) fmt::print(f, ",{:.9g}", s.ball_spin[k]);
   for (int r = 0; r < kNumRoles; ++r)
-    fmt::print(f, ",{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g}", s.rod_lateral[r], s.rod_angle[r], s.rod_lateral_vel[r],
-               s.rod_angular_vel[r], s.command[r][0], s.command[r][1]);
+    fmt::print(f, ",{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g}", s.rod_lateral[r], s.rod_angle[r],
+               s.rod_lateral_vel[r], s.rod_angular_vel[r], s.command[r][0], s.command[r][1]);
   fmt::print(f, ",{}\n", s.events);
 }
 
@@ -72,11 +76,15 @@ int run_sim(const SimArgs& a) {
   ScriptedKind striker = scripted_kind_from_name(a.striker);
   bool keeper_present = a.goalkeeper != "none";
   if (cfg.task == Task::game && !keeper_present)
-    throw std::invalid_argument("--task game needs a goalkeeper policy (idle, random or tracker), not none");
+    throw std::invalid_argument(
+        "--task game needs a goalkeeper policy (idle, random or tracker), not none");
   cfg.goalkeeper_present = keeper_present;
   ScriptedKind keeper = keeper_present ? scripted_kind_from_name(a.goalkeeper) : ScriptedKind::idle;
-  if (a.trace_env >= a.envs) throw std::invalid_argument(fmt::format("--trace-env {} is outside --envs {}", a.trace_env, a.envs));
-  if ((a.trace_env >= 0) != !a.trace_out.empty()) throw std::invalid_argument("--trace-env and --trace-out go together");
+  if (a.trace_env >= a.envs)
+    throw std::invalid_argument(
+        fmt::format("--trace-env {} is outside --envs {}", a.trace_env, a.envs));
+  if ((a.trace_env >= 0) != !a.trace_out.empty())
+    throw std::invalid_argument("--trace-env and --trace-out go together");
 
   BatchEnv env(cfg, a.envs, a.seed, a.threads);
   if (!a.ball.empty()) {
@@ -97,7 +105,9 @@ int run_sim(const SimArgs& a) {
   std::FILE* trace = nullptr;
   if (a.trace_env >= 0) {
     trace = std::fopen(a.trace_out.c_str(), "w");
-    if (!trace) throw std::invalid_argument(fmt::format("--trace-out {}: cannot open for writing", a.trace_out));
+    if (!trace)
+      throw std::invalid_argument(
+          fmt::format("--trace-out {}: cannot open for writing", a.trace_out));
     trace_header(trace);
     trace_row(trace, 0, env.snapshot(a.trace_env));
     out.final_snapshots = finals.data();
@@ -123,8 +133,10 @@ int run_sim(const SimArgs& a) {
       }
     }
     if (trace) {
-      if (term[a.trace_env] || trunc[a.trace_env]) trace_row(trace, t + 1, finals[a.trace_env]);
-      else trace_row(trace, t + 1, env.snapshot(a.trace_env));
+      if (term[a.trace_env] || trunc[a.trace_env])
+        trace_row(trace, t + 1, finals[a.trace_env]);
+      else
+        trace_row(trace, t + 1, env.snapshot(a.trace_env));
     }
   }
   if (trace) std::fclose(trace);
@@ -149,18 +161,31 @@ int run_sim(const SimArgs& a) {
 
 Registrar reg("", [](CLI::App& app) {
   auto a = std::make_shared<SimArgs>();
-  CLI::App* c = app.add_subcommand("sim", "Run scripted policies on the simulator and print a JSON summary");
-  c->add_option("--envs", a->envs, "Number of environments")->check(CLI::Range(1, 1 << 22))->capture_default_str();
-  c->add_option("--threads", a->threads, "Threads (0 = all cores)")->check(CLI::Range(0, 1024))->capture_default_str();
-  c->add_option("--steps", a->steps, "Control steps (1/60 s each) per environment")->check(CLI::Range(0, 1 << 30))->capture_default_str();
+  CLI::App* c =
+      app.add_subcommand("sim", "Run scripted policies on the simulator and print a JSON summary");
+  c->add_option("--envs", a->envs, "Number of environments")
+      ->check(CLI::Range(1, 1 << 22))
+      ->capture_default_str();
+  c->add_option("--threads", a->threads, "Threads (0 = all cores)")
+      ->check(CLI::Range(0, 1024))
+      ->capture_default_str();
+  c->add_option("--steps", a->steps, "Control steps (1/60 s each) per environment")
+      ->check(CLI::Range(0, 1 << 30))
+      ->capture_default_str();
   c->add_option("--seed", a->seed, "Seed")->capture_default_str();
-  c->add_option("--striker", a->striker, "Striker policy: idle, random, tracker")->capture_default_str();
-  c->add_option("--goalkeeper", a->goalkeeper, "Goalkeeper policy: idle, random, tracker, none (empty goal)")->capture_default_str();
-  c->add_option("--task", a->task, "striker (section 4) or game (section 5)")->check(CLI::IsMember({"striker", "game"}))->capture_default_str();
+  c->add_option("--striker", a->striker, "Striker policy: idle, random, tracker")
+      ->capture_default_str();
+  c->add_option("--goalkeeper", a->goalkeeper,
+                "Goalkeeper policy: idle, random, tracker, none (empty goal)")
+      ->capture_default_str();
+  c->add_option("--task", a->task, "striker (section 4) or game (section 5)")
+      ->check(CLI::IsMember({"striker", "game"}))
+      ->capture_default_str();
   c->add_option("--config", a->config, "Table config JSON (docs/config.md)");
   c->add_option("--trace-env", a->trace_env, "Environment whose full state is written per step");
   c->add_option("--trace-out", a->trace_out, "CSV file for --trace-env");
-  c->add_option("--ball", a->ball, "Start every episode from this ball state: x,y,z,vx,vy,vz (m, m/s)");
+  c->add_option("--ball", a->ball,
+                "Start every episode from this ball state: x,y,z,vx,vy,vz (m, m/s)");
   c->callback([a] { run_sim(*a); });
 });
 

@@ -10,8 +10,8 @@
 
 namespace foos {
 
-using LaneF = Eigen::Array<float, Eigen::Dynamic, 1>;     // one float per environment
-using LaneI = Eigen::Array<int32_t, Eigen::Dynamic, 1>;   // one int per environment
+using LaneF = Eigen::Array<float, Eigen::Dynamic, 1>;    // one float per environment
+using LaneI = Eigen::Array<int32_t, Eigen::Dynamic, 1>;  // one int per environment
 using LaneU = Eigen::Array<uint32_t, Eigen::Dynamic, 1>;
 
 struct RodState {
@@ -29,16 +29,16 @@ struct RodState {
 struct BatchState {
   int padded = 0;
   // ball
-  LaneF px, py, pz;     // m, ball centre
-  LaneF vx, vy, vz;     // m/s
-  LaneF wx, wy, wz;     // rad/s, angular velocity
+  LaneF px, py, pz;  // m, ball centre
+  LaneF vx, vy, vz;  // m/s
+  LaneF wx, wy, wz;  // rad/s, angular velocity
   RodState rod[kNumRoles];
   // episode bookkeeping
-  LaneI episode_step;   // control steps since the episode started
-  LaneU episode;        // episodes started in this environment (0-based); spawn side alternates with it
-  LaneF rest_time;      // s the ball has been at rest out of reach
-  LaneF potential;      // psi of the current state from the striker's view (eq. 1 or 8)
-  LaneI events;         // Event bits of the last step
+  LaneI episode_step;  // control steps since the episode started
+  LaneU episode;    // episodes started in this environment (0-based); spawn side alternates with it
+  LaneF rest_time;  // s the ball has been at rest out of reach
+  LaneF potential;  // psi of the current state from the striker's view (eq. 1 or 8)
+  LaneI events;     // Event bits of the last step
   void resize(int n);
 };
 

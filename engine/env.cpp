@@ -18,6 +18,7 @@
 #include <stdexcept>
 
 #include "engine/rewards.h"
+#include "engine/step_params.h"
 #include "kernels/physics.h"
 #include "kernels/rng.h"
 
@@ -29,9 +30,7 @@ using kernels::StepParams;
 using lanes::FloatW;
 using lanes::kLanes;
 
-namespace {
-
-StepParams make_params(const EnvConfig& cfg) {
+StepParams make_step_params(const EnvConfig& cfg) {
   const TableDesc& t = cfg.table;
   StepParams p{};
   p.h = t.substep_dt();
@@ -83,6 +82,8 @@ StepParams make_params(const EnvConfig& cfg) {
   return p;
 }
 
+namespace {
+
 int channel_dim(const EnvConfig& cfg, Role r, Channel c) {
   switch (c) {
     case Channel::own_rod:
@@ -110,11 +111,14 @@ struct BatchEnv::Impl {
 BatchEnv::BatchEnv(const EnvConfig& cfg, int num_envs, uint64_t seed, int threads)
     : cfg_(cfg), num_envs_(num_envs), seed_(seed) {
   validate(cfg_, "config");
-  if (num_envs < 1) throw std::invalid_argument(fmt::format("BatchEnv: need at least 1 environment, got {}", num_envs));
-  if (threads < 0) throw std::invalid_argument(fmt::format("BatchEnv: threads must be >= 0, got {}", threads));
+  if (num_envs < 1)
+    throw std::invalid_argument(
+        fmt::format("BatchEnv: need at least 1 environment, got {}", num_envs));
+  if (threads < 0)
+    throw std::invalid_argument(fmt::format("BatchEnv: threads must be >= 0, got {}", threads));
   padded_ = (num_envs + kLanes - 1) / kLanes * kLanes;
   impl_ = std::make_unique<Impl>(threads);
-  impl_->params = make_params(cfg_);
+  impl_->params = make_step_params(cfg_);
   impl_->channels = cfg_.effective_channels();
   for (Role r : {Role::goalkeeper, Role::striker}) {
     int d = 0;
@@ -127,13 +131,16 @@ BatchEnv::BatchEnv(const EnvConfig& cfg, int num_envs, uint64_t seed, int thread
 
 BatchEnv::~BatchEnv() = default;
 
-int BatchEnv::threads() const { return impl_->arena.max_concurrency(); }
+int BatchEnv::threads() const {
+  return impl_->arena.max_concurrency();
+}
 
 // Start state of environment `lane` for its current episode number (domain.md, "Episodes"):
 // at rest on a spawn line, rods centred and upright. In the game the side alternates with
 // the episode number: even episodes in front of the striker (Fig. 2), odd ones in front of
 // the goalkeeper on its wider line (Fig. 9).
-static void spawn(const EnvConfig& cfg, uint64_t seed, BatchState& s, int lane, const BallStart* fixed) {
+static void spawn(const EnvConfig& cfg, uint64_t seed, BatchState& s, int lane,
+                  const BallStart* fixed) {
   const TableDesc& t = cfg.table;
   auto u = kernels::philox(seed, kernels::kStreamSpawn, uint32_t(lane), s.episode[lane], 0);
   float x, z;
@@ -145,7 +152,8 @@ static void spawn(const EnvConfig& cfg, uint64_t seed, BatchState& s, int lane, 
     int nfig = int(t.striker.figure_offsets.size());
     int f = std::min(nfig - 1, int(kernels::u01(u[0]) * float(nfig)));
     x = t.striker.x - t.striker_spawn_distance;
-    z = t.striker.figure_offsets[f] + (2.0f * kernels::u01(u[1]) - 1.0f) * t.striker_spawn_half_length;
+    z = t.striker.figure_offsets[f] +
+        (2.0f * kernels::u01(u[1]) - 1.0f) * t.striker_spawn_half_length;
   }
   z = std::clamp(z, -t.half_width() + t.ball_radius, t.half_width() - t.ball_radius);
   s.px[lane] = x;
@@ -183,24 +191,25 @@ void BatchEnv::reset(float* obs_goalkeeper, float* obs_striker) {
 namespace {
 void check_range(int begin, int count, int n) {
   if (begin < 0 || count < 0 || begin + count > n)
-    throw std::invalid_argument(fmt::format("actions for environments [{}, {}) outside the batch of {}", begin,
-                                            begin + count, n));
+    throw std::invalid_argument(fmt::format(
+        "actions for environments [{}, {}) outside the batch of {}", begin, begin + count, n));
 }
 }  // namespace
 
 void BatchEnv::set_actions_discrete(Role r, int begin, int count, const int32_t* bins) {
   check_range(begin, count, num_envs_);
   if (cfg_.action_space != ActionSpace::multi_discrete)
-    throw std::invalid_argument("discrete actions given, but the config's task.action_space is continuous");
+    throw std::invalid_argument(
+        "discrete actions given, but the config's task.action_space is continuous");
   const int c = (cfg_.action_bins - 1) / 2;
   RodState& rod = state_.rod[int(r)];
   for (int i = 0; i < count; ++i)
     for (int a = 0; a < 2; ++a) {
       int32_t k = bins[2 * i + a];
       if (k < 0 || k >= cfg_.action_bins)
-        throw std::invalid_argument(fmt::format("{} action for environment {}, axis {} ({}): bin {} outside [0, {}]",
-                                                role_name(r), begin + i, a, a == 0 ? "lateral" : "angular", k,
-                                                cfg_.action_bins - 1));
+        throw std::invalid_argument(fmt::format(
+            "{} action for environment {}, axis {} ({}): bin {} outside [0, {}]", role_name(r),
+            begin + i, a, a == 0 ? "lateral" : "angular", k, cfg_.action_bins - 1));
       float cmd = float(k - c) / float(c);  // bin k -> (k - 5) / 5 for 11 bins
       (a == 0 ? rod.cmd_lateral : rod.cmd_angular)[begin + i] = cmd;
     }
@@ -208,7 +217,8 @@ void BatchEnv::set_actions_discrete(Role r, int begin, int count, const int32_t*
 
 void BatchEnv::set_actions_continuous(Role r, int begin, int count, const float* commands) {
   if (cfg_.action_space != ActionSpace::continuous)
-    throw std::invalid_argument("continuous actions given, but the config's task.action_space is multi_discrete");
+    throw std::invalid_argument(
+        "continuous actions given, but the config's task.action_space is multi_discrete");
   set_commands(r, begin, count, commands);
 }
 
@@ -219,8 +229,9 @@ void BatchEnv::set_commands(Role r, int begin, int count, const float* commands)
     for (int a = 0; a < 2; ++a) {
       float v = commands[2 * i + a];
       if (!std::isfinite(v))
-        throw std::invalid_argument(fmt::format("{} action for environment {}, axis {} ({}) is {}; actions must be finite",
-                                                role_name(r), begin + i, a, a == 0 ? "lateral" : "angular", v));
+        throw std::invalid_argument(
+            fmt::format("{} action for environment {}, axis {} ({}) is {}; actions must be finite",
+                        role_name(r), begin + i, a, a == 0 ? "lateral" : "angular", v));
       (a == 0 ? rod.cmd_lateral : rod.cmd_angular)[begin + i] = std::clamp(v, -1.0f, 1.0f);
     }
 }
@@ -236,8 +247,9 @@ static void simulate_chunk(const StepParams& p, int substeps, BatchState& s, int
   RodLanes<FloatW> rods[kernels::kRods];
   for (int r = 0; r < kernels::kRods; ++r) {
     const RodState& rs = s.rod[r];
-    rods[r] = {load(&rs.lateral[base]), load(&rs.lateral_vel[base]), load(&rs.angle[base]),
-               load(&rs.angular_vel[base]), load(&rs.cmd_lateral[base]), load(&rs.cmd_angular[base]),
+    rods[r] = {load(&rs.lateral[base]),     load(&rs.lateral_vel[base]),
+               load(&rs.angle[base]),       load(&rs.angular_vel[base]),
+               load(&rs.cmd_lateral[base]), load(&rs.cmd_angular[base]),
                lanes::splat<FloatW>(0.0f)};
   }
   for (int k = 0; k < substeps; ++k) kernels::substep(p, b, rods);
@@ -295,41 +307,46 @@ void BatchEnv::step(const StepOutputs& out) {
   const int nchunks = padded_ / kLanes;
   const int substeps = cfg_.table.substeps;
   impl_->arena.execute([&] {
-    tbb::parallel_for(tbb::blocked_range<int>(0, nchunks, 4), [&](const tbb::blocked_range<int>& range) {
-      for (int chunk = range.begin(); chunk != range.end(); ++chunk) {
-        const int base = chunk * kLanes;
-        simulate_chunk(p, substeps, state_, base);
-        const int end = std::min(base + kLanes, num_envs_);
-        for (int i = base; i < base + kLanes; ++i) {
-          float r = events_and_reward(cfg_, p, state_, i);
-          if (i >= end) {  // padding lanes: keep them alive and finite, never report them
-            if (state_.events[i] & (kEventGoal | kEventBehindStriker | kEventStopped | kEventTimeout)) {
-              state_.episode[i] += 1;
-              spawn(cfg_, seed_, state_, i, has_ball_start_ ? &ball_start_ : nullptr);
+    tbb::parallel_for(
+        tbb::blocked_range<int>(0, nchunks, 4), [&](const tbb::blocked_range<int>& range) {
+          for (int chunk = range.begin(); chunk != range.end(); ++chunk) {
+            const int base = chunk * kLanes;
+            simulate_chunk(p, substeps, state_, base);
+            const int end = std::min(base + kLanes, num_envs_);
+            for (int i = base; i < base + kLanes; ++i) {
+              float r = events_and_reward(cfg_, p, state_, i);
+              if (i >= end) {  // padding lanes: keep them alive and finite, never report them
+                if (state_.events[i] &
+                    (kEventGoal | kEventBehindStriker | kEventStopped | kEventTimeout)) {
+                  state_.episode[i] += 1;
+                  spawn(cfg_, seed_, state_, i, has_ball_start_ ? &ball_start_ : nullptr);
+                }
+                continue;
+              }
+              uint8_t ev = uint8_t(state_.events[i]);
+              bool term = ev & (kEventGoal | kEventBehindStriker | kEventStopped);
+              bool trunc = ev & kEventTimeout;
+              if (out.reward[int(Role::striker)]) out.reward[int(Role::striker)][i] = r;
+              // zero-sum: the goalkeeper's reward is exactly the negative, terminal events included
+              if (out.reward[int(Role::goalkeeper)]) out.reward[int(Role::goalkeeper)][i] = -r;
+              if (out.terminated) out.terminated[i] = term;
+              if (out.truncated) out.truncated[i] = trunc;
+              if (out.events) out.events[i] = ev;
+              if (term || trunc) {
+                if (out.final_snapshots) out.final_snapshots[i] = snapshot(i);
+                for (int role = 0; role < kNumRoles; ++role)
+                  if (out.final_obs[role])
+                    write_observation_row(Role(role), i,
+                                          out.final_obs[role] + size_t(i) * obs_dim_[role]);
+                state_.episode[i] += 1;
+                spawn(cfg_, seed_, state_, i, has_ball_start_ ? &ball_start_ : nullptr);
+              }
+              for (int role = 0; role < kNumRoles; ++role)
+                if (out.obs[role])
+                  write_observation_row(Role(role), i, out.obs[role] + size_t(i) * obs_dim_[role]);
             }
-            continue;
           }
-          uint8_t ev = uint8_t(state_.events[i]);
-          bool term = ev & (kEventGoal | kEventBehindStriker | kEventStopped);
-          bool trunc = ev & kEventTimeout;
-          if (out.reward[int(Role::striker)]) out.reward[int(Role::striker)][i] = r;
-          // zero-sum: the goalkeeper's reward is exactly the negative, terminal events included
-          if (out.reward[int(Role::goalkeeper)]) out.reward[int(Role::goalkeeper)][i] = -r;
-          if (out.terminated) out.terminated[i] = term;
-          if (out.truncated) out.truncated[i] = trunc;
-          if (out.events) out.events[i] = ev;
-          if (term || trunc) {
-            if (out.final_snapshots) out.final_snapshots[i] = snapshot(i);
-            for (int role = 0; role < kNumRoles; ++role)
-              if (out.final_obs[role]) write_observation_row(Role(role), i, out.final_obs[role] + size_t(i) * obs_dim_[role]);
-            state_.episode[i] += 1;
-            spawn(cfg_, seed_, state_, i, has_ball_start_ ? &ball_start_ : nullptr);
-          }
-          for (int role = 0; role < kNumRoles; ++role)
-            if (out.obs[role]) write_observation_row(Role(role), i, out.obs[role] + size_t(i) * obs_dim_[role]);
-        }
-      }
-    });
+        });
   });
 }
 
@@ -369,7 +386,8 @@ void BatchEnv::write_observation_row(Role role, int i, float* o) const {
         *o++ = own.contact[i] > 0 ? 1.0f : 0.0f;
         break;
       case Channel::in_range:
-        *o++ = std::fabs(state_.px[i] - t.rod(role).x) <= p.reach + p.figure_radius + p.r ? 1.0f : 0.0f;
+        *o++ = std::fabs(state_.px[i] - t.rod(role).x) <= p.reach + p.figure_radius + p.r ? 1.0f
+                                                                                          : 0.0f;
         break;
       case Channel::opponent:
         rod_values(other(role), o);
@@ -379,12 +397,14 @@ void BatchEnv::write_observation_row(Role role, int i, float* o) const {
 }
 
 void BatchEnv::write_observations(Role r, float* obs) const {
-  for (int i = 0; i < num_envs_; ++i) write_observation_row(r, i, obs + size_t(i) * obs_dim_[int(r)]);
+  for (int i = 0; i < num_envs_; ++i)
+    write_observation_row(r, i, obs + size_t(i) * obs_dim_[int(r)]);
 }
 
 EnvSnapshot BatchEnv::snapshot(int i) const {
   if (i < 0 || i >= num_envs_)
-    throw std::invalid_argument(fmt::format("snapshot of environment {} outside the batch of {}", i, num_envs_));
+    throw std::invalid_argument(
+        fmt::format("snapshot of environment {} outside the batch of {}", i, num_envs_));
   EnvSnapshot s;
   s.time = float(state_.episode_step[i]) * cfg_.table.dt();
   const LaneF* ball[9] = {&state_.px, &state_.py, &state_.pz, &state_.vx, &state_.vy,

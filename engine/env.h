@@ -44,14 +44,14 @@ struct StepOutputs {
 
 // One environment's physical state, for traces, replays and rendering.
 struct EnvSnapshot {
-  float time = 0;                       // s since the episode started
+  float time = 0;  // s since the episode started
   float ball_pos[3], ball_vel[3], ball_spin[3];
   float rod_lateral[kNumRoles], rod_lateral_vel[kNumRoles];
   float rod_angle[kNumRoles], rod_angular_vel[kNumRoles];
-  float command[kNumRoles][2];          // commands in [-1, 1] applied during the last step
-  uint8_t events = 0;                   // events of the last step
-  uint32_t episode = 0;                 // episodes this environment has started (0-based)
-  int32_t episode_step = 0;             // steps into the current episode
+  float command[kNumRoles][2];  // commands in [-1, 1] applied during the last step
+  uint8_t events = 0;           // events of the last step
+  uint32_t episode = 0;         // episodes this environment has started (0-based)
+  int32_t episode_step = 0;     // steps into the current episode
 };
 
 // An optional fixed start state for the ball (foos sim --ball), instead of the spawn lines.
@@ -93,7 +93,10 @@ class BatchEnv {
 
   // Every later episode starts from this ball state instead of the spawn lines; takes effect
   // from the next reset() (call reset() right after to apply it to the current episodes).
-  void set_ball_start(const BallStart& start) { ball_start_ = start; has_ball_start_ = true; }
+  void set_ball_start(const BallStart& start) {
+    ball_start_ = start;
+    has_ball_start_ = true;
+  }
 
   EnvSnapshot snapshot(int env) const;
   // Read access to the arrays, for scripted policies and tests.

@@ -8,9 +8,13 @@
 namespace foos {
 
 // Ball x mapped to [-1, 1]: goal line -1, striker rod +1 (paper, 4.1).
-inline float encode_ball_x(const TableDesc& t, float x) { return 2.0f * x / t.striker.x - 1.0f; }
+inline float encode_ball_x(const TableDesc& t, float x) {
+  return 2.0f * x / t.striker.x - 1.0f;
+}
 // Ball z mapped to [-1, 1] over the field width; the mouth spans |Z| <= goal_width / field_width.
-inline float encode_ball_z(const TableDesc& t, float z) { return z / t.half_width(); }
+inline float encode_ball_z(const TableDesc& t, float z) {
+  return z / t.half_width();
+}
 
 // psi_striker = (psi_x + psi_z) / 2 with psi_x = -0.5 X + 0.5 and
 // psi_z = min(-k |Z| + k, 1), k = 1.36 (eqs. 1 to 3).
@@ -20,7 +24,9 @@ inline float psi_striker(const TableDesc& t, float X, float Z) {
   return 0.5f * (psi_x + psi_z);
 }
 // psi_goalkeeper = 0.5 X + 0.5 (eq. 6).
-inline float psi_goalkeeper(float X) { return 0.5f * X + 0.5f; }
+inline float psi_goalkeeper(float X) {
+  return 0.5f * X + 0.5f;
+}
 
 // The potential the striker's shaping uses: eq. 1 in the striker task, eq. 8 in the game
 // (psi'_striker = (psi_striker - psi_goalkeeper) / 2; the goalkeeper's is its negative, eq. 7).

@@ -14,7 +14,9 @@ namespace {
 const char* kNames[] = {"idle", "random", "tracker"};
 
 // Proportional servo towards a target: full command once the error is `full_at` away.
-float toward(float error, float full_at) { return std::clamp(error / full_at, -1.0f, 1.0f); }
+float toward(float error, float full_at) {
+  return std::clamp(error / full_at, -1.0f, 1.0f);
+}
 }  // namespace
 
 bool is_scripted_policy_name(const std::string& name) {
@@ -24,13 +26,16 @@ bool is_scripted_policy_name(const std::string& name) {
 ScriptedKind scripted_kind_from_name(const std::string& name) {
   for (int i = 0; i < 3; ++i)
     if (name == kNames[i]) return ScriptedKind(i);
-  throw std::invalid_argument(fmt::format("unknown scripted policy '{}'; use idle, random or tracker", name));
+  throw std::invalid_argument(
+      fmt::format("unknown scripted policy '{}'; use idle, random or tracker", name));
 }
 
-const char* scripted_kind_name(ScriptedKind k) { return kNames[int(k)]; }
+const char* scripted_kind_name(ScriptedKind k) {
+  return kNames[int(k)];
+}
 
-void scripted_commands(ScriptedKind kind, Role r, const BatchEnv& env, int begin, int count, uint64_t seed,
-                       float* commands) {
+void scripted_commands(ScriptedKind kind, Role r, const BatchEnv& env, int begin, int count,
+                       uint64_t seed, float* commands) {
   const TableDesc& t = env.table();
   const BatchState& s = env.state();
   const RodState& rod = s.rod[int(r)];
@@ -50,8 +55,8 @@ void scripted_commands(ScriptedKind kind, Role r, const BatchEnv& env, int begin
         ang = toward(-rod.angle[e], ang_full);
         break;
       case ScriptedKind::random: {
-        auto u = kernels::philox(seed, kernels::kStreamScriptedBase + uint32_t(r), uint32_t(e), s.episode[e],
-                                 uint32_t(s.episode_step[e]));
+        auto u = kernels::philox(seed, kernels::kStreamScriptedBase + uint32_t(r), uint32_t(e),
+                                 s.episode[e], uint32_t(s.episode_step[e]));
         const EnvConfig& cfg = env.config();
         if (cfg.action_space == ActionSpace::multi_discrete) {
           int bins = cfg.action_bins, c = (bins - 1) / 2;

@@ -16,7 +16,7 @@ namespace foos {
 
 enum class ScriptedKind : int { idle = 0, random = 1, tracker = 2 };
 
-bool is_scripted_policy_name(const std::string& name);  // "idle", "random", "tracker"
+bool is_scripted_policy_name(const std::string& name);          // "idle", "random", "tracker"
 ScriptedKind scripted_kind_from_name(const std::string& name);  // throws std::invalid_argument
 const char* scripted_kind_name(ScriptedKind k);
 

@@ -22,7 +22,9 @@ inline constexpr int kNumRoles = 2;
 inline constexpr int kMaxFigures = 5;  // per rod; the default table has 1 and 3
 const char* role_name(Role r);
 Role role_from_name(const std::string& name);  // throws ConfigError
-inline Role other(Role r) { return r == Role::striker ? Role::goalkeeper : Role::striker; }
+inline Role other(Role r) {
+  return r == Role::striker ? Role::goalkeeper : Role::striker;
+}
 
 // Striker: the striker trains alone (or against a scripted / frozen goalkeeper) with the
 // single-agent reward of the paper's section 4.1 and the striker spawn lines (Fig. 2).
@@ -41,37 +43,38 @@ const char* channel_name(Channel c);
 Channel channel_from_name(const std::string& name);
 
 struct RodDesc {
-  float x;                             // m, rod axis position along the table
-  float travel;                        // m, largest lateral offset from the centred position
-  std::vector<float> figure_offsets;   // m, z of each figure when the rod is centred
+  float x;                            // m, rod axis position along the table
+  float travel;                       // m, largest lateral offset from the centred position
+  std::vector<float> figure_offsets;  // m, z of each figure when the rod is centred
 };
 
 struct TableDesc {
   // --- geometry ---
-  float field_length = 1.217f;      // m, goal line to goal line (only the half up to the far wall is modelled)
-  float field_width = 0.680f;       // m, side wall to side wall
-  float goal_width = 0.176f;        // m, goal mouth width (paper: |Z| <= 0.26)
-  float goal_height = 0.080f;       // m, crossbar height
-  float rod_height = 0.084f;        // m, rod axis above the field
-  float figure_reach = 0.072f;      // m, rod axis to the tip of the foot
-  float figure_radius = 0.011f;     // m, capsule radius of a figure (foot 22 mm thick)
-  float ramp_height = 0.010f;       // m, corner ramp height at the corner
-  float ramp_length = 0.050f;       // m, corner ramp extent along the corner's diagonal
-  float wall_height = 0.12f;        // m, side and end wall height (table volume ceiling)
+  float field_length =
+      1.217f;  // m, goal line to goal line (only the half up to the far wall is modelled)
+  float field_width = 0.680f;    // m, side wall to side wall
+  float goal_width = 0.176f;     // m, goal mouth width (paper: |Z| <= 0.26)
+  float goal_height = 0.080f;    // m, crossbar height
+  float rod_height = 0.084f;     // m, rod axis above the field
+  float figure_reach = 0.072f;   // m, rod axis to the tip of the foot
+  float figure_radius = 0.011f;  // m, capsule radius of a figure (foot 22 mm thick)
+  float ramp_height = 0.010f;    // m, corner ramp height at the corner
+  float ramp_length = 0.050f;    // m, corner ramp extent along the corner's diagonal
+  float wall_height = 0.12f;     // m, side and end wall height (table volume ceiling)
   RodDesc goalkeeper{0.0865f, 0.128f, {0.0f}};
   RodDesc striker{0.3845f, 0.117f, {-0.183f, 0.0f, 0.183f}};
 
   // --- ball ---
-  float ball_radius = 0.0175f;      // m
-  float ball_mass = 0.024f;         // kg, solid sphere (I = 2/5 m r^2)
-  float gravity = 9.81f;            // m/s^2
+  float ball_radius = 0.0175f;  // m
+  float ball_mass = 0.024f;     // kg, solid sphere (I = 2/5 m r^2)
+  float gravity = 9.81f;        // m/s^2
 
   // --- materials ---
-  float field_friction = 0.1f;          // sliding friction coefficient ball-field
-  float field_static_friction = 0.2f;   // static friction coefficient ball-field
-  float rolling_deceleration = 0.3f;    // m/s^2, rolling resistance of a free ball
-  float spin_damping = 2.0f;            // 1/s, decay of spin about the contact normal (drilling)
-  float linear_damping = 0.01f;         // 1/s, air drag on the ball's velocity
+  float field_friction = 0.1f;         // sliding friction coefficient ball-field
+  float field_static_friction = 0.2f;  // static friction coefficient ball-field
+  float rolling_deceleration = 0.3f;   // m/s^2, rolling resistance of a free ball
+  float spin_damping = 2.0f;           // 1/s, decay of spin about the contact normal (drilling)
+  float linear_damping = 0.01f;        // 1/s, air drag on the ball's velocity
   float wall_restitution = 0.7f;
   float wall_friction = 0.1f;
   float figure_restitution = 0.5f;
@@ -85,31 +88,32 @@ struct TableDesc {
   float angular_accel = 9400.0f;  // rad/s^2
 
   // --- simulation ---
-  float control_hz = 60.0f;       // agent steps per second (paper 4.1)
-  int substeps = 8;               // physics sub-steps per agent step
-  int solver_iterations = 2;      // sequential-impulse iterations per sub-step
-  float contact_slop = 0.0005f;   // m, penetration allowed before position correction
-  float contact_baumgarte = 0.2f; // fraction of penetration removed per sub-step
+  float control_hz = 60.0f;        // agent steps per second (paper 4.1)
+  int substeps = 8;                // physics sub-steps per agent step
+  int solver_iterations = 2;       // sequential-impulse iterations per sub-step
+  float contact_slop = 0.0005f;    // m, penetration allowed before position correction
+  float contact_baumgarte = 0.2f;  // fraction of penetration removed per sub-step
 
   // --- episode ---
-  float time_limit = 10.0f;           // s, truncation (bootstrapped) after this long
-  float rest_speed = 0.02f;           // m/s, below this the ball counts as at rest
-  float rest_time = 0.25f;            // s, at rest this long out of every rod's reach ends the episode
-  float behind_margin = 0.03f;        // m, ball centre this far past the striker rod: "behind striker"
+  float time_limit = 10.0f;     // s, truncation (bootstrapped) after this long
+  float rest_speed = 0.02f;     // m/s, below this the ball counts as at rest
+  float rest_time = 0.25f;      // s, at rest this long out of every rod's reach ends the episode
+  float behind_margin = 0.03f;  // m, ball centre this far past the striker rod: "behind striker"
   // Spawn lines (paper Fig. 2 and 9): the ball is placed at rest on a line parallel to the rod.
-  float striker_spawn_distance = 0.045f;  // m, in front of (goal side of) the striker rod
-  float striker_spawn_half_length = 0.03f;  // m, half length of the line in front of each figure
-  float goalkeeper_spawn_distance = 0.05f;  // m, in front of (striker side of) the goalkeeper rod
+  float striker_spawn_distance = 0.045f;      // m, in front of (goal side of) the striker rod
+  float striker_spawn_half_length = 0.03f;    // m, half length of the line in front of each figure
+  float goalkeeper_spawn_distance = 0.05f;    // m, in front of (striker side of) the goalkeeper rod
   float goalkeeper_spawn_half_width = 0.25f;  // m, half length of the keeper's (much wider) line
 
   // --- observation encoding ---
-  float ball_velocity_clip = 10.0f;   // m/s, ball velocity is clipped to +/- this, then scaled to [-1, 1]
+  float ball_velocity_clip =
+      10.0f;  // m/s, ball velocity is clipped to +/- this, then scaled to [-1, 1]
 
   // --- rewards (paper eqs. 1 to 8) ---
   float goal_reward = 1.0f;
   float behind_striker_reward = -0.1f;
-  float shaping_gamma = 0.99f;        // gamma of F = gamma psi(s') - psi(s); match the PPO gamma
-  float psi_z_slope = 1.36f;          // psi_z = min(-slope |Z| + slope, 1)
+  float shaping_gamma = 0.99f;  // gamma of F = gamma psi(s') - psi(s); match the PPO gamma
+  float psi_z_slope = 1.36f;    // psi_z = min(-slope |Z| + slope, 1)
 
   // --- derived (not config keys) ---
   float dt() const { return 1.0f / control_hz; }
@@ -124,7 +128,8 @@ struct EnvConfig {
   TableDesc table;
   Task task = Task::striker;
   ActionSpace action_space = ActionSpace::multi_discrete;
-  int action_bins = 11;  // per axis for multi_discrete; bin k -> command (k - c) / c, c = (bins-1)/2
+  int action_bins =
+      11;  // per axis for multi_discrete; bin k -> command (k - c) / c, c = (bins-1)/2
   // Observation channels per role; empty means the task's default (paper's final space:
   // own_rod, player_positions, ball, plus opponent in the game task).
   std::vector<Channel> channels;

@@ -52,47 +52,86 @@ inline FloatW load(const float* p) {
   std::memcpy(&v, p, sizeof v);
   return v;
 }
-inline void store(float* p, FloatW v) { std::memcpy(p, &v, sizeof v); }
-inline float load1(const float* p) { return *p; }
+inline void store(float* p, FloatW v) {
+  std::memcpy(p, &v, sizeof v);
+}
+inline float load1(const float* p) {
+  return *p;
+}
 
 // --- selects and masks ---
-inline float select(bool m, float a, float b) { return m ? a : b; }
-inline FloatW select(MaskW m, FloatW a, FloatW b) { return m ? a : b; }
-inline bool mand(bool a, bool b) { return a && b; }
-inline MaskW mand(MaskW a, MaskW b) { return a & b; }
-inline bool mor(bool a, bool b) { return a || b; }
-inline MaskW mor(MaskW a, MaskW b) { return a | b; }
-inline bool mnot(bool a) { return !a; }
-inline MaskW mnot(MaskW a) { return ~a; }
-inline float mask_to_float(bool m) { return m ? 1.0f : 0.0f; }
-inline FloatW mask_to_float(MaskW m) { return m ? splat<FloatW>(1.0f) : splat<FloatW>(0.0f); }
+inline float select(bool m, float a, float b) {
+  return m ? a : b;
+}
+inline FloatW select(MaskW m, FloatW a, FloatW b) {
+  return m ? a : b;
+}
+inline bool mand(bool a, bool b) {
+  return a && b;
+}
+inline MaskW mand(MaskW a, MaskW b) {
+  return a & b;
+}
+inline bool mor(bool a, bool b) {
+  return a || b;
+}
+inline MaskW mor(MaskW a, MaskW b) {
+  return a | b;
+}
+inline bool mnot(bool a) {
+  return !a;
+}
+inline MaskW mnot(MaskW a) {
+  return ~a;
+}
+inline float mask_to_float(bool m) {
+  return m ? 1.0f : 0.0f;
+}
+inline FloatW mask_to_float(MaskW m) {
+  return m ? splat<FloatW>(1.0f) : splat<FloatW>(0.0f);
+}
 
 // --- arithmetic (elementwise; loops over a constant trip count vectorise to one instruction) ---
-inline float vmin(float a, float b) { return a < b ? a : b; }
-inline FloatW vmin(FloatW a, FloatW b) { return a < b ? a : b; }
-inline float vmax(float a, float b) { return a > b ? a : b; }
-inline FloatW vmax(FloatW a, FloatW b) { return a > b ? a : b; }
-template <class F>
-inline F vclamp(F x, float lo, float hi) {
-  return vmin(vmax(x, splat<F>(lo)), splat<F>(hi));
+inline float vmin(float a, float b) {
+  return a < b ? a : b;
 }
-template <class F>
-inline F vclamp(F x, F lo, F hi) {
+inline FloatW vmin(FloatW a, FloatW b) {
+  return a < b ? a : b;
+}
+inline float vmax(float a, float b) {
+  return a > b ? a : b;
+}
+inline FloatW vmax(FloatW a, FloatW b) {
+  return a > b ? a : b;
+}
+inline float vclamp(float x, float lo, float hi) {
   return vmin(vmax(x, lo), hi);
 }
-inline float vabs(float a) { return std::fabs(a); }
+inline FloatW vclamp(FloatW x, FloatW lo, FloatW hi) {
+  return vmin(vmax(x, lo), hi);
+}
+inline FloatW vclamp(FloatW x, float lo, float hi) {
+  return vclamp(x, splat<FloatW>(lo), splat<FloatW>(hi));
+}
+inline float vabs(float a) {
+  return std::fabs(a);
+}
 inline FloatW vabs(FloatW a) {
   FloatW r;
   for (int i = 0; i < kLanes; ++i) r[i] = __builtin_fabsf(a[i]);
   return r;
 }
-inline float vsqrt(float a) { return std::sqrt(a); }
+inline float vsqrt(float a) {
+  return std::sqrt(a);
+}
 inline FloatW vsqrt(FloatW a) {
   FloatW r;
   for (int i = 0; i < kLanes; ++i) r[i] = __builtin_sqrtf(a[i]);
   return r;
 }
-inline float vfloor(float a) { return std::floor(a); }
+inline float vfloor(float a) {
+  return std::floor(a);
+}
 inline FloatW vfloor(FloatW a) {
   FloatW r;
   for (int i = 0; i < kLanes; ++i) r[i] = __builtin_floorf(a[i]);

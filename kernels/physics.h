@@ -20,22 +20,23 @@ using namespace foos::lanes;
 
 inline constexpr int kMaxFiguresPerRod = 5;
 inline constexpr int kRods = 2;
-// field, 2 ramps, 2 side walls, goal end wall, far end wall, ceiling, 2 posts, crossbar
-inline constexpr int kStaticContacts = 11;
+// field, 2 ramps, 2 side walls, goal end wall, far end wall, ceiling, 2 posts, crossbar,
+// and the inside of the goal (2 side nets and the roof)
+inline constexpr int kStaticContacts = 14;
 inline constexpr int kMaxContacts = kStaticContacts + kRods * kMaxFiguresPerRod;
 inline constexpr float kFar = 1.0e3f;  // separation of a contact switched off by a mask (m)
 
 // Constants of a sub-step, derived once from the table description (engine/env.cpp).
 struct StepParams {
-  float h, inv_h;                 // s, 1/s: sub-step length
-  float r;                        // m, ball radius
-  float mass, inv_mass;           // kg, 1/kg
-  float mass_t;                   // kg, tangential effective mass of a solid sphere, 2m/7
-  float r_over_inertia;           // 1/(kg m), r / I with I = 2/5 m r^2
-  float gravity;                  // m/s^2
-  float drag_factor;              // 1 - linear_damping h
-  float spin_factor;              // max(0, 1 - spin_damping h)
-  float roll_dv;                  // m/s, rolling_deceleration h
+  float h, inv_h;        // s, 1/s: sub-step length
+  float r;               // m, ball radius
+  float mass, inv_mass;  // kg, 1/kg
+  float mass_t;          // kg, tangential effective mass of a solid sphere, 2m/7
+  float r_over_inertia;  // 1/(kg m), r / I with I = 2/5 m r^2
+  float gravity;         // m/s^2
+  float drag_factor;     // 1 - linear_damping h
+  float spin_factor;     // max(0, 1 - spin_damping h)
+  float roll_dv;         // m/s, rolling_deceleration h
   float half_width, field_length, ceiling;
   float goal_half_width, goal_height;
   float ramp_height, ramp_slope;  // ramp plane y = H - slope d, d along the corner diagonal
@@ -48,7 +49,7 @@ struct StepParams {
   // rods: goalkeeper = 0, striker = 1
   float rod_x[kRods];
   float travel[kRods];
-  int figures[kRods];             // 0 when the rod is absent (empty goal)
+  int figures[kRods];  // 0 when the rod is absent (empty goal)
   float figure_z[kRods][kMaxFiguresPerRod];
   float lat_speed, lat_dv, ang_speed, ang_dv;  // limits and per-sub-step velocity steps
 };
@@ -108,14 +109,15 @@ inline void apply_ball_forces(const StepParams& p, BallLanes<F>& b) {
 // vn0 is the relative normal velocity before the solve.
 template <class F>
 inline F contact_target(const StepParams& p, F s, F vn0, float e) {
-  F spec = select(s > 0.0f, -s * p.inv_h, -p.baumgarte * vmin(s + p.slop, splat<F>(0.0f)) * p.inv_h);
+  F spec =
+      select(s > 0.0f, -s * p.inv_h, -p.baumgarte * vmin(s + p.slop, splat<F>(0.0f)) * p.inv_h);
   auto hits = mand(vn0 < -p.restitution_threshold, s + vn0 * p.h < 0.0f);
   return select(hits, vmax(spec, -e * vn0), spec);
 }
 
 template <class F>
-inline void set_static(Contact<F>& c, const StepParams& p, const BallLanes<F>& b, F nx, F ny,
-                       F nz, F s, float e, float mu, float mu_static) {
+inline void set_static(Contact<F>& c, const StepParams& p, const BallLanes<F>& b, F nx, F ny, F nz,
+                       F s, float e, float mu, float mu_static) {
   c.nx = nx;
   c.ny = ny;
   c.nz = nz;
@@ -176,8 +178,10 @@ inline int build_contacts(const StepParams& p, const BallLanes<F>& b, const RodL
     F s_pos = (b.py - p.ramp_height + p.ramp_slope * d_pos) * p.ramp_inv_norm - p.r;
     F s_neg = (b.py - p.ramp_height + p.ramp_slope * d_neg) * p.ramp_inv_norm - p.r;
     if (p.ramp_height <= 0.0f) s_pos = s_neg = far;  // uniform: the same for every lane
-    set_static(cs[1], p, b, splat<F>(nxz), splat<F>(ny), splat<F>(-nxz), s_pos, e, p.field_mu, p.field_mu_static);
-    set_static(cs[2], p, b, splat<F>(nxz), splat<F>(ny), splat<F>(nxz), s_neg, e, p.field_mu, p.field_mu_static);
+    set_static(cs[1], p, b, splat<F>(nxz), splat<F>(ny), splat<F>(-nxz), s_pos, e, p.field_mu,
+               p.field_mu_static);
+    set_static(cs[2], p, b, splat<F>(nxz), splat<F>(ny), splat<F>(nxz), s_neg, e, p.field_mu,
+               p.field_mu_static);
   }
   // side walls z = +-w/2
   set_static(cs[3], p, b, zero, zero, -one, (p.half_width - b.pz) - p.r, e, p.wall_mu, p.wall_mu);
@@ -185,7 +189,8 @@ inline int build_contacts(const StepParams& p, const BallLanes<F>& b, const RodL
   // goal end wall x = 0, open where the ball centre is inside the mouth
   auto in_mouth_z = vabs(b.pz) < p.goal_half_width;
   auto in_mouth = mand(in_mouth_z, b.py < p.goal_height);
-  set_static(cs[5], p, b, one, zero, zero, select(in_mouth, far, b.px - p.r), e, p.wall_mu, p.wall_mu);
+  set_static(cs[5], p, b, one, zero, zero, select(in_mouth, far, b.px - p.r), e, p.wall_mu,
+             p.wall_mu);
   // far end wall and ceiling close the table volume
   set_static(cs[6], p, b, -one, zero, zero, (p.field_length - b.px) - p.r, e, p.wall_mu, p.wall_mu);
   set_static(cs[7], p, b, zero, -one, zero, (p.ceiling - b.py) - p.r, e, p.wall_mu, p.wall_mu);
@@ -202,8 +207,18 @@ inline int build_contacts(const StepParams& p, const BallLanes<F>& b, const RodL
     F dx = b.px, dy = b.py - p.goal_height;
     F dist = vsqrt(dx * dx + dy * dy);
     F inv = 1.0f / vmax(dist, splat<F>(1e-9f));
-    set_static(cs[10], p, b, dx * inv, dy * inv, zero, select(in_mouth_z, dist - p.r, far), e, p.wall_mu, p.wall_mu);
+    set_static(cs[10], p, b, dx * inv, dy * inv, zero, select(in_mouth_z, dist - p.r, far), e,
+               p.wall_mu, p.wall_mu);
   }
+  // inside the goal (ball centre behind the goal line): its sides z = +-g and roof y = h keep
+  // a ball that entered through the mouth from leaving it sideways or upwards
+  auto inside_goal = b.px < 0.0f;
+  set_static(cs[11], p, b, zero, zero, -one,
+             select(inside_goal, (p.goal_half_width - b.pz) - p.r, far), e, p.wall_mu, p.wall_mu);
+  set_static(cs[12], p, b, zero, zero, one,
+             select(inside_goal, (b.pz + p.goal_half_width) - p.r, far), e, p.wall_mu, p.wall_mu);
+  set_static(cs[13], p, b, zero, -one, zero, select(inside_goal, (p.goal_height - b.py) - p.r, far),
+             e, p.wall_mu, p.wall_mu);
   int n = kStaticContacts;
   for (int rod = 0; rod < kRods; ++rod) {
     figure_first[rod] = n;
@@ -266,10 +281,16 @@ inline void solve_contact(const StepParams& p, BallLanes<F>& b, Contact<F>& c) {
   b.wz = b.wz - p.r_over_inertia * (c.nx * dy - c.ny * dx);
 }
 
+// Figures first, the table's planes last: when a kinematic foot squeezes the ball against
+// the field or a wall, the last word is the static surface's, so the ball squirts out past
+// the foot (overlapping it briefly, corrected by the next sub-steps) and never through the
+// table.
 template <class F>
 inline void solve_contacts(const StepParams& p, BallLanes<F>& b, Contact<F>* cs, int n) {
-  for (int it = 0; it < p.iterations; ++it)
-    for (int i = 0; i < n; ++i) solve_contact(p, b, cs[i]);
+  for (int it = 0; it < p.iterations; ++it) {
+    for (int i = kStaticContacts; i < n; ++i) solve_contact(p, b, cs[i]);
+    for (int i = 0; i < kStaticContacts; ++i) solve_contact(p, b, cs[i]);
+  }
 }
 
 // Rolling resistance on the field (contact 0 carried load): the horizontal velocity loses

@@ -25,6 +25,8 @@ inline std::array<uint32_t, 4> philox(uint64_t seed, uint32_t stream, uint32_t a
 }
 
 // Uniform in [0, 1) from the top 24 bits (exactly representable in float).
-inline float u01(uint32_t x) { return float(x >> 8) * (1.0f / 16777216.0f); }
+inline float u01(uint32_t x) {
+  return float(x >> 8) * (1.0f / 16777216.0f);
+}
 
 }  // namespace foos::kernels

@@ -1,0 +1,354 @@
+// The batch API: determinism across batch sizes and threads, the SIMD kernels against their
+// scalar reference, rewards against hand-computed values, observation encodings, errors.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+#include <random>
+
+#include "engine/env.h"
+#include "engine/scripted_policy.h"
+#include "engine/step_params.h"
+#include "kernels/physics.h"
+#include "tests/engine/physics_util.h"
+
+namespace foos::test {
+namespace {
+
+// Runs the first `track` environments of a batch of `envs` for `steps` steps of the game
+// with the random scripted policy on both rods; returns their snapshots step by step.
+std::vector<EnvSnapshot> trajectory(int envs, int threads, int track, int steps, uint64_t seed) {
+  EnvConfig cfg;
+  cfg.task = Task::game;
+  BatchEnv env(cfg, envs, seed, threads);
+  std::vector<EnvSnapshot> out;
+  std::vector<EnvSnapshot> finals(envs);
+  StepOutputs o;
+  o.final_snapshots = finals.data();
+  for (int t = 0; t < steps; ++t) {
+    apply_scripted(ScriptedKind::random, Role::striker, env, seed);
+    apply_scripted(ScriptedKind::tracker, Role::goalkeeper, env, seed);
+    env.step(o);
+    for (int i = 0; i < track; ++i) out.push_back(env.snapshot(i));
+  }
+  return out;
+}
+
+bool same_bits(const EnvSnapshot& a, const EnvSnapshot& b) {
+  return std::memcmp(a.ball_pos, b.ball_pos, sizeof a.ball_pos) == 0 &&
+         std::memcmp(a.ball_vel, b.ball_vel, sizeof a.ball_vel) == 0 &&
+         std::memcmp(a.ball_spin, b.ball_spin, sizeof a.ball_spin) == 0 &&
+         std::memcmp(a.rod_lateral, b.rod_lateral, sizeof a.rod_lateral) == 0 &&
+         std::memcmp(a.rod_angle, b.rod_angle, sizeof a.rod_angle) == 0 &&
+         std::memcmp(a.rod_angular_vel, b.rod_angular_vel, sizeof a.rod_angular_vel) == 0 &&
+         a.events == b.events && a.episode == b.episode && a.episode_step == b.episode_step;
+}
+
+TEST(Batch, TrajectoriesAreBitIdenticalAcrossBatchSizesAndThreads) {
+  const int steps = 200;
+  auto one = trajectory(1, 1, 1, steps, 42);
+  for (auto [envs, threads] : {std::pair{7, 1}, {7, 2}, {4096, 1}, {4096, 2}}) {
+    auto other = trajectory(envs, threads, 1, steps, 42);
+    for (int t = 0; t < steps; ++t)
+      ASSERT_TRUE(same_bits(one[t], other[t])) << "env 0 differs at step " << t << " with " << envs
+                                               << " envs, " << threads << " threads";
+  }
+  // and environment 5 of 7 is the same in a batch of 4096 (a different position in a chunk's
+  // neighbourhood: its chunk-mates are padding in one case, real environments in the other)
+  auto seven = trajectory(7, 1, 7, steps, 42);
+  auto big = trajectory(4096, 2, 7, steps, 42);
+  for (int t = 0; t < steps; ++t)
+    ASSERT_TRUE(same_bits(seven[t * 7 + 5], big[t * 7 + 5])) << "step " << t;
+  // a different seed gives a different trajectory
+  auto seed2 = trajectory(1, 1, 1, steps, 43);
+  bool differs = false;
+  for (int t = 0; t < steps; ++t) differs |= !same_bits(one[t], seed2[t]);
+  EXPECT_TRUE(differs);
+}
+
+// The SIMD path (kLanes environments per instruction) against the scalar reference
+// (the same kernels instantiated with float), on random states near the figures.
+TEST(Kernels, SimdSubstepMatchesScalarReference) {
+  using namespace foos::kernels;
+  using lanes::FloatW;
+  using lanes::kLanes;
+  EnvConfig cfg;
+  StepParams p = make_step_params(cfg);
+  const TableDesc& t = cfg.table;
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<float> u(-1, 1);
+  int compared = 0, touching = 0;
+  for (int trial = 0; trial < 200; ++trial) {
+    float ball[9][kLanes], rod[kRods][6][kLanes];
+    for (int l = 0; l < kLanes; ++l) {
+      int which = l % 3;  // near the striker, near the goalkeeper, near the goal mouth
+      float x = which == 0   ? t.striker.x + 0.06f * u(rng)
+                : which == 1 ? t.goalkeeper.x + 0.06f * u(rng)
+                             : 0.03f + 0.03f * u(rng);
+      ball[0][l] = x;
+      ball[1][l] = t.ball_radius + 0.01f * std::fabs(u(rng));
+      ball[2][l] = 0.3f * u(rng);
+      for (int k = 3; k < 6; ++k) ball[k][l] = 6.0f * u(rng);
+      for (int k = 6; k < 9; ++k) ball[k][l] = 100.0f * u(rng);
+      for (int r = 0; r < kRods; ++r) {
+        rod[r][0][l] = t.rod(Role(r)).travel * u(rng);
+        rod[r][1][l] = 3.1f * u(rng);
+        rod[r][2][l] = 3.0f * u(rng);
+        rod[r][3][l] = 100.0f * u(rng);
+        rod[r][4][l] = u(rng);
+        rod[r][5][l] = u(rng);
+      }
+    }
+    BallLanes<FloatW> bw;
+    FloatW* bf[9] = {&bw.px, &bw.py, &bw.pz, &bw.vx, &bw.vy, &bw.vz, &bw.wx, &bw.wy, &bw.wz};
+    for (int k = 0; k < 9; ++k) *bf[k] = lanes::load(ball[k]);
+    RodLanes<FloatW> rw[kRods];
+    for (int r = 0; r < kRods; ++r)
+      rw[r] = {lanes::load(rod[r][0]), lanes::load(rod[r][1]), lanes::load(rod[r][2]),
+               lanes::load(rod[r][3]), lanes::load(rod[r][4]), lanes::load(rod[r][5]),
+               lanes::splat<FloatW>(0)};
+    for (int k = 0; k < 4; ++k) substep(p, bw, rw);
+    for (int l = 0; l < kLanes; ++l) {
+      BallLanes<float> bs{ball[0][l], ball[1][l], ball[2][l], ball[3][l], ball[4][l],
+                          ball[5][l], ball[6][l], ball[7][l], ball[8][l]};
+      RodLanes<float> rs[kRods];
+      for (int r = 0; r < kRods; ++r)
+        rs[r] = {rod[r][0][l], rod[r][1][l], rod[r][2][l], rod[r][3][l],
+                 rod[r][4][l], rod[r][5][l], 0.0f};
+      for (int k = 0; k < 4; ++k) substep(p, bs, rs);
+      float* sf[9] = {&bs.px, &bs.py, &bs.pz, &bs.vx, &bs.vy, &bs.vz, &bs.wx, &bs.wy, &bs.wz};
+      for (int k = 0; k < 9; ++k) {
+        float ref = *sf[k], simd = (*bf[k])[l];
+        float tol = k < 3 ? 1e-5f : k < 6 ? 1e-3f : 0.05f;
+        ASSERT_NEAR(simd, ref, tol * (1 + std::fabs(ref)))
+            << "trial " << trial << " lane " << l << " field " << k;
+      }
+      for (int r = 0; r < kRods; ++r) {
+        ASSERT_NEAR(rw[r].lat[l], rs[r].lat, 1e-6f);
+        ASSERT_NEAR(rw[r].ang[l], rs[r].ang, 1e-5f);
+        ASSERT_EQ(rw[r].contact[l], rs[r].contact);
+        touching += rs[r].contact > 0;
+      }
+      ++compared;
+    }
+  }
+  EXPECT_EQ(compared, 200 * kLanes);
+  EXPECT_GT(touching, 100) << "the states should exercise figure contacts";
+}
+
+TEST(Kernels, SinCosMatchesLibm) {
+  for (int i = -1000; i <= 1000; ++i) {
+    float x = 3.14159265f * float(i) / 1000.0f, s, c;
+    lanes::vsincos(x, s, c);
+    ASSERT_NEAR(s, std::sin(x), 3e-7f) << x;
+    ASSERT_NEAR(c, std::cos(x), 3e-7f) << x;
+  }
+}
+
+// Hand-computed rewards (paper eqs. 1 to 8) for a ball rolling freely between the rods.
+float hand_psi_striker(float x, float z) {
+  float X = 2.0f * x / 0.3845f - 1.0f, Z = z / 0.34f;
+  float psi_x = -0.5f * X + 0.5f;
+  float psi_z = std::min(-1.36f * std::fabs(Z) + 1.36f, 1.0f);
+  return (psi_x + psi_z) / 2.0f;
+}
+
+TEST(Rewards, ShapingEqualsHandComputedValues) {
+  for (Task task : {Task::striker, Task::game}) {
+    EnvConfig cfg = physics_config(task == Task::game);
+    cfg.task = task;
+    BatchEnv env(cfg, 1, 3);
+    place_ball(env, 0, {0.25f, cfg.table.ball_radius, 0.2f, -0.5f, 0, -0.3f, 0, 0, 0});
+    // the stored potential must be that of the placed state
+    float x0 = 0.25f, z0 = 0.2f;
+    auto psi = [&](float x, float z) {
+      float ps = hand_psi_striker(x, z);
+      float pk = 0.5f * (2.0f * x / 0.3845f - 1.0f) + 0.5f;
+      return task == Task::striker ? ps : (ps - pk) / 2.0f;
+    };
+    env.mutable_state().potential[0] = psi(x0, z0);
+    float rew[2][1];
+    StepOutputs o;
+    o.reward[0] = rew[0];
+    o.reward[1] = rew[1];
+    for (int k = 0; k < 5; ++k) {
+      EnvSnapshot before = env.snapshot(0);
+      env.step(o);
+      EnvSnapshot after = env.snapshot(0);
+      float expected = 0.99f * psi(after.ball_pos[0], after.ball_pos[2]) -
+                       psi(before.ball_pos[0], before.ball_pos[2]);
+      EXPECT_NEAR(rew[int(Role::striker)][0], expected, 1e-6f) << task_name(task) << " step " << k;
+      EXPECT_EQ(rew[int(Role::goalkeeper)][0], -rew[int(Role::striker)][0]);
+    }
+  }
+}
+
+TEST(Rewards, GoalAndBehindStrikerAndExactZeroSum) {
+  EnvConfig cfg;
+  cfg.task = Task::game;
+  const int E = 256;
+  BatchEnv env(cfg, E, 9);
+  std::vector<float> rs(E), rg(E);
+  std::vector<uint8_t> ev(E);
+  StepOutputs o;
+  o.reward[int(Role::striker)] = rs.data();
+  o.reward[int(Role::goalkeeper)] = rg.data();
+  o.events = ev.data();
+  int goals = 0, behind = 0;
+  for (int t = 0; t < 600; ++t) {
+    apply_scripted(ScriptedKind::tracker, Role::striker, env, 1);
+    apply_scripted(ScriptedKind::random, Role::goalkeeper, env, 1);
+    env.step(o);
+    for (int i = 0; i < E; ++i) {
+      ASSERT_EQ(rg[i], -rs[i]);
+      if (ev[i] & kEventGoal) {
+        ASSERT_EQ(rs[i], 1.0f);
+        ++goals;
+      }
+      if (ev[i] & kEventBehindStriker) {
+        ASSERT_FLOAT_EQ(rs[i], -0.1f);
+        ++behind;
+      }
+    }
+  }
+  EXPECT_GT(goals, 10);
+  EXPECT_GT(behind, 10);
+}
+
+TEST(Observations, StayWithinTheirEncodings) {
+  for (Task task : {Task::striker, Task::game}) {
+    EnvConfig cfg;
+    cfg.task = task;
+    cfg.channels = {Channel::own_rod, Channel::player_positions, Channel::ball,
+                    Channel::contact, Channel::in_range,         Channel::opponent};
+    const int E = 128;
+    BatchEnv env(cfg, E, 4);
+    ASSERT_EQ(env.obs_dim(Role::striker), 4 + 3 + 4 + 1 + 1 + 4);
+    ASSERT_EQ(env.obs_dim(Role::goalkeeper), 4 + 1 + 4 + 1 + 1 + 4);
+    std::vector<float> obs[2], fin[2];
+    StepOutputs o;
+    for (int r = 0; r < 2; ++r) {
+      obs[r].resize(size_t(E) * env.obs_dim(Role(r)));
+      fin[r].resize(obs[r].size());
+      o.obs[r] = obs[r].data();
+      o.final_obs[r] = fin[r].data();
+    }
+    int contacts = 0, in_range = 0;
+    for (int t = 0; t < 600; ++t) {
+      apply_scripted(ScriptedKind::random, Role::striker, env, 2);
+      apply_scripted(ScriptedKind::random, Role::goalkeeper, env, 2);
+      env.step(o);
+      for (int r = 0; r < 2; ++r) {
+        int d = env.obs_dim(Role(r));
+        int nfig = r == 1 ? 3 : 1;
+        for (int i = 0; i < E; ++i) {
+          const float* row = &obs[r][size_t(i) * d];
+          const int ball_x = 4 + nfig;
+          for (int k = 0; k < d; ++k) {
+            ASSERT_TRUE(std::isfinite(row[k]));
+            if (k == ball_x) continue;
+            ASSERT_LE(std::fabs(row[k]), 1.0f + 1e-6f) << "role " << r << " feature " << k;
+          }
+          // ball X is linear in x (goal line -1, striker rod +1): between the goal line and
+          // the behind-striker line while the episode runs
+          const TableDesc& tb = env.table();
+          ASSERT_GE(row[ball_x], -1.0f - 2 * tb.ball_radius / tb.striker.x);
+          ASSERT_LE(row[ball_x], 1.0f + 2 * tb.behind_margin / tb.striker.x + 1e-6f);
+          int binary = 4 + nfig + 4;
+          ASSERT_TRUE(row[binary] == 0.0f || row[binary] == 1.0f);
+          ASSERT_TRUE(row[binary + 1] == 0.0f || row[binary + 1] == 1.0f);
+          contacts += row[binary] > 0;
+          in_range += row[binary + 1] > 0;
+        }
+      }
+    }
+    EXPECT_GT(contacts, 0);
+    EXPECT_GT(in_range, 0);
+  }
+}
+
+TEST(Observations, FinalObservationIsTheTerminalState) {
+  EnvConfig cfg = physics_config(false);
+  BatchEnv env(cfg, 1, 1);
+  place_ball(env, 0, {0.1f, cfg.table.ball_radius, 0.0f, -4.0f, 0, 0});
+  int d = env.obs_dim(Role::striker);
+  std::vector<float> obs(d), fin(d, 99.0f);
+  uint8_t term = 0;
+  StepOutputs o;
+  o.obs[1] = obs.data();
+  o.final_obs[1] = fin.data();
+  o.terminated = &term;
+  for (int k = 0; k < 10 && !term; ++k) env.step(o);
+  ASSERT_TRUE(term);
+  // ball channel: the final observation has the ball past the goal line (X < -1), the new
+  // episode's first observation has it on the striker's spawn line
+  int ball = 4 + 3;
+  EXPECT_LT(fin[ball], -1.0f);
+  EXPECT_GT(obs[ball], 0.5f);
+}
+
+TEST(Errors, BadActionsFailClearly) {
+  EnvConfig cfg;
+  BatchEnv env(cfg, 4, 1);
+  std::vector<int32_t> bins(8, 5);
+  bins[5] = 11;
+  try {
+    env.set_actions_discrete(Role::striker, 0, 4, bins.data());
+    FAIL() << "out-of-range bin accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("environment 2"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("angular"), std::string::npos) << e.what();
+  }
+  std::vector<float> cmd(8, 0.0f);
+  cmd[2] = std::nanf("");
+  EXPECT_THROW(env.set_commands(Role::goalkeeper, 0, 4, cmd.data()), std::invalid_argument);
+  cmd[2] = INFINITY;
+  EXPECT_THROW(env.set_commands(Role::goalkeeper, 0, 4, cmd.data()), std::invalid_argument);
+  EXPECT_THROW(env.set_actions_continuous(Role::striker, 0, 4, cmd.data()),
+               std::invalid_argument);  // wrong space
+  EXPECT_THROW(env.set_commands(Role::striker, 2, 4, cmd.data()),
+               std::invalid_argument);  // past the end
+  // continuous commands are clipped, not rejected
+  EnvConfig ccfg;
+  ccfg.action_space = ActionSpace::continuous;
+  BatchEnv cenv(ccfg, 1, 1);
+  float big[2] = {7.0f, -3.0f};
+  cenv.set_actions_continuous(Role::striker, 0, 1, big);
+  EXPECT_EQ(cenv.snapshot(0).command[1][0], 1.0f);
+  EXPECT_EQ(cenv.snapshot(0).command[1][1], -1.0f);
+}
+
+void expect_config_error(const std::string& json, const std::string& needle) {
+  try {
+    parse_config(json, "bad.json");
+    FAIL() << "accepted: " << json;
+  } catch (const ConfigError& e) {
+    std::string m = e.what();
+    EXPECT_NE(m.find("bad.json"), std::string::npos) << m;
+    EXPECT_NE(m.find(needle), std::string::npos) << m;
+  }
+}
+
+TEST(Errors, BadConfigsNameTheKey) {
+  expect_config_error(R"({"ball": {"radius": -0.01}})", "ball.radius");
+  expect_config_error(R"({"ball": {"radiuss": 0.01}})", "ball.radiuss");
+  expect_config_error(R"({"bal": {}})", "bal");
+  expect_config_error(R"({"materials": {"wall_restitution": "high"}})",
+                      "materials.wall_restitution");
+  expect_config_error(R"({"rods": {"striker": {"travel": 0.3}}})", "rods.striker.figures");
+  expect_config_error(R"({"simulation": {"substeps": 2.5}})", "simulation.substeps");
+  expect_config_error(R"({"task": {"mode": "league"}})", "task.mode");
+  expect_config_error(R"({"observation": {"channels": ["ball", "colour"]}})",
+                      "observation.channels[1]");
+  expect_config_error(R"({"geometry": {"goal_width": 0.9}})", "geometry.goal_width");
+  expect_config_error("{not json", "not valid JSON");
+  // the defaults round-trip through their JSON form
+  EnvConfig d;
+  EnvConfig back = parse_config(config_to_json(d), "dump");
+  EXPECT_EQ(config_to_json(back), config_to_json(d));
+  // and a valid override takes effect
+  EXPECT_EQ(parse_config(R"({"simulation": {"substeps": 12}})", "ok").table.substeps, 12);
+}
+
+}  // namespace
+}  // namespace foos::test

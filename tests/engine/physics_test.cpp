@@ -1,0 +1,277 @@
+// The physics a player sees: rest, rolling, bounces, no tunnelling, figures that block,
+// let the ball pass under, shoot and pin it, goals only through the mouth, corner ramps.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "engine/env.h"
+#include "tests/engine/physics_util.h"
+
+namespace foos::test {
+namespace {
+
+constexpr float kPi = 3.14159265f;
+
+StepOutputs no_outputs() {
+  return StepOutputs{};
+}
+
+TEST(Physics, BallAtRestStaysAtRest) {
+  BatchEnv env(physics_config(), 1, 1);
+  const float r = env.table().ball_radius;
+  place_ball(env, 0, {0.24f, r, 0.05f});
+  for (int t = 0; t < 600; ++t) env.step(no_outputs());
+  EnvSnapshot s = env.snapshot(0);
+  EXPECT_NEAR(s.ball_pos[0], 0.24f, 1e-6f);
+  EXPECT_NEAR(s.ball_pos[1], r, 1e-4f);
+  EXPECT_NEAR(s.ball_pos[2], 0.05f, 1e-6f);
+  EXPECT_LT(speed(s), 1e-4f);
+}
+
+TEST(Physics, RollingBallSlowsDownAndStops) {
+  BatchEnv env(physics_config(), 1, 1);
+  const TableDesc& t = env.table();
+  const float r = t.ball_radius, v0 = 0.4f;
+  // rolling without slip along +z: v = w x (r n) with n = +y gives w_x = v_z / r
+  place_ball(env, 0, {0.24f, r, -0.2f, 0, 0, v0, v0 / r, 0, 0});
+  float prev = v0;
+  int stopped_at = -1;
+  for (int k = 0; k < 300; ++k) {
+    env.step(no_outputs());
+    float v = speed(env.snapshot(0));
+    EXPECT_LE(v, prev + 1e-4f) << "step " << k;  // never speeds up
+    prev = v;
+    if (v < 1e-3f && stopped_at < 0) stopped_at = k;
+  }
+  ASSERT_GE(stopped_at, 0) << "the ball never stopped";
+  // v^2 / (2 a) with a = rolling_deceleration; time v / a
+  float expected_distance = v0 * v0 / (2 * t.rolling_deceleration);
+  float distance = env.snapshot(0).ball_pos[2] + 0.2f;
+  EXPECT_NEAR(distance, expected_distance, 0.05f * expected_distance);
+  EXPECT_NEAR(stopped_at / t.control_hz, v0 / t.rolling_deceleration, 0.1f);
+}
+
+TEST(Physics, WallBounceObeysRestitutionAndReflection) {
+  BatchEnv env(physics_config(), 1, 1);
+  const TableDesc& t = env.table();
+  const float r = t.ball_radius;
+  const float vx = 0.6f, vz = 2.0f;
+  // rolling ball heading for the +z side wall between the rods
+  place_ball(env, 0, {0.20f, r, 0.20f, vx, 0, vz, vz / r, 0, -vx / r});
+  bool bounced = false;
+  EnvSnapshot before = env.snapshot(0);
+  for (int k = 0; k < 60 && !bounced; ++k) {
+    EnvSnapshot s0 = env.snapshot(0);
+    env.step(no_outputs());
+    EnvSnapshot s1 = env.snapshot(0);
+    if (s1.ball_vel[2] < 0) bounced = true, before = s0;
+  }
+  ASSERT_TRUE(bounced);
+  for (int k = 0; k < 3; ++k) env.step(no_outputs());  // let the contact settle
+  EnvSnapshot after = env.snapshot(0);
+  float e = -after.ball_vel[2] / before.ball_vel[2];
+  EXPECT_NEAR(e, t.wall_restitution, 0.06f);
+  // the tangential (x) velocity is kept up to wall friction and rolling loss
+  EXPECT_NEAR(after.ball_vel[0], before.ball_vel[0], 0.25f * vx);
+  // reflection angle: tan(out) = vx / |vz_out| = tan(in) / e
+  float angle_in = std::atan2(before.ball_vel[0], before.ball_vel[2]);
+  float angle_out = std::atan2(after.ball_vel[0], -after.ball_vel[2]);
+  EXPECT_NEAR(std::tan(angle_out), std::tan(angle_in) / t.wall_restitution,
+              0.3f * std::tan(angle_in) / t.wall_restitution);
+  EXPECT_LE(after.ball_pos[2], t.half_width() - r + 1e-3f);
+}
+
+// A 15 m/s ball, fired at an upright goalkeeper figure from many angles, never ends up
+// overlapping it and never passes through it; fired at the walls it never leaves the field.
+TEST(Physics, FastBallNeverTunnels) {
+  EnvConfig cfg = physics_config();
+  const int kAngles = 64;
+  BatchEnv env(cfg, kAngles, 1);
+  const TableDesc& t = env.table();
+  const float r = t.ball_radius, v = 15.0f;
+  const float gx = t.goalkeeper.x;
+  for (int i = 0; i < kAngles; ++i) {
+    // directions from -60 to +60 degrees around -x, all aimed at the figure's foot
+    float a = (-60.0f + 120.0f * i / (kAngles - 1)) * kPi / 180.0f;
+    float dx = -std::cos(a), dz = std::sin(a);
+    float start = 0.2f;
+    place_ball(env, i, {gx - dx * start, r, -dz * start, v * dx, 0, v * dz});
+    place_rod(env, i, Role::goalkeeper, 0, 0);
+  }
+  command(env, Role::goalkeeper, 0, 0);
+  command(env, Role::striker, 0, 0);
+  std::vector<uint8_t> ended(kAngles, 0), events(kAngles);
+  StepOutputs out;
+  out.events = events.data();
+  for (int k = 0; k < 30; ++k) {
+    env.step(out);
+    for (int i = 0; i < kAngles; ++i) {
+      if (events[i] & (kEventGoal | kEventBehindStriker)) ended[i] = 1;
+      if (ended[i]) continue;
+      EnvSnapshot s = env.snapshot(i);
+      EXPECT_GT(figure_distance(t, s, Role::goalkeeper, 0), r + t.figure_radius - 0.003f)
+          << "angle " << i << " step " << k;
+      EXPECT_LE(std::fabs(s.ball_pos[2]), t.half_width() - r + 0.003f) << "angle " << i;
+      EXPECT_GE(s.ball_pos[1], r - 0.003f);
+    }
+  }
+  // aimed straight at the foot (within the capsule's half width), the ball must come back
+  for (int i = 0; i < kAngles; ++i) {
+    float a = (-60.0f + 120.0f * i / (kAngles - 1));
+    if (std::fabs(a) < 2.0f)
+      EXPECT_FALSE(events[i] & kEventGoal) << "ball went through the figure at " << a << " deg";
+  }
+}
+
+TEST(Physics, FastBallNeverPassesTheEndWall) {
+  const int kN = 32;
+  BatchEnv env(physics_config(false), kN, 1);  // no goalkeeper: the wall alone
+  const TableDesc& t = env.table();
+  const float r = t.ball_radius;
+  for (int i = 0; i < kN; ++i) {
+    // aimed at the wall beside the mouth, 15 m/s, angles 0 to 60 degrees
+    float a = (60.0f * i / (kN - 1)) * kPi / 180.0f;
+    float z = 0.5f * t.goal_width + 0.05f + 0.1f * float(i) / kN;
+    place_ball(env, i,
+               {0.15f, r, z - 0.15f * std::tan(a), -15.0f * std::cos(a), 0, 15.0f * std::sin(a)});
+  }
+  std::vector<uint8_t> events(kN);
+  StepOutputs out;
+  out.events = events.data();
+  for (int k = 0; k < 6; ++k) {
+    env.step(out);
+    for (int i = 0; i < kN; ++i) {
+      EXPECT_FALSE(events[i] & kEventGoal) << "shot " << i << " scored through the wall";
+      EnvSnapshot s = env.snapshot(i);
+      if (std::fabs(s.ball_pos[2]) > 0.5f * t.goal_width + r)
+        EXPECT_GE(s.ball_pos[0], r - 0.003f) << i;
+    }
+  }
+}
+
+TEST(Physics, BallPassesUnderRaisedFigureAndIsStoppedByUpright) {
+  BatchEnv env(physics_config(), 2, 1);
+  const TableDesc& t = env.table();
+  const float r = t.ball_radius;
+  for (int i = 0; i < 2; ++i) place_ball(env, i, {0.25f, r, 0.0f, -2.0f, 0, 0, 0, 0, 2.0f / r});
+  place_rod(env, 0, Role::goalkeeper, 0, 0.5f * kPi);  // feet up (horizontal)
+  place_rod(env, 1, Role::goalkeeper, 0, 0.0f);        // upright
+  command(env, Role::goalkeeper, 0, 0);
+  std::vector<uint8_t> events(2);
+  StepOutputs out;
+  out.events = events.data();
+  bool goal[2] = {false, false};
+  for (int k = 0; k < 40; ++k) {
+    env.step(out);
+    for (int i = 0; i < 2; ++i) goal[i] = goal[i] || (events[i] & kEventGoal);
+    if (!goal[1])
+      EXPECT_GT(env.snapshot(1).ball_pos[0], t.goalkeeper.x) << "passed the upright figure";
+  }
+  EXPECT_TRUE(goal[0]) << "the ball should roll under the raised figure into the goal";
+  EXPECT_FALSE(goal[1]);
+}
+
+TEST(Physics, SwingingFigureShootsAtItsContactPointVelocity) {
+  EnvConfig cfg = physics_config(false);
+  BatchEnv env(cfg, 1, 1);
+  const TableDesc& t = env.table();
+  const float r = t.ball_radius, omega = -0.8f * t.angular_speed;
+  const float bx = t.striker.x - 0.045f;
+  place_ball(env, 0, {bx, r, 0.0f});
+  // the middle figure swings towards the goal from behind, already at speed
+  place_rod(env, 0, Role::striker, 0, 0.6f, 0, omega);
+  command(env, Role::striker, 0, omega / t.angular_speed);
+  float max_speed = 0, lever = 0, shot_vx = 0;
+  for (int k = 0; k < 3; ++k) {
+    EnvSnapshot s0 = env.snapshot(0);
+    env.step(StepOutputs{});
+    EnvSnapshot s1 = env.snapshot(0);
+    if (speed(s1) > max_speed) {
+      max_speed = speed(s1);
+      shot_vx = s1.ball_vel[0];
+      // the contact point's lever: from the rod axis to the ball's surface point facing it
+      float dx = s0.ball_pos[0] - t.striker.x, dy = s0.ball_pos[1] - t.rod_height;
+      lever = std::sqrt(dx * dx + dy * dy) - r;
+    }
+  }
+  // A kinematic bat: the ball leaves at about (1 + e) times the contact-point velocity along
+  // the normal; the normal is not exactly the velocity direction, so allow a wide band.
+  float contact_speed = std::fabs(omega) * lever;
+  EXPECT_GT(max_speed, 0.7f * contact_speed);
+  EXPECT_LT(max_speed, 1.3f * (1 + t.figure_restitution) * contact_speed);
+  EXPECT_LT(shot_vx, -0.5f * contact_speed) << "the shot must go towards the goal";
+}
+
+TEST(Physics, PinnedBallStaysPinned) {
+  BatchEnv env(physics_config(false), 1, 1);
+  const TableDesc& t = env.table();
+  const float r = t.ball_radius;
+  // The toe held on top of the ball (how players pin it): the foot tip straight above the
+  // ball centre, pressing 1 mm into it, so the contact normal is vertical. Tip height
+  // rod_height - reach cos(a) = 2 r + figure_radius - 1 mm.
+  const float tip_y = 2 * r + t.figure_radius - 0.001f;
+  const float a = -std::acos((t.rod_height - tip_y) / t.figure_reach);
+  const float x0 = t.striker.x + t.figure_reach * std::sin(a);
+  place_ball(env, 0, {x0, r, 0.0f, 0, 0, 0.1f});  // nudged sideways
+  place_rod(env, 0, Role::striker, 0, a);
+  command(env, Role::striker, 0, 0);
+  for (int k = 0; k < 120; ++k) env.step(StepOutputs{});
+  EnvSnapshot s = env.snapshot(0);
+  EXPECT_NEAR(s.ball_pos[0], x0, 0.005f);
+  EXPECT_NEAR(s.ball_pos[2], 0.0f, 0.01f);
+  EXPECT_LT(speed(s), 0.05f);
+  EXPECT_NEAR(s.rod_angle[1], a, 1e-6f) << "the rod is kinematic: the ball never moves it";
+}
+
+TEST(Physics, GoalsCountOnlyThroughTheMouth) {
+  const int kN = 3;
+  BatchEnv env(physics_config(false), kN, 1);
+  const TableDesc& t = env.table();
+  const float r = t.ball_radius;
+  const float zs[kN] = {0.0f, 0.5f * t.goal_width - r - 0.002f, 0.5f * t.goal_width + r + 0.01f};
+  for (int i = 0; i < kN; ++i) place_ball(env, i, {0.2f, r, zs[i], -3.0f, 0, 0, 0, 0, 3.0f / r});
+  std::vector<uint8_t> events(kN), scored(kN, 0);
+  StepOutputs out;
+  out.events = events.data();
+  for (int k = 0; k < 30; ++k) {
+    env.step(out);
+    for (int i = 0; i < kN; ++i) scored[i] |= (events[i] & kEventGoal) != 0;
+  }
+  EXPECT_TRUE(scored[0]);
+  EXPECT_TRUE(scored[1]);
+  EXPECT_FALSE(scored[2]);
+}
+
+TEST(Physics, CornerRampRollsTheBallOut) {
+  BatchEnv env(physics_config(false), 1, 1);
+  const TableDesc& t = env.table();
+  const float r = t.ball_radius;
+  // at rest deep in the +z corner of the goal end, resting on the ramp
+  float x = r + 0.001f, z = t.half_width() - r - 0.001f;
+  place_ball(env, 0, {x, r + t.ramp_height, z});
+  for (int k = 0; k < 90; ++k) env.step(StepOutputs{});
+  EnvSnapshot s = env.snapshot(0);
+  float moved = ((s.ball_pos[0] - x) - (s.ball_pos[2] - z)) * 0.70710678f;  // along the diagonal
+  EXPECT_GT(moved, 0.02f) << "the ball should roll out of the corner";
+  EXPECT_LT(s.ball_pos[1], r + 0.002f) << "and end on the field";
+}
+
+TEST(Physics, RodMotorRespectsLimits) {
+  BatchEnv env(physics_config(), 1, 1);
+  const TableDesc& t = env.table();
+  command(env, Role::striker, 1.0f, 1.0f);
+  env.step(StepOutputs{});
+  EnvSnapshot s = env.snapshot(0);
+  // one step of 1/60 s from rest under the acceleration limits
+  EXPECT_NEAR(s.rod_lateral_vel[1], std::fmin(t.lateral_speed, t.lateral_accel * t.dt()), 1e-3f);
+  for (int k = 0; k < 60; ++k) env.step(StepOutputs{});
+  s = env.snapshot(0);
+  EXPECT_NEAR(s.rod_lateral[1], t.striker.travel, 1e-6f);
+  EXPECT_EQ(s.rod_lateral_vel[1], 0.0f);
+  EXPECT_NEAR(s.rod_angular_vel[1], t.angular_speed, 1e-2f);
+  EXPECT_GE(s.rod_angle[1], -kPi);
+  EXPECT_LT(s.rod_angle[1], kPi);
+}
+
+}  // namespace
+}  // namespace foos::test
