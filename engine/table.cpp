@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <cmath>
+#include <cstdlib>
 #include <fstream>
 #include <map>
 #include <nlohmann/json.hpp>
@@ -202,8 +203,15 @@ void parse_rod(const json& j, RodDesc& rod, const std::string& source, const std
   }
 }
 
+// The shortest decimal that reads back as the same float (0.024, not 0.024000000208616257).
+double shortest(float v) {
+  return std::strtod(fmt::format("{}", v).c_str(), nullptr);
+}
+
 json rod_to_json(const RodDesc& r) {
-  return json{{"x", r.x}, {"travel", r.travel}, {"figures", r.figure_offsets}};
+  json figures = json::array();
+  for (float f : r.figure_offsets) figures.push_back(shortest(f));
+  return json{{"x", shortest(r.x)}, {"travel", shortest(r.travel)}, {"figures", figures}};
 }
 
 }  // namespace
@@ -423,7 +431,7 @@ void validate(const EnvConfig& cfg, const std::string& source) {
 std::string config_to_json(const EnvConfig& cfg) {
   EnvConfig c = cfg;
   json j;
-  visit_scalars(c.table, [&](const Key& k, float& v) { j[k.section][k.name] = v; });
+  visit_scalars(c.table, [&](const Key& k, float& v) { j[k.section][k.name] = shortest(v); });
   visit_ints(c.table, [&](const Key& k, int& v) { j[k.section][k.name] = v; });
   j["rods"]["goalkeeper"] = rod_to_json(c.table.goalkeeper);
   j["rods"]["striker"] = rod_to_json(c.table.striker);

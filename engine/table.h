@@ -90,7 +90,7 @@ struct TableDesc {
   // --- simulation ---
   float control_hz = 60.0f;        // agent steps per second (paper 4.1)
   int substeps = 8;                // physics sub-steps per agent step
-  int solver_iterations = 2;       // sequential-impulse iterations per sub-step
+  int solver_iterations = 1;       // sequential-impulse iterations per sub-step
   float contact_slop = 0.0005f;    // m, penetration allowed before position correction
   float contact_baumgarte = 0.2f;  // fraction of penetration removed per sub-step
 

@@ -84,6 +84,14 @@ inline bool mnot(bool a) {
 inline MaskW mnot(MaskW a) {
   return ~a;
 }
+inline bool any_lane(bool m) {
+  return m;
+}
+inline bool any_lane(MaskW m) {
+  int32_t acc = 0;
+  for (int i = 0; i < kLanes; ++i) acc |= m[i];
+  return acc != 0;
+}
 inline float mask_to_float(bool m) {
   return m ? 1.0f : 0.0f;
 }

@@ -162,7 +162,7 @@ inline void figure_contact(Contact<F>& c, const StepParams& p, const BallLanes<F
 // then the static ones, then figures rod by rod (figure_first[rod] is the first index).
 template <class F>
 inline int build_contacts(const StepParams& p, const BallLanes<F>& b, const RodLanes<F>* rods,
-                          Contact<F>* cs, int* figure_first) {
+                          Contact<F>* cs, int* figure_first, F radius, bool* active) {
   const F zero = splat<F>(0.0f), one = splat<F>(1.0f), far = splat<F>(kFar);
   const float e = p.wall_e;
   // field y = 0
@@ -230,7 +230,29 @@ inline int build_contacts(const StepParams& p, const BallLanes<F>& b, const RodL
                      rods[rod].latv, rods[rod].angv);
   }
   figure_first[kRods] = n;
+  // Contacts beyond the lane's radius are switched off in that lane; a contact switched off
+  // in every lane of the chunk is not solved at all (the same thing, cheaper).
+  for (int i = 0; i < n; ++i) {
+    auto near = cs[i].s < radius;
+    cs[i].target = select(near, cs[i].target, splat<F>(-kFar * p.inv_h));
+    active[i] = any_lane(near);
+  }
   return n;
+}
+
+// The radius beyond which a contact cannot act in this sub-step. A contact acts only if
+// vn = (v - u) . n < -s / h at some point of the solve. |v| during the solve is bounded by
+// the ball's speed plus what the figures can impart, about (1 + e) (|v| + u), so with
+// |v|_1 >= |v| and u the fastest figure point of this lane's rods, s > h (3 (|v|_1 + u) + 1)
+// leaves the contact inactive. Each lane's radius depends on its own state only.
+template <class F>
+inline F contact_radius(const StepParams& p, const BallLanes<F>& b, const RodLanes<F>* rods) {
+  F v = vabs(b.vx) + vabs(b.vy) + vabs(b.vz);
+  const float lever = p.reach + p.figure_radius + 2 * p.r;
+  F u = splat<F>(0.0f);
+  for (int r = 0; r < kRods; ++r)
+    if (p.figures[r] > 0) u = vmax(u, vabs(rods[r].latv) + vabs(rods[r].angv) * lever);
+  return p.h * (3.0f * (v + u) + 1.0f) + p.slop;
 }
 
 // Sequential impulses on one contact of a sphere against a kinematic surface.
@@ -286,10 +308,13 @@ inline void solve_contact(const StepParams& p, BallLanes<F>& b, Contact<F>& c) {
 // the foot (overlapping it briefly, corrected by the next sub-steps) and never through the
 // table.
 template <class F>
-inline void solve_contacts(const StepParams& p, BallLanes<F>& b, Contact<F>* cs, int n) {
+inline void solve_contacts(const StepParams& p, BallLanes<F>& b, Contact<F>* cs, int n,
+                           const bool* active) {
   for (int it = 0; it < p.iterations; ++it) {
-    for (int i = kStaticContacts; i < n; ++i) solve_contact(p, b, cs[i]);
-    for (int i = 0; i < kStaticContacts; ++i) solve_contact(p, b, cs[i]);
+    for (int i = kStaticContacts; i < n; ++i)
+      if (active[i]) solve_contact(p, b, cs[i]);
+    for (int i = 0; i < kStaticContacts; ++i)
+      if (active[i]) solve_contact(p, b, cs[i]);
   }
 }
 
@@ -316,6 +341,14 @@ inline void integrate_ball(const StepParams& p, BallLanes<F>& b) {
   b.pz = b.pz + b.vz * p.h;
 }
 
+// x + 0 turns -0 into +0 and leaves every other value alone. A contact that is not solved
+// and one solved with a zero impulse then leave bit-identical states (v + (-0) can flip the
+// sign of a zero velocity), so skipping never depends on which lanes share a chunk.
+template <class F>
+inline void canonical_zeros(BallLanes<F>& b) {
+  for (F* x : {&b.px, &b.py, &b.pz, &b.vx, &b.vy, &b.vz, &b.wx, &b.wy, &b.wz}) *x = *x + 0.0f;
+}
+
 // One full sub-step of the ball and both rods.
 template <class F>
 inline void substep(const StepParams& p, BallLanes<F>& b, RodLanes<F>* rods) {
@@ -323,11 +356,13 @@ inline void substep(const StepParams& p, BallLanes<F>& b, RodLanes<F>* rods) {
     if (p.figures[r] > 0) motor_substep(p, r, rods[r]);
   apply_ball_forces(p, b);
   Contact<F> cs[kMaxContacts];
+  bool active[kMaxContacts];
   int first[kRods + 1];
-  int n = build_contacts(p, b, rods, cs, first);
-  solve_contacts(p, b, cs, n);
+  int n = build_contacts(p, b, rods, cs, first, contact_radius(p, b, rods), active);
+  solve_contacts(p, b, cs, n, active);
   roll_resist(p, b, cs[0]);
   integrate_ball(p, b);
+  canonical_zeros(b);
   for (int r = 0; r < kRods; ++r)
     for (int i = first[r]; i < first[r + 1]; ++i)
       rods[r].contact = vmax(rods[r].contact, mask_to_float(cs[i].lambda > 0.0f));

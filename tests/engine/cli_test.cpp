@@ -104,3 +104,32 @@ TEST(Cli, BenchSimJsonLine) {
 }
 
 }  // namespace
+
+namespace {
+TEST(Cli, ConfigReferenceIsDocumented) {
+  auto r = run("config --reference");
+  ASSERT_EQ(r.code, 0);
+  std::ifstream in(std::string(FOOS_SOURCE_DIR) + "/docs/config.md");
+  std::stringstream doc;
+  doc << in.rdbuf();
+  std::stringstream lines(r.out);
+  std::string line;
+  int keys = 0;
+  while (std::getline(lines, line)) {
+    if (line.rfind("| `", 0) != 0) continue;
+    std::string key = line.substr(3, line.find('`', 3) - 3);
+    EXPECT_NE(doc.str().find("`" + key + "`"), std::string::npos)
+        << key << " missing from docs/config.md";
+    ++keys;
+  }
+  EXPECT_GT(keys, 40);
+  // foos config validates a file and fills in the defaults
+  std::string cfg = ::testing::TempDir() + "foos_ok.json";
+  std::ofstream(cfg) << R"({"simulation": {"substeps": 10}})";
+  auto c = run("config " + cfg);
+  ASSERT_EQ(c.code, 0) << c.out;
+  auto j = nlohmann::json::parse(c.out);
+  EXPECT_EQ(j["simulation"]["substeps"].get<int>(), 10);
+  EXPECT_EQ(j["ball"]["radius"].get<double>(), 0.0175);
+}
+}  // namespace
