@@ -270,7 +270,10 @@ inline void solve_contact(const StepParams& p, BallLanes<F>& b, Contact<F>& c) {
   b.vx = b.vx + dl * c.nx;
   b.vy = b.vy + dl * c.ny;
   b.vz = b.vz + dl * c.nz;
-  // friction
+  // Friction. With no normal load and no accumulated friction impulse in any lane the cone
+  // is |P_t| <= 0 and the update is exactly zero: skip it (bit-safe, see canonical_zeros).
+  auto loaded = mor(c.lambda > 0.0f, (c.ptx * c.ptx + c.pty * c.pty + c.ptz * c.ptz) > 0.0f);
+  if (!any_lane(loaded)) return;
   rvx = b.vx - c.ux;
   rvy = b.vy - c.uy;
   rvz = b.vz - c.uz;
