@@ -52,6 +52,7 @@ add_subdirectory(kernels)
 add_subdirectory(engine)
 add_subdirectory(schemas)
 add_subdirectory(rl)
+add_subdirectory(fuzz)  # libFuzzer target for the checkpoint loader (clang only)
 if(EXISTS ${PROJECT_SOURCE_DIR}/view/CMakeLists.txt AND NOT FOOS_ENGINE_ONLY)
   add_subdirectory(view)  # replays, Embree rendering, reports
 endif()

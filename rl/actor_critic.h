@@ -83,6 +83,7 @@ struct PpoLossTerms {
   double loss = 0;          // policy + ent_coef entropy + vf_coef value
   double approx_kl = 0;     // mean((r - 1) - log r)
   double clip_fraction = 0; // mean(|r - 1| > e)
+  double grad_sq_sum = 0;   // sum of squared gradients (grad=true): the global norm's square
 };
 
 template <class T>
@@ -202,14 +203,22 @@ class ActorCritic {
   }
 
   // The PPO loss of one minibatch (training.md, "Update"); with grad=true, dL/dparams is
-  // ADDED to `grads`. parallel=true runs the actor and the critic as two TBB tasks (they
-  // share nothing until the loss is summed, and write disjoint gradient ranges).
+  // WRITTEN to `grads` (every entry but the alignment padding, which stays 0).
+  // parallel=true runs the actor and the critic as two TBB tasks (they share nothing until
+  // the loss is summed, and write disjoint gradient ranges).
   PpoLossTerms ppo_loss(const MinibatchView<T>& mb, const PpoLossConfig& cfg, bool grad,
                         bool parallel) {
     const int M = mb.M;
     reserve(M);
     PpoLossTerms t;
+    double sq_actor = 0, sq_critic = 0;
     CMapM x(mb.obs, spec_.obs_dim, M);
+    auto sq = [&](std::ptrdiff_t b, std::ptrdiff_t e) {
+      return Eigen::Map<const Eigen::Array<T, Eigen::Dynamic, 1>>(grads.data() + b, e - b)
+          .template cast<double>()
+          .square()
+          .sum();
+    };
     auto actor_part = [&] {
       CMapM z = actor_.forward(params.data(), x);
       const T* ls = params.data() + log_std_;
@@ -260,6 +269,7 @@ class ActorCritic {
         gauss_.backward(z, ls, av, g_logp_.data(), g_ent_.data(), dz, grads.data() + log_std_);
       }
       actor_.backward(params.data(), grads.data(), x, CMapM(dz.data(), dz.rows(), M));
+      sq_actor = sq(actor_.param_begin(), actor_.param_end()) + sq(log_std_, std::ptrdiff_t(grads.size()));
     };
     auto critic_part = [&] {
       CMapM v = critic_.forward(params.data(), x);
@@ -280,6 +290,7 @@ class ActorCritic {
       t.value_loss = vl / M;
       if (!grad) return;
       critic_.backward(params.data(), grads.data(), x, CMapM(dv_.data(), 1, M));
+      sq_critic = sq(critic_.param_begin(), critic_.param_end());
     };
     if (parallel)
       tbb::parallel_invoke(actor_part, critic_part);
@@ -288,6 +299,7 @@ class ActorCritic {
       critic_part();
     }
     t.loss = t.policy_loss + cfg.ent_coef * t.entropy_loss + cfg.vf_coef * t.value_loss;
+    t.grad_sq_sum = sq_actor + sq_critic;
     return t;
   }
 
@@ -298,10 +310,10 @@ class ActorCritic {
   GaussianHead<T> gauss_;
   std::ptrdiff_t log_std_ = 0;
   int cap_ = 0;
-  std::vector<T> logp_, ent_, adv_, g_logp_, g_ent_, dv_, dhead_;
+  AlignedVector<T> logp_, ent_, adv_, g_logp_, g_ent_, dv_, dhead_;
 
  public:
-  std::vector<T> params, grads;
+  AlignedVector<T> params, grads;
 };
 
 }  // namespace foos

@@ -8,6 +8,8 @@
 #include <cstdint>
 #include <vector>
 
+#include "rl/aligned.h"
+
 namespace foos {
 
 struct AdamConfig {
@@ -19,18 +21,24 @@ class Adam {
   Adam() = default;
   Adam(std::size_t n, AdamConfig cfg = {}) : cfg_(cfg), m_(n, 0.0f), v_(n, 0.0f) {}
   void step(float* params, const float* grads, double lr);
+  // The same step split so that disjoint ranges run on different threads: advance() once,
+  // then step_range() over ranges covering [0, size()); grads are multiplied by
+  // grad_scale first (the gradient-norm clip coefficient).
+  void advance() { ++t_; }
+  void step_range(float* params, const float* grads, double lr, double grad_scale, std::size_t begin,
+                  std::size_t end);
   std::size_t size() const { return m_.size(); }
   int64_t steps() const { return t_; }
-  std::vector<float>& m() { return m_; }
-  std::vector<float>& v() { return v_; }
-  const std::vector<float>& m() const { return m_; }
-  const std::vector<float>& v() const { return v_; }
+  AlignedVector<float>& m() { return m_; }
+  AlignedVector<float>& v() { return v_; }
+  const AlignedVector<float>& m() const { return m_; }
+  const AlignedVector<float>& v() const { return v_; }
   void set_steps(int64_t t) { t_ = t; }
   const AdamConfig& config() const { return cfg_; }
 
  private:
   AdamConfig cfg_;
-  std::vector<float> m_, v_;
+  AlignedVector<float> m_, v_;
   int64_t t_ = 0;
 };
 

@@ -43,6 +43,9 @@ struct AgentCheckpoint {
   // configs, as JSON text
   std::string train_config_json;
   std::string table_config_json;
+  // the trainer's own state needed for a bit-identical resume (simulator state, episode
+  // accumulators...), as JSON text written by the trainer; empty for deployable exports
+  std::string trainer_state_json;
 };
 
 }  // namespace foos

@@ -446,7 +446,8 @@ std::vector<uint8_t> serialize_agent(const AgentCheckpoint& c, const std::string
   validate(c, source, Side::save);
   size_t estimate = tensor_bytes(c.params) + tensor_bytes(c.adam_m) + tensor_bytes(c.adam_v) +
                     8 * (c.obs_norm.mean.size() * 2 + c.ret_running.size() + c.rng_state.size()) +
-                    c.train_config_json.size() + c.table_config_json.size() + 4096;
+                    c.train_config_json.size() + c.table_config_json.size() +
+                    c.trainer_state_json.size() + 4096;
   if (estimate > kMaxFileSize)
     throw CheckpointError(fmt::format(
         "{}: the checkpoint needs about {} bytes, more than a FlatBuffers file can hold (2 GiB)",
@@ -466,12 +467,13 @@ std::vector<uint8_t> serialize_agent(const AgentCheckpoint& c, const std::string
   auto rng = b.CreateVector(c.rng_state);
   auto train = b.CreateString(c.train_config_json);
   auto table = b.CreateString(c.table_config_json);
+  auto trainer_state = b.CreateString(c.trainer_state_json);
   auto role = b.CreateString(c.role);
   fb::Sha256 zero;  // sealed after Finish
-  auto root =
-      fb::CreateAgentCheckpoint(b, kAgentCheckpointVersion, &zero, role, obs, act, params, adam_m,
-                                adam_v, c.adam_step, obs_norm, ret_norm, ret_running, rng,
-                                c.samples, c.rollouts, c.updates, c.wall_s, train, table);
+  auto root = fb::CreateAgentCheckpoint(b, kAgentCheckpointVersion, &zero, role, obs, act, params,
+                                        adam_m, adam_v, c.adam_step, obs_norm, ret_norm,
+                                        ret_running, rng, c.samples, c.rollouts, c.updates,
+                                        c.wall_s, train, table, trainer_state);
   fb::FinishAgentCheckpointBuffer(b, root);
   return finish(b);
 }
@@ -524,6 +526,7 @@ AgentCheckpoint parse_agent(const uint8_t* raw, size_t size, const std::string& 
   c.wall_s = r->wall_s();
   c.train_config_json = copy_str(r->train_config_json());
   c.table_config_json = copy_str(r->table_config_json());
+  c.trainer_state_json = copy_str(r->trainer_state_json());
   validate(c, source, Side::load);
   return c;
 }
@@ -878,6 +881,7 @@ CheckpointRotation::CheckpointRotation(std::string dir, int keep_last)
           json_path));
     best_score_ = j["score"].get<double>();
   }
+  prune("");
 }
 
 std::string CheckpointRotation::file_name(int64_t rollouts) {
@@ -902,22 +906,26 @@ std::string CheckpointRotation::save(const AgentCheckpoint& ckpt, std::optional<
     write_file_atomic((fs::path(dir_) / "best.json").string(), j.data(), j.size());
     best_score_ = score;
   }
-  // Prune the oldest by rollouts, never the one just written (a resume from an earlier
-  // checkpoint can write a smaller number than files already there).
+  prune(path);
+  return path;
+}
+
+// Oldest by rollouts first, never `keep` (a resume from an earlier checkpoint can write a
+// smaller number than files already there).
+void CheckpointRotation::prune(const std::string& keep) {
   auto files = list();
   size_t excess = files.size() > static_cast<size_t>(keep_last_)
                       ? files.size() - static_cast<size_t>(keep_last_)
                       : 0;
   for (const auto& f : files) {
     if (excess == 0) break;
-    if (f == path) continue;
+    if (f == keep) continue;
     std::error_code ec;
     fs::remove(f, ec);
     if (ec)
       throw CheckpointError(fmt::format("{}: cannot delete old checkpoint: {}", f, ec.message()));
     --excess;
   }
-  return path;
 }
 
 std::vector<std::string> CheckpointRotation::list() const {

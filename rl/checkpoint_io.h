@@ -124,8 +124,9 @@ CheckpointKind detect_checkpoint_kind(const uint8_t* data, size_t size);
 // kept in DIR/best.json so it survives a resume.
 class CheckpointRotation {
  public:
-  // Creates `dir` when missing and removes temporary files left by a killed writer (one
-  // training run per folder).
+  // Creates `dir` when missing, removes temporary files left by a killed writer (one
+  // training run per folder) and the oldest periodic checkpoints beyond keep_last (a kill
+  // between a save and its pruning leaves one extra).
   CheckpointRotation(std::string dir, int keep_last);
 
   // Saves the checkpoint, deletes the oldest ones beyond keep_last, and replaces best.ckpt
@@ -145,6 +146,8 @@ class CheckpointRotation {
   std::string dir_;
   int keep_last_;
   std::optional<double> best_score_;
+
+  void prune(const std::string& keep);  // delete the oldest beyond keep_last_, never `keep`
 };
 
 namespace detail {

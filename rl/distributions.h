@@ -19,6 +19,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "rl/aligned.h"
 #include "rl/rng.h"
 
 namespace foos {
@@ -33,7 +34,7 @@ struct MultiDiscreteHead {
   std::vector<int> offset;  // first logit row of each dimension
   int total = 0;
   // workspaces: log-softmax (total x cap) and per-dimension entropies (k x cap)
-  std::vector<T> logsm_, ent_d_;
+  AlignedVector<T> logsm_, ent_d_;
   int cap_ = 0;
 
   MultiDiscreteHead() = default;
@@ -157,7 +158,7 @@ struct GaussianHead {
         .setConstant(s.sum() + T(dim * (0.5 + kHalfLog2Pi)));
   }
 
-  // dL/dmean (dim x B) into dmean and dL/dlog_std accumulated into g_log_std.
+  // dL/dmean (dim x B) into dmean and dL/dlog_std into g_log_std (overwritten).
   void backward(const CMapM& mean, const T* log_std, const CMapM& a, const T* g_logp,
                 const T* g_ent, MapM dmean, T* g_log_std) const {
     const int B = int(mean.cols());
@@ -167,7 +168,7 @@ struct GaussianHead {
     const auto diff = (a - mean).array();
     dmean.array() = (diff.colwise() * inv_var).rowwise() * gl;
     Eigen::Map<Eigen::Array<T, Eigen::Dynamic, 1>> gs(g_log_std, dim);
-    gs += (((diff.square().colwise() * inv_var) - T(1)).rowwise() * gl).rowwise().sum() +
+    gs = (((diff.square().colwise() * inv_var) - T(1)).rowwise() * gl).rowwise().sum() +
           ge.sum();
   }
 

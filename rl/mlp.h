@@ -3,7 +3,8 @@
 // them with Eigen::Map and no copy. Hidden layers use tanh, the last layer is linear.
 //
 // Parameters live in a caller-owned flat array (one array for actor, critic and log_std, so
-// that Adam and the global gradient norm are single loops). Weights are row-major [out][in]
+// that Adam and the global gradient norm are single loops), each tensor starting on a
+// multiple of kParamAlign elements (the padding stays 0). Weights are row-major [out][in]
 // like PyTorch's nn.Linear, which is also the checkpoint layout.
 //
 // Forward:  h_l = tanh(W_l h_{l-1} + b_l) (hidden),  y = W_L h_{L-1} + b_L.
@@ -20,6 +21,7 @@
 #include <string>
 #include <vector>
 
+#include "rl/aligned.h"
 #include "rl/rng.h"
 
 namespace foos {
@@ -50,9 +52,9 @@ class Mlp {
       L.in = sizes[l];
       L.out = sizes[l + 1];
       L.w = o;
-      o += std::ptrdiff_t(L.in) * L.out;
+      o = align_up(o + std::ptrdiff_t(L.in) * L.out);
       L.b = o;
-      o += L.out;
+      o = align_up(o + L.out);
       layers_.push_back(L);
       max_width_ = std::max(max_width_, L.out);
     }
@@ -99,8 +101,9 @@ class Mlp {
     return CMapM(act_.back().data(), out_dim(), B);
   }
 
-  // Accumulates dL/dparams into grads given dL/dy (out x B) for the batch of
-  // the last forward(x). The input gradient is not needed (observations are constants).
+  // Writes dL/dparams into grads (overwriting: no zeroing pass) given dL/dy (out x B) for
+  // the batch of the last forward(x). The input gradient is not needed (observations are
+  // constants).
   void backward(const T* params, T* grads, const CMapM& x, const CMapM& dy) {
     const int B = int(x.cols());
     const int nl = int(layers_.size());
@@ -111,12 +114,12 @@ class Mlp {
       Eigen::Map<RowMat> gW(grads + L.w, L.out, L.in);
       Eigen::Map<Vec> gb(grads + L.b, L.out);
       if (l == 0) {
-        gW.noalias() += d * x.transpose();
+        gW.noalias() = d * x.transpose();
       } else {
         CMapM hin(act_[l - 1].data(), L.in, B);
-        gW.noalias() += d * hin.transpose();
+        gW.noalias() = d * hin.transpose();
       }
-      gb.noalias() += d.rowwise().sum();
+      gb.noalias() = d.rowwise().sum();
       if (l > 0) {
         Eigen::Map<const RowMat> W(params + L.w, L.out, L.in);
         T* next = (delta == da_.data()) ? db_.data() : da_.data();
@@ -167,8 +170,8 @@ class Mlp {
   std::ptrdiff_t begin_ = 0, end_ = 0;
   int max_width_ = 0;
   int cap_ = 0;
-  std::vector<std::vector<T>> act_;
-  std::vector<T> da_, db_;
+  std::vector<AlignedVector<T>> act_;
+  AlignedVector<T> da_, db_;
 };
 
 }  // namespace foos

@@ -6,6 +6,8 @@
 #include <cstring>
 #include <limits>
 
+#include <tbb/parallel_invoke.h>
+
 namespace foos {
 
 PpoMetrics ppo_update(ActorCritic<float>& net, Adam& adam, Rng& rng, const RolloutData& data,
@@ -61,7 +63,6 @@ PpoMetrics ppo_update(ActorCritic<float>& net, Adam& adam, Rng& rng, const Rollo
       mb.old_values = s.values.data();
       mb.advantages = s.adv.data();
       mb.returns = s.ret.data();
-      std::fill(net.grads.begin(), net.grads.end(), 0.0f);
       const PpoLossTerms t = net.ppo_loss(mb, cfg.loss, true, cfg.parallel);
       pg += t.policy_loss;
       vl += t.value_loss;
@@ -77,8 +78,20 @@ PpoMetrics ppo_update(ActorCritic<float>& net, Adam& adam, Rng& rng, const Rollo
         m.early_stopped = true;
         break;
       }
-      gn += clip_grad_norm(net.grads.data(), net.grads.size(), cfg.max_grad_norm);
-      adam.step(net.params.data(), net.grads.data(), cfg.learning_rate);
+      // clip_grad_norm_ folded into Adam: g *= min(1, max_norm / (||g|| + 1e-6))
+      const double norm = std::sqrt(t.grad_sq_sum);
+      gn += norm;
+      const double scale = std::min(1.0, cfg.max_grad_norm / (norm + 1e-6));
+      adam.advance();
+      const size_t split = size_t(net.critic().param_begin());
+      auto lo = [&] { adam.step_range(net.params.data(), net.grads.data(), cfg.learning_rate, scale, 0, split); };
+      auto hi = [&] {
+        adam.step_range(net.params.data(), net.grads.data(), cfg.learning_rate, scale, split, net.grads.size());
+      };
+      if (cfg.parallel)
+        tbb::parallel_invoke(lo, hi);
+      else
+        lo(), hi();
       ++m.minibatches;
     }
     ++n_updates;

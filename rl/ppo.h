@@ -48,8 +48,8 @@ struct PpoMetrics {
 
 // Gathered minibatch buffers, sized once.
 struct PpoScratch {
-  std::vector<float> obs, act_values, logp, values, adv, ret;
-  std::vector<int32_t> act_bins;
+  AlignedVector<float> obs, act_values, logp, values, adv, ret;
+  AlignedVector<int32_t> act_bins;
   std::vector<uint32_t> perm;
 };
 

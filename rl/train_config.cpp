@@ -2,9 +2,11 @@
 
 #include <fmt/format.h>
 
+#include <cmath>
 #include <fstream>
 #include <functional>
 #include <nlohmann/json.hpp>
+#include <set>
 #include <sstream>
 
 namespace foos {
@@ -24,6 +26,7 @@ void visit(TrainConfig& c, F&& f) {
   f(KeyDoc{"task", "`striker` (section 4 single-agent task) or `goalkeeper` (the game task from the keeper's side)"}, c.task);
   f(KeyDoc{"opponent", "`default` (striker task: `none`; goalkeeper task: `tracker`), `none` (empty goal, striker task only), `idle`, `random`, `tracker`, or the path of an agent checkpoint played frozen"}, c.opponent);
   f(KeyDoc{"opponent_deterministic", "frozen agent opponents take the most likely action instead of sampling"}, c.opponent_deterministic);
+  f(KeyDoc{"env_task", "engine task: `striker` (section 4 reward and spawns), `game` (section 5 zero-sum game with the opponent channel) or `auto` (game for the goalkeeper and for a striker against a checkpoint, else striker)"}, c.env_task);
   f(KeyDoc{"action_space", "`multi_discrete` (bins per axis) or `continuous` (diagonal Gaussian, clipped to [-1, 1] for the env)"}, c.action_space);
   f(KeyDoc{"action_bins", "bins per axis of the multi-discrete space (odd, >= 3)"}, c.action_bins);
   f(KeyDoc{"table", "engine config JSON (see docs/config.md); empty: the default table"}, c.table);
@@ -205,6 +208,10 @@ void validate(const TrainConfig& c, const std::string& source) {
   need(!c.opponent.empty(), "opponent", "use default, none, idle, random, tracker or a checkpoint path");
   need(!(c.task == "goalkeeper" && c.opponent == "none"), "opponent",
        "the goalkeeper task needs a striker opponent (idle, random, tracker or a checkpoint)");
+  need(c.env_task == "auto" || c.env_task == "striker" || c.env_task == "game", "env_task",
+       "use auto, striker or game, got '" + c.env_task + "'");
+  need(!(c.task == "goalkeeper" && c.env_task == "striker"), "env_task",
+       "the goalkeeper trains in the game task (use auto or game)");
   need(c.action_space == "multi_discrete" || c.action_space == "continuous", "action_space",
        "use multi_discrete or continuous, got '" + c.action_space + "'");
   need(c.action_bins >= 3 && c.action_bins % 2 == 1, "action_bins", "must be odd and >= 3 (bin (k-c)/c, c = (bins-1)/2)");

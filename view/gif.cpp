@@ -1,9 +1,12 @@
 #include "view/gif.h"
 
+#include <fcntl.h>
 #include <fmt/core.h>
 #include <gif_lib.h>
 #include <png.h>
+#include <unistd.h>
 
+#include <cerrno>
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
@@ -33,7 +36,8 @@ std::string gif_error(int code) {
 GifPalette::GifPalette(const Image& f) : rgb_(256 * 3, 0), lut_(32768, 0) {
   const size_t n = size_t(f.width) * size_t(f.height);
   std::vector<GifByteType> r(n), g(n), b(n), out(n);
-  for (size_t i = 0; i < n; ++i) r[i] = f.rgb[3 * i], g[i] = f.rgb[3 * i + 1], b[i] = f.rgb[3 * i + 2];
+  for (size_t i = 0; i < n; ++i)
+    r[i] = f.rgb[3 * i], g[i] = f.rgb[3 * i + 1], b[i] = f.rgb[3 * i + 2];
   int size = 240;
   std::vector<GifColorType> map(256);
   if (n == 0 || GifQuantizeBuffer(unsigned(f.width), unsigned(f.height), &size, r.data(), g.data(),
@@ -43,13 +47,14 @@ GifPalette::GifPalette(const Image& f) : rgb_(256 * 3, 0), lut_(32768, 0) {
   int k = 0;
   for (; k < size && k < 240; ++k) {
     rgb_[3 * k] = map[size_t(k)].Red, rgb_[3 * k + 1] = map[size_t(k)].Green,
-    rgb_[3 * k + 2] = map[size_t(k)].Blue;
+             rgb_[3 * k + 2] = map[size_t(k)].Blue;
   }
   for (; k < 240; ++k) rgb_[3 * k] = rgb_[3 * k + 1] = rgb_[3 * k + 2] = uint8_t(k);
   for (int j = 0; j < 16; ++j)
     for (int c = 0; c < 3; ++c) rgb_[3 * (240 + j) + c] = kFixed[j][c];
   for (int q = 0; q < 32768; ++q) {
-    const int qr = ((q >> 10) & 31) * 255 / 31, qg = ((q >> 5) & 31) * 255 / 31, qb = (q & 31) * 255 / 31;
+    const int qr = ((q >> 10) & 31) * 255 / 31, qg = ((q >> 5) & 31) * 255 / 31,
+              qb = (q & 31) * 255 / 31;
     int best = 0, best_d = std::numeric_limits<int>::max();
     for (int e = 0; e < 256; ++e) {
       const int dr = qr - rgb_[3 * e], dg = qg - rgb_[3 * e + 1], db = qb - rgb_[3 * e + 2];
@@ -79,9 +84,16 @@ GifWriter::GifWriter(const std::string& path, int width, int height, double fps)
         "frames or MP4 for higher rates",
         path, fps));
   }
+  // giflib's EGifOpenFileName creates files readable by the owner only; open it ourselves.
+  const int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  if (fd < 0)
+    throw std::runtime_error(fmt::format("{}: cannot create GIF: {}", path, std::strerror(errno)));
   int err = 0;
-  GifFileType* g = EGifOpenFileName(path.c_str(), false, &err);
-  if (!g) throw std::runtime_error(fmt::format("{}: cannot create GIF: {}", path, gif_error(err)));
+  GifFileType* g = EGifOpenFileHandle(fd, &err);
+  if (!g) {
+    ::close(fd);
+    throw std::runtime_error(fmt::format("{}: cannot create GIF: {}", path, gif_error(err)));
+  }
   gif_ = g;
 }
 
@@ -96,8 +108,8 @@ void GifWriter::add_frame(const Image& img) {
   auto* g = static_cast<GifFileType*>(gif_);
   if (!g) throw std::runtime_error(fmt::format("{}: GIF already closed", path_));
   if (img.width != width_ || img.height != height_) {
-    throw std::invalid_argument(fmt::format("{}: frame is {}x{}, the GIF is {}x{}", path_, img.width,
-                                            img.height, width_, height_));
+    throw std::invalid_argument(fmt::format("{}: frame is {}x{}, the GIF is {}x{}", path_,
+                                            img.width, img.height, width_, height_));
   }
   if (!palette_) {
     palette_ = std::make_unique<GifPalette>(img);
@@ -220,7 +232,9 @@ Image read_png(const std::string& path) {
   return img;
 }
 
-bool ffmpeg_available() { return std::system("command -v ffmpeg >/dev/null 2>&1") == 0; }
+bool ffmpeg_available() {
+  return std::system("command -v ffmpeg >/dev/null 2>&1") == 0;
+}
 
 Mp4Writer::Mp4Writer(const std::string& path, int width, int height, double fps) : path_(path) {
   if (!ffmpeg_available()) {
@@ -257,7 +271,8 @@ void Mp4Writer::close() {
   if (!pipe_) return;
   const int rc = pclose(pipe_);
   pipe_ = nullptr;
-  if (rc != 0) throw std::runtime_error(fmt::format("{}: ffmpeg failed (exit status {})", path_, rc));
+  if (rc != 0)
+    throw std::runtime_error(fmt::format("{}: ffmpeg failed (exit status {})", path_, rc));
 }
 
 }  // namespace foos

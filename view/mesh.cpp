@@ -114,9 +114,8 @@ Mesh capsule_mesh(float length, float radius, int segments, int rings) {
       m.triangles.emplace_back(rows[r][i], rows[r + 1][j], rows[r][j]);
     }
   }
-  orient_outward(m, 0, [&](const Vector3f& c) {
-    return Vector3f(0, std::clamp(c.y(), -length, 0.0f), 0);
-  });
+  orient_outward(
+      m, 0, [&](const Vector3f& c) { return Vector3f(0, std::clamp(c.y(), -length, 0.0f), 0); });
   return m;
 }
 
@@ -136,19 +135,19 @@ TableMeshes build_table_meshes(const TableDesc& t) {
 
   Mesh& w = out.walls;
   w.material = Material::wall;
-  add_box(w, Vector3f(-th, 0, hw), Vector3f(L + th, H, hw + th));     // side wall z = +hw
-  add_box(w, Vector3f(-th, 0, -hw - th), Vector3f(L + th, H, -hw));   // side wall z = -hw
-  add_box(w, Vector3f(-th, 0, gw), Vector3f(0, H, hw));               // end wall beside the mouth
+  add_box(w, Vector3f(-th, 0, hw), Vector3f(L + th, H, hw + th));    // side wall z = +hw
+  add_box(w, Vector3f(-th, 0, -hw - th), Vector3f(L + th, H, -hw));  // side wall z = -hw
+  add_box(w, Vector3f(-th, 0, gw), Vector3f(0, H, hw));              // end wall beside the mouth
   add_box(w, Vector3f(-th, 0, -hw), Vector3f(0, H, -gw));
-  add_box(w, Vector3f(-th, gh, -gw), Vector3f(0, H, gw));             // above the crossbar
-  add_box(w, Vector3f(L, 0, -hw), Vector3f(L + th, H, hw));           // far wall (centre line)
+  add_box(w, Vector3f(-th, gh, -gw), Vector3f(0, H, gw));    // above the crossbar
+  add_box(w, Vector3f(L, 0, -hw), Vector3f(L + th, H, hw));  // far wall (centre line)
 
   Mesh& g = out.goal;
   g.material = Material::goal;
   add_box(g, Vector3f(-kGoalDepth - th, 0, -gw - th), Vector3f(-kGoalDepth, gh, gw + th));  // back
   add_box(g, Vector3f(-kGoalDepth, 0, gw), Vector3f(-th, gh, gw + th));                     // sides
   add_box(g, Vector3f(-kGoalDepth, 0, -gw - th), Vector3f(-th, gh, -gw));
-  add_box(g, Vector3f(-kGoalDepth - th, gh, -gw - th), Vector3f(0, gh + th, gw + th));      // roof
+  add_box(g, Vector3f(-kGoalDepth - th, gh, -gw - th), Vector3f(0, gh + th, gw + th));  // roof
   g.add_quad(Vector3f(-kGoalDepth, 0, -gw), Vector3f(-kGoalDepth, 0, gw), Vector3f(0, 0, gw),
              Vector3f(0, 0, -gw));  // goal floor, normal +y
 
@@ -163,9 +162,9 @@ TableMeshes build_table_meshes(const TableDesc& t) {
       const Vector3f A(a, 0, s * hw), B(0, 0, s * (hw - a)), C(0, 0, s * hw),
           Ct(0, t.ramp_height, s * hw);
       const size_t first = r.triangles.size();
-      r.add_triangle(A, B, Ct);   // the slope
-      r.add_triangle(A, C, Ct);   // against the side wall
-      r.add_triangle(B, C, Ct);   // against the end wall
+      r.add_triangle(A, B, Ct);  // the slope
+      r.add_triangle(A, C, Ct);  // against the side wall
+      r.add_triangle(B, C, Ct);  // against the end wall
       const Vector3f inside = (A + B + C + Ct) / 4.0f;
       orient_outward(r, first, [&](const Vector3f&) { return inside; });
     }
@@ -219,9 +218,10 @@ std::vector<FigurePose> figure_poses(const EnvConfig& cfg, const EnvSnapshot& s)
     if (role == Role::goalkeeper && !cfg.goalkeeper_present) continue;
     const RodDesc& rod = t.rod(role);
     for (size_t i = 0; i < rod.figure_offsets.size(); ++i) {
-      out.push_back({role, int(i),
-                     Vector3f(rod.x, t.rod_height, rod.figure_offsets[i] + s.rod_lateral[int(role)]),
-                     s.rod_angle[int(role)]});
+      out.push_back(
+          {role, int(i),
+           Vector3f(rod.x, t.rod_height, rod.figure_offsets[i] + s.rod_lateral[int(role)]),
+           s.rod_angle[int(role)]});
     }
   }
   return out;
@@ -233,17 +233,17 @@ float field_marking(const TableDesc& t, float x, float z) {
   const float hw = t.half_width(), L = modelled_length(t), lw = 0.002f, xc = 0.5f * t.field_length;
   const float az = std::abs(z);
   auto on = [&](float d) { return std::abs(d) < lw; };
-  if (on(x - 0.012f) && az < hw - 0.012f) return 1;                 // goal-end border
-  if (on(az - (hw - 0.012f)) && x > 0.012f) return 1;               // side borders
-  if (on(x - xc)) return 1;                                         // centre line
-  if (on(x - (L - 0.012f)) && az < hw - 0.012f) return 1;           // far-end border
-  const float ga_w = 0.5f * t.goal_width + 0.04f, ga_d = 0.07f;     // goal area
+  if (on(x - 0.012f) && az < hw - 0.012f) return 1;              // goal-end border
+  if (on(az - (hw - 0.012f)) && x > 0.012f) return 1;            // side borders
+  if (on(x - xc)) return 1;                                      // centre line
+  if (on(x - (L - 0.012f)) && az < hw - 0.012f) return 1;        // far-end border
+  const float ga_w = 0.5f * t.goal_width + 0.04f, ga_d = 0.07f;  // goal area
   if ((on(x - ga_d) && az < ga_w) || (on(az - ga_w) && x > 0.012f && x < ga_d)) return 1;
-  const float pa_w = 0.5f * t.goal_width + 0.12f, pa_d = 0.19f;     // penalty area
+  const float pa_w = 0.5f * t.goal_width + 0.12f, pa_d = 0.19f;  // penalty area
   if ((on(x - pa_d) && az < pa_w) || (on(az - pa_w) && x > 0.012f && x < pa_d)) return 1;
-  const float r = std::hypot(x - xc, z);                             // centre circle
+  const float r = std::hypot(x - xc, z);  // centre circle
   if (on(r - 0.1f)) return 1;
-  if (r < 0.006f) return 1;                                         // centre spot
+  if (r < 0.006f) return 1;  // centre spot
   return 0;
 }
 

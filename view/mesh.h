@@ -57,9 +57,9 @@ Mesh figure_mesh(const TableDesc& t);  // capsule of figure_reach, figure_radius
 // Where one figure is: the rod axis point and the rotation about the rod (z axis).
 struct FigurePose {
   Role role;
-  int index;                  // figure on its rod
-  Eigen::Vector3f axis_point; // (rod.x, rod_height, figure_offset + lateral)
-  float angle;                // rad; 0 = feet down, positive = feet towards +x
+  int index;                   // figure on its rod
+  Eigen::Vector3f axis_point;  // (rod.x, rod_height, figure_offset + lateral)
+  float angle;                 // rad; 0 = feet down, positive = feet towards +x
   // 3x4 row-major affine map from the figure frame (figure_mesh) to the world.
   Eigen::Matrix<float, 3, 4> transform() const;
   // Foot end of the capsule's segment: axis_point + reach (sin a, -cos a, 0).
@@ -72,7 +72,9 @@ std::vector<FigurePose> figure_poses(const EnvConfig& cfg, const EnvSnapshot& s)
 float field_marking(const TableDesc& t, float x, float z);
 
 // Modelled extent along x: the far end wall sits at field_length (kernels/physics.h).
-inline float modelled_length(const TableDesc& t) { return t.field_length; }
+inline float modelled_length(const TableDesc& t) {
+  return t.field_length;
+}
 // Depth of the goal box behind the goal line (visual only).
 inline constexpr float kGoalDepth = 0.06f;  // m
 // Thickness of the wall slabs outside the field (visual only: the physics uses their inner faces).

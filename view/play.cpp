@@ -29,7 +29,8 @@ std::unique_ptr<RodPolicy> make_scripted_policy(const std::string& spec, Role ro
                                                 const EnvConfig&, uint64_t seed) {
   if (spec == "none") {
     if (role == Role::striker)
-      throw std::invalid_argument("--striker none: the striker needs a policy (idle, random, tracker)");
+      throw std::invalid_argument(
+          "--striker none: the striker needs a policy (idle, random, tracker)");
     return nullptr;
   }
   if (!is_scripted_policy_name(spec)) {
@@ -62,7 +63,8 @@ PlayResult run_play(const PlayOptions& o, const PolicyFactory& factory) {
   cfg.task = task_from_name(o.task);
   cfg.goalkeeper_present = o.goalkeeper != "none";
   if (cfg.task == Task::game && !cfg.goalkeeper_present)
-    throw std::invalid_argument("--task game needs a goalkeeper policy (idle, random or tracker), not none");
+    throw std::invalid_argument(
+        "--task game needs a goalkeeper policy (idle, random or tracker), not none");
   std::unique_ptr<RodPolicy> striker = factory(o.striker, Role::striker, cfg, o.seed);
   std::unique_ptr<RodPolicy> keeper = factory(o.goalkeeper, Role::goalkeeper, cfg, o.seed);
 
@@ -81,7 +83,8 @@ PlayResult run_play(const PlayOptions& o, const PolicyFactory& factory) {
   std::unique_ptr<ReplayRecorder> rec;
   if (!o.record.empty()) {
     if (o.record_envs < 1 || o.record_envs > E)
-      throw std::invalid_argument(fmt::format("--record-envs {} must be in 1..--envs ({})", o.record_envs, E));
+      throw std::invalid_argument(
+          fmt::format("--record-envs {} must be in 1..--envs ({})", o.record_envs, E));
     std::vector<int> ids;
     for (int i = 0; i < o.record_envs; ++i) ids.push_back(i);
     rec = std::make_unique<ReplayRecorder>(env, ids, 0, o.striker, o.goalkeeper, o.seed);

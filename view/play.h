@@ -45,14 +45,14 @@ struct PlayOptions {
   int envs = 64;
   uint64_t seed = 1;
   int threads = 0;
-  std::string record;            // replay file ("" = none)
-  int record_envs = 1;           // environments [0, record_envs) are recorded
+  std::string record;   // replay file ("" = none)
+  int record_envs = 1;  // environments [0, record_envs) are recorded
 };
 
 struct PlayResult {
   long episodes = 0, goals = 0, behind_striker = 0, stopped = 0, timeouts = 0;
-  long steps = 0;                 // lockstep batch steps taken
-  double mean_return = 0;         // striker's raw return per ended episode
+  long steps = 0;          // lockstep batch steps taken
+  double mean_return = 0;  // striker's raw return per ended episode
   double mean_episode_steps = 0;
   double goal_rate = 0, goal_rate_lo = 0, goal_rate_hi = 0;  // Wilson 95% interval
   double behind_striker_rate = 0;

@@ -35,7 +35,7 @@ const Vector3f kAlbedo[kNumMaterials] = {
     {0.85f, 0.14f, 0.12f},  // striker
     {0.96f, 0.94f, 0.86f},  // ball
 };
-const Vector3f kBackground(0.13f, 0.14f, 0.16f);
+const Vector3f kBackground(0.13f, 0.14f, 0.16f);  // no hit
 const float kAmbient = 0.35f;
 
 Vector3f look_at_forward(const Vector3f& pos, const Vector3f& target) {
@@ -46,22 +46,25 @@ Vector3f look_at_forward(const Vector3f& pos, const Vector3f& target) {
 
 void embree_check(RTCDevice device, const char* what) {
   RTCError e = rtcGetDeviceError(device);
-  if (e != RTC_ERROR_NONE) throw std::runtime_error(fmt::format("Embree error {} in {}", int(e), what));
+  if (e != RTC_ERROR_NONE)
+    throw std::runtime_error(fmt::format("Embree error {} in {}", int(e), what));
 }
 
 CameraKind camera_from_name(const std::string& name) {
   if (name == "top") return CameraKind::top;
   if (name == "side") return CameraKind::side;
   if (name == "player") return CameraKind::player;
-  throw std::invalid_argument(
-      fmt::format("unknown camera \"{}\" (use top, side or player)", name));
+  throw std::invalid_argument(fmt::format("unknown camera \"{}\" (use top, side or player)", name));
 }
 
 const char* camera_name(CameraKind k) {
   switch (k) {
-    case CameraKind::top: return "top";
-    case CameraKind::side: return "side";
-    case CameraKind::player: return "player";
+    case CameraKind::top:
+      return "top";
+    case CameraKind::side:
+      return "side";
+    case CameraKind::player:
+      return "player";
   }
   return "?";
 }
@@ -104,8 +107,8 @@ Camera make_camera(CameraKind kind, const TableDesc& t, int width, int height) {
       world_up = Vector3f(0, 0, -1);
       // Fit at the height of the wall tops (closest to the camera).
       const float dist = d - t.wall_height;
-      c.tan_half_fov_y = std::max((hw + kWallThickness + 0.01f) / dist,
-                                  0.5f * (x1 - x0) / dist / aspect);
+      c.tan_half_fov_y =
+          std::max((hw + kWallThickness + 0.01f) / dist, 0.5f * (x1 - x0) / dist / aspect);
       break;
     }
     case CameraKind::side:
@@ -116,8 +119,8 @@ Camera make_camera(CameraKind kind, const TableDesc& t, int width, int height) {
       break;
     case CameraKind::player:
       // Behind and above the goalkeeper's goal, looking down the table.
-      c.position = Vector3f(-0.32f, 0.34f, 0.0f);
-      target = Vector3f(0.34f, 0.0f, 0.0f);
+      c.position = Vector3f(-0.30f, 0.48f, 0.0f);
+      target = Vector3f(0.42f, 0.0f, 0.0f);
       c.tan_half_fov_y = std::tan(0.5f * 50.0f * float(M_PI) / 180.0f);
       break;
   }
@@ -127,7 +130,9 @@ Camera make_camera(CameraKind kind, const TableDesc& t, int width, int height) {
   return c;
 }
 
-int text_width(const std::string& text, int scale) { return int(text.size()) * 6 * scale; }
+int text_width(const std::string& text, int scale) {
+  return int(text.size()) * 6 * scale;
+}
 
 void draw_text(Image& img, int x, int y, const std::string& text, int scale, const uint8_t rgb[3]) {
   for (size_t i = 0; i < text.size(); ++i) {
@@ -153,14 +158,12 @@ namespace {
 
 RTCGeometry make_triangle_geometry(RTCDevice device, const Mesh& m) {
   RTCGeometry g = rtcNewGeometry(device, RTC_GEOMETRY_TYPE_TRIANGLE);
-  auto* v = static_cast<float*>(rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0,
-                                                        RTC_FORMAT_FLOAT3, 3 * sizeof(float),
-                                                        m.vertices.size()));
+  auto* v = static_cast<float*>(rtcSetNewGeometryBuffer(
+      g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float), m.vertices.size()));
   for (size_t i = 0; i < m.vertices.size(); ++i)
     for (int k = 0; k < 3; ++k) v[3 * i + k] = m.vertices[i][k];
-  auto* idx = static_cast<unsigned*>(rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_INDEX, 0,
-                                                             RTC_FORMAT_UINT3, 3 * sizeof(unsigned),
-                                                             m.triangles.size()));
+  auto* idx = static_cast<unsigned*>(rtcSetNewGeometryBuffer(
+      g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, 3 * sizeof(unsigned), m.triangles.size()));
   for (size_t i = 0; i < m.triangles.size(); ++i)
     for (int k = 0; k < 3; ++k) idx[3 * i + k] = unsigned(m.triangles[i][k]);
   rtcCommitGeometry(g);
@@ -173,18 +176,18 @@ Renderer::Renderer(const EnvConfig& cfg, const RenderOptions& opt)
     : cfg_(cfg), opt_(opt), camera_(make_camera(opt.camera, cfg.table, opt.width, opt.height)) {
   device_ = rtcNewDevice(nullptr);
   if (!device_) throw std::runtime_error("Embree: cannot create a device (rtcNewDevice failed)");
-  scene_ = rtcNewScene(device_);
-  rtcSetSceneFlags(scene_, RTC_SCENE_FLAG_DYNAMIC);
-  rtcSetSceneBuildQuality(scene_, RTC_BUILD_QUALITY_LOW);
+  static_scene_ = rtcNewScene(device_);
   const TableMeshes tm = build_table_meshes(cfg.table);
   for (const Mesh* m : {&tm.field, &tm.walls, &tm.goal, &tm.ramps, &tm.rods}) {
     if (m->triangles.empty()) continue;
     RTCGeometry g = make_triangle_geometry(device_, *m);
-    const unsigned id = rtcAttachGeometry(scene_, g);
+    const unsigned id = rtcAttachGeometry(static_scene_, g);
     rtcReleaseGeometry(g);
-    if (geom_material_.size() <= id) geom_material_.resize(id + 1, Material::wall);
-    geom_material_[id] = m->material;
+    if (static_material_.size() <= id) static_material_.resize(id + 1, Material::wall);
+    static_material_[id] = m->material;
   }
+  rtcCommitScene(static_scene_);
+
   figure_scene_ = rtcNewScene(device_);
   {
     RTCGeometry g = make_triangle_geometry(device_, figure_mesh(cfg.table));
@@ -192,6 +195,9 @@ Renderer::Renderer(const EnvConfig& cfg, const RenderOptions& opt)
     rtcReleaseGeometry(g);
     rtcCommitScene(figure_scene_);
   }
+  scene_ = rtcNewScene(device_);  // the moving parts: figure instances and the ball
+  rtcSetSceneFlags(scene_, RTC_SCENE_FLAG_DYNAMIC);
+  rtcSetSceneBuildQuality(scene_, RTC_BUILD_QUALITY_LOW);
   EnvSnapshot zero{};
   for (const FigurePose& p : figure_poses(cfg_, zero)) {
     RTCGeometry inst = rtcNewGeometry(device_, RTC_GEOMETRY_TYPE_INSTANCE);
@@ -220,6 +226,7 @@ Renderer::Renderer(const EnvConfig& cfg, const RenderOptions& opt)
 
 Renderer::~Renderer() {
   if (scene_) rtcReleaseScene(scene_);
+  if (static_scene_) rtcReleaseScene(static_scene_);
   if (figure_scene_) rtcReleaseScene(figure_scene_);
   if (device_) rtcReleaseDevice(device_);
 }
@@ -244,117 +251,238 @@ void Renderer::update_scene(const EnvSnapshot& s) {
   embree_check(device_, "updating the scene");
 }
 
+namespace {
+
+const Vector3f kLight = Vector3f(0.35f, 1.0f, 0.45f).normalized();  // towards the sun
+
+void init_ray16(RTCRay16& r, int k, const Vector3f& o, const Vector3f& d, float tfar) {
+  r.org_x[k] = o.x(), r.org_y[k] = o.y(), r.org_z[k] = o.z();
+  r.dir_x[k] = d.x(), r.dir_y[k] = d.y(), r.dir_z[k] = d.z();
+  r.tnear[k] = 0.0f;
+  r.tfar[k] = tfar;
+  r.time[k] = 0.0f;
+  r.mask[k] = 0xFFFFFFFFu;
+  r.id[k] = unsigned(k);
+  r.flags[k] = 0;
+}
+
+// Gamma 2 (sqrt) instead of sRGB's 2.2: close, and far cheaper per pixel.
+void store(uint8_t* o, const Vector3f& c) {
+  for (int ch = 0; ch < 3; ++ch)
+    o[ch] = uint8_t(std::lround(255.0f * std::sqrt(std::clamp(c[ch], 0.0f, 1.0f))));
+}
+
+}  // namespace
+
+// The camera never moves during a video, so the table's part of every pixel (distance,
+// colour lit and in shadow, shadow ray origin) is traced once; each frame then traces only
+// the moving parts (figures, ball) with tfar clipped to the table's hit, plus shadow rays
+// towards the light against the moving parts. The picture is the same as tracing the
+// whole scene per frame.
+void Renderer::build_static_cache() {
+  const int W = opt_.width, H = opt_.height;
+  const size_t n = size_t(W) * size_t(H);
+  cache_t_.assign(n, std::numeric_limits<float>::infinity());
+  cache_lit_.assign(3 * n, 0);
+  cache_dark_.assign(3 * n, 0);
+  for (size_t i = 0; i < n; ++i)
+    store(&cache_lit_[3 * i], kBackground), store(&cache_dark_[3 * i], kBackground);
+  cache_p_.assign(n, Vector3f::Zero());
+  cache_receives_.assign(n, 0);
+  const TableDesc& t = cfg_.table;
+  tbb::parallel_for(tbb::blocked_range<int>(0, H), [&](const tbb::blocked_range<int>& rows) {
+    RTCIntersectContext ctx;
+    for (int v = rows.begin(); v != rows.end(); ++v) {
+      for (int u = 0; u < W; ++u) {
+        const size_t i = size_t(v) * size_t(W) + size_t(u);
+        RTCRayHit rh;
+        const Vector3f d = camera_.ray_direction(float(u) + 0.5f, float(v) + 0.5f);
+        rh.ray.org_x = camera_.position.x(), rh.ray.org_y = camera_.position.y(),
+        rh.ray.org_z = camera_.position.z();
+        rh.ray.dir_x = d.x(), rh.ray.dir_y = d.y(), rh.ray.dir_z = d.z();
+        rh.ray.tnear = 0, rh.ray.tfar = std::numeric_limits<float>::infinity();
+        rh.ray.time = 0, rh.ray.mask = 0xFFFFFFFFu, rh.ray.id = 0, rh.ray.flags = 0;
+        rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+        rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+        rtcInitIntersectContext(&ctx);
+        rtcIntersect1(static_scene_, &ctx, &rh);
+        if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) continue;
+        const Vector3f P = camera_.position + rh.ray.tfar * d;
+        Vector3f N = Vector3f(rh.hit.Ng_x, rh.hit.Ng_y, rh.hit.Ng_z).normalized();
+        if (N.dot(d) > 0) N = -N;
+        const Material mat = static_material_[rh.hit.geomID];
+        Vector3f A = kAlbedo[int(mat)];
+        if (mat == Material::field && field_marking(t, P.x(), P.z()) > 0)
+          A = Vector3f(0.85f, 0.88f, 0.85f);
+        const float diffuse = std::max(0.0f, N.dot(kLight));
+        bool lit = diffuse > 0;
+        const Vector3f o = P + 1e-4f * N;
+        if (lit && opt_.shadows) {
+          RTCRay sr;
+          sr.org_x = o.x(), sr.org_y = o.y(), sr.org_z = o.z();
+          sr.dir_x = kLight.x(), sr.dir_y = kLight.y(), sr.dir_z = kLight.z();
+          sr.tnear = 0, sr.tfar = std::numeric_limits<float>::infinity();
+          sr.time = 0, sr.mask = 0xFFFFFFFFu, sr.id = 0, sr.flags = 0;
+          rtcInitIntersectContext(&ctx);
+          rtcOccluded1(static_scene_, &ctx, &sr);
+          lit = sr.tfar >= 0;
+        }
+        cache_t_[i] = rh.ray.tfar;
+        cache_p_[i] = o;
+        cache_receives_[i] = lit ? 1 : 0;
+        store(&cache_dark_[3 * i], A * kAmbient);
+        store(&cache_lit_[3 * i], lit ? Vector3f(A * (kAmbient + (1.0f - kAmbient) * diffuse))
+                                      : Vector3f(A * kAmbient));
+      }
+    }
+  });
+  embree_check(device_, "tracing the table");
+  cache_ready_ = true;
+}
+
 void Renderer::render(const EnvSnapshot& s, Image& out, const std::vector<std::string>& overlay) {
+  if (!cache_ready_) build_static_cache();
   update_scene(s);
   const int W = opt_.width, H = opt_.height;
   if (out.width != W || out.height != H) out = Image(W, H);
   const TableDesc& t = cfg_.table;
-  const Vector3f light = Vector3f(0.35f, 1.0f, 0.45f).normalized();
   const Vector3f ball_c(s.ball_pos[0], s.ball_pos[1], s.ball_pos[2]);
   const auto poses = figure_poses(cfg_, s);
-  // instance geometry id -> pose index
-  std::vector<int> pose_of(geom_material_.size(), -1);
+  std::vector<int> pose_of(geom_material_.size(), -1);  // instance geometry id -> pose
   for (size_t i = 0; i < instance_ids_.size(); ++i) pose_of[instance_ids_[i]] = int(i);
+
+  // Screen rectangles that a moving part or its shadow can touch: the part's box and its
+  // shadow volume, the box swept along -light down to the field (y = 0), projected. Every
+  // surface below a part lies between it and the field, so a pixel outside all rectangles
+  // shows the cached table unchanged.
+  struct Rect {
+    float u0, v0, u1, v1;
+  };
+  std::vector<Rect> rects;
+  bool all_dynamic = false;
+  auto add_box = [&](const Vector3f& lo, const Vector3f& hi) {
+    Rect r{1e30f, 1e30f, -1e30f, -1e30f};
+    for (int c = 0; c < 8; ++c) {
+      const Vector3f p((c & 1) ? hi.x() : lo.x(), (c & 2) ? hi.y() : lo.y(),
+                       (c & 4) ? hi.z() : lo.z());
+      for (const Vector3f& q : {p, Vector3f(p - std::max(p.y(), 0.0f) / kLight.y() * kLight)}) {
+        float u, v;
+        if (!camera_.project(q, &u, &v)) {
+          all_dynamic = true;
+          return;
+        }
+        r.u0 = std::min(r.u0, u), r.v0 = std::min(r.v0, v), r.u1 = std::max(r.u1, u),
+        r.v1 = std::max(r.v1, v);
+      }
+    }
+    rects.push_back({r.u0 - 2, r.v0 - 2, r.u1 + 2, r.v1 + 2});
+  };
+  for (const FigurePose& fp : poses) {
+    const Vector3f a = fp.axis_point, b = fp.foot(t.figure_reach),
+                   rr = Vector3f::Constant(t.figure_radius);
+    add_box(a.cwiseMin(b) - rr, a.cwiseMax(b) + rr);
+  }
+  add_box(ball_c - Vector3f::Constant(t.ball_radius), ball_c + Vector3f::Constant(t.ball_radius));
 
   constexpr int kTile = 16;  // pixels; each tile is 16 packets of 4x4 rays
   const int tiles_x = (W + kTile - 1) / kTile, tiles_y = (H + kTile - 1) / kTile;
-  tbb::parallel_for(tbb::blocked_range<int>(0, tiles_x * tiles_y), [&](const tbb::blocked_range<int>& rg) {
-    RTCIntersectContext ctx;
-    for (int tile = rg.begin(); tile != rg.end(); ++tile) {
-      const int tx = (tile % tiles_x) * kTile, ty = (tile / tiles_x) * kTile;
-      for (int py = ty; py < std::min(ty + kTile, H); py += 4) {
-        for (int px = tx; px < std::min(tx + kTile, W); px += 4) {
-          alignas(64) RTCRayHit16 rh;
-          alignas(64) int valid[16];
-          for (int k = 0; k < 16; ++k) {
-            const int u = px + (k & 3), v = py + (k >> 2);
-            valid[k] = (u < W && v < H) ? -1 : 0;
-            const Vector3f d = camera_.ray_direction(float(u) + 0.5f, float(v) + 0.5f);
-            rh.ray.org_x[k] = camera_.position.x();
-            rh.ray.org_y[k] = camera_.position.y();
-            rh.ray.org_z[k] = camera_.position.z();
-            rh.ray.dir_x[k] = d.x();
-            rh.ray.dir_y[k] = d.y();
-            rh.ray.dir_z[k] = d.z();
-            rh.ray.tnear[k] = 0.0f;
-            rh.ray.tfar[k] = std::numeric_limits<float>::infinity();
-            rh.ray.time[k] = 0.0f;
-            rh.ray.mask[k] = 0xFFFFFFFFu;
-            rh.ray.id[k] = unsigned(k);
-            rh.ray.flags[k] = 0;
-            rh.hit.geomID[k] = RTC_INVALID_GEOMETRY_ID;
-            rh.hit.instID[0][k] = RTC_INVALID_GEOMETRY_ID;
+  tbb::parallel_for(
+      tbb::blocked_range<int>(0, tiles_x * tiles_y), [&](const tbb::blocked_range<int>& rg) {
+        RTCIntersectContext ctx;
+        for (int tile = rg.begin(); tile != rg.end(); ++tile) {
+          const int tx = (tile % tiles_x) * kTile, ty = (tile / tiles_x) * kTile;
+          const int tx1 = std::min(tx + kTile, W), ty1 = std::min(ty + kTile, H);
+          bool active = all_dynamic;
+          for (const Rect& r : rects)
+            active |=
+                r.u1 >= float(tx) && r.u0 <= float(tx1) && r.v1 >= float(ty) && r.v0 <= float(ty1);
+          if (!active) {
+            for (int v = ty; v < ty1; ++v)
+              std::memcpy(out.at(tx, v), &cache_lit_[3 * (size_t(v) * size_t(W) + size_t(tx))],
+                          size_t(tx1 - tx) * 3);
+            continue;
           }
-          rtcInitIntersectContext(&ctx);
-          ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
-          rtcIntersect16(valid, scene_, &ctx, &rh);
+          for (int py = ty; py < std::min(ty + kTile, H); py += 4) {
+            for (int px = tx; px < std::min(tx + kTile, W); px += 4) {
+              alignas(64) RTCRayHit16 rh;
+              alignas(64) int valid[16];
+              size_t pix[16];
+              for (int k = 0; k < 16; ++k) {
+                const int u = px + (k & 3), v = py + (k >> 2);
+                valid[k] = (u < W && v < H) ? -1 : 0;
+                pix[k] = valid[k] ? size_t(v) * size_t(W) + size_t(u) : 0;
+                const Vector3f d = camera_.ray_direction(float(u) + 0.5f, float(v) + 0.5f);
+                init_ray16(rh.ray, k, camera_.position, d, valid[k] ? cache_t_[pix[k]] : 0.0f);
+                rh.hit.geomID[k] = RTC_INVALID_GEOMETRY_ID;
+                rh.hit.instID[0][k] = RTC_INVALID_GEOMETRY_ID;
+              }
+              rtcInitIntersectContext(&ctx);
+              ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+              rtcIntersect16(valid, scene_, &ctx, &rh);
 
-          // Hit points, normals and albedo; then one shadow packet towards the light.
-          Vector3f P[16], N[16], A[16];
-          bool hit[16];
-          alignas(64) RTCRay16 sh;
-          alignas(64) int svalid[16];
-          for (int k = 0; k < 16; ++k) {
-            hit[k] = valid[k] && rh.hit.geomID[k] != RTC_INVALID_GEOMETRY_ID;
-            svalid[k] = 0;
-            if (!hit[k]) continue;
-            const Vector3f d(rh.ray.dir_x[k], rh.ray.dir_y[k], rh.ray.dir_z[k]);
-            P[k] = camera_.position + rh.ray.tfar[k] * d;
-            const unsigned inst = rh.hit.instID[0][k];
-            Material mat;
-            if (inst != RTC_INVALID_GEOMETRY_ID) {
-              // Figures: the capsule's smooth normal, from the closest point on its segment.
-              const FigurePose& fp = poses[size_t(pose_of[inst])];
-              mat = geom_material_[inst];
-              const Vector3f a = fp.axis_point, b = fp.foot(t.figure_reach);
-              const Vector3f ab = b - a;
-              const float h = std::clamp((P[k] - a).dot(ab) / ab.squaredNorm(), 0.0f, 1.0f);
-              N[k] = (P[k] - (a + h * ab)).normalized();
-            } else if (rh.hit.geomID[k] == ball_id_) {
-              mat = Material::ball;
-              N[k] = (P[k] - ball_c).normalized();
-            } else {
-              mat = geom_material_[rh.hit.geomID[k]];
-              N[k] = Vector3f(rh.hit.Ng_x[k], rh.hit.Ng_y[k], rh.hit.Ng_z[k]).normalized();
-              if (N[k].dot(d) > 0) N[k] = -N[k];
+              // Moving parts hit: normal and albedo here; everything else comes from the cache.
+              Vector3f N[16], A[16];
+              bool dyn[16];
+              alignas(64) RTCRay16 sh;
+              alignas(64) int svalid[16], svalid_static[16];
+              for (int k = 0; k < 16; ++k) {
+                dyn[k] = valid[k] && rh.hit.geomID[k] != RTC_INVALID_GEOMETRY_ID;
+                svalid[k] = svalid_static[k] = 0;
+                if (!valid[k]) continue;
+                if (!dyn[k]) {
+                  // A table pixel lit by the sun may fall into a figure's or the ball's shadow.
+                  if (opt_.shadows && cache_receives_[pix[k]]) {
+                    svalid[k] = -1;
+                    init_ray16(sh, k, cache_p_[pix[k]], kLight,
+                               std::numeric_limits<float>::infinity());
+                  }
+                  continue;
+                }
+                const Vector3f d(rh.ray.dir_x[k], rh.ray.dir_y[k], rh.ray.dir_z[k]);
+                const Vector3f P = camera_.position + rh.ray.tfar[k] * d;
+                const unsigned inst = rh.hit.instID[0][k];
+                Material mat;
+                if (inst != RTC_INVALID_GEOMETRY_ID) {
+                  // Figures: the capsule's smooth normal, from the closest point on its segment.
+                  const FigurePose& fp = poses[size_t(pose_of[inst])];
+                  mat = geom_material_[inst];
+                  const Vector3f a = fp.axis_point, ab = fp.foot(t.figure_reach) - a;
+                  const float h = std::clamp((P - a).dot(ab) / ab.squaredNorm(), 0.0f, 1.0f);
+                  N[k] = (P - (a + h * ab)).normalized();
+                } else {
+                  mat = Material::ball;
+                  N[k] = (P - ball_c).normalized();
+                }
+                A[k] = kAlbedo[int(mat)];
+                if (opt_.shadows && N[k].dot(kLight) > 0) {
+                  svalid[k] = svalid_static[k] = -1;
+                  init_ray16(sh, k, P + 1e-4f * N[k], kLight,
+                             std::numeric_limits<float>::infinity());
+                }
+              }
+              if (opt_.shadows) {
+                rtcInitIntersectContext(&ctx);
+                rtcOccluded16(svalid, scene_, &ctx, &sh);
+                for (int k = 0; k < 16; ++k)
+                  if (svalid_static[k] && sh.tfar[k] < 0) svalid_static[k] = 0;  // already dark
+                rtcInitIntersectContext(&ctx);
+                rtcOccluded16(svalid_static, static_scene_, &ctx, &sh);
+              }
+              for (int k = 0; k < 16; ++k) {
+                if (!valid[k]) continue;
+                const int u = px + (k & 3), v = py + (k >> 2);
+                const bool shadowed = opt_.shadows && svalid[k] && sh.tfar[k] < 0;
+                if (dyn[k]) {
+                  const float diffuse = shadowed ? 0.0f : std::max(0.0f, N[k].dot(kLight));
+                  store(out.at(u, v), A[k] * (kAmbient + (1.0f - kAmbient) * diffuse));
+                } else {
+                  std::memcpy(out.at(u, v), &(shadowed ? cache_dark_ : cache_lit_)[3 * pix[k]], 3);
+                }
+              }
             }
-            A[k] = kAlbedo[int(mat)];
-            if (mat == Material::field && field_marking(t, P[k].x(), P[k].z()) > 0)
-              A[k] = Vector3f(0.85f, 0.88f, 0.85f);
-            if (!opt_.shadows || N[k].dot(light) <= 0) continue;
-            svalid[k] = -1;
-            const Vector3f o = P[k] + 1e-4f * N[k];
-            sh.org_x[k] = o.x(), sh.org_y[k] = o.y(), sh.org_z[k] = o.z();
-            sh.dir_x[k] = light.x(), sh.dir_y[k] = light.y(), sh.dir_z[k] = light.z();
-            sh.tnear[k] = 0.0f;
-            sh.tfar[k] = std::numeric_limits<float>::infinity();
-            sh.time[k] = 0.0f;
-            sh.mask[k] = 0xFFFFFFFFu;
-            sh.id[k] = unsigned(k);
-            sh.flags[k] = 0;
-          }
-          if (opt_.shadows) {
-            rtcInitIntersectContext(&ctx);
-            rtcOccluded16(svalid, scene_, &ctx, &sh);
-          }
-          for (int k = 0; k < 16; ++k) {
-            if (!valid[k]) continue;
-            const int u = px + (k & 3), v = py + (k >> 2);
-            Vector3f c = kBackground;
-            if (hit[k]) {
-              float diffuse = std::max(0.0f, N[k].dot(light));
-              if (opt_.shadows && svalid[k] && sh.tfar[k] < 0) diffuse = 0;  // occluded
-              c = A[k] * (kAmbient + (1.0f - kAmbient) * diffuse);
-            }
-            uint8_t* o = out.at(u, v);
-            // Gamma 2 (sqrt) instead of sRGB's 2.2: close, and far cheaper per pixel.
-            for (int ch = 0; ch < 3; ++ch)
-              o[ch] = uint8_t(std::lround(255.0f * std::sqrt(std::clamp(c[ch], 0.0f, 1.0f))));
           }
         }
-      }
-    }
-  });
+      });
 
   if (opt_.overlay && !overlay.empty()) {
     const int scale = W >= 480 ? 2 : 1;
@@ -375,14 +503,19 @@ void Renderer::render(const EnvSnapshot& s, Image& out, const std::vector<std::s
 std::vector<std::string> overlay_lines(const EnvSnapshot& s, uint8_t recent_events,
                                        const std::string& striker, const std::string& goalkeeper,
                                        int track, int num_tracks) {
+  // At 640 px and scale 2 a line holds 53 characters: keep lines short, names clipped.
+  auto clip = [](const std::string& n) {
+    return n.size() > 12 ? "..." + n.substr(n.size() - 9) : n;
+  };
   std::vector<std::string> lines;
   lines.push_back(fmt::format("T {:5.2f}S  EP {}  STEP {}  ENV {}/{}", s.time, s.episode,
                               s.episode_step, track + 1, num_tracks));
-  lines.push_back(fmt::format("STRIKER {} LAT {:+.2f} ROT {:+.2f}  KEEPER {} LAT {:+.2f} ROT {:+.2f}",
-                              striker, s.command[int(Role::striker)][0],
-                              s.command[int(Role::striker)][1], goalkeeper,
-                              s.command[int(Role::goalkeeper)][0],
-                              s.command[int(Role::goalkeeper)][1]));
+  for (Role r : {Role::striker, Role::goalkeeper}) {
+    lines.push_back(fmt::format("{:<7} {:<12} LAT {:+.2f} ROT {:+.2f}",
+                                r == Role::striker ? "STRIKER" : "KEEPER",
+                                clip(r == Role::striker ? striker : goalkeeper),
+                                s.command[int(r)][0], s.command[int(r)][1]));
+  }
   std::string ev;
   if (recent_events & kEventGoal) ev += " GOAL!";
   if (recent_events & kEventBehindStriker) ev += " BEHIND STRIKER";

@@ -1,10 +1,11 @@
 // Ray-traced frames of a foosball table with Embree 3 (docs/viewing.md).
 //
-// The static table (mesh.h) is one Embree scene built once; each figure is an instance of
-// one capsule mesh whose transform follows its rod, and the ball is an Embree sphere
-// (RTC_GEOMETRY_TYPE_SPHERE_POINT), so a frame costs two small updates and a top-level
-// rebuild before the rays. Rays are traced in 4x4 pixel packets (rtcIntersect16 /
-// rtcOccluded16) over tiles spread across oneTBB threads.
+// The static table (mesh.h) is one Embree scene built once and, the camera being fixed,
+// traced once per pixel into a cache. Each figure is an instance of one capsule mesh whose
+// transform follows its rod, and the ball is an Embree sphere (RTC_GEOMETRY_TYPE_SPHERE_POINT),
+// so a frame costs a rebuild of a scene of a few instances and rays against it only. Rays are
+// traced in 4x4 pixel packets (rtcIntersect16 / rtcOccluded16) over 16x16 tiles spread across
+// oneTBB threads.
 #pragma once
 
 #include <embree3/rtcore.h>
@@ -26,7 +27,9 @@ struct Image {
   Image() = default;
   Image(int w, int h) : width(w), height(h), rgb(size_t(w) * size_t(h) * 3, 0) {}
   uint8_t* at(int x, int y) { return &rgb[(size_t(y) * size_t(width) + size_t(x)) * 3]; }
-  const uint8_t* at(int x, int y) const { return &rgb[(size_t(y) * size_t(width) + size_t(x)) * 3]; }
+  const uint8_t* at(int x, int y) const {
+    return &rgb[(size_t(y) * size_t(width) + size_t(x)) * 3];
+  }
 };
 
 enum class CameraKind { top, side, player };
@@ -55,8 +58,7 @@ struct RenderOptions {
 };
 
 // Text drawn over a frame: one string per line, upper-cased, 5x7 font at `scale`.
-void draw_text(Image& img, int x, int y, const std::string& text, int scale,
-               const uint8_t rgb[3]);
+void draw_text(Image& img, int x, int y, const std::string& text, int scale, const uint8_t rgb[3]);
 // Width in pixels of `text` at `scale`.
 int text_width(const std::string& text, int scale);
 
@@ -75,20 +77,30 @@ class Renderer {
 
  private:
   void update_scene(const EnvSnapshot& s);
+  void build_static_cache();
   EnvConfig cfg_;
   RenderOptions opt_;
   Camera camera_;
   RTCDevice device_ = nullptr;
-  RTCScene scene_ = nullptr;         // static table + figure instances + ball
+  RTCScene static_scene_ = nullptr;  // the table (mesh.h), built once
+  RTCScene scene_ = nullptr;         // the moving parts: figure instances and the ball
   RTCScene figure_scene_ = nullptr;  // one capsule, instanced per figure
   std::vector<unsigned> instance_ids_;
   std::vector<Role> instance_roles_;
   unsigned ball_id_ = 0;
-  std::vector<Material> geom_material_;  // by geometry id of scene_ (instances: see roles)
+  std::vector<Material> static_material_;  // by geometry id in static_scene_
+  std::vector<Material> geom_material_;    // by geometry id in scene_
+  // Per pixel, traced once (the camera is fixed): the table's hit distance, its colour lit
+  // and in shadow, the shadow ray origin, and whether the sun reaches it past the table.
+  bool cache_ready_ = false;
+  std::vector<float> cache_t_;
+  std::vector<uint8_t> cache_lit_, cache_dark_;  // RGB
+  std::vector<Eigen::Vector3f> cache_p_;
+  std::vector<uint8_t> cache_receives_;
 };
 
-// The overlay text of a frame: time, both rods' commands and the events (a banner holds
-// for `banner_s` after a goal or other terminal event).
+// The overlay text of a frame: time, both rods' commands and the events of `recent_events`
+// (drawn as a highlighted banner line).
 std::vector<std::string> overlay_lines(const EnvSnapshot& s, uint8_t recent_events,
                                        const std::string& striker, const std::string& goalkeeper,
                                        int track, int num_tracks);

@@ -11,7 +11,9 @@ namespace foos {
 
 namespace fb = foos::schema;
 
-EnvConfig Replay::config() const { return parse_config(config_json, "replay config"); }
+EnvConfig Replay::config() const {
+  return parse_config(config_json, "replay config");
+}
 
 size_t Replay::total_steps() const {
   size_t n = 0;
@@ -116,8 +118,8 @@ Replay parse_replay(const uint8_t* data, size_t size, const std::string& source)
       ReplayTrack tr;
       tr.env = t->env();
       if (tr.env < 0 || (r.num_envs > 0 && tr.env >= r.num_envs)) {
-        throw ReplayError(fmt::format("{}: track env index {} outside the batch of {} envs",
-                                      source, tr.env, r.num_envs));
+        throw ReplayError(fmt::format("{}: track env index {} outside the batch of {} envs", source,
+                                      tr.env, r.num_envs));
       }
       if (t->steps()) {
         tr.steps.reserve(t->steps()->size());
@@ -208,7 +210,8 @@ bool ReplayRecorder::done() const {
 
 std::vector<EnvSnapshot> resimulate_track(const Replay& r, size_t track, int threads) {
   if (track >= r.tracks.size()) {
-    throw ReplayError(fmt::format("replay has {} tracks, asked for track {}", r.tracks.size(), track));
+    throw ReplayError(
+        fmt::format("replay has {} tracks, asked for track {}", r.tracks.size(), track));
   }
   const ReplayTrack& t = r.tracks[track];
   BatchEnv env(r.config(), r.num_envs, r.seed, threads);
@@ -222,9 +225,11 @@ std::vector<EnvSnapshot> resimulate_track(const Replay& r, size_t track, int thr
   so.final_snapshots = finals.data();
   for (size_t k = 1; k < t.steps.size(); ++k) {
     if (t.is_final(k)) continue;  // produced by the step of the entry after it
-    for (int role = 0; role < kNumRoles; ++role) {
-      env.set_commands(Role(role), t.env, 1, t.steps[k].command[role]);
-    }
+    // The auto-reset clears the commands, so the step that ended an episode is described
+    // by its terminal entry (k - 1), not by the reset state it left behind.
+    const EnvSnapshot& cmd = t.is_final(k - 1) ? t.steps[k - 1] : t.steps[k];
+    for (int role = 0; role < kNumRoles; ++role)
+      env.set_commands(Role(role), t.env, 1, cmd.command[role]);
     env.step(so);
     const EnvSnapshot s = env.snapshot(t.env);
     if (s.episode != out.back().episode && t.is_final(k - 1)) out.push_back(finals[size_t(t.env)]);

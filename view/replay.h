@@ -17,8 +17,8 @@
 namespace foos {
 
 struct ReplayTrack {
-  int env = 0;                      // environment index in the recorded batch
-  std::vector<EnvSnapshot> steps;   // steps[0]: state when recording began (after reset)
+  int env = 0;                     // environment index in the recorded batch
+  std::vector<EnvSnapshot> steps;  // steps[0]: state when recording began (after reset)
   // final[k] = 1: steps[k] is the terminal state of an episode (StepOutputs::final_snapshots),
   // shown before the auto-reset state steps[k + 1] that the same engine step produced.
   std::vector<uint8_t> final;
@@ -26,11 +26,11 @@ struct ReplayTrack {
 };
 
 struct Replay {
-  std::string config_json;          // effective EnvConfig (config_to_json)
-  uint64_t seed = 0;                // BatchEnv seed
-  int num_envs = 0;                 // batch size of the recorded run
-  uint64_t policy_seed = 0;         // seed the policies were given
-  std::string striker_policy;       // scripted policy name or checkpoint path
+  std::string config_json;     // effective EnvConfig (config_to_json)
+  uint64_t seed = 0;           // BatchEnv seed
+  int num_envs = 0;            // batch size of the recorded run
+  uint64_t policy_seed = 0;    // seed the policies were given
+  std::string striker_policy;  // scripted policy name or checkpoint path
   std::string goalkeeper_policy;
   std::string created_by;
   std::vector<ReplayTrack> tracks;
@@ -79,8 +79,9 @@ class ReplayRecorder {
 
 // Re-simulates a track from a fresh BatchEnv with the replay's config, seed and batch
 // size, feeding the recorded commands (set_commands) to both rods. Returns the states the
-// engine produced, one per recorded step; equal to the recorded ones bit for bit when the
-// engine is deterministic and the track was recorded from reset.
+// engine produced, one per recorded entry; equal to the recorded ones bit for bit when the
+// engine is deterministic and the track was recorded from reset with final snapshots (the
+// reset clears the commands, so without them the command of an episode's last step is lost).
 std::vector<EnvSnapshot> resimulate_track(const Replay& r, size_t track, int threads = 1);
 
 // True when two snapshots are bitwise equal (floats compared by bits, NaN-safe).

@@ -88,6 +88,7 @@ inline AgentCheckpoint make_agent(uint64_t seed, int32_t hidden = 8, int32_t obs
   c.train_config_json =
       R"({"ppo":{"learning_rate":0.0003,"n_steps":2048},"seed":)" + std::to_string(seed) + "}";
   c.table_config_json = R"({"table":{"length":1.2,"rods":["goalkeeper","striker"]}})";
+  c.trainer_state_json = R"({"env":{"episode":[3,4]},"rollout":7})";
   return c;
 }
 
@@ -140,6 +141,7 @@ inline void expect_same(const AgentCheckpoint& a, const AgentCheckpoint& b) {
   EXPECT_TRUE(same_bits(a.wall_s, b.wall_s));
   EXPECT_EQ(a.train_config_json, b.train_config_json);
   EXPECT_EQ(a.table_config_json, b.table_config_json);
+  EXPECT_EQ(a.trainer_state_json, b.trainer_state_json);
 }
 
 inline LeagueCheckpoint make_league(uint64_t seed, size_t ns = 4, size_t ng = 3) {

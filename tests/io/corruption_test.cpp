@@ -49,7 +49,9 @@ TEST(Corruption, EveryTruncationFailsClearly) {
     std::vector<uint8_t> cut(good.begin(), good.begin() + static_cast<ptrdiff_t>(n));
     std::string msg = agent_error(cut);
     ASSERT_THAT(msg, HasSubstr("damaged.ckpt: ")) << "truncated to " << n << " bytes";
-    if (n < 8) EXPECT_THAT(msg, HasSubstr("too short to be a foos checkpoint")) << n;
+    if (n < 8) {
+      EXPECT_THAT(msg, HasSubstr("too short to be a foos checkpoint")) << n;
+    }
   }
   auto league = serialize_league_checkpoint(test::make_league(1));
   for (size_t n = 0; n < league.size(); ++n) {
@@ -139,13 +141,21 @@ TEST(Corruption, ForeignFilesAreNamed) {
   EXPECT_THAT(agent_error(std::vector<uint8_t>(64, 0)), HasSubstr("not a foos checkpoint"));
 }
 
-// Rewrites the schema_version of a valid file and re-seals its checksum.
+// Rewrites the schema_version of a valid file and re-seals its checksum. FlatBuffers binary
+// format: the root table is at the uoffset in bytes 0..3; the table starts with an soffset to
+// its vtable (vtable = table - soffset); the vtable entry at byte VT_<FIELD> is the field's
+// offset from the table start.
 template <typename Root>
 std::vector<uint8_t> with_version(std::vector<uint8_t> bytes, uint32_t version) {
-  const auto* root = flatbuffers::GetRoot<Root>(bytes.data());
-  const uint8_t* field = root->GetAddressOf(Root::VT_SCHEMA_VERSION);
-  EXPECT_NE(field, nullptr);
-  std::memcpy(bytes.data() + (field - bytes.data()), &version, 4);
+  auto read = [&](size_t at, auto value) {
+    std::memcpy(&value, bytes.data() + at, sizeof value);
+    return value;
+  };
+  const size_t table = read(0, uint32_t{});
+  const size_t vtable = table - static_cast<size_t>(read(table, int32_t{}));
+  const size_t field = read(vtable + Root::VT_SCHEMA_VERSION, uint16_t{});
+  EXPECT_NE(field, 0u);  // present (ForceDefaults)
+  std::memcpy(bytes.data() + table + field, &version, 4);
   detail::seal_checksum(bytes.data(), bytes.size());
   return bytes;
 }

@@ -16,15 +16,15 @@ namespace {
 
 using ::testing::HasSubstr;
 
-struct Run {
+struct CliResult {
   int code = -1;
   std::string out, err;
 };
 
-Run foos(const std::string& args, const std::string& dir) {
+CliResult run_foos(const std::string& args, const std::string& dir) {
   const std::string err_path = dir + "/stderr.txt";
   const std::string cmd = std::string(FOOS_BIN) + " " + args + " 2>" + err_path;
-  Run r;
+  CliResult r;
   FILE* p = ::popen(cmd.c_str(), "r");
   if (!p) return r;
   char buf[4096];
@@ -43,7 +43,7 @@ TEST(Inspect, AgentCheckpointAsJson) {
   const std::string dir = test::fresh_dir("inspect_agent");
   AgentCheckpoint c = test::make_agent(2, 16);
   save_agent_checkpoint(c, dir + "/a.ckpt");
-  Run r = foos("inspect " + dir + "/a.ckpt --json", dir);
+  CliResult r = run_foos("inspect " + dir + "/a.ckpt --json", dir);
   ASSERT_EQ(r.code, 0) << r.err;
   auto j = nlohmann::json::parse(r.out);
   EXPECT_EQ(j["kind"], "agent");
@@ -72,7 +72,7 @@ TEST(Inspect, AgentCheckpointAsJson) {
 TEST(Inspect, AgentCheckpointAsText) {
   const std::string dir = test::fresh_dir("inspect_text");
   save_agent_checkpoint(test::make_agent(1, 16), dir + "/g.ckpt");
-  Run r = foos("inspect " + dir + "/g.ckpt", dir);
+  CliResult r = run_foos("inspect " + dir + "/g.ckpt", dir);
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_THAT(r.out, HasSubstr("agent checkpoint " + dir + "/g.ckpt"));
   EXPECT_THAT(r.out, HasSubstr("role:          goalkeeper"));
@@ -96,7 +96,7 @@ TEST(Inspect, LeagueShowsMembersAndMatrices) {
                    make_league_member(league_path, dir + "/g1.ckpt")};
   save_league_checkpoint(l, league_path);
   std::filesystem::remove(dir + "/g1.ckpt");
-  Run r = foos("inspect " + league_path + " --json", dir);
+  CliResult r = run_foos("inspect " + league_path + " --json", dir);
   ASSERT_EQ(r.code, 0) << r.err;
   auto j = nlohmann::json::parse(r.out);
   EXPECT_EQ(j["kind"], "league");
@@ -107,7 +107,7 @@ TEST(Inspect, LeagueShowsMembersAndMatrices) {
   ASSERT_EQ(j["goal_rate"].size(), 1u);
   EXPECT_EQ(j["goal_rate"][0][1].get<double>(), l.goal_rate[1]);
   EXPECT_EQ(j["striker_opponents"], l.striker_opponents);
-  Run text = foos("inspect " + league_path, dir);
+  CliResult text = run_foos("inspect " + league_path, dir);
   ASSERT_EQ(text.code, 0) << text.err;
   EXPECT_THAT(text.out, HasSubstr("goal rate (row = striker, column = goalkeeper):"));
   EXPECT_THAT(text.out, HasSubstr("missing"));
@@ -118,14 +118,14 @@ TEST(Inspect, DamagedFileFailsWithItsName) {
   auto bytes = serialize_agent_checkpoint(test::make_agent(1));
   bytes.resize(bytes.size() / 2);
   write_file_atomic(dir + "/half.ckpt", bytes.data(), bytes.size());
-  Run r = foos("inspect " + dir + "/half.ckpt", dir);
+  CliResult r = run_foos("inspect " + dir + "/half.ckpt", dir);
   EXPECT_EQ(r.code, 2);
   EXPECT_THAT(r.err, HasSubstr("foos: error: " + dir + "/half.ckpt: the file is corrupted"));
   std::ofstream(dir + "/notes.txt") << "hello, this is text";
-  Run t = foos("inspect " + dir + "/notes.txt", dir);
+  CliResult t = run_foos("inspect " + dir + "/notes.txt", dir);
   EXPECT_EQ(t.code, 2);
   EXPECT_THAT(t.err, HasSubstr("notes.txt: not a foos checkpoint"));
-  Run m = foos("inspect " + dir + "/nope.ckpt", dir);
+  CliResult m = run_foos("inspect " + dir + "/nope.ckpt", dir);
   EXPECT_EQ(m.code, 2);
   EXPECT_THAT(m.err, HasSubstr("nope.ckpt: cannot open"));
 }

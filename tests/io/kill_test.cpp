@@ -108,6 +108,7 @@ TEST(KillDuringSave, SaveAgentCheckpointAlwaysLoads) {
 
 TEST(KillDuringSave, RotationFolderStaysUsable) {
   const std::string dir = test::fresh_dir("kill_rotation") + "/run";
+  CheckpointRotation(dir, 3).save(test::make_agent(0, 48), 0.0);  // what the children replace
   std::mt19937_64 rng(3);
   for (int trial = 0; trial < 40; ++trial) {
     run_and_kill(
@@ -120,10 +121,14 @@ TEST(KillDuringSave, RotationFolderStaysUsable) {
         rng, 20000);
     CheckpointRotation rot(dir, 3);  // cleans up after the killed writer
     EXPECT_EQ(count_temporaries(dir), 0u);
-    EXPECT_LE(rot.list().size(), 4u);  // a kill between save and prune leaves one extra
-    if (auto latest = rot.latest()) EXPECT_NO_THROW(load_agent_checkpoint(*latest));
-    if (fs::exists(rot.best_path())) EXPECT_NO_THROW(load_agent_checkpoint(rot.best_path()));
+    EXPECT_LE(rot.list().size(), 3u);
+    auto latest = rot.latest();
+    ASSERT_TRUE(latest.has_value()) << "trial " << trial;
+    EXPECT_NO_THROW(load_agent_checkpoint(*latest));
+    EXPECT_NO_THROW(load_agent_checkpoint(rot.best_path()));
   }
+  // The children did save: the newest checkpoint is a child's (rollouts >= 100000 * trial).
+  EXPECT_GT(load_agent_checkpoint(*CheckpointRotation(dir, 3).latest()).rollouts, 0);
 }
 
 }  // namespace

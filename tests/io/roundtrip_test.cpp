@@ -21,8 +21,11 @@ using test::make_league;
 using ::testing::HasSubstr;
 
 // If this fails a field was added to AgentCheckpoint (rl/checkpoint.h): add it to
-// schemas/checkpoint.fbs, rl/checkpoint_io.cpp, make_agent and expect_same.
-static_assert(sizeof(AgentCheckpoint) == 576, "AgentCheckpoint changed: update checkpoint_io");
+// schemas/checkpoint.fbs, rl/checkpoint_io.cpp, make_agent and expect_same, then update the
+// size (the value is for libstdc++ on 64-bit targets).
+#if defined(__GLIBCXX__) && __SIZEOF_POINTER__ == 8
+static_assert(sizeof(AgentCheckpoint) == 504, "AgentCheckpoint changed: update checkpoint_io");
+#endif
 
 TEST(AgentCheckpointIo, RoundTripKeepsEveryFieldBitForBit) {
   const std::string dir = fresh_dir("roundtrip");
@@ -42,12 +45,12 @@ TEST(AgentCheckpointIo, SerialisationIsDeterministicAndStoresEachField) {
   EXPECT_EQ(a, serialize_agent_checkpoint(c));
   // Changing any one field changes the bytes (nothing is silently dropped).
   std::vector<std::function<void(AgentCheckpoint&)>> edits = {
-      [](AgentCheckpoint& x) { x.role = "goalkeeper"; },
+      [](AgentCheckpoint& x) { x.role = x.role == "striker" ? "goalkeeper" : "striker"; },
       [](AgentCheckpoint& x) { x.channels[0] = "ball_pos"; },
       [](AgentCheckpoint& x) {
         x.action_nvec = {5, 5};
       },
-      [](AgentCheckpoint& x) { x.params[3].data[2] += 1.0f; },
+      [](AgentCheckpoint& x) { x.params[3].data[2] = x.params[3].data[2] == 7.0f ? 8.0f : 7.0f; },
       [](AgentCheckpoint& x) { x.adam_m[0].data[0] = 1.5f; },
       [](AgentCheckpoint& x) { x.adam_v[1].data[0] = 2.5f; },
       [](AgentCheckpoint& x) { x.adam_step += 1; },
@@ -62,6 +65,7 @@ TEST(AgentCheckpointIo, SerialisationIsDeterministicAndStoresEachField) {
       [](AgentCheckpoint& x) { x.wall_s += 1; },
       [](AgentCheckpoint& x) { x.train_config_json = "{}"; },
       [](AgentCheckpoint& x) { x.table_config_json = "[]"; },
+      [](AgentCheckpoint& x) { x.trainer_state_json = "{}"; },
   };
   for (size_t i = 0; i < edits.size(); ++i) {
     AgentCheckpoint d = c;

@@ -87,7 +87,7 @@ void gradient_check(HeadKind head) {
   const PpoLossTerms t0 = net.ppo_loss(b.view(), cfg, true, false);
   ASSERT_GT(t0.clip_fraction, 0.0);  // the clipped branch is exercised
   ASSERT_LT(t0.clip_fraction, 1.0);
-  const std::vector<double> analytic = net.grads;
+  const auto analytic = net.grads;
   const double h = 1e-6;
   int nonzero = 0;
   for (size_t i = 0; i < net.params.size(); ++i) {
@@ -101,7 +101,10 @@ void gradient_check(HeadKind head) {
     EXPECT_NEAR(analytic[i], fd, 1e-7 + 1e-5 * std::abs(fd)) << "parameter " << i;
     if (std::abs(analytic[i]) > 1e-6) ++nonzero;
   }
-  EXPECT_GT(nonzero, int(net.params.size()) / 2);
+  std::ptrdiff_t real = 0;
+  for (const ParamInfo& p : net.layout()) real += p.size;
+  EXPECT_GT(nonzero, int(real) / 2);  // the alignment padding has no gradient
+  EXPECT_LE(nonzero, int(real));
 }
 
 TEST(PpoGradient, MultiDiscreteMatchesFiniteDifferences) { gradient_check(HeadKind::multi_discrete); }
@@ -129,7 +132,7 @@ TEST(PpoGradient, FloatAndParallelAgreeWithDouble) {
   const double ld = d.ppo_loss(b.view(), cfg, true, false).loss;
   std::fill(f.grads.begin(), f.grads.end(), 0.0f);
   const double ls = f.ppo_loss(v, cfg, true, false).loss;
-  const std::vector<float> serial = f.grads;
+  const auto serial = f.grads;
   std::fill(f.grads.begin(), f.grads.end(), 0.0f);
   const double lpar = f.ppo_loss(v, cfg, true, true).loss;
   EXPECT_EQ(ls, lpar);
@@ -412,7 +415,7 @@ TEST(Adam, MatchesTorchFormulaAndClipsTheGlobalNorm) {
 
 // One-step episodes (every step done): a contextual bandit for the multi-discrete head and a
 // 1-D reach for the Gaussian head. Returns the mean reward of the last rollout.
-double run_tiny_task(HeadKind head, uint64_t seed, int iterations, std::vector<float>* final_params) {
+double run_tiny_task(HeadKind head, uint64_t seed, int iterations, AlignedVector<float>* final_params) {
   const int E = 64, T = 8, N = E * T;
   NetSpec spec;
   spec.obs_dim = 3;
@@ -478,7 +481,7 @@ TEST(PpoTinyTask, ContinuousReachIsSolved) {
 }
 
 TEST(PpoDeterminism, SameSeedGivesBitIdenticalWeights) {
-  std::vector<float> a, b, c;
+  AlignedVector<float> a, b, c;
   run_tiny_task(HeadKind::multi_discrete, 9, 5, &a);
   run_tiny_task(HeadKind::multi_discrete, 9, 5, &b);
   run_tiny_task(HeadKind::multi_discrete, 10, 5, &c);

@@ -1,0 +1,83 @@
+// foos play --striker A --goalkeeper B [--task striker|game] --episodes N [--record FILE] [--json]
+#include <fmt/core.h>
+
+#include <memory>
+#include <nlohmann/json.hpp>
+
+#include "cli/command.h"
+#include "view/play.h"
+
+namespace foos::cli {
+
+namespace {
+
+Registrar reg("", [](CLI::App& app) {
+  auto o = std::make_shared<PlayOptions>();
+  auto json = std::make_shared<bool>(false);
+  CLI::App* c =
+      app.add_subcommand("play", "Play evaluation episodes between a striker and a goalkeeper");
+  c->add_option("--striker", o->striker, "Striker policy: idle, random, tracker")
+      ->capture_default_str();
+  c->add_option("--goalkeeper", o->goalkeeper,
+                "Goalkeeper policy: idle, random, tracker, none (empty goal)")
+      ->capture_default_str();
+  c->add_option("--task", o->task, "striker (section 4) or game (section 5)")
+      ->check(CLI::IsMember({"striker", "game"}))
+      ->capture_default_str();
+  c->add_option("--episodes", o->episodes, "Play until at least this many episodes have ended")
+      ->check(CLI::Range(1L, 1L << 40))
+      ->capture_default_str();
+  c->add_option("--envs", o->envs, "Environments stepped in lockstep")
+      ->check(CLI::Range(1, 1 << 22))
+      ->capture_default_str();
+  c->add_option("--seed", o->seed, "Seed (environments and policies)")->capture_default_str();
+  c->add_option("--threads", o->threads, "Threads (0 = all cores)")
+      ->check(CLI::Range(0, 1024))
+      ->capture_default_str();
+  c->add_option("--config", o->config, "Table config JSON (docs/config.md)");
+  c->add_option("--record", o->record,
+                "Write a replay of environments [0, --record-envs) to this file");
+  c->add_option("--record-envs", o->record_envs, "How many environments --record records")
+      ->capture_default_str();
+  c->add_flag("--json", *json, "Print one JSON object instead of text");
+  c->callback([o, json] {
+    const PlayResult r = run_play(*o);
+    if (*json) {
+      nlohmann::json j;
+      j["task"] = o->task;
+      j["striker"] = o->striker;
+      j["goalkeeper"] = o->goalkeeper;
+      j["envs"] = o->envs;
+      j["seed"] = o->seed;
+      j["steps"] = r.steps;
+      j["episodes"] = r.episodes;
+      j["goals"] = r.goals;
+      j["behind_striker"] = r.behind_striker;
+      j["stopped"] = r.stopped;
+      j["timeouts"] = r.timeouts;
+      j["goal_rate"] = r.goal_rate;
+      j["goal_rate_ci95"] = {r.goal_rate_lo, r.goal_rate_hi};
+      j["behind_striker_rate"] = r.behind_striker_rate;
+      j["mean_return"] = r.mean_return;
+      j["mean_episode_steps"] = r.mean_episode_steps;
+      if (!o->record.empty()) j["record"] = o->record;
+      fmt::print("{}\n", j.dump());
+      return;
+    }
+    fmt::print(
+        "striker {} vs goalkeeper {} ({} task), {} episodes in {} steps of {} envs, seed {}\n",
+        o->striker, o->goalkeeper, o->task, r.episodes, r.steps, o->envs, o->seed);
+    fmt::print("  goal rate            {:.3f}  (95% Wilson interval {:.3f} to {:.3f})\n",
+               r.goal_rate, r.goal_rate_lo, r.goal_rate_hi);
+    fmt::print("  behind-striker rate  {:.3f}\n", r.behind_striker_rate);
+    fmt::print("  stopped / timeouts   {} / {}\n", r.stopped, r.timeouts);
+    fmt::print("  mean return          {:.4f}\n", r.mean_return);
+    fmt::print("  mean episode length  {:.1f} steps ({:.2f} s)\n", r.mean_episode_steps,
+               r.mean_episode_steps / 60.0);
+    if (!o->record.empty()) fmt::print("  replay               {}\n", o->record);
+  });
+});
+
+}  // namespace
+
+}  // namespace foos::cli
