@@ -40,7 +40,9 @@ struct Case {
   int minibatch, buffer, epochs;
 };
 
-double secs(Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double>(b - a).count(); }
+double secs(Clock::time_point a, Clock::time_point b) {
+  return std::chrono::duration<double>(b - a).count();
+}
 
 // Forward + backward FLOPs per sample per epoch of actor and critic: per layer 2 in out for
 // the forward GEMM, 2 in out for dW and 2 in out for the input gradient (not for layer 0).
@@ -59,8 +61,8 @@ double flops_per_sample(int obs_dim, const std::vector<int>& layers, int head_ou
 // product per thread, as the update runs actor and critic side by side).
 double gemm_peak(int threads) {
   const int n = 128, B = 4096;
-  std::vector<Eigen::MatrixXf> W(threads, Eigen::MatrixXf::Random(n, n)), X(threads, Eigen::MatrixXf::Random(n, B)),
-      Y(threads, Eigen::MatrixXf(n, B));
+  std::vector<Eigen::MatrixXf> W(threads, Eigen::MatrixXf::Random(n, n)),
+      X(threads, Eigen::MatrixXf::Random(n, B)), Y(threads, Eigen::MatrixXf(n, B));
   tbb::task_arena arena(threads);
   auto once = [&] {
     arena.execute([&] {
@@ -102,13 +104,15 @@ Measure measure_update(int obs_dim, const Case& c, int threads, int repeats) {
   net.reserve(std::min(N, 4096));
   for (int s = 0; s < N; s += 4096) {
     const int m = std::min(4096, N - s);
-    net.act(&obs[size_t(s) * obs_dim], m, rng, false, &bins[size_t(s) * K], nullptr, &logp[s], &val[s]);
+    net.act(&obs[size_t(s) * obs_dim], m, rng, false, &bins[size_t(s) * K], nullptr, &logp[s],
+            &val[s]);
   }
   for (int i = 0; i < N; ++i) {
     adv[i] = float(rng.normal());
     ret[i] = val[i] + adv[i];
   }
-  RolloutData data{N, obs.data(), bins.data(), nullptr, logp.data(), val.data(), adv.data(), ret.data()};
+  RolloutData data{N,           obs.data(), bins.data(), nullptr,
+                   logp.data(), val.data(), adv.data(),  ret.data()};
   PpoConfig cfg;
   cfg.n_epochs = c.epochs;
   cfg.minibatch_size = c.minibatch;
@@ -133,9 +137,10 @@ nlohmann::json run_torch(const BenchPpoArgs& a, int obs_dim, const Case& c, int 
   const fs::path script = fs::path(__FILE__).parent_path().parent_path() / "bench" / "ppo_torch.py";
   if (!fs::exists(script)) return nullptr;
   const std::string cmd = fmt::format(
-      "{} {} --obs-dim {} --layers {} --minibatch {} --buffer {} --epochs {} --threads {} --repeats {} 2>/dev/null",
-      a.python, script.string(), obs_dim, fmt::format("{},{}", c.layers[0], c.layers[1]), c.minibatch, c.buffer,
-      c.epochs, threads, a.repeats);
+      "{} {} --obs-dim {} --layers {} --minibatch {} --buffer {} --epochs {} --threads {} "
+      "--repeats {} 2>/dev/null",
+      a.python, script.string(), obs_dim, fmt::format("{},{}", c.layers[0], c.layers[1]),
+      c.minibatch, c.buffer, c.epochs, threads, a.repeats);
   std::unique_ptr<FILE, int (*)(FILE*)> p(popen(cmd.c_str(), "r"), pclose);
   if (!p) return nullptr;
   std::string out;
@@ -161,10 +166,12 @@ void run_bench_ppo(const BenchPpoArgs& a) {
   const double peak = gemm_peak(a.threads);
   const bool torch = !a.no_torch && torch_available(a);
   if (!a.json) {
-    fmt::print("PPO update, multi-discrete [11, 11], obs {} | Eigen GEMM peak on {} thread(s): {:.1f} GFLOPS{}\n",
-               obs_dim, a.threads, peak, torch ? "" : " | PyTorch peer: not available");
-    fmt::print("{:<11} {:>9} {:>8} {:>7} {:>14} {:>8} {:>7} {:>14} {:>7}\n", "layers", "minibatch", "buffer",
-               "epochs", "samples/s", "GFLOPS", "of peak", "torch samples/s", "ratio");
+    fmt::print(
+        "PPO update, multi-discrete [11, 11], obs {} | Eigen GEMM peak on {} thread(s): {:.1f} "
+        "GFLOPS{}\n",
+        obs_dim, a.threads, peak, torch ? "" : " | PyTorch peer: not available");
+    fmt::print("{:<11} {:>9} {:>8} {:>7} {:>14} {:>8} {:>7} {:>14} {:>7}\n", "layers", "minibatch",
+               "buffer", "epochs", "samples/s", "GFLOPS", "of peak", "torch samples/s", "ratio");
   }
   const std::vector<Case> cases = {{{64, 64}, 64, 2048, 10},
                                    {{128, 128}, 64, 2048, 10},
@@ -179,7 +186,8 @@ void run_bench_ppo(const BenchPpoArgs& a) {
     if (torch) {
       for (int th : {1, a.threads}) {
         nlohmann::json x = run_torch(a, obs_dim, c, th);
-        if (!x.is_null() && (t.is_null() || x["samples_per_s"].get<double>() > t["samples_per_s"].get<double>()))
+        if (!x.is_null() &&
+            (t.is_null() || x["samples_per_s"].get<double>() > t["samples_per_s"].get<double>()))
           t = x;
         if (th == a.threads) break;
       }
@@ -218,9 +226,14 @@ void run_bench_ppo(const BenchPpoArgs& a) {
 
 Registrar reg("bench", [](CLI::App& bench) {
   auto a = std::make_shared<BenchPpoArgs>();
-  CLI::App* c = bench.add_subcommand("ppo", "PPO update throughput vs the Eigen GEMM peak and PyTorch");
-  c->add_option("--threads", a->threads, "Threads")->check(CLI::Range(1, 1024))->capture_default_str();
-  c->add_option("--repeats", a->repeats, "Timed repeats per case (median)")->check(CLI::Range(1, 100))->capture_default_str();
+  CLI::App* c =
+      bench.add_subcommand("ppo", "PPO update throughput vs the Eigen GEMM peak and PyTorch");
+  c->add_option("--threads", a->threads, "Threads")
+      ->check(CLI::Range(1, 1024))
+      ->capture_default_str();
+  c->add_option("--repeats", a->repeats, "Timed repeats per case (median)")
+      ->check(CLI::Range(1, 100))
+      ->capture_default_str();
   c->add_option("--python", a->python, "Python with torch for the peer")->capture_default_str();
   c->add_flag("--no-torch", a->no_torch, "Skip the PyTorch peer");
   c->add_flag("--json", a->json, "One JSON line per measurement");

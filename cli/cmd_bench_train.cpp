@@ -65,18 +65,26 @@ void run_bench_train(const BenchTrainArgs& a) {
     if (a.json)
       fmt::print("{}\n", j.dump());
     else
-      fmt::print("{:<10} {:>10.0f} samples/s | sim {:4.1f}% inference {:4.1f}% update {:4.1f}% | 2.16M samples in {:.1f} s\n",
-                 name, sps, 100 * sim / tot, 100 * inf / tot, 100 * upd / tot, 2160000.0 / sps);
+      fmt::print(
+          "{:<10} {:>10.0f} samples/s | sim {:4.1f}% inference {:4.1f}% update {:4.1f}% | 2.16M "
+          "samples in {:.1f} s\n",
+          name, sps, 100 * sim / tot, 100 * inf / tot, 100 * upd / tot, 2160000.0 / sps);
     std::fflush(stdout);
   }
 }
 
 Registrar reg("bench", [](CLI::App& bench) {
   auto a = std::make_shared<BenchTrainArgs>();
-  CLI::App* c = bench.add_subcommand("train", "End-to-end training throughput of the presets and its time split");
-  c->add_option("--threads", a->threads, "Threads")->check(CLI::Range(1, 1024))->capture_default_str();
-  c->add_option("--seconds", a->seconds, "Seconds measured per preset")->check(CLI::PositiveNumber)->capture_default_str();
-  c->add_option("--preset", a->presets, "Presets to measure")->check(CLI::IsMember({"paper", "throughput"}));
+  CLI::App* c = bench.add_subcommand(
+      "train", "End-to-end training throughput of the presets and its time split");
+  c->add_option("--threads", a->threads, "Threads")
+      ->check(CLI::Range(1, 1024))
+      ->capture_default_str();
+  c->add_option("--seconds", a->seconds, "Seconds measured per preset")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  c->add_option("--preset", a->presets, "Presets to measure")
+      ->check(CLI::IsMember({"paper", "throughput"}));
   c->add_flag("--json", a->json, "One JSON line per preset");
   c->callback([a] { run_bench_train(*a); });
 });

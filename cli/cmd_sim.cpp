@@ -3,6 +3,7 @@
 #include <fmt/os.h>
 
 #include <cstdio>
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <vector>
@@ -10,6 +11,9 @@
 #include "cli/command.h"
 #include "engine/env.h"
 #include "engine/scripted_policy.h"
+#ifdef FOOS_HAVE_VIEW
+#include "view/replay.h"
+#endif
 
 namespace foos::cli {
 
@@ -27,6 +31,9 @@ struct SimArgs {
   int trace_env = -1;
   std::string trace_out;
   std::string ball;
+  std::string record;
+  int record_envs = 1;
+  int record_episodes = 3;
 };
 
 std::vector<float> parse_floats(const std::string& text, size_t n, const std::string& option) {
@@ -112,6 +119,20 @@ int run_sim(const SimArgs& a) {
     trace_row(trace, 0, env.snapshot(a.trace_env));
     out.final_snapshots = finals.data();
   }
+#ifdef FOOS_HAVE_VIEW
+  std::unique_ptr<ReplayRecorder> recorder;
+  if (!a.record.empty()) {
+    std::vector<int> ids;
+    for (int i = 0; i < std::min(a.record_envs, E); ++i) ids.push_back(i);
+    recorder = std::make_unique<ReplayRecorder>(env, ids, a.record_episodes, a.striker,
+                                                a.goalkeeper, a.seed);
+    recorder->record(env);
+    out.final_snapshots = finals.data();
+  }
+#else
+  if (!a.record.empty())
+    throw std::invalid_argument("--record: this build has no replay support (view/)");
+#endif
   long episodes = 0, goals = 0, behind = 0, stopped = 0, timeouts = 0, ended_steps = 0;
   double striker_return = 0;
   std::vector<int> steps_in(E, 0);
@@ -132,6 +153,9 @@ int run_sim(const SimArgs& a) {
         steps_in[i] = 0;
       }
     }
+#ifdef FOOS_HAVE_VIEW
+    if (recorder && !recorder->done()) recorder->record(env, finals.data());
+#endif
     if (trace) {
       if (term[a.trace_env] || trunc[a.trace_env])
         trace_row(trace, t + 1, finals[a.trace_env]);
@@ -140,6 +164,9 @@ int run_sim(const SimArgs& a) {
     }
   }
   if (trace) std::fclose(trace);
+#ifdef FOOS_HAVE_VIEW
+  if (recorder) save_replay(a.record, recorder->replay());
+#endif
   nlohmann::json j;
   j["task"] = a.task;
   j["striker"] = a.striker;
@@ -184,6 +211,15 @@ Registrar reg("", [](CLI::App& app) {
   c->add_option("--config", a->config, "Table config JSON (docs/config.md)");
   c->add_option("--trace-env", a->trace_env, "Environment whose full state is written per step");
   c->add_option("--trace-out", a->trace_out, "CSV file for --trace-env");
+  c->add_option("--record", a->record,
+                "Write a replay of the first --record-envs environments (foos render)");
+  c->add_option("--record-envs", a->record_envs, "Environments recorded by --record")
+      ->check(CLI::Range(1, 64))
+      ->capture_default_str();
+  c->add_option("--record-episodes", a->record_episodes,
+                "Episodes recorded per environment (0 = all steps)")
+      ->check(CLI::Range(0, 100000))
+      ->capture_default_str();
   c->add_option("--ball", a->ball,
                 "Start every episode from this ball state: x,y,z,vx,vy,vz (m, m/s)");
   c->callback([a] { run_sim(*a); });

@@ -2,9 +2,9 @@
 //
 // Outputs in --out DIR: config.json (the effective training config), table.json (the
 // engine config), progress.csv (one row per rollout), checkpoints/ckpt-N.ckpt every
-// checkpoint_every_rollouts rollouts, agent.ckpt at the end (also after Ctrl-C). Each
-// checkpoint has a sibling <file>.state with the simulator state, so that --resume DIR
-// continues bit-identically.
+// checkpoint_every_rollouts rollouts, agent.ckpt at the end (also after Ctrl-C). Every
+// checkpoint holds the trainer state (simulator state, episode accumulators), so that
+// --resume DIR continues bit-identically.
 #include <fmt/core.h>
 #include <unistd.h>
 
@@ -48,7 +48,6 @@ extern "C" void on_sigint(int) {
   std::signal(SIGINT, SIG_DFL);  // a second Ctrl-C ends the process at once
 }
 
-
 void write_text(const std::string& path, const std::string& text) {
   write_file_atomic(path, text.data(), text.size());
 }
@@ -60,7 +59,9 @@ const char* kCsvHeader =
     "train/learning_rate,train/loss,train/n_updates,train/clip_range,train/clip_range_vf,"
     "train/std,train/grad_norm,time/fps,sim_s,inference_s,update_s\n";
 
-std::string num(double v) { return std::isfinite(v) ? fmt::format("{:.8g}", v) : "nan"; }
+std::string num(double v) {
+  return std::isfinite(v) ? fmt::format("{:.8g}", v) : "nan";
+}
 
 std::string csv_row(const RolloutReport& r) {
   const auto& e = r.episodes;
@@ -68,15 +69,32 @@ std::string csv_row(const RolloutReport& r) {
   const double nan = std::nan("");
   const auto& p = r.ppo;
   const double dt = r.sim_s + r.inference_s + r.update_s;
-  std::vector<std::string> f = {
-      fmt::format("{}", r.samples), num(r.wall_s), num(n ? e.return_sum / n : nan),
-      num(n ? e.goals / n : nan), num(n ? e.behind_striker / n : nan),
-      num(n ? e.steps_sum / n : nan), fmt::format("{}", e.episodes), num(r.ep_rew_mean),
-      num(r.ep_len_mean), num(p.policy_gradient_loss), num(p.value_loss), num(p.entropy_loss),
-      num(p.approx_kl), num(p.clip_fraction), num(p.explained_variance), num(p.learning_rate),
-      num(p.loss), fmt::format("{}", p.n_updates), num(p.clip_range), num(p.clip_range_vf),
-      num(p.std), num(p.grad_norm), num(dt > 0 ? r.rollout_samples / dt : nan),
-      num(r.sim_s), num(r.inference_s), num(r.update_s)};
+  std::vector<std::string> f = {fmt::format("{}", r.samples),
+                                num(r.wall_s),
+                                num(n ? e.return_sum / n : nan),
+                                num(n ? e.goals / n : nan),
+                                num(n ? e.behind_striker / n : nan),
+                                num(n ? e.steps_sum / n : nan),
+                                fmt::format("{}", e.episodes),
+                                num(r.ep_rew_mean),
+                                num(r.ep_len_mean),
+                                num(p.policy_gradient_loss),
+                                num(p.value_loss),
+                                num(p.entropy_loss),
+                                num(p.approx_kl),
+                                num(p.clip_fraction),
+                                num(p.explained_variance),
+                                num(p.learning_rate),
+                                num(p.loss),
+                                fmt::format("{}", p.n_updates),
+                                num(p.clip_range),
+                                num(p.clip_range_vf),
+                                num(p.std),
+                                num(p.grad_norm),
+                                num(dt > 0 ? r.rollout_samples / dt : nan),
+                                num(r.sim_s),
+                                num(r.inference_s),
+                                num(r.update_s)};
   std::string s;
   for (size_t i = 0; i < f.size(); ++i) s += (i ? "," : "") + f[i];
   return s + "\n";
@@ -100,22 +118,16 @@ void truncate_csv(const std::string& path, int64_t rows) {
   std::ofstream(path, std::ios::trunc) << kept;
 }
 
-std::string state_path(const std::string& ckpt) { return ckpt + ".state"; }
-
-void save_with_state(const Trainer& tr, const std::string& path) {
-  const std::vector<uint8_t> st = tr.save_state();
-  write_file_atomic(state_path(path), st.data(), st.size());
-  save_agent_checkpoint(tr.checkpoint(), path);
-}
-
 // The learned agent (sampled and deterministic) and the scripted tracker on the same rod,
 // against each opponent the issue asks for: striker vs an empty goal and vs the tracker
 // goalkeeper; goalkeeper vs the tracker striker. Written to DIR/eval.json.
-void evaluate_run(const TrainConfig& cfg, const Agent& agent, int episodes, const std::string& out) {
+void evaluate_run(const TrainConfig& cfg, const Agent& agent, int episodes,
+                  const std::string& out) {
   nlohmann::json j;
   const Role role = cfg.task == "striker" ? Role::striker : Role::goalkeeper;
-  const std::vector<std::string> opponents =
-      role == Role::striker ? std::vector<std::string>{"none", "tracker"} : std::vector<std::string>{"tracker"};
+  const std::vector<std::string> opponents = role == Role::striker
+                                                 ? std::vector<std::string>{"none", "tracker"}
+                                                 : std::vector<std::string>{"tracker"};
   for (const std::string& opp : opponents) {
     TrainConfig c = cfg;
     c.opponent = opp;
@@ -123,15 +135,23 @@ void evaluate_run(const TrainConfig& cfg, const Agent& agent, int episodes, cons
     std::optional<EvalPlayer> o;
     if (opp != "none") o = EvalPlayer{nullptr, true, scripted_kind_from_name(opp)};
     auto put = [&](const std::string& who, const EvalResult& r) {
-      j[opp][who] = {{"episodes", r.episodes}, {"mean_return", r.mean_return}, {"goal_rate", r.goal_rate},
-                     {"behind_striker_rate", r.behind_striker_rate}, {"mean_episode_steps", r.mean_episode_steps}};
-      fmt::print(stderr, "  vs {:<8} {:<22} goal rate {:5.1f}% | return {:7.3f} | behind striker {:5.1f}% | {:.0f} steps\n",
-                 opp, who, 100 * r.goal_rate, r.mean_return, 100 * r.behind_striker_rate, r.mean_episode_steps);
+      j[opp][who] = {{"episodes", r.episodes},
+                     {"mean_return", r.mean_return},
+                     {"goal_rate", r.goal_rate},
+                     {"behind_striker_rate", r.behind_striker_rate},
+                     {"mean_episode_steps", r.mean_episode_steps}};
+      fmt::print(stderr,
+                 "  vs {:<8} {:<22} goal rate {:5.1f}% | return {:7.3f} | behind striker {:5.1f}% "
+                 "| {:.0f} steps\n",
+                 opp, who, 100 * r.goal_rate, r.mean_return, 100 * r.behind_striker_rate,
+                 r.mean_episode_steps);
     };
-    put("agent_deterministic", evaluate(e, role, EvalPlayer{&agent, true}, o, episodes, cfg.seed + 1000, cfg.threads));
-    put("agent_sampled", evaluate(e, role, EvalPlayer{&agent, false}, o, episodes, cfg.seed + 1000, cfg.threads));
-    put("scripted_tracker", evaluate(e, role, EvalPlayer{nullptr, true, ScriptedKind::tracker}, o, episodes,
-                                     cfg.seed + 1000, cfg.threads));
+    put("agent_deterministic",
+        evaluate(e, role, EvalPlayer{&agent, true}, o, episodes, cfg.seed + 1000, cfg.threads));
+    put("agent_sampled",
+        evaluate(e, role, EvalPlayer{&agent, false}, o, episodes, cfg.seed + 1000, cfg.threads));
+    put("scripted_tracker", evaluate(e, role, EvalPlayer{nullptr, true, ScriptedKind::tracker}, o,
+                                     episodes, cfg.seed + 1000, cfg.threads));
   }
   const std::string text = j.dump(2) + "\n";
   write_text((fs::path(out) / "eval.json").string(), text);
@@ -139,20 +159,29 @@ void evaluate_run(const TrainConfig& cfg, const Agent& agent, int episodes, cons
 
 void run_train(const TrainArgs& a, const CLI::App& cmd) {
   if (a.eval_only) {
-    if (a.resume.empty()) throw std::runtime_error("--eval-only needs --resume DIR (the run to evaluate)");
-    const TrainConfig cfg = load_train_config((fs::path(a.resume) / "config.json").string(), TrainConfig{});
+    if (a.resume.empty())
+      throw std::runtime_error("--eval-only needs --resume DIR (the run to evaluate)");
+    const TrainConfig cfg =
+        load_train_config((fs::path(a.resume) / "config.json").string(), TrainConfig{});
     const std::string ck = (fs::path(a.resume) / "agent.ckpt").string();
     const Agent agent = from_checkpoint(load_agent_checkpoint(ck), ck);
-    fmt::print(stderr, "foos train: evaluating {} over {} episodes per opponent\n", ck, a.eval_episodes);
+    fmt::print(stderr, "foos train: evaluating {} over {} episodes per opponent\n", ck,
+               a.eval_episodes);
     evaluate_run(cfg, agent, std::max(1, a.eval_episodes), a.resume);
     return;
   }
   TrainConfig cfg;
   std::string out = a.out;
   std::optional<AgentCheckpoint> resume_ckpt;
-  std::vector<uint8_t> resume_state;
   if (!a.resume.empty()) {
     // The resumed run keeps its own config; only --samples, --threads and --out may change.
+    for (const char* opt : {"--task", "--opponent", "--preset", "--config", "--seed"})
+      if (cmd.count(opt))
+        throw std::runtime_error(
+            fmt::format("--resume {}: {} cannot change on resume (the run keeps its config.json); "
+                        "only --samples, "
+                        "--threads, --checkpoint-every and --out may be given",
+                        a.resume, opt));
     const std::string cfg_path = (fs::path(a.resume) / "config.json").string();
     cfg = load_train_config(cfg_path, TrainConfig{});
     if (out.empty()) out = a.resume;
@@ -161,17 +190,14 @@ void run_train(const TrainArgs& a, const CLI::App& cmd) {
     if (fs::exists(fin)) candidates.push_back(fin);
     const fs::path cdir = fs::path(a.resume) / "checkpoints";
     if (fs::exists(cdir))
-      if (auto l = CheckpointRotation(cdir.string(), cfg.checkpoint_keep).latest()) candidates.push_back(*l);
+      if (auto l = CheckpointRotation(cdir.string(), cfg.checkpoint_keep).latest())
+        candidates.push_back(*l);
     if (candidates.empty())
-      throw std::runtime_error(fmt::format("--resume {}: no agent.ckpt and no checkpoints/ckpt-*.ckpt there", a.resume));
+      throw std::runtime_error(
+          fmt::format("--resume {}: no agent.ckpt and no checkpoints/ckpt-*.ckpt there", a.resume));
     for (const auto& c : candidates) {
       AgentCheckpoint k = load_agent_checkpoint(c);
-      if (!resume_ckpt || k.rollouts > resume_ckpt->rollouts) {
-        if (!fs::exists(state_path(c)))
-          throw std::runtime_error(fmt::format("--resume: {} has no simulator state file {}", c, state_path(c)));
-        resume_ckpt = std::move(k);
-        resume_state = read_file_bytes(state_path(c));
-      }
+      if (!resume_ckpt || k.rollouts > resume_ckpt->rollouts) resume_ckpt = std::move(k);
     }
     fmt::print(stderr, "foos train: resuming from rollout {} ({} samples)\n", resume_ckpt->rollouts,
                resume_ckpt->samples);
@@ -193,11 +219,13 @@ void run_train(const TrainArgs& a, const CLI::App& cmd) {
   const OpponentSpec os = resolve_opponent(cfg);
   if (os.kind == OpponentSpec::kAgent) {
     if (!fs::exists(os.path))
-      throw std::runtime_error(fmt::format(
-          "--opponent {}: not a scripted policy (idle, random, tracker, none) and no such checkpoint file", os.path));
+      throw std::runtime_error(
+          fmt::format("--opponent {}: not a scripted policy (idle, random, tracker, none) and no "
+                      "such checkpoint file",
+                      os.path));
     opp = load_agent_checkpoint(os.path);
   }
-  std::unique_ptr<Trainer> tr = resume_ckpt ? std::make_unique<Trainer>(cfg, opp, *resume_ckpt, resume_state)
+  std::unique_ptr<Trainer> tr = resume_ckpt ? std::make_unique<Trainer>(cfg, opp, *resume_ckpt)
                                             : std::make_unique<Trainer>(cfg, opp);
   write_text((fs::path(out) / "config.json").string(), train_config_to_json(cfg) + "\n");
   write_text((fs::path(out) / "table.json").string(), config_to_json(tr->env_config()) + "\n");
@@ -211,7 +239,8 @@ void run_train(const TrainArgs& a, const CLI::App& cmd) {
   if (!csvf) throw std::runtime_error(fmt::format("{}: cannot open for writing", csv));
   std::unique_ptr<CheckpointRotation> rot;
   if (cfg.checkpoint_every_rollouts > 0)
-    rot = std::make_unique<CheckpointRotation>((fs::path(out) / "checkpoints").string(), cfg.checkpoint_keep);
+    rot = std::make_unique<CheckpointRotation>((fs::path(out) / "checkpoints").string(),
+                                               cfg.checkpoint_keep);
 
   g_stop.store(false);
   std::signal(SIGINT, on_sigint);
@@ -221,24 +250,17 @@ void run_train(const TrainArgs& a, const CLI::App& cmd) {
   const auto start = Clock::now();
   const int64_t start_samples = tr->agent().samples;
   RolloutReport r;
-  bool any = false;
   while (!tr->done() && !g_stop.load()) {
     r = tr->train_rollout();
-    any = true;
     std::fputs(csv_row(r).c_str(), csvf);
     std::fflush(csvf);
     if (rot && r.rollouts % cfg.checkpoint_every_rollouts == 0) {
-      const std::string p = rot->save(tr->checkpoint(), std::isfinite(r.ep_rew_mean) ? std::optional<double>(r.ep_rew_mean) : std::nullopt);
-      const std::vector<uint8_t> st = tr->save_state();
-      write_file_atomic(state_path(p), st.data(), st.size());
-      // drop the state files of checkpoints the rotation deleted
-      for (const auto& f : fs::directory_iterator(fs::path(out) / "checkpoints")) {
-        const std::string s = f.path().string();
-        if (s.size() > 6 && s.ends_with(".ckpt.state") && !fs::exists(s.substr(0, s.size() - 6))) fs::remove(s);
-      }
+      rot->save(tr->checkpoint(),
+                std::isfinite(r.ep_rew_mean) ? std::optional<double>(r.ep_rew_mean) : std::nullopt);
     }
     const auto now = Clock::now();
-    if (!a.quiet && (std::chrono::duration<double>(now - last_print).count() >= every || tr->done())) {
+    if (!a.quiet &&
+        (std::chrono::duration<double>(now - last_print).count() >= every || tr->done())) {
       last_print = now;
       const double el = std::chrono::duration<double>(now - start).count();
       const double sps = el > 0 ? (r.samples - start_samples) / el : 0;
@@ -258,12 +280,11 @@ void run_train(const TrainArgs& a, const CLI::App& cmd) {
   std::signal(SIGINT, SIG_DFL);
   std::fclose(csvf);
   if (tty && !a.quiet) fmt::print(stderr, "\n");
-  save_with_state(*tr, (fs::path(out) / "agent.ckpt").string());
+  save_agent_checkpoint(tr->checkpoint(), (fs::path(out) / "agent.ckpt").string());
   const double el = std::chrono::duration<double>(Clock::now() - start).count();
   fmt::print(stderr, "foos train: {} after {} samples ({} rollouts) in {:.1f} s; wrote {}\n",
-             g_stop.load() ? "stopped by Ctrl-C" : "done", tr->agent().samples, tr->agent().rollouts, el,
-             (fs::path(out) / "agent.ckpt").string());
-  (void)any;
+             g_stop.load() ? "stopped by Ctrl-C" : "done", tr->agent().samples,
+             tr->agent().rollouts, el, (fs::path(out) / "agent.ckpt").string());
   if (a.eval_episodes > 0) {
     fmt::print(stderr, "foos train: evaluating over {} episodes per opponent\n", a.eval_episodes);
     evaluate_run(cfg, tr->agent(), a.eval_episodes, out);
@@ -272,27 +293,35 @@ void run_train(const TrainArgs& a, const CLI::App& cmd) {
 
 Registrar reg("", [](CLI::App& app) {
   auto a = std::make_shared<TrainArgs>();
-  CLI::App* c = app.add_subcommand("train", "Train a striker or goalkeeper with PPO (docs/training.md)");
+  CLI::App* c =
+      app.add_subcommand("train", "Train a striker or goalkeeper with PPO (docs/training.md)");
   c->add_option("--task", a->task, "striker (section 4, single agent) or goalkeeper (game task)")
       ->check(CLI::IsMember({"striker", "goalkeeper"}));
   c->add_option("--opponent", a->opponent,
                 "none (empty goal), idle, random, tracker, or an agent checkpoint played frozen; "
                 "default: none for the striker, tracker for the goalkeeper");
-  c->add_option("--preset", a->preset, "paper or throughput")->check(CLI::IsMember({"paper", "throughput"}))
+  c->add_option("--preset", a->preset, "paper or throughput")
+      ->check(CLI::IsMember({"paper", "throughput"}))
       ->capture_default_str();
-  c->add_option("--config", a->config, "Training config JSON applied over the preset (docs/training.md)");
-  c->add_option("--samples", a->samples, "Learner transitions to train for")->check(CLI::PositiveNumber);
+  c->add_option("--config", a->config,
+                "Training config JSON applied over the preset (docs/training.md)");
+  c->add_option("--samples", a->samples, "Learner transitions to train for")
+      ->check(CLI::PositiveNumber);
   c->add_option("--seed", a->seed, "Seed");
   c->add_option("--threads", a->threads, "Worker threads")->check(CLI::Range(1, 1024));
   c->add_option("--out", a->out, "Output folder (progress.csv, checkpoints, agent.ckpt)");
-  c->add_option("--resume", a->resume, "Continue the run in this folder from its newest checkpoint");
-  c->add_option("--checkpoint-every", a->checkpoint_every, "Save a checkpoint every K rollouts (0: only at the end)")
+  c->add_option("--resume", a->resume,
+                "Continue the run in this folder from its newest checkpoint");
+  c->add_option("--checkpoint-every", a->checkpoint_every,
+                "Save a checkpoint every K rollouts (0: only at the end)")
       ->check(CLI::NonNegativeNumber);
   c->add_flag("--quiet", a->quiet, "No progress line");
   c->add_option("--eval-episodes", a->eval_episodes,
-                "After training, evaluate the agent and the scripted tracker over N episodes per opponent (DIR/eval.json)")
+                "After training, evaluate the agent and the scripted tracker over N episodes per "
+                "opponent (DIR/eval.json)")
       ->check(CLI::NonNegativeNumber);
-  c->add_flag("--eval-only", a->eval_only, "Only evaluate the run given by --resume DIR (with --eval-episodes)");
+  c->add_flag("--eval-only", a->eval_only,
+              "Only evaluate the run given by --resume DIR (with --eval-episodes)");
   c->callback([a, c] { run_train(*a, *c); });
 });
 

@@ -99,9 +99,12 @@ class BatchEnv {
   }
 
   EnvSnapshot snapshot(int env) const;
-  // Read access to the arrays, for scripted policies and tests.
+  // Read access to the arrays, for scripted policies, traces and checkpoints.
   const BatchState& state() const { return state_; }
-  BatchState& mutable_state() { return state_; }  // tests only: place the ball, the rods
+  // Write access: tests place the ball and the rods; the trainer restores a saved batch
+  // state on resume. The arrays are the whole mutable state of the batch (Impl holds only
+  // constants), so restoring them restores the simulation exactly.
+  BatchState& mutable_state() { return state_; }
 
   // Writes role r's observation of environment rows [0, E) into obs ([E][obs_dim]).
   void write_observations(Role r, float* obs) const;

@@ -77,13 +77,13 @@ struct PpoLossConfig {
 
 // The scalars SB3 computes per minibatch.
 struct PpoLossTerms {
-  double policy_loss = 0;   // -mean(min(A r, A clip(r, 1-e, 1+e)))
-  double value_loss = 0;    // mean((R - V_pred)^2)
-  double entropy_loss = 0;  // -mean(H)
-  double loss = 0;          // policy + ent_coef entropy + vf_coef value
-  double approx_kl = 0;     // mean((r - 1) - log r)
-  double clip_fraction = 0; // mean(|r - 1| > e)
-  double grad_sq_sum = 0;   // sum of squared gradients (grad=true): the global norm's square
+  double policy_loss = 0;    // -mean(min(A r, A clip(r, 1-e, 1+e)))
+  double value_loss = 0;     // mean((R - V_pred)^2)
+  double entropy_loss = 0;   // -mean(H)
+  double loss = 0;           // policy + ent_coef entropy + vf_coef value
+  double approx_kl = 0;      // mean((r - 1) - log r)
+  double clip_fraction = 0;  // mean(|r - 1| > e)
+  double grad_sq_sum = 0;    // sum of squared gradients (grad=true): the global norm's square
 };
 
 template <class T>
@@ -148,7 +148,9 @@ class ActorCritic {
     auto add_mlp = [&](const Mlp<T>& m, const std::string& prefix) {
       for (size_t l = 0; l < m.layers().size(); ++l) {
         const auto& L = m.layers()[l];
-        out.push_back({prefix + "." + std::to_string(l) + ".weight", {L.out, L.in}, L.w,
+        out.push_back({prefix + "." + std::to_string(l) + ".weight",
+                       {L.out, L.in},
+                       L.w,
                        std::ptrdiff_t(L.out) * L.in});
         out.push_back({prefix + "." + std::to_string(l) + ".bias", {L.out}, L.b, L.out});
       }
@@ -179,8 +181,8 @@ class ActorCritic {
   // Inference for B observations [B][obs_dim]: samples actions (bins [B][k] or values
   // [B][dim], unclipped), their log-probs and the values. Any output may be null except the
   // action of the configured head.
-  void act(const T* obs, int B, Rng& rng, bool deterministic, int32_t* bins, T* values_out,
-           T* logp, T* vals) {
+  void act(const T* obs, int B, Rng& rng, bool deterministic, int32_t* bins, T* values_out, T* logp,
+           T* vals) {
     reserve(B);
     CMapM x(obs, spec_.obs_dim, B);
     CMapM z = actor_.forward(params.data(), x);
@@ -191,7 +193,8 @@ class ActorCritic {
     } else {
       const T* ls = params.data() + log_std_;
       gauss_.sample(z, ls, rng, deterministic, values_out);
-      if (logp) gauss_.logp_entropy(z, ls, CMapM(values_out, spec_.action_dim, B), logp, ent_.data());
+      if (logp)
+        gauss_.logp_entropy(z, ls, CMapM(values_out, spec_.action_dim, B), logp, ent_.data());
     }
     if (vals) value(obs, B, vals);
   }
@@ -236,7 +239,8 @@ class ActorCritic {
       mean /= M;
       if (cfg.normalize_advantage && M > 1) {
         double q = 0;
-        for (int j = 0; j < M; ++j) q += (double(mb.advantages[j]) - mean) * (double(mb.advantages[j]) - mean);
+        for (int j = 0; j < M; ++j)
+          q += (double(mb.advantages[j]) - mean) * (double(mb.advantages[j]) - mean);
         sd = std::sqrt(q / (M - 1));
         shift = mean;
         scale = 1.0 / (sd + 1e-8);
@@ -269,7 +273,8 @@ class ActorCritic {
         gauss_.backward(z, ls, av, g_logp_.data(), g_ent_.data(), dz, grads.data() + log_std_);
       }
       actor_.backward(params.data(), grads.data(), x, CMapM(dz.data(), dz.rows(), M));
-      sq_actor = sq(actor_.param_begin(), actor_.param_end()) + sq(log_std_, std::ptrdiff_t(grads.size()));
+      sq_actor =
+          sq(actor_.param_begin(), actor_.param_end()) + sq(log_std_, std::ptrdiff_t(grads.size()));
     };
     auto critic_part = [&] {
       CMapM v = critic_.forward(params.data(), x);

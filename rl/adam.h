@@ -25,8 +25,8 @@ class Adam {
   // then step_range() over ranges covering [0, size()); grads are multiplied by
   // grad_scale first (the gradient-norm clip coefficient).
   void advance() { ++t_; }
-  void step_range(float* params, const float* grads, double lr, double grad_scale, std::size_t begin,
-                  std::size_t end);
+  void step_range(float* params, const float* grads, double lr, double grad_scale,
+                  std::size_t begin, std::size_t end);
   std::size_t size() const { return m_.size(); }
   int64_t steps() const { return t_; }
   AlignedVector<float>& m() { return m_; }

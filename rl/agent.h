@@ -14,16 +14,16 @@
 namespace foos {
 
 struct AgentSpec {
-  std::string role = "striker";        // "striker" or "goalkeeper"
-  std::vector<std::string> channels;   // observation channel groups, in order
-  NetSpec net;                         // obs_dim, head, layers
+  std::string role = "striker";       // "striker" or "goalkeeper"
+  std::vector<std::string> channels;  // observation channel groups, in order
+  NetSpec net;                        // obs_dim, head, layers
   bool ortho_init = true;
   bool obs_norm = true;
   double obs_clip = 10.0;
   bool reward_norm = false;
   double reward_clip = 10.0;
-  double gamma = 0.99;                 // of the return normaliser
-  int num_envs = 1;                    // of the return normaliser's accumulators
+  double gamma = 0.99;  // of the return normaliser
+  int num_envs = 1;     // of the return normaliser's accumulators
 };
 
 class Agent {

@@ -121,8 +121,9 @@ Agent from_checkpoint(const AgentCheckpoint& c, const std::string& source) {
   const auto layout = a.net.layout();
   if (layout.size() != c.params.size() || c.adam_m.size() != c.params.size() ||
       c.adam_v.size() != c.params.size())
-    fail(fmt::format("expected {} parameter tensors (and Adam moments) for this architecture, got {}",
-                     layout.size(), c.params.size()));
+    fail(fmt::format(
+        "expected {} parameter tensors (and Adam moments) for this architecture, got {}",
+        layout.size(), c.params.size()));
   auto fill = [&](const std::vector<Tensor>& src, AlignedVector<float>& dst, const char* what) {
     std::map<std::string, const Tensor*> m;
     for (const Tensor& t : src) m[t.name] = &t;

@@ -8,8 +8,8 @@
 // Gaussian: mean mu = actor output, state-independent log_std s (one per action dim).
 //   log pi(a) = sum_d -(a_d - mu_d)^2 / (2 sigma_d^2) - s_d - log(2 pi) / 2,
 //   H = sum_d 1/2 + log(2 pi) / 2 + s_d;
-//   d log pi / d mu_d = (a_d - mu_d) / sigma_d^2,  d log pi / d s_d = (a_d - mu_d)^2 / sigma_d^2 - 1,
-//   d H / d s_d = 1.
+//   d log pi / d mu_d = (a_d - mu_d) / sigma_d^2,  d log pi / d s_d = (a_d - mu_d)^2 / sigma_d^2 -
+//   1, d H / d s_d = 1.
 #pragma once
 
 #include <Eigen/Core>
@@ -147,7 +147,8 @@ struct GaussianHead {
   static constexpr double kHalfLog2Pi = 0.91893853320467274178;
 
   // mean (dim x B), log_std [dim], actions (dim x B, column per sample, unclipped).
-  void logp_entropy(const CMapM& mean, const T* log_std, const CMapM& a, T* logp, T* entropy) const {
+  void logp_entropy(const CMapM& mean, const T* log_std, const CMapM& a, T* logp,
+                    T* entropy) const {
     const int B = int(mean.cols());
     Eigen::Map<const Eigen::Array<T, Eigen::Dynamic, 1>> s(log_std, dim);
     const Eigen::Array<T, Eigen::Dynamic, 1> inv_var = (-T(2) * s).exp();
@@ -168,8 +169,7 @@ struct GaussianHead {
     const auto diff = (a - mean).array();
     dmean.array() = (diff.colwise() * inv_var).rowwise() * gl;
     Eigen::Map<Eigen::Array<T, Eigen::Dynamic, 1>> gs(g_log_std, dim);
-    gs = (((diff.square().colwise() * inv_var) - T(1)).rowwise() * gl).rowwise().sum() +
-          ge.sum();
+    gs = (((diff.square().colwise() * inv_var) - T(1)).rowwise() * gl).rowwise().sum() + ge.sum();
   }
 
   // a = mean + sigma * N(0, 1) (column order), or the mean when deterministic.

@@ -11,11 +11,13 @@ namespace {
 
 class Player {
  public:
-  Player(const EvalPlayer& p, Role r, const BatchEnv& env, uint64_t seed) : p_(p), role_(r), seed_(seed) {
+  Player(const EvalPlayer& p, Role r, const BatchEnv& env, uint64_t seed)
+      : p_(p), role_(r), seed_(seed) {
     const int E = env.num_envs();
     if (p.agent) {
       if (p.agent->spec().net.obs_dim != env.obs_dim(r))
-        throw std::invalid_argument("evaluate: the agent's observation size does not match the task's");
+        throw std::invalid_argument(
+            "evaluate: the agent's observation size does not match the task's");
       frozen_ = std::make_unique<FrozenPolicy>(*p.agent, seed, p.deterministic);
       obs_.assign(size_t(E) * env.obs_dim(r), 0.0f);
       bins_.assign(size_t(E) * 2, 0);
@@ -49,7 +51,8 @@ class Player {
 }  // namespace
 
 EvalResult evaluate(const EnvConfig& cfg, Role role, const EvalPlayer& player,
-                    const std::optional<EvalPlayer>& opponent, int episodes, uint64_t seed, int threads) {
+                    const std::optional<EvalPlayer>& opponent, int episodes, uint64_t seed,
+                    int threads) {
   if (episodes < 1) throw std::invalid_argument("evaluate: episodes must be >= 1");
   const int E = std::min(episodes, 256);
   const int per_env = (episodes + E - 1) / E;

@@ -157,7 +157,8 @@ class Mlp {
     for (int j = 0; j < n; ++j)
       if (r(j, j) < 0) q.col(j) = -q.col(j);
     for (int i = 0; i < rows; ++i)
-      for (int j = 0; j < cols; ++j) w[std::ptrdiff_t(i) * cols + j] = T(gain * (tr ? q(j, i) : q(i, j)));
+      for (int j = 0; j < cols; ++j)
+        w[std::ptrdiff_t(i) * cols + j] = T(gain * (tr ? q(j, i) : q(i, j)));
   }
 
  private:

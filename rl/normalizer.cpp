@@ -29,14 +29,18 @@ void RunningMeanStd::update_impl(const S* rows, int n) {
   count_ += n;
 }
 
-void RunningMeanStd::update(const float* rows, int n) { update_impl(rows, n); }
-void RunningMeanStd::update(const double* rows, int n) { update_impl(rows, n); }
+void RunningMeanStd::update(const float* rows, int n) {
+  update_impl(rows, n);
+}
+void RunningMeanStd::update(const double* rows, int n) {
+  update_impl(rows, n);
+}
 
 void RunningMeanStd::set(std::vector<double> mean, std::vector<double> var, double count) {
   if (mean.size() != mean_.size() || var.size() != var_.size())
     throw std::invalid_argument("normaliser statistics: expected " + std::to_string(mean_.size()) +
-                                " dimensions, got mean " + std::to_string(mean.size()) +
-                                " / var " + std::to_string(var.size()));
+                                " dimensions, got mean " + std::to_string(mean.size()) + " / var " +
+                                std::to_string(var.size()));
   for (double v : var)
     if (!(v >= 0) || !std::isfinite(v))
       throw std::invalid_argument("normaliser statistics: variance must be finite and >= 0");

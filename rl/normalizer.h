@@ -62,8 +62,7 @@ class ObsNormalizer {
 class ReturnNormalizer {
  public:
   ReturnNormalizer() = default;
-  ReturnNormalizer(int num_envs, bool enabled, double gamma, double clip = 10.0,
-                   double eps = 1e-8);
+  ReturnNormalizer(int num_envs, bool enabled, double gamma, double clip = 10.0, double eps = 1e-8);
   bool enabled() const { return enabled_; }
   // In place on rewards [E] of one step; done [E] marks episodes that ended in this step.
   void step(float* rewards, const uint8_t* done);

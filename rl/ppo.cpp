@@ -84,9 +84,12 @@ PpoMetrics ppo_update(ActorCritic<float>& net, Adam& adam, Rng& rng, const Rollo
       const double scale = std::min(1.0, cfg.max_grad_norm / (norm + 1e-6));
       adam.advance();
       const size_t split = size_t(net.critic().param_begin());
-      auto lo = [&] { adam.step_range(net.params.data(), net.grads.data(), cfg.learning_rate, scale, 0, split); };
+      auto lo = [&] {
+        adam.step_range(net.params.data(), net.grads.data(), cfg.learning_rate, scale, 0, split);
+      };
       auto hi = [&] {
-        adam.step_range(net.params.data(), net.grads.data(), cfg.learning_rate, scale, split, net.grads.size());
+        adam.step_range(net.params.data(), net.grads.data(), cfg.learning_rate, scale, split,
+                        net.grads.size());
       };
       if (cfg.parallel)
         tbb::parallel_invoke(lo, hi);
@@ -129,8 +132,9 @@ void compute_gae(int T, int E, const float* rewards, const float* values, const 
     const size_t o = size_t(t) * E;
     Eigen::Map<const A> r(rewards + o, E), v(values + o, E);
     Eigen::Map<const A> vn(t == T - 1 ? last_values : values + o + E, E);
-    const A nnt = 1.0f - Eigen::Map<const Eigen::Array<uint8_t, Eigen::Dynamic, 1>>(done + o, E)
-                             .cast<float>();
+    const A nnt =
+        1.0f -
+        Eigen::Map<const Eigen::Array<uint8_t, Eigen::Dynamic, 1>>(done + o, E).cast<float>();
     const A delta = r + g * vn * nnt - v;
     last_gae = delta + gl * nnt * last_gae;
     Eigen::Map<A>(advantages + o, E) = last_gae;

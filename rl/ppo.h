@@ -39,7 +39,7 @@ struct PpoMetrics {
   double policy_gradient_loss = 0, value_loss = 0, entropy_loss = 0;
   double approx_kl = 0, clip_fraction = 0, loss = 0, explained_variance = 0;
   double learning_rate = 0, clip_range = 0, clip_range_vf = 0, std = 0;
-  double grad_norm = 0;  // mean global gradient norm before clipping
+  double grad_norm = 0;   // mean global gradient norm before clipping
   int64_t n_updates = 0;  // total epochs run so far (SB3 counts one per epoch)
   int epochs_run = 0;
   int minibatches = 0;

@@ -60,8 +60,8 @@ class Rng {
  private:
   void refill() {
     r123::Philox4x32 gen;
-    r123::Philox4x32::ctr_type c = {{uint32_t(counter_), uint32_t(counter_ >> 32),
-                                     uint32_t(stream_), uint32_t(stream_ >> 32)}};
+    r123::Philox4x32::ctr_type c = {
+        {uint32_t(counter_), uint32_t(counter_ >> 32), uint32_t(stream_), uint32_t(stream_ >> 32)}};
     r123::Philox4x32::key_type k = {{uint32_t(key_), uint32_t(key_ >> 32)}};
     const auto r = gen(c, k);
     for (int i = 0; i < 4; ++i) buf_[i] = r[i];

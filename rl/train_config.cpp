@@ -23,49 +23,84 @@ struct KeyDoc {
 
 template <class F>
 void visit(TrainConfig& c, F&& f) {
-  f(KeyDoc{"task", "`striker` (section 4 single-agent task) or `goalkeeper` (the game task from the keeper's side)"}, c.task);
-  f(KeyDoc{"opponent", "`default` (striker task: `none`; goalkeeper task: `tracker`), `none` (empty goal, striker task only), `idle`, `random`, `tracker`, or the path of an agent checkpoint played frozen"}, c.opponent);
-  f(KeyDoc{"opponent_deterministic", "frozen agent opponents take the most likely action instead of sampling"}, c.opponent_deterministic);
-  f(KeyDoc{"env_task", "engine task: `striker` (section 4 reward and spawns), `game` (section 5 zero-sum game with the opponent channel) or `auto` (game for the goalkeeper and for a striker against a checkpoint, else striker)"}, c.env_task);
-  f(KeyDoc{"action_space", "`multi_discrete` (bins per axis) or `continuous` (diagonal Gaussian, clipped to [-1, 1] for the env)"}, c.action_space);
+  f(KeyDoc{"task",
+           "`striker` (section 4 single-agent task) or `goalkeeper` (the game task from the "
+           "keeper's side)"},
+    c.task);
+  f(KeyDoc{"opponent",
+           "`default` (striker task: `none`; goalkeeper task: `tracker`), `none` (empty goal, "
+           "striker task only), `idle`, `random`, `tracker`, or the path of an agent checkpoint "
+           "played frozen"},
+    c.opponent);
+  f(KeyDoc{"opponent_deterministic",
+           "frozen agent opponents take the most likely action instead of sampling"},
+    c.opponent_deterministic);
+  f(KeyDoc{"env_task",
+           "engine task: `striker` (section 4 reward and spawns), `game` (section 5 zero-sum game "
+           "with the opponent channel) or `auto` (game for the goalkeeper and for a striker "
+           "against a checkpoint, else striker)"},
+    c.env_task);
+  f(KeyDoc{"action_space",
+           "`multi_discrete` (bins per axis) or `continuous` (diagonal Gaussian, clipped to [-1, "
+           "1] for the env)"},
+    c.action_space);
   f(KeyDoc{"action_bins", "bins per axis of the multi-discrete space (odd, >= 3)"}, c.action_bins);
   f(KeyDoc{"table", "engine config JSON (see docs/config.md); empty: the default table"}, c.table);
   f(KeyDoc{"num_envs", "parallel environments E"}, c.num_envs);
-  f(KeyDoc{"n_steps_per_env", "steps per environment per rollout (SB3 n_steps); a rollout holds num_envs * n_steps_per_env transitions"}, c.n_steps_per_env);
+  f(KeyDoc{"n_steps_per_env",
+           "steps per environment per rollout (SB3 n_steps); a rollout holds num_envs * "
+           "n_steps_per_env transitions"},
+    c.n_steps_per_env);
   f(KeyDoc{"learning_rate", "Adam learning rate (constant)"}, c.learning_rate);
   f(KeyDoc{"minibatch_size", "transitions per gradient step (SB3 batch_size)"}, c.minibatch_size);
   f(KeyDoc{"n_epochs", "passes over each rollout"}, c.n_epochs);
   f(KeyDoc{"gamma", "discount; also the engine's reward-shaping gamma"}, c.gamma);
   f(KeyDoc{"gae_lambda", "GAE lambda"}, c.gae_lambda);
   f(KeyDoc{"clip_range", "PPO ratio clip epsilon"}, c.clip_range);
-  f(KeyDoc{"clip_range_vf", "value clip around the old value; 0 disables (SB3 None)"}, c.clip_range_vf);
+  f(KeyDoc{"clip_range_vf", "value clip around the old value; 0 disables (SB3 None)"},
+    c.clip_range_vf);
   f(KeyDoc{"ent_coef", "entropy coefficient"}, c.ent_coef);
   f(KeyDoc{"vf_coef", "value loss coefficient"}, c.vf_coef);
   f(KeyDoc{"max_grad_norm", "global gradient-norm clip"}, c.max_grad_norm);
-  f(KeyDoc{"target_kl", "early stop when approx_kl > 1.5 target_kl; 0 disables (SB3 None)"}, c.target_kl);
+  f(KeyDoc{"target_kl", "early stop when approx_kl > 1.5 target_kl; 0 disables (SB3 None)"},
+    c.target_kl);
   f(KeyDoc{"normalize_advantage", "per-minibatch advantage normalisation"}, c.normalize_advantage);
   f(KeyDoc{"actor_layers", "hidden layer widths of the actor (tanh)"}, c.actor_layers);
   f(KeyDoc{"critic_layers", "hidden layer widths of the critic (tanh)"}, c.critic_layers);
-  f(KeyDoc{"ortho_init", "orthogonal init with SB3's gains (sqrt 2 hidden, 0.01 action head, 1 value head)"}, c.ortho_init);
+  f(KeyDoc{"ortho_init",
+           "orthogonal init with SB3's gains (sqrt 2 hidden, 0.01 action head, 1 value head)"},
+    c.ortho_init);
   f(KeyDoc{"log_std_init", "initial log std of the Gaussian head (continuous)"}, c.log_std_init);
   f(KeyDoc{"obs_norm", "running observation normalisation (VecNormalize norm_obs)"}, c.obs_norm);
   f(KeyDoc{"obs_clip", "clip of normalised observations"}, c.obs_clip);
-  f(KeyDoc{"reward_norm", "reward scaling by the running std of the discounted return (VecNormalize norm_reward)"}, c.reward_norm);
+  f(KeyDoc{"reward_norm",
+           "reward scaling by the running std of the discounted return (VecNormalize norm_reward)"},
+    c.reward_norm);
   f(KeyDoc{"reward_clip", "clip of normalised rewards"}, c.reward_clip);
-  f(KeyDoc{"samples", "total learner transitions to train for (rounded up to whole rollouts)"}, c.samples);
-  f(KeyDoc{"seed", "seed of the environments, the initialisation, sampling and minibatch order"}, c.seed);
+  f(KeyDoc{"samples", "total learner transitions to train for (rounded up to whole rollouts)"},
+    c.samples);
+  f(KeyDoc{"seed", "seed of the environments, the initialisation, sampling and minibatch order"},
+    c.seed);
   f(KeyDoc{"threads", "worker threads (simulation and the actor/critic update tasks)"}, c.threads);
-  f(KeyDoc{"checkpoint_every_rollouts", "save DIR/checkpoints/ckpt-N.ckpt every this many rollouts; 0: only the final DIR/agent.ckpt"}, c.checkpoint_every_rollouts);
+  f(KeyDoc{"checkpoint_every_rollouts",
+           "save DIR/checkpoints/ckpt-N.ckpt every this many rollouts; 0: only the final "
+           "DIR/agent.ckpt"},
+    c.checkpoint_every_rollouts);
   f(KeyDoc{"checkpoint_keep", "periodic checkpoints kept"}, c.checkpoint_keep);
 }
 
 template <class V>
 const char* type_name() {
-  if constexpr (std::is_same_v<V, bool>) return "a boolean";
-  else if constexpr (std::is_same_v<V, std::string>) return "a string";
-  else if constexpr (std::is_same_v<V, std::vector<int>>) return "an array of integers";
-  else if constexpr (std::is_integral_v<V>) return "an integer";
-  else return "a number";
+  if constexpr (std::is_same_v<V, bool>)
+    return "a boolean";
+  else if constexpr (std::is_same_v<V, std::string>)
+    return "a string";
+  else if constexpr (std::is_same_v<V, std::vector<int>>)
+    return "an array of integers";
+  else if constexpr (std::is_integral_v<V>)
+    return "an integer";
+  else
+    return "a number";
 }
 
 template <class V>
@@ -132,7 +167,8 @@ TrainConfig parse_train_config(const std::string& text, const std::string& sourc
   } catch (const json::parse_error& e) {
     throw TrainConfigError(fmt::format("{}: not valid JSON: {}", source, e.what()));
   }
-  if (!j.is_object()) throw TrainConfigError(fmt::format("{}: the training config must be a JSON object", source));
+  if (!j.is_object())
+    throw TrainConfigError(fmt::format("{}: the training config must be a JSON object", source));
   TrainConfig c = base;
   if (j.contains("preset")) {
     if (!j["preset"].is_string())
@@ -153,11 +189,14 @@ TrainConfig parse_train_config(const std::string& text, const std::string& sourc
     if (!known.count(it.key())) {
       std::string hint;
       if (it.key() == "n_steps")
-        hint = " (say n_steps_per_env, steps per environment, or rollout_transitions, the total per rollout)";
+        hint =
+            " (say n_steps_per_env, steps per environment, or rollout_transitions, the total per "
+            "rollout)";
       else if (it.key() == "batch_size")
         hint = " (the minibatch size is minibatch_size)";
-      throw TrainConfigError(fmt::format("{}: unknown key '{}'{}; known keys: preset, rollout_transitions, {}",
-                                         source, it.key(), hint, names));
+      throw TrainConfigError(
+          fmt::format("{}: unknown key '{}'{}; known keys: preset, rollout_transitions, {}", source,
+                      it.key(), hint, names));
     }
   }
   visit(c, [&](const KeyDoc& k, auto& v) {
@@ -169,15 +208,18 @@ TrainConfig parse_train_config(const std::string& text, const std::string& sourc
   });
   if (j.contains("rollout_transitions")) {
     if (!j["rollout_transitions"].is_number_integer())
-      throw TrainConfigError(fmt::format("{}: key 'rollout_transitions' must be an integer", source));
+      throw TrainConfigError(
+          fmt::format("{}: key 'rollout_transitions' must be an integer", source));
     const int64_t rt = j["rollout_transitions"].get<int64_t>();
     if (rt <= 0 || rt % c.num_envs != 0)
-      throw TrainConfigError(fmt::format(
-          "{}: rollout_transitions = {} must be a positive multiple of num_envs = {}", source, rt, c.num_envs));
+      throw TrainConfigError(
+          fmt::format("{}: rollout_transitions = {} must be a positive multiple of num_envs = {}",
+                      source, rt, c.num_envs));
     if (j.contains("n_steps_per_env") && int64_t(c.n_steps_per_env) * c.num_envs != rt)
-      throw TrainConfigError(fmt::format(
-          "{}: rollout_transitions = {} disagrees with num_envs * n_steps_per_env = {} * {}; give only one of them",
-          source, rt, c.num_envs, c.n_steps_per_env));
+      throw TrainConfigError(
+          fmt::format("{}: rollout_transitions = {} disagrees with num_envs * n_steps_per_env = {} "
+                      "* {}; give only one of them",
+                      source, rt, c.num_envs, c.n_steps_per_env));
     c.n_steps_per_env = int(rt / c.num_envs);
   }
   validate(c, source);
@@ -204,8 +246,10 @@ void validate(const TrainConfig& c, const std::string& source) {
   auto need = [&](bool ok, const char* key, const std::string& what) {
     if (!ok) throw TrainConfigError(fmt::format("{}: key '{}': {}", source, key, what));
   };
-  need(c.task == "striker" || c.task == "goalkeeper", "task", "use striker or goalkeeper, got '" + c.task + "'");
-  need(!c.opponent.empty(), "opponent", "use default, none, idle, random, tracker or a checkpoint path");
+  need(c.task == "striker" || c.task == "goalkeeper", "task",
+       "use striker or goalkeeper, got '" + c.task + "'");
+  need(!c.opponent.empty(), "opponent",
+       "use default, none, idle, random, tracker or a checkpoint path");
   need(!(c.task == "goalkeeper" && c.opponent == "none"), "opponent",
        "the goalkeeper task needs a striker opponent (idle, random, tracker or a checkpoint)");
   need(c.env_task == "auto" || c.env_task == "striker" || c.env_task == "game", "env_task",
@@ -214,14 +258,17 @@ void validate(const TrainConfig& c, const std::string& source) {
        "the goalkeeper trains in the game task (use auto or game)");
   need(c.action_space == "multi_discrete" || c.action_space == "continuous", "action_space",
        "use multi_discrete or continuous, got '" + c.action_space + "'");
-  need(c.action_bins >= 3 && c.action_bins % 2 == 1, "action_bins", "must be odd and >= 3 (bin (k-c)/c, c = (bins-1)/2)");
+  need(c.action_bins >= 3 && c.action_bins % 2 == 1, "action_bins",
+       "must be odd and >= 3 (bin (k-c)/c, c = (bins-1)/2)");
   need(c.num_envs >= 1 && c.num_envs <= (1 << 20), "num_envs", "must be in [1, 1048576]");
   need(c.n_steps_per_env >= 1, "n_steps_per_env", "must be >= 1");
-  need(c.rollout_transitions() <= (int64_t(1) << 31) - 1, "n_steps_per_env", "num_envs * n_steps_per_env must be < 2^31");
+  need(c.rollout_transitions() <= (int64_t(1) << 31) - 1, "n_steps_per_env",
+       "num_envs * n_steps_per_env must be < 2^31");
   need(c.learning_rate > 0 && std::isfinite(c.learning_rate), "learning_rate", "must be > 0");
   need(c.minibatch_size >= 1, "minibatch_size", "must be >= 1");
   need(c.minibatch_size <= c.rollout_transitions(), "minibatch_size",
-       fmt::format("{} exceeds the rollout's {} transitions", c.minibatch_size, c.rollout_transitions()));
+       fmt::format("{} exceeds the rollout's {} transitions", c.minibatch_size,
+                   c.rollout_transitions()));
   need(c.n_epochs >= 1, "n_epochs", "must be >= 1");
   need(c.gamma > 0 && c.gamma <= 1, "gamma", "must be in (0, 1]");
   need(c.gae_lambda >= 0 && c.gae_lambda <= 1, "gae_lambda", "must be in [0, 1]");
@@ -231,8 +278,10 @@ void validate(const TrainConfig& c, const std::string& source) {
   need(c.vf_coef >= 0 && std::isfinite(c.vf_coef), "vf_coef", "must be >= 0");
   need(c.max_grad_norm > 0, "max_grad_norm", "must be > 0");
   need(c.target_kl >= 0, "target_kl", "must be >= 0 (0 disables)");
-  for (int w : c.actor_layers) need(w >= 1 && w <= 65536, "actor_layers", "widths must be in [1, 65536]");
-  for (int w : c.critic_layers) need(w >= 1 && w <= 65536, "critic_layers", "widths must be in [1, 65536]");
+  for (int w : c.actor_layers)
+    need(w >= 1 && w <= 65536, "actor_layers", "widths must be in [1, 65536]");
+  for (int w : c.critic_layers)
+    need(w >= 1 && w <= 65536, "critic_layers", "widths must be in [1, 65536]");
   need(std::isfinite(c.log_std_init), "log_std_init", "must be finite");
   need(c.obs_clip > 0, "obs_clip", "must be > 0");
   need(c.reward_clip > 0, "reward_clip", "must be > 0");
@@ -252,7 +301,8 @@ std::string train_config_reference_markdown() {
   visit(c, [&](const KeyDoc& k, auto& v) {
     o << fmt::format("| `{}` | `{}` | `{}` | {} |\n", k.name, json(v).dump(), tv[i++], k.doc);
   });
-  o << "| `rollout_transitions` | `2048` | `8192` | alternative to n_steps_per_env: transitions per rollout over all environments (must divide by num_envs) |\n";
+  o << "| `rollout_transitions` | `2048` | `8192` | alternative to n_steps_per_env: transitions "
+       "per rollout over all environments (must divide by num_envs) |\n";
   o << "| `preset` | | | start from this preset, then apply the other keys |\n";
   return o.str();
 }

@@ -27,10 +27,11 @@ struct TrainConfig {
   std::string task = "striker";      // striker | goalkeeper
   std::string opponent = "default";  // default | none | idle | random | tracker | path.ckpt
   bool opponent_deterministic = false;
-  std::string env_task = "auto";  // auto | striker | game: the engine's task (see docs)  // frozen agent opponents: argmax / mean actions
+  std::string env_task = "auto";  // auto | striker | game: the engine's task (see docs)  // frozen
+                                  // agent opponents: argmax / mean actions
   std::string action_space = "multi_discrete";  // multi_discrete | continuous
-  int action_bins = 11;                          // bins per axis (multi_discrete)
-  std::string table;                             // engine config JSON ("" = default table)
+  int action_bins = 11;                         // bins per axis (multi_discrete)
+  std::string table;                            // engine config JSON ("" = default table)
   // rollout
   int num_envs = 1;
   int n_steps_per_env = 2048;  // rollout_transitions = num_envs * n_steps_per_env

@@ -63,7 +63,8 @@ OpponentSpec resolve_opponent(const TrainConfig& cfg) {
   if (name == "default") name = cfg.task == "striker" ? "none" : "tracker";
   if (name == "none") {
     if (cfg.task == "goalkeeper")
-      throw TrainConfigError("opponent 'none': the goalkeeper task needs a striker to defend against");
+      throw TrainConfigError(
+          "opponent 'none': the goalkeeper task needs a striker to defend against");
     o.kind = OpponentSpec::kNone;
   } else if (is_scripted_policy_name(name)) {
     o.kind = OpponentSpec::kScripted;
@@ -82,7 +83,8 @@ EnvConfig make_env_config(const TrainConfig& cfg) {
     e.task = cfg.task == "striker" && opp.kind != OpponentSpec::kAgent ? Task::striker : Task::game;
   else
     e.task = cfg.env_task == "striker" ? Task::striker : Task::game;
-  e.action_space = cfg.action_space == "continuous" ? ActionSpace::continuous : ActionSpace::multi_discrete;
+  e.action_space =
+      cfg.action_space == "continuous" ? ActionSpace::continuous : ActionSpace::multi_discrete;
   e.action_bins = cfg.action_bins;
   e.goalkeeper_present = opp.kind != OpponentSpec::kNone;
   // F = gamma psi(s') - psi(s) must use the learner's gamma to keep the optimal policy
@@ -98,14 +100,19 @@ Trainer::Trainer(const TrainConfig& cfg, const std::optional<AgentCheckpoint>& o
 }
 
 Trainer::Trainer(const TrainConfig& cfg, const std::optional<AgentCheckpoint>& opponent_ckpt,
-                 const AgentCheckpoint& resume, const std::vector<uint8_t>& state)
+                 const AgentCheckpoint& resume)
     : cfg_(cfg) {
+  if (resume.trainer_state_json.empty())
+    throw std::invalid_argument(
+        "resume checkpoint: it has no trainer state (an exported agent?); resume from a checkpoint "
+        "written by foos train");
   init(opponent_ckpt);
   Agent a = from_checkpoint(resume, "resume checkpoint");
-  if (a.net.num_params() != agent_.net.num_params() || a.spec().net.obs_dim != agent_.spec().net.obs_dim)
+  if (a.net.num_params() != agent_.net.num_params() ||
+      a.spec().net.obs_dim != agent_.spec().net.obs_dim)
     throw std::invalid_argument("resume checkpoint: its networks do not match the training config");
   agent_ = std::move(a);
-  restore_state(state);
+  restore_state(resume.trainer_state_json);
 }
 
 Trainer::~Trainer() = default;
@@ -123,7 +130,8 @@ void Trainer::init(const std::optional<AgentCheckpoint>& opponent_ckpt) {
   spec.role = role_name(role_);
   for (Channel c : env_cfg_.effective_channels()) spec.channels.push_back(channel_name(c));
   spec.net.obs_dim = env_->obs_dim(role_);
-  spec.net.head = cfg_.action_space == "continuous" ? HeadKind::continuous : HeadKind::multi_discrete;
+  spec.net.head =
+      cfg_.action_space == "continuous" ? HeadKind::continuous : HeadKind::multi_discrete;
   spec.net.nvec = {cfg_.action_bins, cfg_.action_bins};
   spec.net.action_dim = 2;
   spec.net.actor_layers = cfg_.actor_layers;
@@ -171,16 +179,19 @@ void Trainer::init(const std::optional<AgentCheckpoint>& opponent_ckpt) {
       throw std::invalid_argument(fmt::format("opponent {}: a {} checkpoint cannot play the {} rod",
                                               opp_.path, o.spec().role, role_name(orole)));
     if (o.spec().net.obs_dim != env_->obs_dim(orole))
-      throw std::invalid_argument(fmt::format(
-          "opponent {}: trained on {} observation values, this task gives the {} {}", opp_.path,
-          o.spec().net.obs_dim, role_name(orole), env_->obs_dim(orole)));
+      throw std::invalid_argument(
+          fmt::format("opponent {}: trained on {} observation values, this task gives the {} {}",
+                      opp_.path, o.spec().net.obs_dim, role_name(orole), env_->obs_dim(orole)));
     if (o.spec().channels != agent_.spec().channels)
-      throw std::invalid_argument(fmt::format("opponent {}: trained with other observation channels than this task's",
-                                              opp_.path));
-    if ((o.spec().net.head == HeadKind::continuous) != (env_cfg_.action_space == ActionSpace::continuous))
-      throw std::invalid_argument(fmt::format("opponent {}: its action space ({}) differs from the task's",
-                                              opp_.path, o.action_space_name()));
-    opp_policy_ = std::make_unique<FrozenPolicy>(std::move(o), opp_seed_, cfg_.opponent_deterministic);
+      throw std::invalid_argument(fmt::format(
+          "opponent {}: trained with other observation channels than this task's", opp_.path));
+    if ((o.spec().net.head == HeadKind::continuous) !=
+        (env_cfg_.action_space == ActionSpace::continuous))
+      throw std::invalid_argument(
+          fmt::format("opponent {}: its action space ({}) differs from the task's", opp_.path,
+                      o.action_space_name()));
+    opp_policy_ =
+        std::make_unique<FrozenPolicy>(std::move(o), opp_seed_, cfg_.opponent_deterministic);
     opp_obs_.assign(size_t(E) * env_->obs_dim(orole), 0.0f);
     opp_bins_.assign(size_t(E) * 2, 0);
   }
@@ -209,7 +220,8 @@ void Trainer::collect(EpisodeStats& ep, double& sim_s, double& inference_s) {
     if (buf_.discrete) {
       a.net.act(obs_t, E, a.rng, false, &buf_.bins[o * K], nullptr, &buf_.logp[o], &buf_.values[o]);
     } else {
-      a.net.act(obs_t, E, a.rng, false, nullptr, &buf_.actions[o * K], &buf_.logp[o], &buf_.values[o]);
+      a.net.act(obs_t, E, a.rng, false, nullptr, &buf_.actions[o * K], &buf_.logp[o],
+                &buf_.values[o]);
       // the unclipped sample stays in the rollout; the env gets it clipped
       for (int i = 0; i < E * K; ++i) cmd_[i] = std::clamp(buf_.actions[o * K + i], -1.0f, 1.0f);
     }
@@ -294,7 +306,8 @@ void Trainer::collect(EpisodeStats& ep, double& sim_s, double& inference_s) {
 PpoMetrics Trainer::update() {
   PpoMetrics m;
   arena_->arena.execute([&] {
-    m = ppo_update(agent_.net, agent_.adam, agent_.rng, buf_.data(), ppo_, scratch_, agent_.updates);
+    m = ppo_update(agent_.net, agent_.adam, agent_.rng, buf_.data(), ppo_, scratch_,
+                   agent_.updates);
   });
   // the observation after the rollout starts the next one
   std::memcpy(buf_.obs.data(), &buf_.obs[size_t(buf_.T) * buf_.E * buf_.D],
@@ -325,10 +338,12 @@ RolloutReport Trainer::train_rollout() {
 }
 
 AgentCheckpoint Trainer::checkpoint() const {
-  return to_checkpoint(agent_, train_config_to_json(cfg_), config_to_json(env_cfg_));
+  AgentCheckpoint c = to_checkpoint(agent_, train_config_to_json(cfg_), config_to_json(env_cfg_));
+  c.trainer_state_json = save_state();
+  return c;
 }
 
-// --- trainer state (CBOR) ---------------------------------------------------------------
+// --- trainer state (JSON) ---------------------------------------------------------------
 
 namespace {
 template <class A>
@@ -339,26 +354,29 @@ template <class A>
 void unlanes(const json& j, const char* name, A& a) {
   auto v = j.at(name).get<std::vector<typename A::Scalar>>();
   if (Eigen::Index(v.size()) != a.size())
-    throw std::invalid_argument(fmt::format("trainer state: '{}' has {} lanes, expected {}", name, v.size(), a.size()));
+    throw std::invalid_argument(
+        fmt::format("trainer state: '{}' has {} lanes, expected {}", name, v.size(), a.size()));
   std::copy(v.begin(), v.end(), a.data());
 }
 template <class S, class F>
 void visit_state(S& s, F&& f) {
   f("px", s.px), f("py", s.py), f("pz", s.pz), f("vx", s.vx), f("vy", s.vy), f("vz", s.vz);
-  f("wx", s.wx), f("wy", s.wy), f("wz", s.wz), f("rest_time", s.rest_time), f("potential", s.potential);
+  f("wx", s.wx), f("wy", s.wy), f("wz", s.wz), f("rest_time", s.rest_time),
+      f("potential", s.potential);
   f("episode_step", s.episode_step), f("episode", s.episode), f("events", s.events);
   for (int r = 0; r < kNumRoles; ++r) {
     auto& d = s.rod[r];
     const std::string p = std::string("rod.") + role_name(Role(r)) + ".";
     auto g = [&](const char* n, auto& a) { f((p + n).c_str(), a); };
     g("lateral", d.lateral), g("lateral_vel", d.lateral_vel), g("angle", d.angle);
-    g("angular_vel", d.angular_vel), g("cmd_lateral", d.cmd_lateral), g("cmd_angular", d.cmd_angular);
+    g("angular_vel", d.angular_vel), g("cmd_lateral", d.cmd_lateral),
+        g("cmd_angular", d.cmd_angular);
     g("contact", d.contact);
   }
 }
 }  // namespace
 
-std::vector<uint8_t> Trainer::save_state() const {
+std::string Trainer::save_state() const {
   json j;
   j["format"] = "foos-trainer-state-1";
   j["num_envs"] = buf_.E;
@@ -372,28 +390,31 @@ std::vector<uint8_t> Trainer::save_state() const {
   for (const auto& [r, l] : window_) w.push_back({r, l});
   j["window"] = w;
   if (opp_policy_) j["opponent_rng"] = opp_policy_->rng_state();
-  return json::to_cbor(j);
+  return j.dump();
 }
 
-void Trainer::restore_state(const std::vector<uint8_t>& bytes) {
+void Trainer::restore_state(const std::string& text) {
   json j;
   try {
-    j = json::from_cbor(bytes);
+    j = json::parse(text);
   } catch (const json::exception& e) {
-    throw std::invalid_argument(std::string("trainer state: not a foos trainer state file: ") + e.what());
+    throw std::invalid_argument(std::string("trainer state: not a foos trainer state file: ") +
+                                e.what());
   }
   try {
     if (j.at("format") != "foos-trainer-state-1")
       throw std::invalid_argument("trainer state: unknown format (expected foos-trainer-state-1)");
     if (j.at("num_envs").get<int>() != buf_.E || j.at("seed").get<uint64_t>() != cfg_.seed)
-      throw std::invalid_argument("trainer state: saved for a different num_envs or seed than the config");
+      throw std::invalid_argument(
+          "trainer state: saved for a different num_envs or seed than the config");
     visit_state(env_->mutable_state(), [&](const char* n, auto& a) { unlanes(j.at("env"), n, a); });
     ep_return_ = j.at("ep_return").get<std::vector<double>>();
     ep_steps_ = j.at("ep_steps").get<std::vector<int32_t>>();
     if (int(ep_return_.size()) != buf_.E || int(ep_steps_.size()) != buf_.E)
       throw std::invalid_argument("trainer state: episode accumulators do not match num_envs");
     window_.clear();
-    for (const auto& p : j.at("window")) window_.emplace_back(p.at(0).get<double>(), p.at(1).get<double>());
+    for (const auto& p : j.at("window"))
+      window_.emplace_back(p.at(0).get<double>(), p.at(1).get<double>());
     if (opp_policy_) opp_policy_->set_rng_state(j.at("opponent_rng").get<std::vector<uint64_t>>());
   } catch (const json::exception& e) {
     throw std::invalid_argument(std::string("trainer state: ") + e.what());

@@ -38,8 +38,8 @@ struct RolloutBuffer {
   AlignedVector<int32_t> bins;   // [T][E][K] (multi_discrete)
   AlignedVector<float> actions;  // [T][E][K] (continuous, unclipped)
   AlignedVector<float> logp, values, rewards, advantages, returns;  // [T][E]
-  std::vector<uint8_t> terminated, truncated, done, events;      // [T][E]
-  AlignedVector<float> last_values;                              // [E]
+  std::vector<uint8_t> terminated, truncated, done, events;         // [T][E]
+  AlignedVector<float> last_values;                                 // [E]
   void allocate(int T, int E, int D, int K, bool discrete);
   RolloutData data() const;
 };
@@ -51,11 +51,11 @@ struct EpisodeStats {
 };
 
 struct RolloutReport {
-  int64_t samples = 0;        // learner transitions so far
+  int64_t samples = 0;  // learner transitions so far
   int64_t rollouts = 0;
   int64_t rollout_samples = 0;  // transitions in this rollout (num_envs * n_steps_per_env)
-  double wall_s = 0;          // training time so far (across resumes)
-  EpisodeStats episodes;      // episodes that ended during this rollout
+  double wall_s = 0;            // training time so far (across resumes)
+  EpisodeStats episodes;        // episodes that ended during this rollout
   double ep_rew_mean = 0, ep_len_mean = 0;  // SB3 rollout/ep_*_mean: the last 100 episodes
   PpoMetrics ppo;
   double sim_s = 0, inference_s = 0, update_s = 0;  // this rollout's split
@@ -79,10 +79,10 @@ class Trainer {
   // A fresh run (agent initialised from cfg.seed). A frozen agent opponent is loaded from
   // its checkpoint file by the caller (opponent_ckpt) so that rl/ does not depend on files.
   Trainer(const TrainConfig& cfg, const std::optional<AgentCheckpoint>& opponent_ckpt);
-  // Continue from a checkpoint of this trainer (its agent) plus the trainer state bytes of
-  // save_state(); the continuation is bit-identical to the uninterrupted run.
+  // Continue from a checkpoint() of this trainer (agent plus trainer_state_json); the
+  // continuation is bit-identical to the uninterrupted run.
   Trainer(const TrainConfig& cfg, const std::optional<AgentCheckpoint>& opponent_ckpt,
-          const AgentCheckpoint& resume, const std::vector<uint8_t>& state);
+          const AgentCheckpoint& resume);
   ~Trainer();
 
   // Collects one rollout and runs the PPO update on it.
@@ -99,16 +99,17 @@ class Trainer {
   BatchEnv& env() { return *env_; }
   const RolloutBuffer& buffer() const { return buf_; }
 
+  // The agent plus trainer_state_json (save_state()), so that it can be resumed.
   AgentCheckpoint checkpoint() const;
-  // The environment and bookkeeping state that is not part of an agent checkpoint (the
-  // batch state of every environment, running episode returns, the episode window, the
-  // opponent's random stream), as CBOR.
-  std::vector<uint8_t> save_state() const;
+  // The state outside the agent that a bit-identical resume needs (the batch state of every
+  // environment, running episode returns, the episode window, the opponent's random
+  // stream), as JSON text (floats round-trip exactly).
+  std::string save_state() const;
 
  private:
   void init(const std::optional<AgentCheckpoint>& opponent_ckpt);
   void first_observation();
-  void restore_state(const std::vector<uint8_t>& bytes);
+  void restore_state(const std::string& text);
 
   TrainConfig cfg_;
   EnvConfig env_cfg_;

@@ -56,9 +56,10 @@ std::vector<double> nice_ticks(double lo, double hi, int target = 5) {
   return t;
 }
 
-std::string fmt_tick(double v) {
+std::string fmt_tick(double v, double span) {
+  if (std::abs(v) < 1e-9 * span) v = 0;  // no "-0" from accumulated steps
   const double a = std::abs(v);
-  if (a != 0 && (a >= 1e5 || a < 1e-3)) return fmt::format("{:.3g}", v);
+  if (a != 0 && (a >= 1e7 || a < 1e-3)) return fmt::format("{:.3g}", v);
   return fmt::format("{:.6g}", v);
 }
 
@@ -190,7 +191,10 @@ std::string svg_line_chart(const ChartSpec& c) {
     return s.str();
   }
   if (x1 == x0) x1 = x0 + 1;
-  if (y1 == y0) y0 -= 0.5, y1 += 0.5;
+  if (y1 == y0) {  // a constant (e.g. the learning rate): centre it with a visible range
+    const double d = y0 != 0 ? 0.1 * std::abs(y0) : 0.5;
+    y0 -= d, y1 += d;
+  }
   const double pad = 0.05 * (y1 - y0);
   y0 -= pad, y1 += pad;
   auto X = [&](double x) { return ml + (x - x0) / (x1 - x0) * (W - ml - mr); };
@@ -202,14 +206,14 @@ std::string svg_line_chart(const ChartSpec& c) {
         "<line x1=\"{:.1f}\" y1=\"{:.1f}\" x2=\"{:.1f}\" y2=\"{:.1f}\" stroke=\"#e5e5e5\"/>", ml,
         Y(t), W - mr, Y(t));
     s << fmt::format("<text x=\"{:.1f}\" y=\"{:.1f}\" text-anchor=\"end\">{}</text>", ml - 4,
-                     Y(t) + 4, fmt_tick(t));
+                     Y(t) + 4, fmt_tick(t, y1 - y0));
   }
   for (double t : nice_ticks(x0, x1)) {
     s << fmt::format(
         "<line x1=\"{:.1f}\" y1=\"{:.1f}\" x2=\"{:.1f}\" y2=\"{:.1f}\" stroke=\"#e5e5e5\"/>", X(t),
         mt, X(t), H - mb);
     s << fmt::format("<text x=\"{:.1f}\" y=\"{:.1f}\" text-anchor=\"middle\">{}</text>", X(t),
-                     H - mb + 14, fmt_tick(t));
+                     H - mb + 14, fmt_tick(t, x1 - x0));
   }
   s << fmt::format(
       "<rect x=\"{}\" y=\"{}\" width=\"{}\" height=\"{}\" fill=\"none\" stroke=\"#555\"/>", ml, mt,
@@ -222,6 +226,20 @@ std::string svg_line_chart(const ChartSpec& c) {
   s << "</g>";
   int colour = 0;
   std::vector<std::pair<std::string, std::string>> legend;
+  auto draw_line = [&](const Series& l) {
+    const std::string col = l.color.empty() ? kPalette[colour++ % 10] : l.color;
+    std::ostringstream pts;
+    for (size_t i = 0; i < std::min(l.x.size(), l.y.size()); ++i)
+      if (std::isfinite(l.x[i]) && std::isfinite(l.y[i]))
+        pts << fmt::format("{:.1f},{:.1f} ", X(l.x[i]), Y(l.y[i]));
+    s << fmt::format(
+        "<polyline class=\"line\" points=\"{}\" fill=\"none\" stroke=\"{}\" stroke-width=\"1.5\"/>",
+        pts.str(), col);
+    if (!l.label.empty()) legend.emplace_back(col, l.label);
+  };
+  // Lines with a colour of their own (e.g. the single runs under a band) go underneath.
+  for (const auto& l : c.lines)
+    if (!l.color.empty()) draw_line(l);
   for (size_t bi = 0; bi < c.bands.size(); ++bi) {
     const Band& b = c.bands[bi];
     const std::string col = kPalette[colour++ % 10];
@@ -243,17 +261,8 @@ std::string svg_line_chart(const ChartSpec& c) {
                                  ? c.band_labels[bi]
                                  : fmt::format("mean of {} runs, 95% bootstrap band", b.runs));
   }
-  for (const auto& l : c.lines) {
-    const std::string col = l.color.empty() ? kPalette[colour++ % 10] : l.color;
-    std::ostringstream pts;
-    for (size_t i = 0; i < std::min(l.x.size(), l.y.size()); ++i)
-      if (std::isfinite(l.x[i]) && std::isfinite(l.y[i]))
-        pts << fmt::format("{:.1f},{:.1f} ", X(l.x[i]), Y(l.y[i]));
-    s << fmt::format(
-        "<polyline class=\"line\" points=\"{}\" fill=\"none\" stroke=\"{}\" stroke-width=\"1.5\"/>",
-        pts.str(), col);
-    if (!l.label.empty()) legend.emplace_back(col, l.label);
-  }
+  for (const auto& l : c.lines)
+    if (l.color.empty()) draw_line(l);
   for (size_t i = 0; i < legend.size(); ++i) {
     const double ly = mt + 8 + 14 * double(i);
     s << fmt::format("<rect x=\"{}\" y=\"{:.1f}\" width=\"10\" height=\"3\" fill=\"{}\"/>", ml + 8,

@@ -40,7 +40,7 @@ struct ChartSpec {
   std::vector<Series> lines;
   std::vector<Band> bands;  // drawn under the lines, with their mean as a line
   std::vector<std::string> band_labels;
-  int width = 640, height = 300;  // SVG viewBox
+  int width = 600, height = 300;  // SVG viewBox
 };
 std::string svg_line_chart(const ChartSpec& spec);
 

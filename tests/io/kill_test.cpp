@@ -118,7 +118,9 @@ TEST(KillDuringSave, RotationFolderStaysUsable) {
           c.rollouts = static_cast<int64_t>(trial * 100000 + i);
           rot.save(c, static_cast<double>(i % 7));
         },
-        rng, 20000);
+        // every fourth child lives long enough (up to 0.2 s) for saves to land even on a
+        // slow machine (sanitizers, loaded cores); the others die within a first save
+        rng, trial % 4 == 0 ? 200000 : 20000);
     CheckpointRotation rot(dir, 3);  // cleans up after the killed writer
     EXPECT_EQ(count_temporaries(dir), 0u);
     EXPECT_LE(rot.list().size(), 3u);

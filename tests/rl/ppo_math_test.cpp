@@ -107,8 +107,12 @@ void gradient_check(HeadKind head) {
   EXPECT_LE(nonzero, int(real));
 }
 
-TEST(PpoGradient, MultiDiscreteMatchesFiniteDifferences) { gradient_check(HeadKind::multi_discrete); }
-TEST(PpoGradient, GaussianMatchesFiniteDifferences) { gradient_check(HeadKind::continuous); }
+TEST(PpoGradient, MultiDiscreteMatchesFiniteDifferences) {
+  gradient_check(HeadKind::multi_discrete);
+}
+TEST(PpoGradient, GaussianMatchesFiniteDifferences) {
+  gradient_check(HeadKind::continuous);
+}
 
 TEST(PpoGradient, FloatAndParallelAgreeWithDouble) {
   NetSpec spec;
@@ -124,8 +128,8 @@ TEST(PpoGradient, FloatAndParallelAgreeWithDouble) {
   std::vector<float> obs(b.obs.begin(), b.obs.end()), lp(b.old_logp.begin(), b.old_logp.end()),
       ov(b.old_values.begin(), b.old_values.end()), adv(b.adv.begin(), b.adv.end()),
       ret(b.ret.begin(), b.ret.end());
-  MinibatchView<float> v{b.M, obs.data(), b.act_bins.data(), nullptr, lp.data(), ov.data(),
-                         adv.data(), ret.data()};
+  MinibatchView<float> v{b.M,       obs.data(), b.act_bins.data(), nullptr,
+                         lp.data(), ov.data(),  adv.data(),        ret.data()};
   PpoLossConfig cfg;
   cfg.ent_coef = 0.01;
   std::fill(d.grads.begin(), d.grads.end(), 0.0);
@@ -274,10 +278,10 @@ TEST(Init, OrthogonalWithSb3Gains) {
       const double gain =
           l + 1 < m->layers().size() ? std::sqrt(2.0) : (m == &net.actor() ? 0.01 : 1.0);
       Eigen::Map<const Eigen::Matrix<double, -1, -1, Eigen::RowMajor>> W(&net.params[L.w], L.out,
-                                                                          L.in);
+                                                                         L.in);
       // rows orthonormal when out <= in, columns otherwise (times gain)
-      const Eigen::MatrixXd G = L.out <= L.in ? Eigen::MatrixXd(W * W.transpose())
-                                              : Eigen::MatrixXd(W.transpose() * W);
+      const Eigen::MatrixXd G =
+          L.out <= L.in ? Eigen::MatrixXd(W * W.transpose()) : Eigen::MatrixXd(W.transpose() * W);
       EXPECT_TRUE(G.isApprox(gain * gain * Eigen::MatrixXd::Identity(G.rows(), G.cols()), 1e-9))
           << "layer " << l;
       for (int i = 0; i < L.out; ++i) EXPECT_EQ(net.params[L.b + i], 0.0);
@@ -415,7 +419,8 @@ TEST(Adam, MatchesTorchFormulaAndClipsTheGlobalNorm) {
 
 // One-step episodes (every step done): a contextual bandit for the multi-discrete head and a
 // 1-D reach for the Gaussian head. Returns the mean reward of the last rollout.
-double run_tiny_task(HeadKind head, uint64_t seed, int iterations, AlignedVector<float>* final_params) {
+double run_tiny_task(HeadKind head, uint64_t seed, int iterations,
+                     AlignedVector<float>* final_params) {
   const int E = 64, T = 8, N = E * T;
   NetSpec spec;
   spec.obs_dim = 3;
@@ -446,7 +451,8 @@ double run_tiny_task(HeadKind head, uint64_t seed, int iterations, AlignedVector
       ctx[i] = int(rng.below(3));
       target[i] = float(2 * rng.uniform() - 1);
       for (int d = 0; d < 3; ++d)
-        obs[i * 3 + d] = head == HeadKind::multi_discrete ? float(d == ctx[i]) : (d ? 0 : target[i]);
+        obs[i * 3 + d] =
+            head == HeadKind::multi_discrete ? float(d == ctx[i]) : (d ? 0 : target[i]);
     }
     net.act(obs.data(), N, rng, false, bins.data(), act_v.data(), logp.data(), val.data());
     mean_reward = 0;
@@ -458,8 +464,8 @@ double run_tiny_task(HeadKind head, uint64_t seed, int iterations, AlignedVector
     }
     compute_gae(T, E, rew.data(), val.data(), done.data(), last.data(), 0.99, 0.95, adv.data(),
                 ret.data());
-    RolloutData data{N, obs.data(), bins.data(), act_v.data(), logp.data(), val.data(),
-                     adv.data(), ret.data()};
+    RolloutData data{N,           obs.data(), bins.data(), act_v.data(),
+                     logp.data(), val.data(), adv.data(),  ret.data()};
     ppo_update(net, adam, rng, data, cfg, scratch, n_updates);
   }
   if (final_params) *final_params = net.params;
@@ -507,8 +513,8 @@ TEST(PpoUpdate, TargetKlStopsEarlyAndCountsEpochs) {
     adv[i] = float(bins[i] == 0 ? 5 : -1);
     ret[i] = val[i] + adv[i];
   }
-  RolloutData data{N, obs.data(), bins.data(), nullptr, logp.data(), val.data(), adv.data(),
-                   ret.data()};
+  RolloutData data{N,           obs.data(), bins.data(), nullptr,
+                   logp.data(), val.data(), adv.data(),  ret.data()};
   PpoConfig cfg;
   cfg.learning_rate = 0.05;
   cfg.minibatch_size = 32;

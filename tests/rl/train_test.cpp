@@ -49,14 +49,15 @@ TEST(TrainConfig, JsonRoundTripsAndRolloutTransitionsIsExplicit) {
   const TrainConfig t = train_preset("throughput");
   const TrainConfig r = parse_train_config(train_config_to_json(t), "roundtrip", TrainConfig{});
   EXPECT_EQ(train_config_to_json(r), train_config_to_json(t));
-  const TrainConfig c =
-      parse_train_config(R"({"num_envs": 8, "rollout_transitions": 4096})", "x.json", train_preset("paper"));
+  const TrainConfig c = parse_train_config(R"({"num_envs": 8, "rollout_transitions": 4096})",
+                                           "x.json", train_preset("paper"));
   EXPECT_EQ(c.n_steps_per_env, 512);
   EXPECT_THROW(parse_train_config(R"({"num_envs": 3, "rollout_transitions": 4096})", "x.json", c),
                TrainConfigError);
-  EXPECT_THROW(parse_train_config(R"({"num_envs": 8, "n_steps_per_env": 100, "rollout_transitions": 4096})",
-                                  "x.json", c),
-               TrainConfigError);
+  EXPECT_THROW(
+      parse_train_config(R"({"num_envs": 8, "n_steps_per_env": 100, "rollout_transitions": 4096})",
+                         "x.json", c),
+      TrainConfigError);
 }
 
 TEST(TrainConfig, BadKeysAndValuesNameTheFileAndTheKey) {
@@ -68,14 +69,17 @@ TEST(TrainConfig, BadKeysAndValuesNameTheFileAndTheKey) {
     }
     return std::string("no error");
   };
-  EXPECT_NE(message(R"({"learning_rat": 0.1})").find("my.json: unknown key 'learning_rat'"), std::string::npos);
+  EXPECT_NE(message(R"({"learning_rat": 0.1})").find("my.json: unknown key 'learning_rat'"),
+            std::string::npos);
   EXPECT_NE(message(R"({"n_steps": 64})").find("n_steps_per_env"), std::string::npos);
   EXPECT_NE(message(R"({"gamma": "high"})").find("'gamma' must be a number"), std::string::npos);
   EXPECT_NE(message(R"({"minibatch_size": 0})").find("'minibatch_size'"), std::string::npos);
   EXPECT_NE(message(R"({"task": "midfield"})").find("'task'"), std::string::npos);
-  EXPECT_NE(message(R"({"preset": "fast"})").find("unknown training preset 'fast'"), std::string::npos);
+  EXPECT_NE(message(R"({"preset": "fast"})").find("unknown training preset 'fast'"),
+            std::string::npos);
   EXPECT_NE(message("[1, 2]").find("must be a JSON object"), std::string::npos);
-  EXPECT_NE(message(R"({"minibatch_size": 4096})").find("exceeds the rollout's 2048"), std::string::npos);
+  EXPECT_NE(message(R"({"minibatch_size": 4096})").find("exceeds the rollout's 2048"),
+            std::string::npos);
 }
 
 TEST(TrainConfig, EveryKeyIsDocumentedInTrainingMd) {
@@ -148,6 +152,7 @@ TEST(AgentCheckpoint, EveryFieldRoundTripsThroughTheFile) {
   EXPECT_GT(k.wall_s, 0);
   EXPECT_NE(k.train_config_json.find("\"n_steps_per_env\": 128"), std::string::npos);
   EXPECT_NE(k.table_config_json.find("shaping_gamma"), std::string::npos);
+  EXPECT_NE(k.trainer_state_json.find("foos-trainer-state-1"), std::string::npos);
 
   const std::string path = (fs::temp_directory_path() / "foos_rl_ckpt_test.ckpt").string();
   save_agent_checkpoint(k, path);
@@ -178,7 +183,7 @@ TEST(Trainer, SameSeedIsBitIdenticalAndResumeContinuesExactly) {
   }
   EXPECT_EQ(a.agent().net.params, b.agent().net.params);
   // resume a third trainer from a's checkpoint and state, then continue both
-  Trainer r(c, std::nullopt, a.checkpoint(), a.save_state());
+  Trainer r(c, std::nullopt, a.checkpoint());
   for (int i = 0; i < 2; ++i) {
     const RolloutReport x = a.train_rollout(), y = r.train_rollout();
     EXPECT_EQ(x.episodes.return_sum, y.episodes.return_sum);
@@ -186,6 +191,12 @@ TEST(Trainer, SameSeedIsBitIdenticalAndResumeContinuesExactly) {
   }
   EXPECT_EQ(a.agent().net.params, r.agent().net.params);
   EXPECT_EQ(a.buffer().obs, r.buffer().obs);
+  // one thread (serial actor and critic) gives the same numbers as two
+  TrainConfig c1 = c;
+  c1.threads = 1;
+  Trainer one(c1, std::nullopt);
+  for (int i = 0; i < 4; ++i) one.train_rollout();
+  EXPECT_EQ(one.agent().net.params, a.agent().net.params);
 }
 
 TEST(Trainer, GoalkeeperAgainstAFrozenStrikerCheckpoint) {
@@ -248,7 +259,8 @@ TEST(FoosTrain, ShortStrikerRunWritesProgressAndACheckpoint) {
   const fs::path dir = fs::temp_directory_path() / "foos_rl_train_e2e";
   fs::remove_all(dir);
   std::string out;
-  ASSERT_EQ(run("train --task striker --preset paper --samples 6144 --seed 1 --checkpoint-every 2 --out " +
+  ASSERT_EQ(run("train --task striker --preset paper --samples 6144 --seed 1 --checkpoint-every 2 "
+                "--out " +
                     dir.string(),
                 &out),
             0)
@@ -262,16 +274,17 @@ TEST(FoosTrain, ShortStrikerRunWritesProgressAndACheckpoint) {
     EXPECT_NE(it, h.end()) << name;
     return size_t(it - h.begin());
   };
-  for (const char* name : {"samples", "wall_s", "mean_return", "goal_rate", "behind_striker_rate",
-                           "mean_episode_steps", "train/policy_gradient_loss", "train/value_loss",
-                           "train/entropy_loss", "train/approx_kl", "train/clip_fraction",
-                           "train/explained_variance", "train/learning_rate", "train/loss",
-                           "train/n_updates"})
+  for (const char* name :
+       {"samples", "wall_s", "mean_return", "goal_rate", "behind_striker_rate",
+        "mean_episode_steps", "train/policy_gradient_loss", "train/value_loss",
+        "train/entropy_loss", "train/approx_kl", "train/clip_fraction", "train/explained_variance",
+        "train/learning_rate", "train/loss", "train/n_updates"})
     col(name);
   for (int r = 1; r <= 3; ++r) {
     EXPECT_EQ(std::stoll(rows[r][col("samples")]), 2048LL * r);
     EXPECT_EQ(std::stoll(rows[r][col("train/n_updates")]), 10LL * r);
-    const double g = std::stod(rows[r][col("goal_rate")]), b = std::stod(rows[r][col("behind_striker_rate")]);
+    const double g = std::stod(rows[r][col("goal_rate")]),
+                 b = std::stod(rows[r][col("behind_striker_rate")]);
     EXPECT_GE(g, 0.0);
     EXPECT_LE(g + b, 1.0);
     EXPECT_GT(std::stod(rows[r][col("mean_episode_steps")]), 1.0);
@@ -289,9 +302,13 @@ TEST(FoosTrain, ShortStrikerRunWritesProgressAndACheckpoint) {
   // --resume continues bit-identically: same rows as one uninterrupted run
   const fs::path one = fs::temp_directory_path() / "foos_rl_train_one";
   fs::remove_all(one);
-  ASSERT_EQ(run("train --task striker --samples 10240 --seed 1 --checkpoint-every 2 --quiet --out " + one.string()), 0);
+  ASSERT_EQ(
+      run("train --task striker --samples 10240 --seed 1 --checkpoint-every 2 --quiet --out " +
+          one.string()),
+      0);
   ASSERT_EQ(run("train --resume " + dir.string() + " --samples 10240 --quiet", &out), 0) << out;
-  const auto a = read_csv((one / "progress.csv").string()), b = read_csv((dir / "progress.csv").string());
+  const auto a = read_csv((one / "progress.csv").string()),
+             b = read_csv((dir / "progress.csv").string());
   ASSERT_EQ(a.size(), 6u);
   ASSERT_EQ(b.size(), 6u);
   for (size_t r = 1; r < a.size(); ++r)

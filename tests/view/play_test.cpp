@@ -59,7 +59,11 @@ TEST_P(PlayVsSim, SameCountsAsFoosSim) {
 INSTANTIATE_TEST_SUITE_P(Scripted, PlayVsSim,
                          ::testing::Values(Matchup{"tracker", "none", "striker", 16, 1},
                                            Matchup{"random", "tracker", "game", 32, 7},
-                                           Matchup{"tracker", "tracker", "game", 7, 3}));
+                                           Matchup{"tracker", "tracker", "game", 7, 3}),
+                         [](const ::testing::TestParamInfo<Matchup>& i) {
+                           return std::string(i.param.striker) + "_vs_" + i.param.keeper + "_" +
+                                  i.param.task;
+                         });
 
 TEST(Play, WilsonIntervalMatchesTheFormula) {
   double lo, hi;

@@ -58,9 +58,9 @@ class BallProjection : public ::testing::TestWithParam<CameraKind> {};
 TEST_P(BallProjection, BallPixelsAreWhereTheCameraProjectsTheBall) {
   const TableDesc t;
   // On the field, away from the rods and figures, and (side camera) not behind the near wall.
-  for (const Eigen::Vector3f c : {Eigen::Vector3f(0.25f, t.ball_radius, -0.12f),
-                                  Eigen::Vector3f(0.60f, t.ball_radius, -0.09f),
-                                  Eigen::Vector3f(0.95f, t.ball_radius, 0.0f)}) {
+  for (const Eigen::Vector3f& c : {Eigen::Vector3f(0.25f, t.ball_radius, -0.12f),
+                                   Eigen::Vector3f(0.60f, t.ball_radius, -0.09f),
+                                   Eigen::Vector3f(0.95f, t.ball_radius, 0.0f)}) {
     const BallCheck b = check_ball(GetParam(), c);
     float u, v;
     ASSERT_TRUE(b.camera.project(c, &u, &v));
@@ -74,7 +74,10 @@ TEST_P(BallProjection, BallPixelsAreWhereTheCameraProjectsTheBall) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Cameras, BallProjection,
-                         ::testing::Values(CameraKind::top, CameraKind::side, CameraKind::player));
+                         ::testing::Values(CameraKind::top, CameraKind::side, CameraKind::player),
+                         [](const ::testing::TestParamInfo<CameraKind>& i) {
+                           return std::string(camera_name(i.param));
+                         });
 
 TEST(Render, FiguresShowTheirTeamColours) {
   EnvConfig cfg;
