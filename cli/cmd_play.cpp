@@ -16,14 +16,16 @@ Registrar reg("", [](CLI::App& app) {
   auto json = std::make_shared<bool>(false);
   CLI::App* c =
       app.add_subcommand("play", "Play evaluation episodes between a striker and a goalkeeper");
-  c->add_option("--striker", o->striker, "Striker policy: idle, random, tracker")
+  c->add_option("--striker", o->striker,
+                "Striker: idle, random, tracker, or an agent checkpoint (foos train's agent.ckpt)")
       ->capture_default_str();
   c->add_option("--goalkeeper", o->goalkeeper,
-                "Goalkeeper policy: idle, random, tracker, none (empty goal)")
+                "Goalkeeper: idle, random, tracker, none (empty goal), or an agent checkpoint")
       ->capture_default_str();
-  c->add_option("--task", o->task, "striker (section 4) or game (section 5)")
-      ->check(CLI::IsMember({"striker", "game"}))
-      ->capture_default_str();
+  c->add_option("--task", o->task,
+                "striker (section 4) or game (section 5); default: the task the checkpoints "
+                "were trained in, striker for scripted policies")
+      ->check(CLI::IsMember({"striker", "game"}));
   c->add_option("--episodes", o->episodes, "Play until at least this many episodes have ended")
       ->check(CLI::Range(1L, 1L << 40))
       ->capture_default_str();
@@ -44,7 +46,7 @@ Registrar reg("", [](CLI::App& app) {
     const PlayResult r = run_play(*o);
     if (*json) {
       nlohmann::json j;
-      j["task"] = o->task;
+      j["task"] = r.task;
       j["striker"] = o->striker;
       j["goalkeeper"] = o->goalkeeper;
       j["envs"] = o->envs;
@@ -66,7 +68,7 @@ Registrar reg("", [](CLI::App& app) {
     }
     fmt::print(
         "striker {} vs goalkeeper {} ({} task), {} episodes in {} steps of {} envs, seed {}\n",
-        o->striker, o->goalkeeper, o->task, r.episodes, r.steps, o->envs, o->seed);
+        o->striker, o->goalkeeper, r.task, r.episodes, r.steps, o->envs, o->seed);
     fmt::print("  goal rate            {:.3f}  (95% Wilson interval {:.3f} to {:.3f})\n",
                r.goal_rate, r.goal_rate_lo, r.goal_rate_hi);
     fmt::print("  behind-striker rate  {:.3f}\n", r.behind_striker_rate);

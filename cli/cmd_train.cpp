@@ -4,7 +4,8 @@
 // engine config), progress.csv (one row per rollout), checkpoints/ckpt-N.ckpt every
 // checkpoint_every_rollouts rollouts, agent.ckpt at the end (also after Ctrl-C). Every
 // checkpoint holds the trainer state (simulator state, episode accumulators), so that
-// --resume DIR continues bit-identically.
+// --resume DIR continues bit-identically. With --record-every K, replays/rollout-N.foosreplay
+// every K rollouts; report.html (view/report.h) at the end, also after Ctrl-C.
 #include <fmt/core.h>
 #include <unistd.h>
 
@@ -24,6 +25,11 @@
 #include "rl/checkpoint_io.h"
 #include "rl/evaluate.h"
 #include "rl/trainer.h"
+#ifdef FOOS_HAVE_VIEW
+#include "view/play.h"
+#include "view/replay.h"
+#include "view/report.h"
+#endif
 
 namespace foos::cli {
 
@@ -37,6 +43,7 @@ struct TrainArgs {
   int64_t samples = 0;
   uint64_t seed = 0;
   int threads = 0, checkpoint_every = -1;
+  int record_every = 0, record_envs = 2;
   bool quiet = false;
   int eval_episodes = 0;
   bool eval_only = false;
@@ -157,6 +164,56 @@ void evaluate_run(const TrainConfig& cfg, const Agent& agent, int episodes,
   write_text((fs::path(out) / "eval.json").string(), text);
 }
 
+#ifdef FOOS_HAVE_VIEW
+// One episode in each of `envs` environments of the current policy, deterministic (the mode
+// of every action), written to DIR/replays/rollout-<N>.foosreplay. It plays in its own small
+// batch with the trainer's engine config and a copy of the agent (frozen normaliser, own
+// random stream), so the training batch, its random streams and its statistics are never
+// touched: a run is bit-identical with or without recording. The batch seed is the same for
+// every rollout, so successive replays start from the same ball positions.
+std::string record_rollout(const Trainer& tr, const std::optional<AgentCheckpoint>& opp_ckpt,
+                           const std::string& out, int64_t rollout, int envs) {
+  const TrainConfig& cfg = tr.config();
+  const Role role = tr.role(), orole = other(role);
+  const uint64_t seed = cfg.seed ^ 0x7265636f7264ull;  // "record"
+  BatchEnv env(tr.env_config(), envs, seed, 1);
+  const std::string me_name = fmt::format("{} (rollout {})", role_name(role), rollout);
+  std::unique_ptr<RodPolicy> me = make_frozen_policy(tr.agent(), me_name, seed, true);
+  std::unique_ptr<RodPolicy> them;
+  std::string them_name = "none";
+  const OpponentSpec os = resolve_opponent(cfg);
+  if (os.kind == OpponentSpec::kScripted) {
+    them_name = scripted_kind_name(os.scripted);
+    them = make_scripted_policy(them_name, orole, env.config(), seed);
+  } else if (os.kind == OpponentSpec::kAgent) {
+    them_name = os.path;
+    them = make_frozen_policy(from_checkpoint(*opp_ckpt, os.path), os.path, seed,
+                              cfg.opponent_deterministic);
+  }
+  std::vector<int> ids;
+  for (int i = 0; i < envs; ++i) ids.push_back(i);
+  ReplayRecorder rec(env, ids, 1, role == Role::striker ? me_name : them_name,
+                     role == Role::striker ? them_name : me_name, seed);
+  std::vector<EnvSnapshot> finals(static_cast<size_t>(envs));
+  StepOutputs so;
+  so.final_snapshots = finals.data();
+  rec.record(env);
+  // every episode ends by the time limit at the latest
+  const int max_steps = env.config().table.max_episode_steps() + 1;
+  for (int t = 0; t < max_steps && !rec.done(); ++t) {
+    me->act(role, env);
+    if (them) them->act(orole, env);
+    env.step(so);
+    rec.record(env, finals.data());
+  }
+  const fs::path dir = fs::path(out) / "replays";
+  fs::create_directories(dir);
+  const std::string path = (dir / fmt::format("rollout-{:06}.foosreplay", rollout)).string();
+  save_replay(path, rec.take());
+  return path;
+}
+#endif
+
 void run_train(const TrainArgs& a, const CLI::App& cmd) {
   if (a.eval_only) {
     if (a.resume.empty())
@@ -214,6 +271,10 @@ void run_train(const TrainArgs& a, const CLI::App& cmd) {
   validate(cfg, "command line");
   if (out.empty()) throw std::runtime_error("--out DIR is required");
   fs::create_directories(out);
+#ifndef FOOS_HAVE_VIEW
+  if (a.record_every > 0)
+    throw std::runtime_error("--record-every: this foos was built without view/ (Embree)");
+#endif
 
   std::optional<AgentCheckpoint> opp;
   const OpponentSpec os = resolve_opponent(cfg);
@@ -258,6 +319,10 @@ void run_train(const TrainArgs& a, const CLI::App& cmd) {
       rot->save(tr->checkpoint(),
                 std::isfinite(r.ep_rew_mean) ? std::optional<double>(r.ep_rew_mean) : std::nullopt);
     }
+#ifdef FOOS_HAVE_VIEW
+    if (a.record_every > 0 && r.rollouts % a.record_every == 0)
+      record_rollout(*tr, opp, out, r.rollouts, a.record_envs);
+#endif
     const auto now = Clock::now();
     if (!a.quiet &&
         (std::chrono::duration<double>(now - last_print).count() >= every || tr->done())) {
@@ -289,6 +354,15 @@ void run_train(const TrainArgs& a, const CLI::App& cmd) {
     fmt::print(stderr, "foos train: evaluating over {} episodes per opponent\n", a.eval_episodes);
     evaluate_run(cfg, tr->agent(), a.eval_episodes, out);
   }
+#ifdef FOOS_HAVE_VIEW
+  // The run's outputs are all saved by now: a report that cannot be built is a warning.
+  try {
+    fmt::print(stderr, "foos train: wrote {}\n", write_run_report(out));
+  } catch (const std::exception& e) {
+    fmt::print(stderr, "foos train: warning: no report: {} (foos report {} retries)\n", e.what(),
+               out);
+  }
+#endif
 }
 
 Registrar reg("", [](CLI::App& app) {
@@ -315,6 +389,14 @@ Registrar reg("", [](CLI::App& app) {
   c->add_option("--checkpoint-every", a->checkpoint_every,
                 "Save a checkpoint every K rollouts (0: only at the end)")
       ->check(CLI::NonNegativeNumber);
+  c->add_option("--record-every", a->record_every,
+                "Every K rollouts, record one episode per environment of the current policy "
+                "(deterministic) to DIR/replays/rollout-N.foosreplay (0: never)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  c->add_option("--record-envs", a->record_envs, "Environments --record-every records")
+      ->check(CLI::Range(1, 64))
+      ->capture_default_str();
   c->add_flag("--quiet", a->quiet, "No progress line");
   c->add_option("--eval-episodes", a->eval_episodes,
                 "After training, evaluate the agent and the scripted tracker over N episodes per "

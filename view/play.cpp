@@ -2,11 +2,19 @@
 
 #include <fmt/core.h>
 
+#include <fmt/ranges.h>
+
 #include <cmath>
+#include <filesystem>
+#include <nlohmann/json.hpp>
 #include <stdexcept>
+#include <utility>
 #include <vector>
 
 #include "engine/scripted_policy.h"
+#include "rl/agent.h"
+#include "rl/agent_checkpoint.h"
+#include "rl/checkpoint_io.h"
 
 namespace foos {
 
@@ -23,7 +31,146 @@ class ScriptedRodPolicy : public RodPolicy {
   uint64_t seed_;
 };
 
+// A frozen trained agent: it reads the rod's observation from the batch state (the same
+// function of the state the trainer's step outputs are) and sets that rod's actions.
+class AgentRodPolicy : public RodPolicy {
+ public:
+  AgentRodPolicy(std::string path, Agent agent, uint64_t seed, bool deterministic)
+      : path_(std::move(path)), frozen_(std::move(agent), seed, deterministic) {}
+  void act(Role r, BatchEnv& env) override {
+    const int E = env.num_envs(), D = env.obs_dim(r);
+    if (D != frozen_.obs_dim())
+      throw std::invalid_argument(fmt::format("{}: the {} rod observes {} values, the agent {}",
+                                              path_, role_name(r), D, frozen_.obs_dim()));
+    obs_.resize(size_t(E) * size_t(D));
+    env.write_observations(r, obs_.data());
+    if (frozen_.agent().spec().net.head == HeadKind::multi_discrete) {
+      bins_.resize(size_t(E) * 2);
+      frozen_.act(obs_.data(), E, bins_.data(), nullptr);
+      env.set_actions_discrete(r, 0, E, bins_.data());
+    } else {
+      cmd_.resize(size_t(E) * 2);
+      frozen_.act(obs_.data(), E, nullptr, cmd_.data());
+      env.set_actions_continuous(r, 0, E, cmd_.data());
+    }
+  }
+  std::string name() const override { return path_; }
+
+ private:
+  std::string path_;
+  FrozenPolicy frozen_;
+  std::vector<float> obs_, cmd_;
+  std::vector<int32_t> bins_;
+};
+
+// The task a checkpoint was trained in: task.mode of the engine config stored in it.
+std::string trained_task(const AgentCheckpoint& c, const std::string& path) {
+  try {
+    return nlohmann::json::parse(c.table_config_json).at("task").at("mode").get<std::string>();
+  } catch (const nlohmann::json::exception& e) {
+    throw CheckpointError(
+        fmt::format("{}: its stored engine config has no task.mode ({}); pass --task striker|game",
+                    path, e.what()));
+  }
+}
+
+// Independent sampling streams for the two rods when agents play stochastically.
+constexpr uint64_t kAgentStream[kNumRoles] = {0x676f616c6b656570ull, 0x737472696b657221ull};
+
 }  // namespace
+
+std::unique_ptr<RodPolicy> make_frozen_policy(Agent agent, std::string name, uint64_t seed,
+                                              bool deterministic) {
+  return std::make_unique<AgentRodPolicy>(std::move(name), std::move(agent), seed, deterministic);
+}
+
+bool is_scripted_spec(const std::string& spec) {
+  return spec == "none" || is_scripted_policy_name(spec);
+}
+
+std::unique_ptr<RodPolicy> make_agent_policy(const std::string& path, Role role,
+                                             const EnvConfig& cfg, uint64_t seed,
+                                             bool deterministic) {
+  const AgentCheckpoint ck = load_agent_checkpoint(path);
+  // obs_dim depends on the table (figures per rod) and the channels: ask the engine
+  const BatchEnv probe(cfg, 1, seed, 1);
+  std::vector<std::string> channels;
+  for (Channel c : cfg.effective_channels()) channels.push_back(channel_name(c));
+  expect_observation_spec(ck, role_name(role), channels, probe.obs_dim(role), path);
+  const bool continuous = cfg.action_space == ActionSpace::continuous;
+  expect_action_spec(
+      ck, action_space_name(cfg.action_space),
+      continuous ? std::vector<int32_t>{2} : std::vector<int32_t>{cfg.action_bins, cfg.action_bins},
+      path);
+  return std::make_unique<AgentRodPolicy>(path, from_checkpoint(ck, path),
+                                          seed ^ kAgentStream[int(role)], deterministic);
+}
+
+std::unique_ptr<RodPolicy> make_play_policy(const std::string& spec, Role role,
+                                            const EnvConfig& cfg, uint64_t seed) {
+  if (is_scripted_spec(spec)) return make_scripted_policy(spec, role, cfg, seed);
+  return make_agent_policy(spec, role, cfg, seed, true);
+}
+
+EnvConfig play_env_config(const PlayOptions& o) {
+  EnvConfig cfg = o.config.empty() ? EnvConfig{} : load_config(o.config);
+  struct Loaded {
+    std::string flag, path;
+    AgentCheckpoint ckpt;
+  };
+  std::vector<Loaded> ck;
+  for (const auto& [flag, spec] : {std::pair<std::string, std::string>{"--striker", o.striker},
+                                   {"--goalkeeper", o.goalkeeper}}) {
+    if (is_scripted_spec(spec)) continue;
+    if (!std::filesystem::is_regular_file(spec))
+      throw std::invalid_argument(
+          fmt::format("{} {}: not a policy (idle, random, tracker{}) and no such checkpoint file",
+                      flag, spec, flag == "--goalkeeper" ? ", none" : ""));
+    ck.push_back({flag, spec, load_agent_checkpoint(spec)});
+  }
+  std::string task = o.task;
+  if (task.empty()) {
+    task = ck.empty() ? "striker" : trained_task(ck[0].ckpt, ck[0].path);
+    if (ck.size() == 2 && trained_task(ck[1].ckpt, ck[1].path) != task)
+      throw std::invalid_argument(fmt::format(
+          "{} {} was trained in the {} task, {} {} in the {} task; pass --task striker|game",
+          ck[0].flag, ck[0].path, task, ck[1].flag, ck[1].path,
+          trained_task(ck[1].ckpt, ck[1].path)));
+  }
+  cfg.task = task_from_name(task);
+  cfg.goalkeeper_present = o.goalkeeper != "none";
+  if (ck.size() == 2) {
+    const AgentCheckpoint &a = ck[0].ckpt, &b = ck[1].ckpt;
+    if (a.channels != b.channels)
+      throw std::invalid_argument(fmt::format(
+          "{} {} observes [{}], {} {} observes [{}]: both rods of one batch get the same "
+          "observation channels; play checkpoints trained with the same channels",
+          ck[0].flag, ck[0].path, fmt::join(a.channels, ", "), ck[1].flag, ck[1].path,
+          fmt::join(b.channels, ", ")));
+    if (a.action_space != b.action_space || a.action_nvec != b.action_nvec)
+      throw std::invalid_argument(fmt::format(
+          "{} {} acts in {} [{}], {} {} in {} [{}]: both rods of one batch share the action "
+          "space; play checkpoints trained with the same one",
+          ck[0].flag, ck[0].path, a.action_space, fmt::join(a.action_nvec, ", "), ck[1].flag,
+          ck[1].path, b.action_space, fmt::join(b.action_nvec, ", ")));
+  }
+  if (!ck.empty()) {
+    // The environment the checkpoint was trained in: its channels (explicit, so that a
+    // striker trained alone keeps observing without the opponent channel in the game task)
+    // and its action space. Mismatches the engine cannot express fail in make_agent_policy.
+    const AgentCheckpoint& a = ck[0].ckpt;
+    cfg.channels.clear();
+    for (const std::string& c : a.channels) cfg.channels.push_back(channel_from_name(c));
+    if (a.action_space == "continuous") {
+      cfg.action_space = ActionSpace::continuous;
+    } else if (a.action_space == "multi_discrete" && !a.action_nvec.empty()) {
+      cfg.action_space = ActionSpace::multi_discrete;
+      cfg.action_bins = a.action_nvec[0];
+    }
+  }
+  validate(cfg, o.config.empty() ? "default table" : o.config);
+  return cfg;
+}
 
 std::unique_ptr<RodPolicy> make_scripted_policy(const std::string& spec, Role role,
                                                 const EnvConfig&, uint64_t seed) {
@@ -35,8 +182,7 @@ std::unique_ptr<RodPolicy> make_scripted_policy(const std::string& spec, Role ro
   }
   if (!is_scripted_policy_name(spec)) {
     throw std::invalid_argument(fmt::format(
-        "--{} {}: unknown policy; use idle, random or tracker{} (trained checkpoints are not "
-        "playable yet)",
+        "--{} {}: unknown policy; use idle, random or tracker{}, or an agent checkpoint file",
         role_name(role), spec, role == Role::goalkeeper ? ", or none for an empty goal" : ""));
   }
   return std::make_unique<ScriptedRodPolicy>(scripted_kind_from_name(spec), seed);
@@ -59,12 +205,10 @@ void wilson_interval(long k, long n, double* lo, double* hi) {
 PlayResult run_play(const PlayOptions& o, const PolicyFactory& factory) {
   if (o.episodes < 1) throw std::invalid_argument("--episodes must be at least 1");
   if (o.envs < 1) throw std::invalid_argument("--envs must be at least 1");
-  EnvConfig cfg = o.config.empty() ? EnvConfig{} : load_config(o.config);
-  cfg.task = task_from_name(o.task);
-  cfg.goalkeeper_present = o.goalkeeper != "none";
+  const EnvConfig cfg = play_env_config(o);
   if (cfg.task == Task::game && !cfg.goalkeeper_present)
     throw std::invalid_argument(
-        "--task game needs a goalkeeper policy (idle, random or tracker), not none");
+        "--task game needs a goalkeeper (idle, random, tracker or a checkpoint), not none");
   std::unique_ptr<RodPolicy> striker = factory(o.striker, Role::striker, cfg, o.seed);
   std::unique_ptr<RodPolicy> keeper = factory(o.goalkeeper, Role::goalkeeper, cfg, o.seed);
 
@@ -93,6 +237,7 @@ PlayResult run_play(const PlayOptions& o, const PolicyFactory& factory) {
   }
 
   PlayResult r;
+  r.task = task_name(cfg.task);
   std::vector<double> ret(n_envs, 0.0);
   std::vector<long> len(n_envs, 0);
   double return_sum = 0;

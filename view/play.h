@@ -13,6 +13,7 @@
 #include <string>
 
 #include "engine/env.h"
+#include "rl/agent.h"
 #include "view/replay.h"
 
 namespace foos {
@@ -27,7 +28,8 @@ class RodPolicy {
   virtual std::string name() const = 0;
 };
 
-// spec: a policy name. Returns null for "none" (no goalkeeper: an empty goal).
+// spec: a policy name or a checkpoint path. Returns null for "none" (no goalkeeper: an
+// empty goal).
 using PolicyFactory = std::function<std::unique_ptr<RodPolicy>(
     const std::string& spec, Role role, const EnvConfig& cfg, uint64_t seed)>;
 
@@ -36,11 +38,36 @@ using PolicyFactory = std::function<std::unique_ptr<RodPolicy>(
 std::unique_ptr<RodPolicy> make_scripted_policy(const std::string& spec, Role role,
                                                 const EnvConfig& cfg, uint64_t seed);
 
+// A trained agent (an agent checkpoint written by foos train) playing `role` frozen: its
+// observation normaliser never updates, actions are the mode (argmax per axis, or the
+// Gaussian mean) unless `deterministic` is false. Throws CheckpointError naming the file
+// when it cannot be loaded, was trained for the other rod, or its observation or action
+// spec differs from what `cfg` gives that rod.
+std::unique_ptr<RodPolicy> make_agent_policy(const std::string& path, Role role,
+                                             const EnvConfig& cfg, uint64_t seed,
+                                             bool deterministic = true);
+
+// An agent already in memory (foos train's current policy), played frozen as above; `name`
+// is what replays and reports call it.
+std::unique_ptr<RodPolicy> make_frozen_policy(Agent agent, std::string name, uint64_t seed,
+                                              bool deterministic = true);
+
+// True for the names make_scripted_policy takes (idle, random, tracker, none); anything
+// else on the command line is a checkpoint path.
+bool is_scripted_spec(const std::string& spec);
+
+// The default factory of foos play: scripted names as make_scripted_policy, anything else
+// as make_agent_policy (deterministic).
+std::unique_ptr<RodPolicy> make_play_policy(const std::string& spec, Role role,
+                                            const EnvConfig& cfg, uint64_t seed);
+
 struct PlayOptions {
   std::string striker = "tracker";
   std::string goalkeeper = "none";
-  std::string task = "striker";  // striker | game
-  std::string config;            // table config JSON file ("" = defaults)
+  // striker | game; "" = the task the checkpoints were trained in (striker when only
+  // scripted policies play)
+  std::string task;
+  std::string config;  // table config JSON file ("" = defaults)
   long episodes = 100;
   int envs = 64;
   uint64_t seed = 1;
@@ -50,6 +77,7 @@ struct PlayOptions {
 };
 
 struct PlayResult {
+  std::string task;  // the task played (after resolving "")
   long episodes = 0, goals = 0, behind_striker = 0, stopped = 0, timeouts = 0;
   long steps = 0;          // lockstep batch steps taken
   double mean_return = 0;  // striker's raw return per ended episode
@@ -62,6 +90,13 @@ struct PlayResult {
 // Wilson score interval for k successes in n trials at z = 1.96 (95%).
 void wilson_interval(long k, long n, double* lo, double* hi);
 
-PlayResult run_play(const PlayOptions& opt, const PolicyFactory& factory = make_scripted_policy);
+// The engine config of a play: the table of opt.config (or the default), the task, the
+// goalkeeper's presence, and, when a checkpoint plays, its observation channels and action
+// space (a striker trained alone has no opponent channel, one trained in the game task
+// has). Two checkpoints that disagree on these, or on their task when opt.task is "",
+// throw std::invalid_argument naming both files.
+EnvConfig play_env_config(const PlayOptions& opt);
+
+PlayResult run_play(const PlayOptions& opt, const PolicyFactory& factory = make_play_policy);
 
 }  // namespace foos

@@ -235,6 +235,15 @@ std::vector<EnvSnapshot> resimulate_track(const Replay& r, size_t track, int thr
     if (s.episode != out.back().episode && t.is_final(k - 1)) out.push_back(finals[size_t(t.env)]);
     out.push_back(s);
   }
+  // A track that stops on a terminal entry (recording ended with the episode): that entry
+  // is produced by one more step with its own command, and kept as the final snapshot.
+  const size_t last = t.steps.size() - 1;
+  if (last > 0 && t.is_final(last)) {
+    for (int role = 0; role < kNumRoles; ++role)
+      env.set_commands(Role(role), t.env, 1, t.steps[last].command[role]);
+    env.step(so);
+    out.push_back(finals[size_t(t.env)]);
+  }
   return out;
 }
 

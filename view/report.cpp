@@ -461,6 +461,7 @@ std::string build_run_report(const std::string& run_dir, const ReportOptions& op
       std::vector<fs::path> here;
       for (const auto& e : fs::directory_iterator(d)) here.push_back(e.path());
       std::sort(here.begin(), here.end());
+      std::vector<fs::path> rendered;  // appended after the loop: `here` must not grow under it
       for (const auto& p : here) {
         if (p.extension() == ".foosreplay" && opt.render_replays) {
           fs::path g = p;
@@ -473,10 +474,11 @@ std::string build_run_report(const std::string& run_dir, const ReportOptions& op
             v.fps = opt.gif_fps;
             v.max_frames = opt.max_gif_frames;
             render_replay_video(load_replay(p.string()), v);
-            here.push_back(g);
+            rendered.push_back(g);
           }
         }
       }
+      here.insert(here.end(), rendered.begin(), rendered.end());
       std::sort(here.begin(), here.end());
       here.erase(std::unique(here.begin(), here.end()), here.end());
       for (const auto& p : here)
