@@ -1,9 +1,10 @@
 #include "bench/mujoco_peer.h"
 
+#include "bench/median_rate.h"
+
 #include <fmt/core.h>
 
 #include <algorithm>
-#include <chrono>
 #include <stdexcept>
 #include <vector>
 
@@ -59,31 +60,12 @@ double mujoco_env_steps_per_s(const EnvConfig& cfg, int envs, int threads, doubl
       });
     }
   };
-  using Clock = std::chrono::steady_clock;
-  auto t0 = Clock::now();
-  long probe = 1;
-  while (true) {
-    run(probe);
-    double dt = std::chrono::duration<double>(Clock::now() - t0).count();
-    if (dt > 0.05) {
-      probe = std::max<long>(1, long(probe / dt * seconds / repeats));
-      break;
-    }
-    probe *= 2;
-    t0 = Clock::now();
-  }
-  std::vector<double> rates;
-  for (int r = 0; r < repeats; ++r) {
-    auto a = Clock::now();
-    run(probe);
-    rates.push_back(double(probe) * envs / std::chrono::duration<double>(Clock::now() - a).count());
-  }
+  double rate = median_rate(run, envs, seconds, repeats);
   if (g_warnings > 0)
     fmt::print(stderr, "bench: MuJoCo reported {} warnings (instabilities)\n", g_warnings);
   for (auto d : data) mj_deleteData(d);
   mj_deleteModel(m);
-  std::sort(rates.begin(), rates.end());
-  return rates[rates.size() / 2];
+  return rate;
 }
 #else
 bool mujoco_available() {

@@ -3,10 +3,10 @@
 #include <fmt/core.h>
 
 #include <algorithm>
-#include <chrono>
 #include <nlohmann/json.hpp>
 #include <vector>
 
+#include "bench/median_rate.h"
 #include "bench/mujoco_peer.h"
 #include "cli/command.h"
 #include "engine/env.h"
@@ -27,8 +27,6 @@ struct BenchSimArgs {
   std::string task = "game";
   std::string config;
 };
-
-using Clock = std::chrono::steady_clock;
 
 // Steps the batch with random actions for both rods (new commands every step, as training
 // does) for about `seconds`, split into `repeats` timed windows; returns the median rate.
@@ -66,28 +64,7 @@ double measure_foos(const EnvConfig& cfg, int envs, int threads, double seconds,
       env.step(out);
     }
   };
-  // calibrate the steps per window
-  auto t0 = Clock::now();
-  long probe = 1;
-  while (true) {
-    run(probe);
-    double dt = std::chrono::duration<double>(Clock::now() - t0).count();
-    if (dt > 0.05) {
-      probe = std::max<long>(1, long(probe / dt * seconds / repeats));
-      break;
-    }
-    probe *= 2;
-    t0 = Clock::now();
-  }
-  std::vector<double> rates;
-  for (int r = 0; r < repeats; ++r) {
-    auto a = Clock::now();
-    run(probe);
-    double dt = std::chrono::duration<double>(Clock::now() - a).count();
-    rates.push_back(double(probe) * envs / dt);
-  }
-  std::sort(rates.begin(), rates.end());
-  return rates[rates.size() / 2];
+  return bench::median_rate(run, envs, seconds, repeats);
 }
 
 void report(const BenchSimArgs& a, int envs, int threads, double rate, double mj_rate) {
