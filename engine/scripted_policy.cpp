@@ -90,7 +90,9 @@ void scripted_commands(ScriptedKind kind, Role r, const BatchEnv& env, int begin
 }
 
 void apply_scripted(ScriptedKind kind, Role r, BatchEnv& env, uint64_t seed) {
-  std::vector<float> cmd(size_t(env.num_envs()) * 2);
+  // reused across calls: no allocation per step in a loop that drives a rod every step
+  static thread_local std::vector<float> cmd;
+  cmd.resize(size_t(env.num_envs()) * 2);
   scripted_commands(kind, r, env, 0, env.num_envs(), seed, cmd.data());
   env.set_commands(r, 0, env.num_envs(), cmd.data());
 }

@@ -1,6 +1,8 @@
 // GIF and PNG round trips: what is decoded is what was written.
 #include <gtest/gtest.h>
 
+#include "tests/view/tmp_path.h"
+
 #include <cmath>
 #include <filesystem>
 
@@ -10,11 +12,7 @@
 namespace foos {
 namespace {
 
-std::string tmp_path(const std::string& name) {
-  return (std::filesystem::temp_directory_path() /
-          ("foos_view_" + std::to_string(::getpid()) + "_" + name))
-      .string();
-}
+using test::tmp_path;
 
 std::vector<Image> rendered_frames(int n) {
   EnvConfig cfg;

@@ -1,6 +1,8 @@
 // Replays: round trip, damaged files, and bit-for-bit re-simulation through the engine.
 #include <gtest/gtest.h>
 
+#include "tests/view/tmp_path.h"
+
 #include <filesystem>
 #include <fstream>
 
@@ -10,11 +12,7 @@
 namespace foos {
 namespace {
 
-std::string tmp_path(const std::string& name) {
-  return (std::filesystem::temp_directory_path() /
-          ("foos_view_" + std::to_string(::getpid()) + "_" + name))
-      .string();
-}
+using test::tmp_path;
 
 // Tracker against tracker in the game task, envs 1 and 3 of 8 recorded for `steps` steps.
 Replay record(int steps, EnvConfig cfg = {}) {
