@@ -15,6 +15,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <stdexcept>
 
 #include "engine/rewards.h"
@@ -66,6 +67,8 @@ StepParams make_step_params(const EnvConfig& cfg) {
   p.baumgarte = t.contact_baumgarte;
   p.rest_speed = t.rest_speed;
   p.iterations = t.solver_iterations;
+  p.lever_pad = 1.41421357f * t.ball_radius;
+  p.cull_contacts = true;
   for (Role r : {Role::goalkeeper, Role::striker}) {
     const RodDesc& rod = t.rod(r);
     int i = int(r);
@@ -264,41 +267,95 @@ static void simulate_chunk(const StepParams& p, int substeps, BatchState& s, int
   }
 }
 
-// Can any present rod reach the ball where it lies? Within a rod's x reach (foot tip plus
-// both radii) and laterally within some figure's span of travel.
-static bool ball_reachable(const StepParams& p, const BatchState& s, int i) {
-  float reach = p.reach + p.figure_radius + p.r;
-  for (int r = 0; r < kernels::kRods; ++r) {
-    if (p.figures[r] == 0 || std::fabs(s.px[i] - p.rod_x[r]) > reach) continue;
-    for (int f = 0; f < p.figures[r]; ++f)
-      if (std::fabs(s.pz[i] - p.figure_z[r][f]) <= p.travel[r] + p.figure_radius + p.r) return true;
-  }
-  return false;
+// The lane types of the post-physics passes: a chunk's values for kLanes environments.
+using lanes::MaskW;
+using IntW = lanes::IntW;
+
+static IntW load_int(const int32_t* p) {
+  IntW v;
+  std::memcpy(&v, p, sizeof v);
+  return v;
+}
+static void store_int(int32_t* p, IntW v) {
+  std::memcpy(p, &v, sizeof v);
+}
+static IntW bit_if(MaskW m, int bit) {
+  return m & bit;
 }
 
-// Events and the striker's reward of one environment after its physics (paper eq. 5):
-// +goal, behind_striker, or the shaping F = gamma psi(s') - psi(s).
-static float events_and_reward(const EnvConfig& cfg, const StepParams& p, BatchState& s, int i) {
+// The first `rows` lanes of a chunk's values into a caller's per-environment buffer
+// (nothing when the caller did not ask for it).
+static void write_chunk(float* dst, int base, int rows, FloatW v) {
+  if (!dst) return;
+  if (rows == kLanes)
+    lanes::store(dst + base, v);
+  else
+    for (int l = 0; l < rows; ++l) dst[base + l] = v[l];
+}
+static void write_chunk(uint8_t* dst, int base, int rows, IntW v) {
+  if (!dst) return;
+  typedef uint8_t BytesW __attribute__((vector_size(kLanes)));
+  BytesW bytes = __builtin_convertvector(v, BytesW);
+  std::memcpy(dst + base, &bytes, size_t(rows));
+}
+static void write_flags(uint8_t* dst, int base, int rows, MaskW m) {
+  write_chunk(dst, base, rows, m & 1);  // a mask lane is -1 or 0
+}
+
+// Can any present rod reach the ball where it lies? Within a rod's x reach (foot tip plus
+// both radii) and laterally within some figure's span of travel.
+static MaskW ball_reachable(const StepParams& p, FloatW px, FloatW pz) {
+  using lanes::mand;
+  using lanes::mor;
+  using lanes::vabs;
+  const float reach = p.reach + p.figure_radius + p.r;
+  MaskW any = MaskW{} != 0;  // all false
+  for (int r = 0; r < kernels::kRods; ++r) {
+    if (p.figures[r] == 0) continue;
+    MaskW lateral = any;
+    for (int f = 0; f < p.figures[r]; ++f)
+      lateral = mor(lateral, vabs(pz - p.figure_z[r][f]) <= p.travel[r] + p.figure_radius + p.r);
+    any = mor(any, mand(vabs(px - p.rod_x[r]) <= reach, lateral));
+  }
+  return any;
+}
+
+// Events and the striker's reward of a chunk after its physics (paper eq. 5), lane-parallel:
+// +goal, behind_striker, or the shaping F = gamma psi(s') - psi(s). Updates the chunk's
+// bookkeeping (rest time, episode step, potential, event bits) and returns the reward.
+static FloatW chunk_events(const EnvConfig& cfg, const StepParams& p, int max_steps, BatchState& s,
+                           int base) {
+  using lanes::load;
+  using lanes::mand;
+  using lanes::mnot;
+  using lanes::select;
+  using lanes::splat;
+  using lanes::store;
   const TableDesc& t = cfg.table;
-  int ev = 0;
-  if (s.rod[int(Role::striker)].contact[i] > 0) ev |= kEventContactStriker;
-  if (s.rod[int(Role::goalkeeper)].contact[i] > 0) ev |= kEventContactGoalkeeper;
-  bool goal = s.px[i] < -t.ball_radius;
-  bool behind = s.px[i] > t.striker.x + t.behind_margin;
-  float speed = std::sqrt(s.vx[i] * s.vx[i] + s.vy[i] * s.vy[i] + s.vz[i] * s.vz[i]);
-  bool still = speed < t.rest_speed && !ball_reachable(p, s, i);
-  s.rest_time[i] = still ? s.rest_time[i] + t.dt() : 0.0f;
-  bool stopped = !goal && !behind && s.rest_time[i] >= t.rest_time;
-  s.episode_step[i] += 1;
-  bool timeout = !goal && !behind && !stopped && s.episode_step[i] >= t.max_episode_steps();
-  float psi_next = striker_potential(t, cfg.task, s.px[i], s.pz[i]);
-  float reward = t.shaping_gamma * psi_next - s.potential[i];
-  if (goal) reward = t.goal_reward, ev |= kEventGoal;
-  if (behind) reward = t.behind_striker_reward, ev |= kEventBehindStriker;
-  if (stopped) ev |= kEventStopped;
-  if (timeout) ev |= kEventTimeout;
-  s.potential[i] = psi_next;
-  s.events[i] = ev;
+  const FloatW px = load(&s.px[base]), pz = load(&s.pz[base]);
+  const FloatW vx = load(&s.vx[base]), vy = load(&s.vy[base]), vz = load(&s.vz[base]);
+  IntW ev =
+      bit_if(load(&s.rod[int(Role::striker)].contact[base]) > 0.0f, kEventContactStriker) |
+      bit_if(load(&s.rod[int(Role::goalkeeper)].contact[base]) > 0.0f, kEventContactGoalkeeper);
+  MaskW goal = px < -t.ball_radius;
+  MaskW behind = px > t.striker.x + t.behind_margin;
+  FloatW speed = lanes::vsqrt(vx * vx + vy * vy + vz * vz);
+  MaskW still = mand(speed < t.rest_speed, mnot(ball_reachable(p, px, pz)));
+  FloatW rest_time = select(still, load(&s.rest_time[base]) + t.dt(), splat<FloatW>(0.0f));
+  store(&s.rest_time[base], rest_time);
+  MaskW live = mand(mnot(goal), mnot(behind));
+  MaskW stopped = mand(live, rest_time >= t.rest_time);
+  IntW step = load_int(&s.episode_step[base]) + 1;
+  store_int(&s.episode_step[base], step);
+  MaskW timeout = mand(mand(live, mnot(stopped)), step >= max_steps);
+  FloatW psi_next = striker_potential(t, cfg.task, px, pz);
+  FloatW reward = t.shaping_gamma * psi_next - load(&s.potential[base]);
+  reward = select(goal, splat<FloatW>(t.goal_reward), reward);
+  reward = select(behind, splat<FloatW>(t.behind_striker_reward), reward);
+  ev = ev | bit_if(goal, kEventGoal) | bit_if(behind, kEventBehindStriker) |
+       bit_if(stopped, kEventStopped) | bit_if(timeout, kEventTimeout);
+  store(&s.potential[base], psi_next);
+  store_int(&s.events[base], ev);
   return reward;
 }
 
@@ -306,45 +363,42 @@ void BatchEnv::step(const StepOutputs& out) {
   const StepParams& p = impl_->params;
   const int nchunks = padded_ / kLanes;
   const int substeps = cfg_.table.substeps;
+  const int max_steps = cfg_.table.max_episode_steps();
+  constexpr int kEnded = kEventGoal | kEventBehindStriker | kEventStopped | kEventTimeout;
+  constexpr int kTerminal = kEventGoal | kEventBehindStriker | kEventStopped;
   impl_->arena.execute([&] {
     tbb::parallel_for(
         tbb::blocked_range<int>(0, nchunks, 4), [&](const tbb::blocked_range<int>& range) {
           for (int chunk = range.begin(); chunk != range.end(); ++chunk) {
             const int base = chunk * kLanes;
+            const int rows = std::min(kLanes, num_envs_ - base);  // the rest is padding
             simulate_chunk(p, substeps, state_, base);
-            const int end = std::min(base + kLanes, num_envs_);
-            for (int i = base; i < base + kLanes; ++i) {
-              float r = events_and_reward(cfg_, p, state_, i);
-              if (i >= end) {  // padding lanes: keep them alive and finite, never report them
-                if (state_.events[i] &
-                    (kEventGoal | kEventBehindStriker | kEventStopped | kEventTimeout)) {
-                  state_.episode[i] += 1;
-                  spawn(cfg_, seed_, state_, i, has_ball_start_ ? &ball_start_ : nullptr);
+            FloatW reward = chunk_events(cfg_, p, max_steps, state_, base);
+            IntW ev = load_int(&state_.events[base]);
+            write_chunk(out.reward[int(Role::striker)], base, rows, reward);
+            // zero-sum: the goalkeeper's reward is exactly the negative, terminal events included
+            write_chunk(out.reward[int(Role::goalkeeper)], base, rows, -reward);
+            write_flags(out.terminated, base, rows, (ev & kTerminal) != 0);
+            write_flags(out.truncated, base, rows, (ev & int(kEventTimeout)) != 0);
+            write_chunk(out.events, base, rows, ev);
+            // Ended episodes (a few lanes per step): final snapshot and observation, then the
+            // auto-reset. Padding lanes reset too (kept alive and finite) but are never reported.
+            if (lanes::any_lane((ev & kEnded) != 0))
+              for (int l = 0; l < kLanes; ++l) {
+                if (!(ev[l] & kEnded)) continue;
+                const int i = base + l;
+                if (l < rows) {
+                  if (out.final_snapshots) out.final_snapshots[i] = snapshot(i);
+                  for (int role = 0; role < kNumRoles; ++role)
+                    if (out.final_obs[role])
+                      write_observation_row(Role(role), i,
+                                            out.final_obs[role] + size_t(i) * obs_dim_[role]);
                 }
-                continue;
-              }
-              uint8_t ev = uint8_t(state_.events[i]);
-              bool term = ev & (kEventGoal | kEventBehindStriker | kEventStopped);
-              bool trunc = ev & kEventTimeout;
-              if (out.reward[int(Role::striker)]) out.reward[int(Role::striker)][i] = r;
-              // zero-sum: the goalkeeper's reward is exactly the negative, terminal events included
-              if (out.reward[int(Role::goalkeeper)]) out.reward[int(Role::goalkeeper)][i] = -r;
-              if (out.terminated) out.terminated[i] = term;
-              if (out.truncated) out.truncated[i] = trunc;
-              if (out.events) out.events[i] = ev;
-              if (term || trunc) {
-                if (out.final_snapshots) out.final_snapshots[i] = snapshot(i);
-                for (int role = 0; role < kNumRoles; ++role)
-                  if (out.final_obs[role])
-                    write_observation_row(Role(role), i,
-                                          out.final_obs[role] + size_t(i) * obs_dim_[role]);
                 state_.episode[i] += 1;
                 spawn(cfg_, seed_, state_, i, has_ball_start_ ? &ball_start_ : nullptr);
               }
-              for (int role = 0; role < kNumRoles; ++role)
-                if (out.obs[role])
-                  write_observation_row(Role(role), i, out.obs[role] + size_t(i) * obs_dim_[role]);
-            }
+            for (int role = 0; role < kNumRoles; ++role)
+              if (out.obs[role]) write_observation_chunk(Role(role), base, rows, out.obs[role]);
           }
         });
   });
@@ -352,53 +406,92 @@ void BatchEnv::step(const StepOutputs& out) {
 
 // --- observations -----------------------------------------------------------------------
 
-void BatchEnv::write_observation_row(Role role, int i, float* o) const {
-  const TableDesc& t = cfg_.table;
-  const StepParams& p = impl_->params;
-  auto rod_values = [&](Role r, float*& dst) {
-    const RodState& rs = state_.rod[int(r)];
-    float travel = t.rod(r).travel;
-    bool present = p.figures[int(r)] > 0;
+// The widest observation: own rod 4, player positions kMaxFigures, ball 4, contact 1,
+// in range 1, opponent 4 (channels are listed at most once).
+constexpr int kMaxObsDim = 4 + kMaxFigures + 4 + 1 + 1 + 4;
+
+// The observation of `role`, feature by feature, in channel order (domain.md,
+// "Observations"), for one environment (F = float) or a chunk (F = FloatW): `get` reads a
+// state array at the environment or the chunk, `emit` takes the next feature. One
+// definition serves both, so a chunk's rows equal the rows written one by one, bit for bit.
+template <class F, class Get, class Emit>
+static void observation_features(const EnvConfig& cfg, const StepParams& p,
+                                 const std::vector<Channel>& channels, const BatchState& s,
+                                 Role role, Get get, Emit emit) {
+  using lanes::select;
+  using lanes::splat;
+  const TableDesc& t = cfg.table;
+  const F zero = splat<F>(0.0f), one = splat<F>(1.0f);
+  auto rod_values = [&](Role r) {
+    const RodState& rs = s.rod[int(r)];
+    const float travel = t.rod(r).travel;
+    if (p.figures[int(r)] == 0) {  // an absent rod reads as centred and still
+      for (int k = 0; k < 4; ++k) emit(zero);
+      return;
+    }
     constexpr float kInvPi = 0.318309886f;
-    *dst++ = present && travel > 0 ? rs.lateral[i] / travel : 0.0f;
-    *dst++ = present ? rs.angle[i] * kInvPi : 0.0f;
-    *dst++ = present ? rs.lateral_vel[i] / t.lateral_speed : 0.0f;
-    *dst++ = present ? rs.angular_vel[i] / t.angular_speed : 0.0f;
+    emit(travel > 0 ? get(rs.lateral) / travel : zero);
+    emit(get(rs.angle) * kInvPi);
+    emit(get(rs.lateral_vel) / t.lateral_speed);
+    emit(get(rs.angular_vel) / t.angular_speed);
   };
-  const RodState& own = state_.rod[int(role)];
-  for (Channel c : impl_->channels) {
+  const RodState& own = s.rod[int(role)];
+  for (Channel c : channels) {
     switch (c) {
       case Channel::own_rod:
-        rod_values(role, o);
+        rod_values(role);
         break;
-      case Channel::player_positions:
-        for (float off : t.rod(role).figure_offsets) *o++ = encode_ball_z(t, off + own.lateral[i]);
+      case Channel::player_positions: {
+        F lateral = get(own.lateral);
+        for (float off : t.rod(role).figure_offsets) emit(encode_ball_z(t, off + lateral));
         break;
+      }
       case Channel::ball: {
-        float vc = t.ball_velocity_clip;
-        *o++ = encode_ball_x(t, state_.px[i]);
-        *o++ = encode_ball_z(t, state_.pz[i]);
-        *o++ = std::clamp(state_.vx[i], -vc, vc) / vc;
-        *o++ = std::clamp(state_.vz[i], -vc, vc) / vc;
+        const float vc = t.ball_velocity_clip;
+        emit(encode_ball_x(t, get(s.px)));
+        emit(encode_ball_z(t, get(s.pz)));
+        emit(lanes::vclamp(get(s.vx), -vc, vc) / vc);
+        emit(lanes::vclamp(get(s.vz), -vc, vc) / vc);
         break;
       }
       case Channel::contact:
-        *o++ = own.contact[i] > 0 ? 1.0f : 0.0f;
+        emit(select(get(own.contact) > 0.0f, one, zero));
         break;
       case Channel::in_range:
-        *o++ = std::fabs(state_.px[i] - t.rod(role).x) <= p.reach + p.figure_radius + p.r ? 1.0f
-                                                                                          : 0.0f;
+        emit(select(lanes::vabs(get(s.px) - t.rod(role).x) <= p.reach + p.figure_radius + p.r, one,
+                    zero));
         break;
       case Channel::opponent:
-        rod_values(other(role), o);
+        rod_values(other(role));
         break;
     }
   }
 }
 
+void BatchEnv::write_observation_row(Role role, int i, float* o) const {
+  observation_features<float>(
+      cfg_, impl_->params, impl_->channels, state_, role, [i](const LaneF& a) { return a[i]; },
+      [&o](float v) { *o++ = v; });
+}
+
+// Rows [base, base + rows) of role's observations: the features of the chunk lane-parallel,
+// then transposed into the caller's row-major [E][obs_dim] buffer.
+void BatchEnv::write_observation_chunk(Role role, int base, int rows, float* obs) const {
+  const int dim = obs_dim_[int(role)];
+  alignas(64) float features[kMaxObsDim][kLanes];
+  int k = 0;
+  observation_features<FloatW>(
+      cfg_, impl_->params, impl_->channels, state_, role,
+      [base](const LaneF& a) { return lanes::load(&a[base]); },
+      [&](FloatW v) { lanes::store(features[k++], v); });
+  float* dst = obs + size_t(base) * dim;
+  for (int l = 0; l < rows; ++l)
+    for (int f = 0; f < dim; ++f) dst[l * dim + f] = features[f][l];
+}
+
 void BatchEnv::write_observations(Role r, float* obs) const {
-  for (int i = 0; i < num_envs_; ++i)
-    write_observation_row(r, i, obs + size_t(i) * obs_dim_[int(r)]);
+  for (int base = 0; base < num_envs_; base += kLanes)
+    write_observation_chunk(r, base, std::min(kLanes, num_envs_ - base), obs);
 }
 
 EnvSnapshot BatchEnv::snapshot(int i) const {

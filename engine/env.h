@@ -112,6 +112,10 @@ class BatchEnv {
   void write_observation_row(Role r, int env, float* row) const;
 
  private:
+  // Rows [base, base + rows) of role r's observations into obs ([E][obs_dim]); base is the
+  // first environment of a chunk.
+  void write_observation_chunk(Role r, int base, int rows, float* obs) const;
+
   EnvConfig cfg_;
   int num_envs_;
   int padded_;

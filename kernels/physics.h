@@ -4,15 +4,19 @@
 // The pipeline of a sub-step (see docs/engine.md for the derivations):
 //   motor_substep       rods: velocity command through an acceleration limit, travel stops
 //   apply_ball_forces   gravity and air drag
-//   build_contacts      field, corner ramps, walls, goal mouth (posts, crossbar), figures:
-//                       normal, separation, surface velocity, target normal velocity
-//   solve_contacts      sequential impulses: normal (non-penetration, restitution,
-//                       speculative) and Coulomb friction with spin
+//   ContactSolver       figures, then field, corner ramps, walls, goal mouth (posts,
+//                       crossbar): normal, separation, surface velocity and target normal
+//                       velocity of each contact, then its sequential impulses: normal
+//                       (non-penetration, restitution, speculative) and Coulomb friction
+//                       with spin; contacts that cannot act are skipped (exactly)
 //   roll_resist         rolling resistance and drilling-spin decay on the field
 //   integrate_ball      p += v h
 #pragma once
 
 #include "kernels/lanes.h"
+
+// Every kernel is inlined into the chunk loop, so a chunk's lanes stay in registers.
+#define FOOS_INLINE inline __attribute__((always_inline))
 
 namespace foos::kernels {
 
@@ -46,6 +50,8 @@ struct StepParams {
   float restitution_threshold, slop, baumgarte;
   float rest_speed;
   int iterations;
+  float lever_pad;     // m, sqrt(2) r: |lever|_1 <= |a_x| + |a_y| + lever_pad (ContactSolver)
+  bool cull_contacts;  // skip contacts that cannot act (exact; off only to test that it is)
   // rods: goalkeeper = 0, striker = 1
   float rod_x[kRods];
   float travel[kRods];
@@ -66,21 +72,27 @@ struct RodLanes {
   F contact;               // 1 once a figure of this rod touched the ball in this step
 };
 
+// The geometry of one contact in one sub-step (computed where it is solved, never stored).
 template <class F>
 struct Contact {
-  F nx, ny, nz;     // unit normal from the surface towards the ball centre
-  F s;              // separation (m): distance from surface to ball surface, < 0 when overlapping
-  F ux, uy, uz;     // velocity of the surface at the contact point (m/s)
-  F target;         // lower bound on the relative normal velocity after the solve (m/s)
-  F mu, mu_static;  // sliding and static friction coefficients
-  F lambda;         // accumulated normal impulse (N s)
-  F ptx, pty, ptz;  // accumulated friction impulse (N s)
+  F nx, ny, nz;  // unit normal from the surface towards the ball centre
+  F s;           // separation (m): distance from surface to ball surface, < 0 when overlapping
+  F ux, uy, uz;  // velocity of the surface at the contact point (m/s)
+  F target;      // lower bound on the relative normal velocity after the solve (m/s)
+  float mu, mu_static;  // sliding and static friction coefficients
+};
+
+// The impulses a contact has accumulated in this sub-step's solve.
+template <class F>
+struct Impulse {
+  F lambda;         // normal impulse (N s)
+  F ptx, pty, ptz;  // friction impulse (N s)
 };
 
 // Rod servo (domain.md, "Motor model"): v <- v + clamp(cmd vmax - v, -a h, a h);
 // x <- x + v h with the travel stops zeroing the velocity; the angle wraps to [-pi, pi).
 template <class F>
-inline void motor_substep(const StepParams& p, int rod, RodLanes<F>& r) {
+FOOS_INLINE void motor_substep(const StepParams& p, int rod, RodLanes<F>& r) {
   F dv = vclamp(r.cmd_lat * p.lat_speed - r.latv, -p.lat_dv, p.lat_dv);
   r.latv = r.latv + dv;
   F lat = r.lat + r.latv * p.h;
@@ -94,7 +106,7 @@ inline void motor_substep(const StepParams& p, int rod, RodLanes<F>& r) {
 }
 
 template <class F>
-inline void apply_ball_forces(const StepParams& p, BallLanes<F>& b) {
+FOOS_INLINE void apply_ball_forces(const StepParams& p, BallLanes<F>& b) {
   b.vy = b.vy - p.gravity * p.h;
   b.vx = b.vx * p.drag_factor;
   b.vy = b.vy * p.drag_factor;
@@ -108,151 +120,11 @@ inline void apply_ball_forces(const StepParams& p, BallLanes<F>& b) {
 //            vn >= -e vn0            it bounces with restitution e.
 // vn0 is the relative normal velocity before the solve.
 template <class F>
-inline F contact_target(const StepParams& p, F s, F vn0, float e) {
+FOOS_INLINE F contact_target(const StepParams& p, F s, F vn0, float e) {
   F spec =
       select(s > 0.0f, -s * p.inv_h, -p.baumgarte * vmin(s + p.slop, splat<F>(0.0f)) * p.inv_h);
   auto hits = mand(vn0 < -p.restitution_threshold, s + vn0 * p.h < 0.0f);
   return select(hits, vmax(spec, -e * vn0), spec);
-}
-
-template <class F>
-inline void set_static(Contact<F>& c, const StepParams& p, const BallLanes<F>& b, F nx, F ny, F nz,
-                       F s, float e, float mu, float mu_static) {
-  c.nx = nx;
-  c.ny = ny;
-  c.nz = nz;
-  c.s = s;
-  c.ux = c.uy = c.uz = splat<F>(0.0f);
-  F vn0 = b.vx * nx + b.vy * ny + b.vz * nz;
-  c.target = contact_target(p, s, vn0, e);
-  c.mu = splat<F>(mu);
-  c.mu_static = splat<F>(mu_static);
-  c.lambda = c.ptx = c.pty = c.ptz = splat<F>(0.0f);
-}
-
-// Capsule of one figure: segment from the rod axis point A = (x_rod, rod_height, z) along the
-// foot direction d = (sin a, -cos a, 0) for `reach`, radius figure_radius. The closest point
-// q = A + t d with t = clamp((c - A) . d, 0, reach); normal n = (c - q) / |c - q|.
-// Surface velocity at the ball's contact point c - r n: the rod's lateral velocity plus
-// omega z x (point - A) = omega (-(y - y_A), x - x_A, 0).
-template <class F>
-inline void figure_contact(Contact<F>& c, const StepParams& p, const BallLanes<F>& b, float rod_x,
-                           F fig_z, F sin_a, F cos_a, F latv, F angv) {
-  F ax = b.px - rod_x, ay = b.py - p.rod_height, az = b.pz - fig_z;
-  F t = vclamp(ax * sin_a - ay * cos_a, 0.0f, p.reach);
-  F dx = ax - t * sin_a, dy = ay + t * cos_a, dz = az;
-  F dist = vsqrt(dx * dx + dy * dy + dz * dz);
-  F inv = 1.0f / vmax(dist, splat<F>(1e-9f));
-  c.nx = dx * inv;
-  c.ny = dy * inv;
-  c.nz = dz * inv;
-  c.s = dist - p.r - p.figure_radius;
-  // lever of the ball's contact point about the rod axis
-  F lx = ax - p.r * c.nx, ly = ay - p.r * c.ny;
-  c.ux = -angv * ly;
-  c.uy = angv * lx;
-  c.uz = latv;
-  F vn0 = (b.vx - c.ux) * c.nx + (b.vy - c.uy) * c.ny + (b.vz - c.uz) * c.nz;
-  c.target = contact_target(p, c.s, vn0, p.figure_e);
-  c.mu = c.mu_static = splat<F>(p.figure_mu);
-  c.lambda = c.ptx = c.pty = c.ptz = splat<F>(0.0f);
-}
-
-// Builds every contact of the ball; returns their number. Index layout: 0 field,
-// then the static ones, then figures rod by rod (figure_first[rod] is the first index).
-template <class F>
-inline int build_contacts(const StepParams& p, const BallLanes<F>& b, const RodLanes<F>* rods,
-                          Contact<F>* cs, int* figure_first, F radius, bool* active) {
-  const F zero = splat<F>(0.0f), one = splat<F>(1.0f), far = splat<F>(kFar);
-  const float e = p.wall_e;
-  // field y = 0
-  set_static(cs[0], p, b, zero, one, zero, b.py - p.r, e, p.field_mu, p.field_mu_static);
-  // corner ramps at (0, +-w/2): plane y = H - slope d, d = (x + w/2 -+ z) / sqrt 2 the
-  // distance from the corner along the diagonal into the field. Its normal is
-  // (slope ux, 1, slope uz) / sqrt(1 + slope^2) with u the diagonal direction.
-  {
-    const float k = 0.70710678f;
-    F d_pos = (b.px + (p.half_width - b.pz)) * k;  // corner z = +w/2, u = (k, 0, -k)
-    F d_neg = (b.px + (p.half_width + b.pz)) * k;  // corner z = -w/2, u = (k, 0, +k)
-    float nxz = p.ramp_slope * k * p.ramp_inv_norm, ny = p.ramp_inv_norm;
-    F s_pos = (b.py - p.ramp_height + p.ramp_slope * d_pos) * p.ramp_inv_norm - p.r;
-    F s_neg = (b.py - p.ramp_height + p.ramp_slope * d_neg) * p.ramp_inv_norm - p.r;
-    if (p.ramp_height <= 0.0f) s_pos = s_neg = far;  // uniform: the same for every lane
-    set_static(cs[1], p, b, splat<F>(nxz), splat<F>(ny), splat<F>(-nxz), s_pos, e, p.field_mu,
-               p.field_mu_static);
-    set_static(cs[2], p, b, splat<F>(nxz), splat<F>(ny), splat<F>(nxz), s_neg, e, p.field_mu,
-               p.field_mu_static);
-  }
-  // side walls z = +-w/2
-  set_static(cs[3], p, b, zero, zero, -one, (p.half_width - b.pz) - p.r, e, p.wall_mu, p.wall_mu);
-  set_static(cs[4], p, b, zero, zero, one, (b.pz + p.half_width) - p.r, e, p.wall_mu, p.wall_mu);
-  // goal end wall x = 0, open where the ball centre is inside the mouth
-  auto in_mouth_z = vabs(b.pz) < p.goal_half_width;
-  auto in_mouth = mand(in_mouth_z, b.py < p.goal_height);
-  set_static(cs[5], p, b, one, zero, zero, select(in_mouth, far, b.px - p.r), e, p.wall_mu,
-             p.wall_mu);
-  // far end wall and ceiling close the table volume
-  set_static(cs[6], p, b, -one, zero, zero, (p.field_length - b.px) - p.r, e, p.wall_mu, p.wall_mu);
-  set_static(cs[7], p, b, zero, -one, zero, (p.ceiling - b.py) - p.r, e, p.wall_mu, p.wall_mu);
-  // goal posts: vertical edges (x = 0, z = +-g); distance in the x-z plane
-  for (int side = 0; side < 2; ++side) {
-    float zpost = side == 0 ? p.goal_half_width : -p.goal_half_width;
-    F dx = b.px, dz = b.pz - zpost;
-    F dist = vsqrt(dx * dx + dz * dz);
-    F inv = 1.0f / vmax(dist, splat<F>(1e-9f));
-    set_static(cs[8 + side], p, b, dx * inv, zero, dz * inv, dist - p.r, e, p.wall_mu, p.wall_mu);
-  }
-  // crossbar: horizontal edge (x = 0, y = goal_height) across the mouth
-  {
-    F dx = b.px, dy = b.py - p.goal_height;
-    F dist = vsqrt(dx * dx + dy * dy);
-    F inv = 1.0f / vmax(dist, splat<F>(1e-9f));
-    set_static(cs[10], p, b, dx * inv, dy * inv, zero, select(in_mouth_z, dist - p.r, far), e,
-               p.wall_mu, p.wall_mu);
-  }
-  // inside the goal (ball centre behind the goal line): its sides z = +-g and roof y = h keep
-  // a ball that entered through the mouth from leaving it sideways or upwards
-  auto inside_goal = b.px < 0.0f;
-  set_static(cs[11], p, b, zero, zero, -one,
-             select(inside_goal, (p.goal_half_width - b.pz) - p.r, far), e, p.wall_mu, p.wall_mu);
-  set_static(cs[12], p, b, zero, zero, one,
-             select(inside_goal, (b.pz + p.goal_half_width) - p.r, far), e, p.wall_mu, p.wall_mu);
-  set_static(cs[13], p, b, zero, -one, zero, select(inside_goal, (p.goal_height - b.py) - p.r, far),
-             e, p.wall_mu, p.wall_mu);
-  int n = kStaticContacts;
-  for (int rod = 0; rod < kRods; ++rod) {
-    figure_first[rod] = n;
-    if (p.figures[rod] == 0) continue;
-    F sin_a, cos_a;
-    vsincos(rods[rod].ang, sin_a, cos_a);
-    for (int f = 0; f < p.figures[rod]; ++f)
-      figure_contact(cs[n++], p, b, p.rod_x[rod], rods[rod].lat + p.figure_z[rod][f], sin_a, cos_a,
-                     rods[rod].latv, rods[rod].angv);
-  }
-  figure_first[kRods] = n;
-  // Contacts beyond the lane's radius are switched off in that lane; a contact switched off
-  // in every lane of the chunk is not solved at all (the same thing, cheaper).
-  for (int i = 0; i < n; ++i) {
-    auto near = cs[i].s < radius;
-    cs[i].target = select(near, cs[i].target, splat<F>(-kFar * p.inv_h));
-    active[i] = any_lane(near);
-  }
-  return n;
-}
-
-// The radius beyond which a contact cannot act in this sub-step. A contact acts only if
-// vn = (v - u) . n < -s / h at some point of the solve. |v| during the solve is bounded by
-// the ball's speed plus what the figures can impart, about (1 + e) (|v| + u), so with
-// |v|_1 >= |v| and u the fastest figure point of this lane's rods, s > h (3 (|v|_1 + u) + 1)
-// leaves the contact inactive. Each lane's radius depends on its own state only.
-template <class F>
-inline F contact_radius(const StepParams& p, const BallLanes<F>& b, const RodLanes<F>* rods) {
-  F v = vabs(b.vx) + vabs(b.vy) + vabs(b.vz);
-  const float lever = p.reach + p.figure_radius + 2 * p.r;
-  F u = splat<F>(0.0f);
-  for (int r = 0; r < kRods; ++r)
-    if (p.figures[r] > 0) u = vmax(u, vabs(rods[r].latv) + vabs(rods[r].angv) * lever);
-  return p.h * (3.0f * (v + u) + 1.0f) + p.slop;
 }
 
 // Sequential impulses on one contact of a sphere against a kinematic surface.
@@ -261,18 +133,20 @@ inline F contact_radius(const StepParams& p, const BallLanes<F>& b, const RodLan
 // m_t = 1 / (1/m + r^2 / I) = 2m/7; the accumulated impulse is clamped to the cone
 // |P_t| <= mu lambda; it changes v by P_t / m and w by (-r n) x P_t / I.
 template <class F>
-inline void solve_contact(const StepParams& p, BallLanes<F>& b, Contact<F>& c) {
+FOOS_INLINE void solve_contact(const StepParams& p, BallLanes<F>& b, const Contact<F>& c,
+                               Impulse<F>& acc) {
   F rvx = b.vx - c.ux, rvy = b.vy - c.uy, rvz = b.vz - c.uz;
   F vn = rvx * c.nx + rvy * c.ny + rvz * c.nz;
-  F lambda_new = vmax(c.lambda + (c.target - vn) * p.mass, splat<F>(0.0f));
-  F dl = (lambda_new - c.lambda) * p.inv_mass;
-  c.lambda = lambda_new;
+  F lambda_new = vmax(acc.lambda + (c.target - vn) * p.mass, splat<F>(0.0f));
+  F dl = (lambda_new - acc.lambda) * p.inv_mass;
+  acc.lambda = lambda_new;
   b.vx = b.vx + dl * c.nx;
   b.vy = b.vy + dl * c.ny;
   b.vz = b.vz + dl * c.nz;
   // Friction. With no normal load and no accumulated friction impulse in any lane the cone
   // is |P_t| <= 0 and the update is exactly zero: skip it (bit-safe, see canonical_zeros).
-  auto loaded = mor(c.lambda > 0.0f, (c.ptx * c.ptx + c.pty * c.pty + c.ptz * c.ptz) > 0.0f);
+  auto loaded =
+      mor(acc.lambda > 0.0f, (acc.ptx * acc.ptx + acc.pty * acc.pty + acc.ptz * acc.ptz) > 0.0f);
   if (!any_lane(loaded)) return;
   rvx = b.vx - c.ux;
   rvy = b.vy - c.uy;
@@ -285,18 +159,18 @@ inline void solve_contact(const StepParams& p, BallLanes<F>& b, Contact<F>& c) {
   F tx = cx - cn * c.nx, ty = cy - cn * c.ny, tz = cz - cn * c.nz;
   F slip = vsqrt(tx * tx + ty * ty + tz * tz);
   // static friction holds a contact that barely slips
-  F mu = select(slip < p.rest_speed, c.mu_static, c.mu);
-  F limit = mu * c.lambda;
-  F ax = c.ptx - p.mass_t * tx, ay = c.pty - p.mass_t * ty, az = c.ptz - p.mass_t * tz;
+  F mu = select(slip < p.rest_speed, splat<F>(c.mu_static), splat<F>(c.mu));
+  F limit = mu * acc.lambda;
+  F ax = acc.ptx - p.mass_t * tx, ay = acc.pty - p.mass_t * ty, az = acc.ptz - p.mass_t * tz;
   F mag = vsqrt(ax * ax + ay * ay + az * az);
   F scale = select(mag > limit, limit / vmax(mag, splat<F>(1e-12f)), splat<F>(1.0f));
   ax = ax * scale;
   ay = ay * scale;
   az = az * scale;
-  F dx = ax - c.ptx, dy = ay - c.pty, dz = az - c.ptz;
-  c.ptx = ax;
-  c.pty = ay;
-  c.ptz = az;
+  F dx = ax - acc.ptx, dy = ay - acc.pty, dz = az - acc.ptz;
+  acc.ptx = ax;
+  acc.pty = ay;
+  acc.ptz = az;
   b.vx = b.vx + dx * p.inv_mass;
   b.vy = b.vy + dy * p.inv_mass;
   b.vz = b.vz + dz * p.inv_mass;
@@ -306,27 +180,229 @@ inline void solve_contact(const StepParams& p, BallLanes<F>& b, Contact<F>& c) {
   b.wz = b.wz - p.r_over_inertia * (c.nx * dy - c.ny * dx);
 }
 
-// Figures first, the table's planes last: when a kinematic foot squeezes the ball against
-// the field or a wall, the last word is the static surface's, so the ball squirts out past
-// the foot (overlapping it briefly, corrected by the next sub-steps) and never through the
-// table.
 template <class F>
-inline void solve_contacts(const StepParams& p, BallLanes<F>& b, Contact<F>* cs, int n,
-                           const bool* active) {
-  for (int it = 0; it < p.iterations; ++it) {
-    for (int i = kStaticContacts; i < n; ++i)
-      if (active[i]) solve_contact(p, b, cs[i]);
-    for (int i = 0; i < kStaticContacts; ++i)
-      if (active[i]) solve_contact(p, b, cs[i]);
-  }
+FOOS_INLINE F speed_l1(const BallLanes<F>& b) {
+  return vabs(b.vx) + vabs(b.vy) + vabs(b.vz);
 }
+
+// The contact solve of one sub-step. Each contact's geometry (normal, separation, surface
+// velocity, target) is computed where it is solved and never stored: with one iteration
+// (the default) the whole solve stays in registers. Figures first, the table's planes last:
+// when a kinematic foot squeezes the ball against the field or a wall, the last word is the
+// static surface's, so the ball squirts out past the foot (overlapping it briefly, corrected
+// by the next sub-steps) and never through the table.
+//
+// Skipping idle contacts (exact). With zero accumulated impulse a contact acts only if
+// target > vn. For s > 0 the target is -s / h, or -e vn0 when the ball hits within the
+// sub-step (s + vn0 h < 0). Since |vn| <= |v - u|_2 <= |v|_1 + |u|_1, a contact with
+//   s >= h (max(|v0|_1, |v|_1) + |u|_1) (1 + 1e-3) + 1e-6 m
+// (v0 the velocity before the solve, v the velocity when the contact is visited, u its
+// surface speed bound, the margin covering rounding) gives exactly zero impulse in that
+// lane. The solver evaluates a cheap lower bound `gap <= s` first and skips the contact when
+// the bound clears that reach in every lane of the chunk; skipping and solving a zero
+// impulse leave the same bits (canonical_zeros), so no lane depends on its neighbours.
+// kMulti keeps the accumulated impulses across solver_iterations > 1.
+template <class F, bool kMulti>
+class ContactSolver {
+ public:
+  ContactSolver(const StepParams& p, BallLanes<F>& b, RodLanes<F>* rods)
+      : p_(p), b_(b), rods_(rods), v0x_(b.vx), v0y_(b.vy), v0z_(b.vz), speed0_(speed_l1(b)) {
+    for (bool& t : touched_) t = false;
+    for (bool& t : have_trig_) t = false;
+    if constexpr (kMulti)
+      for (auto& a : acc_) a = Impulse<F>{zero(), zero(), zero(), zero()};
+  }
+
+  // One sequential-impulse pass over every contact.
+  FOOS_INLINE void pass() {
+    figures();
+    statics();
+  }
+
+  // After the last pass: the rods' contact flags and the field's load.
+  void finish() {
+    if constexpr (kMulti)
+      for (int i = 0; i < kMaxContacts; ++i)
+        if (touched_[i]) record(i, acc_[i]);
+  }
+
+  // Normal impulse the field carried (rolling resistance applies while it is positive).
+  F field_lambda = splat<F>(0.0f);
+
+ private:
+  static F zero() { return splat<F>(0.0f); }
+  static int figure_slot(int rod, int f) { return kStaticContacts + rod * kMaxFiguresPerRod + f; }
+
+  // How far (m) a contact whose surface moves at |u|_1 <= u can act in the rest of the solve.
+  FOOS_INLINE F reach(F u) const {
+    return (vmax(speed0_, speed_l1(b_)) + u) * (p_.h * 1.001f) + 1e-6f;
+  }
+  FOOS_INLINE bool may_act(int i, F gap, F u) const {
+    return !p_.cull_contacts || touched_[i] || any_lane(gap < reach(u));
+  }
+
+  FOOS_INLINE void solve(int i, const Contact<F>& c) {
+    if constexpr (kMulti) {
+      solve_contact(p_, b_, c, acc_[i]);
+    } else {
+      Impulse<F> a{zero(), zero(), zero(), zero()};
+      solve_contact(p_, b_, c, a);
+      record(i, a);
+    }
+    touched_[i] = true;
+  }
+
+  FOOS_INLINE void record(int i, const Impulse<F>& a) {
+    if (i == 0) {
+      field_lambda = a.lambda;
+    } else if (i >= kStaticContacts) {
+      F& flag = rods_[(i - kStaticContacts) / kMaxFiguresPerRod].contact;
+      flag = vmax(flag, mask_to_float(a.lambda > 0.0f));
+    }
+  }
+
+  // A static surface through the ball's contact point with normal n and separation s.
+  FOOS_INLINE void static_surface(int i, F nx, F ny, F nz, F s, float mu, float mu_static) {
+    Contact<F> c;
+    c.nx = nx, c.ny = ny, c.nz = nz, c.s = s;
+    c.ux = c.uy = c.uz = zero();
+    c.target = contact_target(p_, s, v0x_ * nx + v0y_ * ny + v0z_ * nz, p_.wall_e);
+    c.mu = mu, c.mu_static = mu_static;
+    solve(i, c);
+  }
+  // A plane: the separation is exact and cheap, so it is its own bound.
+  FOOS_INLINE void plane(int i, float nx, float ny, float nz, F s, float mu, float mu_static) {
+    if (may_act(i, s, zero()))
+      static_surface(i, splat<F>(nx), splat<F>(ny), splat<F>(nz), s, mu, mu_static);
+  }
+
+  // Capsule of one figure: segment from the rod axis point A = (x_rod, rod_height, z) along
+  // the foot direction d = (sin a, -cos a, 0) for `reach`, radius figure_radius. The closest
+  // point q = A + t d with t = clamp((c - A) . d, 0, reach); normal n = (c - q) / |c - q|.
+  // The surface velocity at the ball's contact point c - r n is the rod's lateral velocity
+  // plus omega z x l = omega (-l_y, l_x, 0), lever l = (c - A) - r n. With a = c - A,
+  // |l_x| + |l_y| <= |a_x| + |a_y| + sqrt(2) r, so
+  // |u|_1 <= |v_lateral| + |omega| (|a_x| + |a_y| + sqrt(2) r), the bound the skipping uses.
+  void figures() {
+    const float gap_x_off = p_.reach + p_.figure_radius + p_.r;
+    const float gap_z_off = p_.figure_radius + p_.r;
+    for (int r = 0; r < kRods; ++r) {
+      if (p_.figures[r] == 0) continue;
+      const RodLanes<F>& rod = rods_[r];
+      F ax = b_.px - p_.rod_x[r], ay = b_.py - p_.rod_height;
+      F u = vabs(rod.latv) + vabs(rod.angv) * ((vabs(ax) + vabs(ay) + p_.lever_pad) * 1.0001f);
+      // |c - q| >= |(ax, ay)| - reach >= |ax| - reach for every figure of the rod
+      F gap_x = vabs(ax) - gap_x_off;
+      bool rod_touched = false;
+      for (int f = 0; f < p_.figures[r]; ++f) rod_touched |= touched_[figure_slot(r, f)];
+      if (p_.cull_contacts && !rod_touched && !any_lane(gap_x < reach(u))) continue;
+      if (!have_trig_[r]) {
+        vsincos(rod.ang, sin_[r], cos_[r]);
+        have_trig_[r] = true;
+      }
+      const F sin_a = sin_[r], cos_a = cos_[r];
+      F t = vclamp(ax * sin_a - ay * cos_a, 0.0f, p_.reach);
+      F dx = ax - t * sin_a, dy = ay + t * cos_a;
+      F dxy2 = dx * dx + dy * dy;
+      for (int f = 0; f < p_.figures[r]; ++f) {
+        const int i = figure_slot(r, f);
+        F dz = b_.pz - (rod.lat + p_.figure_z[r][f]);
+        // the capsule lies in the plane z = its figure's z: |c - q| >= |dz|
+        if (!may_act(i, vmax(gap_x, vabs(dz) - gap_z_off), u)) continue;
+        F dist = vsqrt(dxy2 + dz * dz);
+        F inv = 1.0f / vmax(dist, splat<F>(1e-9f));
+        Contact<F> c;
+        c.nx = dx * inv;
+        c.ny = dy * inv;
+        c.nz = dz * inv;
+        c.s = dist - p_.r - p_.figure_radius;
+        F lx = ax - p_.r * c.nx, ly = ay - p_.r * c.ny;
+        c.ux = -rod.angv * ly;
+        c.uy = rod.angv * lx;
+        c.uz = rod.latv;
+        F vn0 = (v0x_ - c.ux) * c.nx + (v0y_ - c.uy) * c.ny + (v0z_ - c.uz) * c.nz;
+        c.target = contact_target(p_, c.s, vn0, p_.figure_e);
+        c.mu = c.mu_static = p_.figure_mu;
+        solve(i, c);
+      }
+    }
+  }
+
+  // Index layout: 0 field, 1-2 corner ramps, 3-4 side walls, 5 goal end wall, 6 far end
+  // wall, 7 ceiling, 8-9 posts, 10 crossbar, 11-13 inside of the goal.
+  void statics() {
+    const BallLanes<F>& b = b_;
+    const F far = splat<F>(kFar);
+    const float wmu = p_.wall_mu;
+    // field y = 0
+    plane(0, 0, 1, 0, b.py - p_.r, p_.field_mu, p_.field_mu_static);
+    // corner ramps at (0, +-w/2): plane y = H - slope d, d = (x + w/2 -+ z) / sqrt 2 the
+    // distance from the corner along the diagonal into the field. Its normal is
+    // (slope ux, 1, slope uz) / sqrt(1 + slope^2) with u the diagonal direction.
+    if (p_.ramp_height > 0.0f) {
+      const float k = 0.70710678f;
+      F d_pos = (b.px + (p_.half_width - b.pz)) * k;  // corner z = +w/2, u = (k, 0, -k)
+      F d_neg = (b.px + (p_.half_width + b.pz)) * k;  // corner z = -w/2, u = (k, 0, +k)
+      float nxz = p_.ramp_slope * k * p_.ramp_inv_norm, ny = p_.ramp_inv_norm;
+      F s_pos = (b.py - p_.ramp_height + p_.ramp_slope * d_pos) * p_.ramp_inv_norm - p_.r;
+      F s_neg = (b.py - p_.ramp_height + p_.ramp_slope * d_neg) * p_.ramp_inv_norm - p_.r;
+      plane(1, nxz, ny, -nxz, s_pos, p_.field_mu, p_.field_mu_static);
+      plane(2, nxz, ny, nxz, s_neg, p_.field_mu, p_.field_mu_static);
+    }
+    // side walls z = +-w/2
+    plane(3, 0, 0, -1, (p_.half_width - b.pz) - p_.r, wmu, wmu);
+    plane(4, 0, 0, 1, (b.pz + p_.half_width) - p_.r, wmu, wmu);
+    // goal end wall x = 0, open where the ball centre is inside the mouth
+    auto in_mouth_z = vabs(b.pz) < p_.goal_half_width;
+    auto in_mouth = mand(in_mouth_z, b.py < p_.goal_height);
+    plane(5, 1, 0, 0, select(in_mouth, far, b.px - p_.r), wmu, wmu);
+    // far end wall and ceiling close the table volume
+    plane(6, -1, 0, 0, (p_.field_length - b.px) - p_.r, wmu, wmu);
+    plane(7, 0, -1, 0, (p_.ceiling - b.py) - p_.r, wmu, wmu);
+    // goal posts: vertical edges (x = 0, z = +-g); distance in the x-z plane >= max(|dx|, |dz|)
+    for (int side = 0; side < 2; ++side) {
+      float zpost = side == 0 ? p_.goal_half_width : -p_.goal_half_width;
+      F dx = b.px, dz = b.pz - zpost;
+      if (!may_act(8 + side, vmax(vabs(dx), vabs(dz)) - p_.r, zero())) continue;
+      F dist = vsqrt(dx * dx + dz * dz);
+      F inv = 1.0f / vmax(dist, splat<F>(1e-9f));
+      static_surface(8 + side, dx * inv, zero(), dz * inv, dist - p_.r, wmu, wmu);
+    }
+    // crossbar: horizontal edge (x = 0, y = goal_height) across the mouth
+    {
+      F dx = b.px, dy = b.py - p_.goal_height;
+      if (may_act(10, select(in_mouth_z, vmax(vabs(dx), vabs(dy)) - p_.r, far), zero())) {
+        F dist = vsqrt(dx * dx + dy * dy);
+        F inv = 1.0f / vmax(dist, splat<F>(1e-9f));
+        static_surface(10, dx * inv, dy * inv, zero(), select(in_mouth_z, dist - p_.r, far), wmu,
+                       wmu);
+      }
+    }
+    // inside the goal (ball centre behind the goal line): its sides z = +-g and roof y = h
+    // keep a ball that entered through the mouth from leaving it sideways or upwards
+    auto inside_goal = b.px < 0.0f;
+    plane(11, 0, 0, -1, select(inside_goal, (p_.goal_half_width - b.pz) - p_.r, far), wmu, wmu);
+    plane(12, 0, 0, 1, select(inside_goal, (b.pz + p_.goal_half_width) - p_.r, far), wmu, wmu);
+    plane(13, 0, -1, 0, select(inside_goal, (p_.goal_height - b.py) - p_.r, far), wmu, wmu);
+  }
+
+  const StepParams& p_;
+  BallLanes<F>& b_;
+  RodLanes<F>* rods_;
+  const F v0x_, v0y_, v0z_;  // ball velocity before the solve (the targets use it)
+  const F speed0_;           // |v0|_1
+  bool touched_[kMaxContacts];
+  bool have_trig_[kRods];
+  F sin_[kRods], cos_[kRods];
+  Impulse<F> acc_[kMulti ? kMaxContacts : 1];
+};
 
 // Rolling resistance on the field (contact 0 carried load): the horizontal velocity loses
 // rolling_deceleration h in magnitude, and the horizontal spin is scaled by the same factor
 // so a rolling ball stays rolling (v = w x r n). Spin about the vertical decays.
 template <class F>
-inline void roll_resist(const StepParams& p, BallLanes<F>& b, const Contact<F>& field) {
-  auto loaded = field.lambda > 0.0f;
+FOOS_INLINE void roll_resist(const StepParams& p, BallLanes<F>& b, F field_lambda) {
+  auto loaded = field_lambda > 0.0f;
   F speed = vsqrt(b.vx * b.vx + b.vz * b.vz);
   F k = vmax(speed - p.roll_dv, splat<F>(0.0f)) / vmax(speed, splat<F>(1e-12f));
   k = select(loaded, k, splat<F>(1.0f));
@@ -338,7 +414,7 @@ inline void roll_resist(const StepParams& p, BallLanes<F>& b, const Contact<F>& 
 }
 
 template <class F>
-inline void integrate_ball(const StepParams& p, BallLanes<F>& b) {
+FOOS_INLINE void integrate_ball(const StepParams& p, BallLanes<F>& b) {
   b.px = b.px + b.vx * p.h;
   b.py = b.py + b.vy * p.h;
   b.pz = b.pz + b.vz * p.h;
@@ -348,27 +424,30 @@ inline void integrate_ball(const StepParams& p, BallLanes<F>& b) {
 // and one solved with a zero impulse then leave bit-identical states (v + (-0) can flip the
 // sign of a zero velocity), so skipping never depends on which lanes share a chunk.
 template <class F>
-inline void canonical_zeros(BallLanes<F>& b) {
+FOOS_INLINE void canonical_zeros(BallLanes<F>& b) {
   for (F* x : {&b.px, &b.py, &b.pz, &b.vx, &b.vy, &b.vz, &b.wx, &b.wy, &b.wz}) *x = *x + 0.0f;
 }
 
 // One full sub-step of the ball and both rods.
 template <class F>
-inline void substep(const StepParams& p, BallLanes<F>& b, RodLanes<F>* rods) {
+FOOS_INLINE void substep(const StepParams& p, BallLanes<F>& b, RodLanes<F>* rods) {
   for (int r = 0; r < kRods; ++r)
     if (p.figures[r] > 0) motor_substep(p, r, rods[r]);
   apply_ball_forces(p, b);
-  Contact<F> cs[kMaxContacts];
-  bool active[kMaxContacts];
-  int first[kRods + 1];
-  int n = build_contacts(p, b, rods, cs, first, contact_radius(p, b, rods), active);
-  solve_contacts(p, b, cs, n, active);
-  roll_resist(p, b, cs[0]);
+  F field_lambda;
+  if (p.iterations == 1) {
+    ContactSolver<F, false> solver(p, b, rods);
+    solver.pass();
+    field_lambda = solver.field_lambda;
+  } else {
+    ContactSolver<F, true> solver(p, b, rods);
+    for (int it = 0; it < p.iterations; ++it) solver.pass();
+    solver.finish();
+    field_lambda = solver.field_lambda;
+  }
+  roll_resist(p, b, field_lambda);
   integrate_ball(p, b);
   canonical_zeros(b);
-  for (int r = 0; r < kRods; ++r)
-    for (int i = first[r]; i < first[r + 1]; ++i)
-      rods[r].contact = vmax(rods[r].contact, mask_to_float(cs[i].lambda > 0.0f));
 }
 
 }  // namespace foos::kernels

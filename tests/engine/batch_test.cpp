@@ -2,9 +2,11 @@
 // scalar reference, rewards against hand-computed values, observation encodings, errors.
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
 #include <cstring>
 #include <random>
+#include <type_traits>
 
 #include "engine/env.h"
 #include "engine/scripted_policy.h"
@@ -66,31 +68,26 @@ TEST(Batch, TrajectoriesAreBitIdenticalAcrossBatchSizesAndThreads) {
   EXPECT_TRUE(differs);
 }
 
-// The SIMD path (kLanes environments per instruction) against the scalar reference
-// (the same kernels instantiated with float), on random states near the figures.
-TEST(Kernels, SimdSubstepMatchesScalarReference) {
-  using namespace foos::kernels;
-  using lanes::FloatW;
-  using lanes::kLanes;
-  EnvConfig cfg;
-  StepParams p = make_step_params(cfg);
-  const TableDesc& t = cfg.table;
-  std::mt19937 rng(5);
-  std::uniform_real_distribution<float> u(-1, 1);
-  int compared = 0, touching = 0;
-  for (int trial = 0; trial < 200; ++trial) {
-    float ball[9][kLanes], rod[kRods][6][kLanes];
-    for (int l = 0; l < kLanes; ++l) {
-      int which = l % 3;  // near the striker, near the goalkeeper, near the goal mouth
-      float x = which == 0   ? t.striker.x + 0.06f * u(rng)
-                : which == 1 ? t.goalkeeper.x + 0.06f * u(rng)
+// Random lane states for the kernel tests. `cluster` < 0 mixes lanes near the striker, near
+// the goalkeeper and near the goal mouth within the chunk; 0, 1 or 2 puts every lane of the
+// chunk in one of those regions (so whole chunks skip the far rod's contacts).
+struct LaneStates {
+  float ball[9][lanes::kLanes];
+  float rod[kernels::kRods][6][lanes::kLanes];
+
+  LaneStates(const TableDesc& t, std::mt19937& rng, int cluster, float spread = 0.06f) {
+    std::uniform_real_distribution<float> u(-1, 1);
+    for (int l = 0; l < lanes::kLanes; ++l) {
+      int which = cluster >= 0 ? cluster : l % 3;
+      float x = which == 0   ? t.striker.x + spread * u(rng)
+                : which == 1 ? t.goalkeeper.x + spread * u(rng)
                              : 0.03f + 0.03f * u(rng);
       ball[0][l] = x;
       ball[1][l] = t.ball_radius + 0.01f * std::fabs(u(rng));
       ball[2][l] = 0.3f * u(rng);
       for (int k = 3; k < 6; ++k) ball[k][l] = 6.0f * u(rng);
       for (int k = 6; k < 9; ++k) ball[k][l] = 100.0f * u(rng);
-      for (int r = 0; r < kRods; ++r) {
+      for (int r = 0; r < kernels::kRods; ++r) {
         rod[r][0][l] = t.rod(Role(r)).travel * u(rng);
         rod[r][1][l] = 3.1f * u(rng);
         rod[r][2][l] = 3.0f * u(rng);
@@ -99,24 +96,56 @@ TEST(Kernels, SimdSubstepMatchesScalarReference) {
         rod[r][5][l] = u(rng);
       }
     }
+  }
+
+  template <class F>
+  void load(int l, kernels::BallLanes<F>& b, kernels::RodLanes<F>* rods) const {
+    F* bf[9] = {&b.px, &b.py, &b.pz, &b.vx, &b.vy, &b.vz, &b.wx, &b.wy, &b.wz};
+    for (int k = 0; k < 9; ++k) *bf[k] = get<F>(ball[k], l);
+    for (int r = 0; r < kernels::kRods; ++r)
+      rods[r] = {get<F>(rod[r][0], l), get<F>(rod[r][1], l), get<F>(rod[r][2], l),
+                 get<F>(rod[r][3], l), get<F>(rod[r][4], l), get<F>(rod[r][5], l),
+                 lanes::splat<F>(0)};
+  }
+
+ private:
+  template <class F>
+  static F get(const float* v, int l) {
+    if constexpr (std::is_same_v<F, float>)
+      return v[l];
+    else
+      return lanes::load(v);
+  }
+};
+
+template <class F>
+std::array<F*, 9> ball_fields(kernels::BallLanes<F>& b) {
+  return {&b.px, &b.py, &b.pz, &b.vx, &b.vy, &b.vz, &b.wx, &b.wy, &b.wz};
+}
+
+// The SIMD path (kLanes environments per instruction) against the scalar reference
+// (the same kernels instantiated with float), on random states near the figures.
+TEST(Kernels, SimdSubstepMatchesScalarReference) {
+  using namespace foos::kernels;
+  using lanes::FloatW;
+  using lanes::kLanes;
+  EnvConfig cfg;
+  StepParams p = make_step_params(cfg);
+  std::mt19937 rng(5);
+  int compared = 0, touching = 0;
+  for (int trial = 0; trial < 200; ++trial) {
+    LaneStates st(cfg.table, rng, -1);
     BallLanes<FloatW> bw;
-    FloatW* bf[9] = {&bw.px, &bw.py, &bw.pz, &bw.vx, &bw.vy, &bw.vz, &bw.wx, &bw.wy, &bw.wz};
-    for (int k = 0; k < 9; ++k) *bf[k] = lanes::load(ball[k]);
     RodLanes<FloatW> rw[kRods];
-    for (int r = 0; r < kRods; ++r)
-      rw[r] = {lanes::load(rod[r][0]), lanes::load(rod[r][1]), lanes::load(rod[r][2]),
-               lanes::load(rod[r][3]), lanes::load(rod[r][4]), lanes::load(rod[r][5]),
-               lanes::splat<FloatW>(0)};
+    st.load(0, bw, rw);
     for (int k = 0; k < 4; ++k) substep(p, bw, rw);
+    auto bf = ball_fields(bw);
     for (int l = 0; l < kLanes; ++l) {
-      BallLanes<float> bs{ball[0][l], ball[1][l], ball[2][l], ball[3][l], ball[4][l],
-                          ball[5][l], ball[6][l], ball[7][l], ball[8][l]};
+      BallLanes<float> bs;
       RodLanes<float> rs[kRods];
-      for (int r = 0; r < kRods; ++r)
-        rs[r] = {rod[r][0][l], rod[r][1][l], rod[r][2][l], rod[r][3][l],
-                 rod[r][4][l], rod[r][5][l], 0.0f};
+      st.load(l, bs, rs);
       for (int k = 0; k < 4; ++k) substep(p, bs, rs);
-      float* sf[9] = {&bs.px, &bs.py, &bs.pz, &bs.vx, &bs.vy, &bs.vz, &bs.wx, &bs.wy, &bs.wz};
+      auto sf = ball_fields(bs);
       for (int k = 0; k < 9; ++k) {
         float ref = *sf[k], simd = (*bf[k])[l];
         float tol = k < 3 ? 1e-5f : k < 6 ? 1e-3f : 0.05f;
@@ -134,6 +163,51 @@ TEST(Kernels, SimdSubstepMatchesScalarReference) {
   }
   EXPECT_EQ(compared, 200 * kLanes);
   EXPECT_GT(touching, 100) << "the states should exercise figure contacts";
+}
+
+// Skipping contacts that cannot act is exact: the solve with skipping leaves the same bits
+// as visiting every contact in every lane, for one and for several solver iterations, on
+// mixed chunks and on chunks whose lanes all sit near one rod (where whole rods and walls
+// are skipped), at slow and at full rod speeds.
+TEST(Kernels, SkippingIdleContactsIsExact) {
+  using namespace foos::kernels;
+  using lanes::FloatW;
+  using lanes::kLanes;
+  EnvConfig cfg;
+  std::mt19937 rng(11);
+  int compared = 0, touching = 0;
+  for (int iterations : {1, 3}) {
+    StepParams on = make_step_params(cfg);
+    on.iterations = iterations;
+    StepParams off = on;
+    off.cull_contacts = false;
+    for (int trial = 0; trial < 400; ++trial) {
+      int cluster = trial % 4 - 1;  // mixed, striker, goalkeeper, mouth
+      LaneStates st(cfg.table, rng, cluster, trial % 8 < 4 ? 0.06f : 0.2f);
+      if (trial % 2)  // slow rods too, where the reach of a figure is short
+        for (auto& r : st.rod)
+          for (int l = 0; l < kLanes; ++l) r[1][l] *= 0.01f, r[3][l] *= 0.01f;
+      BallLanes<FloatW> ba, bb;
+      RodLanes<FloatW> ra[kRods], rb[kRods];
+      st.load(0, ba, ra);
+      st.load(0, bb, rb);
+      for (int k = 0; k < 6; ++k) {
+        substep(on, ba, ra);
+        substep(off, bb, rb);
+      }
+      auto fa = ball_fields(ba), fb = ball_fields(bb);
+      for (int k = 0; k < 9; ++k)
+        ASSERT_EQ(std::memcmp(fa[k], fb[k], sizeof(FloatW)), 0)
+            << "iterations " << iterations << " trial " << trial << " field " << k;
+      for (int r = 0; r < kRods; ++r) {
+        ASSERT_EQ(std::memcmp(&ra[r].contact, &rb[r].contact, sizeof(FloatW)), 0);
+        for (int l = 0; l < kLanes; ++l) touching += ra[r].contact[l] > 0;
+      }
+      ++compared;
+    }
+  }
+  EXPECT_EQ(compared, 800);
+  EXPECT_GT(touching, 500) << "the states should exercise figure contacts";
 }
 
 TEST(Kernels, SinCosMatchesLibm) {
