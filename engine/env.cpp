@@ -108,6 +108,8 @@ struct BatchEnv::Impl {
   StepParams params;
   tbb::task_arena arena;
   std::vector<Channel> channels;
+  // per role: where element j of a chunk's row-major observations lies in the feature tile
+  std::vector<int32_t> transpose[kNumRoles];
   explicit Impl(int threads) : arena(threads > 0 ? threads : tbb::task_arena::automatic) {}
 };
 
@@ -127,6 +129,8 @@ BatchEnv::BatchEnv(const EnvConfig& cfg, int num_envs, uint64_t seed, int thread
     int d = 0;
     for (Channel c : impl_->channels) d += channel_dim(cfg_, r, c);
     obs_dim_[int(r)] = d;
+    for (int j = 0; j < kLanes * d; ++j)
+      impl_->transpose[int(r)].push_back(int32_t((j % d) * kLanes + j / d));
   }
   state_.resize(padded_);
   reset(nullptr, nullptr);
@@ -484,9 +488,12 @@ void BatchEnv::write_observation_chunk(Role role, int base, int rows, float* obs
       cfg_, impl_->params, impl_->channels, state_, role,
       [base](const LaneF& a) { return lanes::load(&a[base]); },
       [&](FloatW v) { lanes::store(features[k++], v); });
+  // Row-major element j of the chunk's rows is feature j % dim of lane j / dim.
+  const int32_t* from = impl_->transpose[int(role)].data();
+  const float* tile = &features[0][0];
   float* dst = obs + size_t(base) * dim;
-  for (int l = 0; l < rows; ++l)
-    for (int f = 0; f < dim; ++f) dst[l * dim + f] = features[f][l];
+  const int n = rows * dim;
+  for (int j = 0; j < n; ++j) dst[j] = tile[from[j]];
 }
 
 void BatchEnv::write_observations(Role r, float* obs) const {

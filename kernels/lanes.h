@@ -2,8 +2,7 @@
 //
 // A kernel is written once as a template over the lane type F and its mask type M:
 //   F = float,  M = bool   -> the plain scalar reference (one environment, real branches)
-//   F = FloatW, M = MaskW  -> kLanes environments per instruction (GCC/Clang vector
-//                             extensions: one AVX-512 register, two AVX2 or four SSE ones)
+//   F = FloatW, M = MaskW  -> kLanes environments at once (GCC/Clang vector extensions)
 // Every operation a kernel uses is listed here, so the SIMD and scalar paths evaluate the
 // same equations in the same order and one can test the other (Box2D v3's b2FloatW idea).
 // There is no -ffast-math: each lane takes exactly the instructions of every other lane,
@@ -16,7 +15,16 @@
 
 namespace foos::lanes {
 
+// Lanes of a chunk. With AVX-512 a value spans two registers: each operation is two
+// independent instructions, which hides the latency of the sequential-impulse chain (every
+// contact waits for the ball velocity the previous one left). Without AVX-512, 16 lanes
+// (two AVX2 or four SSE registers) keep the values in registers. No result depends on
+// kLanes: every lane's trajectory is independent of the other lanes of its chunk.
+#if defined(__AVX512F__)
+inline constexpr int kLanes = 32;
+#else
 inline constexpr int kLanes = 16;
+#endif
 
 typedef float FloatW __attribute__((vector_size(kLanes * sizeof(float))));
 typedef int32_t MaskW __attribute__((vector_size(kLanes * sizeof(int32_t))));  // -1 true, 0 false
@@ -89,6 +97,7 @@ inline bool any_lane(bool m) {
 }
 inline bool any_lane(MaskW m) {
   int32_t acc = 0;
+#pragma GCC unroll 64
   for (int i = 0; i < kLanes; ++i) acc |= m[i];
   return acc != 0;
 }
@@ -126,6 +135,7 @@ inline float vabs(float a) {
 }
 inline FloatW vabs(FloatW a) {
   FloatW r;
+#pragma GCC unroll 64
   for (int i = 0; i < kLanes; ++i) r[i] = __builtin_fabsf(a[i]);
   return r;
 }
@@ -134,6 +144,7 @@ inline float vsqrt(float a) {
 }
 inline FloatW vsqrt(FloatW a) {
   FloatW r;
+#pragma GCC unroll 64
   for (int i = 0; i < kLanes; ++i) r[i] = __builtin_sqrtf(a[i]);
   return r;
 }
@@ -142,6 +153,7 @@ inline float vfloor(float a) {
 }
 inline FloatW vfloor(FloatW a) {
   FloatW r;
+#pragma GCC unroll 64
   for (int i = 0; i < kLanes; ++i) r[i] = __builtin_floorf(a[i]);
   return r;
 }

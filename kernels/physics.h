@@ -283,49 +283,78 @@ class ContactSolver {
   // plus omega z x l = omega (-l_y, l_x, 0), lever l = (c - A) - r n. With a = c - A,
   // |l_x| + |l_y| <= |a_x| + |a_y| + sqrt(2) r, so
   // |u|_1 <= |v_lateral| + |omega| (|a_x| + |a_y| + sqrt(2) r), the bound the skipping uses.
+  //
+  // Figures of one rod sit apart along z, so in most sub-steps at most one of them, the
+  // one nearest the ball laterally, can reach it in each lane. When every lane's second
+  // nearest figure is out of reach, only the nearest is solved (the others would give
+  // exactly zero impulse, so the order they are visited in does not matter); otherwise
+  // all of them are, in order.
   void figures() {
     const float gap_x_off = p_.reach + p_.figure_radius + p_.r;
     const float gap_z_off = p_.figure_radius + p_.r;
     for (int r = 0; r < kRods; ++r) {
-      if (p_.figures[r] == 0) continue;
+      const int nfig = p_.figures[r];
+      if (nfig == 0) continue;
       const RodLanes<F>& rod = rods_[r];
       F ax = b_.px - p_.rod_x[r], ay = b_.py - p_.rod_height;
       F u = vabs(rod.latv) + vabs(rod.angv) * ((vabs(ax) + vabs(ay) + p_.lever_pad) * 1.0001f);
       // |c - q| >= |(ax, ay)| - reach >= |ax| - reach for every figure of the rod
       F gap_x = vabs(ax) - gap_x_off;
       bool rod_touched = false;
-      for (int f = 0; f < p_.figures[r]; ++f) rod_touched |= touched_[figure_slot(r, f)];
+      for (int f = 0; f < nfig; ++f) rod_touched |= touched_[figure_slot(r, f)];
       if (p_.cull_contacts && !rod_touched && !any_lane(gap_x < reach(u))) continue;
-      if (!have_trig_[r]) {
-        vsincos(rod.ang, sin_[r], cos_[r]);
-        have_trig_[r] = true;
+      // the capsule lies in the plane z = its figure's z: |c - q| >= |dz|
+      if (!kMulti && p_.cull_contacts && nfig > 1) {
+        F dz_near = b_.pz - (rod.lat + p_.figure_z[r][0]);
+        F adz_near = vabs(dz_near), adz_second = splat<F>(kFar);
+        for (int f = 1; f < nfig; ++f) {
+          F dz = b_.pz - (rod.lat + p_.figure_z[r][f]);
+          F adz = vabs(dz);
+          auto nearer = adz < adz_near;
+          adz_second = select(nearer, adz_near, vmin(adz_second, adz));
+          dz_near = select(nearer, dz, dz_near);
+          adz_near = select(nearer, adz, adz_near);
+        }
+        if (!any_lane(vmax(gap_x, adz_second - gap_z_off) < reach(u))) {
+          if (any_lane(vmax(gap_x, adz_near - gap_z_off) < reach(u)))
+            figure(r, figure_slot(r, 0), ax, ay, dz_near);
+          continue;
+        }
       }
-      const F sin_a = sin_[r], cos_a = cos_[r];
-      F t = vclamp(ax * sin_a - ay * cos_a, 0.0f, p_.reach);
-      F dx = ax - t * sin_a, dy = ay + t * cos_a;
-      F dxy2 = dx * dx + dy * dy;
-      for (int f = 0; f < p_.figures[r]; ++f) {
+      for (int f = 0; f < nfig; ++f) {
         const int i = figure_slot(r, f);
         F dz = b_.pz - (rod.lat + p_.figure_z[r][f]);
-        // the capsule lies in the plane z = its figure's z: |c - q| >= |dz|
-        if (!may_act(i, vmax(gap_x, vabs(dz) - gap_z_off), u)) continue;
-        F dist = vsqrt(dxy2 + dz * dz);
-        F inv = 1.0f / vmax(dist, splat<F>(1e-9f));
-        Contact<F> c;
-        c.nx = dx * inv;
-        c.ny = dy * inv;
-        c.nz = dz * inv;
-        c.s = dist - p_.r - p_.figure_radius;
-        F lx = ax - p_.r * c.nx, ly = ay - p_.r * c.ny;
-        c.ux = -rod.angv * ly;
-        c.uy = rod.angv * lx;
-        c.uz = rod.latv;
-        F vn0 = (v0x_ - c.ux) * c.nx + (v0y_ - c.uy) * c.ny + (v0z_ - c.uz) * c.nz;
-        c.target = contact_target(p_, c.s, vn0, p_.figure_e);
-        c.mu = c.mu_static = p_.figure_mu;
-        solve(i, c);
+        if (may_act(i, vmax(gap_x, vabs(dz) - gap_z_off), u)) figure(r, i, ax, ay, dz);
       }
     }
+  }
+
+  // Solves the capsule contact of a figure of rod r at lateral offset dz = c_z - z_figure
+  // from the ball (ax, ay: the ball centre relative to the rod axis).
+  FOOS_INLINE void figure(int r, int i, F ax, F ay, F dz) {
+    const RodLanes<F>& rod = rods_[r];
+    if (!have_trig_[r]) {
+      vsincos(rod.ang, sin_[r], cos_[r]);
+      have_trig_[r] = true;
+    }
+    const F sin_a = sin_[r], cos_a = cos_[r];
+    F t = vclamp(ax * sin_a - ay * cos_a, 0.0f, p_.reach);
+    F dx = ax - t * sin_a, dy = ay + t * cos_a;
+    F dist = vsqrt(dx * dx + dy * dy + dz * dz);
+    F inv = 1.0f / vmax(dist, splat<F>(1e-9f));
+    Contact<F> c;
+    c.nx = dx * inv;
+    c.ny = dy * inv;
+    c.nz = dz * inv;
+    c.s = dist - p_.r - p_.figure_radius;
+    F lx = ax - p_.r * c.nx, ly = ay - p_.r * c.ny;
+    c.ux = -rod.angv * ly;
+    c.uy = rod.angv * lx;
+    c.uz = rod.latv;
+    F vn0 = (v0x_ - c.ux) * c.nx + (v0y_ - c.uy) * c.ny + (v0z_ - c.uz) * c.nz;
+    c.target = contact_target(p_, c.s, vn0, p_.figure_e);
+    c.mu = c.mu_static = p_.figure_mu;
+    solve(i, c);
   }
 
   // Index layout: 0 field, 1-2 corner ramps, 3-4 side walls, 5 goal end wall, 6 far end
@@ -339,13 +368,24 @@ class ContactSolver {
     // corner ramps at (0, +-w/2): plane y = H - slope d, d = (x + w/2 -+ z) / sqrt 2 the
     // distance from the corner along the diagonal into the field. Its normal is
     // (slope ux, 1, slope uz) / sqrt(1 + slope^2) with u the diagonal direction.
-    if (p_.ramp_height > 0.0f) {
-      const float k = 0.70710678f;
-      F d_pos = (b.px + (p_.half_width - b.pz)) * k;  // corner z = +w/2, u = (k, 0, -k)
-      F d_neg = (b.px + (p_.half_width + b.pz)) * k;  // corner z = -w/2, u = (k, 0, +k)
+    const bool ramps = p_.ramp_height > 0.0f;
+    const float k = 0.70710678f;
+    F d_pos = (b.px + (p_.half_width - b.pz)) * k;  // corner z = +w/2, u = (k, 0, -k)
+    F d_neg = (b.px + (p_.half_width + b.pz)) * k;  // corner z = -w/2, u = (k, 0, +k)
+    F s_pos = (b.py - p_.ramp_height + p_.ramp_slope * d_pos) * p_.ramp_inv_norm - p_.r;
+    F s_neg = (b.py - p_.ramp_height + p_.ramp_slope * d_neg) * p_.ramp_inv_norm - p_.r;
+    // Most sub-steps the ball is clear of everything but the field in every lane: one
+    // lower bound for the separations of all the other surfaces, min(side walls
+    // w/2 - |z| - r, far wall, ceiling, ramps, and x - r, which bounds the end wall, posts,
+    // crossbar and the inside of the goal), skips them all at once.
+    if (p_.cull_contacts) {
+      F gap = vmin(vmin(p_.half_width - vabs(b.pz), b.px), p_.field_length - b.px);
+      gap = vmin(gap, p_.ceiling - b.py) - p_.r;
+      if (ramps) gap = vmin(gap, vmin(s_pos, s_neg));
+      if (!any_lane(gap < reach(zero()))) return;
+    }
+    if (ramps) {
       float nxz = p_.ramp_slope * k * p_.ramp_inv_norm, ny = p_.ramp_inv_norm;
-      F s_pos = (b.py - p_.ramp_height + p_.ramp_slope * d_pos) * p_.ramp_inv_norm - p_.r;
-      F s_neg = (b.py - p_.ramp_height + p_.ramp_slope * d_neg) * p_.ramp_inv_norm - p_.r;
       plane(1, nxz, ny, -nxz, s_pos, p_.field_mu, p_.field_mu_static);
       plane(2, nxz, ny, nxz, s_neg, p_.field_mu, p_.field_mu_static);
     }
