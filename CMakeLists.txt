@@ -40,7 +40,9 @@ if(FOOS_NATIVE)
     target_compile_options(foos_options INTERFACE -march=native)
   endif()
 else()
-  target_compile_options(foos_options INTERFACE -march=x86-64-v2)
+  # -Wno-psabi: the lane types are wider than an SSE register, so passing one by value
+  # between (always inlined) kernels "changes the ABI"; nothing crosses a library boundary.
+  target_compile_options(foos_options INTERFACE -march=x86-64-v2 -Wno-psabi)
 endif()
 if(FOOS_SANITIZE)
   target_compile_options(foos_options INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer
@@ -52,7 +54,9 @@ add_subdirectory(kernels)
 add_subdirectory(engine)
 add_subdirectory(schemas)
 add_subdirectory(rl)
-add_subdirectory(fuzz)  # libFuzzer target for the checkpoint loader (clang only)
+if(NOT FOOS_ENGINE_ONLY)
+  add_subdirectory(fuzz)  # libFuzzer target for the checkpoint loader (clang only)
+endif()
 if(EXISTS ${PROJECT_SOURCE_DIR}/view/CMakeLists.txt AND NOT FOOS_ENGINE_ONLY)
   add_subdirectory(view)  # replays, Embree rendering, reports
 endif()

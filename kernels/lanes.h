@@ -18,9 +18,10 @@ namespace foos::lanes {
 // Lanes of a chunk. With AVX-512 a value spans two registers: each operation is two
 // independent instructions, which hides the latency of the sequential-impulse chain (every
 // contact waits for the ball velocity the previous one left). Without AVX-512, 16 lanes
-// (two AVX2 or four SSE registers) keep the values in registers. No result depends on
+// (two AVX2 or four SSE registers) keep the values in registers; so does g++, which
+// spills the 32-lane values. No result depends on
 // kLanes: every lane's trajectory is independent of the other lanes of its chunk.
-#if defined(__AVX512F__)
+#if defined(__AVX512F__) && defined(__clang__)
 inline constexpr int kLanes = 32;
 #else
 inline constexpr int kLanes = 16;

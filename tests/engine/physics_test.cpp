@@ -118,8 +118,9 @@ TEST(Physics, FastBallNeverTunnels) {
   // aimed straight at the foot (within the capsule's half width), the ball must come back
   for (int i = 0; i < kAngles; ++i) {
     float a = (-60.0f + 120.0f * i / (kAngles - 1));
-    if (std::fabs(a) < 2.0f)
+    if (std::fabs(a) < 2.0f) {
       EXPECT_FALSE(events[i] & kEventGoal) << "ball went through the figure at " << a << " deg";
+    }
   }
 }
 
@@ -143,8 +144,9 @@ TEST(Physics, FastBallNeverPassesTheEndWall) {
     for (int i = 0; i < kN; ++i) {
       EXPECT_FALSE(events[i] & kEventGoal) << "shot " << i << " scored through the wall";
       EnvSnapshot s = env.snapshot(i);
-      if (std::fabs(s.ball_pos[2]) > 0.5f * t.goal_width + r)
+      if (std::fabs(s.ball_pos[2]) > 0.5f * t.goal_width + r) {
         EXPECT_GE(s.ball_pos[0], r - 0.003f) << i;
+      }
     }
   }
 }
@@ -164,8 +166,9 @@ TEST(Physics, BallPassesUnderRaisedFigureAndIsStoppedByUpright) {
   for (int k = 0; k < 40; ++k) {
     env.step(out);
     for (int i = 0; i < 2; ++i) goal[i] = goal[i] || (events[i] & kEventGoal);
-    if (!goal[1])
+    if (!goal[1]) {
       EXPECT_GT(env.snapshot(1).ball_pos[0], t.goalkeeper.x) << "passed the upright figure";
+    }
   }
   EXPECT_TRUE(goal[0]) << "the ball should roll under the raised figure into the goal";
   EXPECT_FALSE(goal[1]);
