@@ -14,6 +14,7 @@
 #include <tbb/task_arena.h>
 
 #include <algorithm>
+#include <cfloat>
 #include <cmath>
 #include <cstring>
 #include <stdexcept>
@@ -22,6 +23,7 @@
 #include "engine/step_params.h"
 #include "kernels/physics.h"
 #include "kernels/rng.h"
+#include "kernels/transpose.h"
 
 namespace foos {
 
@@ -108,8 +110,6 @@ struct BatchEnv::Impl {
   StepParams params;
   tbb::task_arena arena;
   std::vector<Channel> channels;
-  // per role: where element j of a chunk's row-major observations lies in the feature tile
-  std::vector<int32_t> transpose[kNumRoles];
   explicit Impl(int threads) : arena(threads > 0 ? threads : tbb::task_arena::automatic) {}
 };
 
@@ -129,8 +129,6 @@ BatchEnv::BatchEnv(const EnvConfig& cfg, int num_envs, uint64_t seed, int thread
     int d = 0;
     for (Channel c : impl_->channels) d += channel_dim(cfg_, r, c);
     obs_dim_[int(r)] = d;
-    for (int j = 0; j < kLanes * d; ++j)
-      impl_->transpose[int(r)].push_back(int32_t((j % d) * kLanes + j / d));
   }
   state_.resize(padded_);
   reset(nullptr, nullptr);
@@ -208,18 +206,23 @@ void BatchEnv::set_actions_discrete(Role r, int begin, int count, const int32_t*
   if (cfg_.action_space != ActionSpace::multi_discrete)
     throw std::invalid_argument(
         "discrete actions given, but the config's task.action_space is continuous");
-  const int c = (cfg_.action_bins - 1) / 2;
-  RodState& rod = state_.rod[int(r)];
-  for (int i = 0; i < count; ++i)
-    for (int a = 0; a < 2; ++a) {
-      int32_t k = bins[2 * i + a];
-      if (k < 0 || k >= cfg_.action_bins)
+  const int nbins = cfg_.action_bins, c = (nbins - 1) / 2;
+  // check every bin first (a vectorisable pass), then convert
+  uint32_t bad = 0;
+  for (int j = 0; j < 2 * count; ++j) bad |= uint32_t(bins[j]) >= uint32_t(nbins);
+  if (bad)
+    for (int j = 0; j < 2 * count; ++j)
+      if (bins[j] < 0 || bins[j] >= nbins)
         throw std::invalid_argument(fmt::format(
             "{} action for environment {}, axis {} ({}): bin {} outside [0, {}]", role_name(r),
-            begin + i, a, a == 0 ? "lateral" : "angular", k, cfg_.action_bins - 1));
-      float cmd = float(k - c) / float(c);  // bin k -> (k - 5) / 5 for 11 bins
-      (a == 0 ? rod.cmd_lateral : rod.cmd_angular)[begin + i] = cmd;
-    }
+            begin + j / 2, j % 2, j % 2 == 0 ? "lateral" : "angular", bins[j], nbins - 1));
+  RodState& rod = state_.rod[int(r)];
+  float* lat = &rod.cmd_lateral[begin];
+  float* ang = &rod.cmd_angular[begin];
+  for (int i = 0; i < count; ++i) {  // bin k -> (k - 5) / 5 for 11 bins
+    lat[i] = float(bins[2 * i] - c) / float(c);
+    ang[i] = float(bins[2 * i + 1] - c) / float(c);
+  }
 }
 
 void BatchEnv::set_actions_continuous(Role r, int begin, int count, const float* commands) {
@@ -231,16 +234,22 @@ void BatchEnv::set_actions_continuous(Role r, int begin, int count, const float*
 
 void BatchEnv::set_commands(Role r, int begin, int count, const float* commands) {
   check_range(begin, count, num_envs_);
+  // check every value first (a vectorisable pass: NaN and +-inf fail |v| <= FLT_MAX)
+  uint32_t bad = 0;
+  for (int j = 0; j < 2 * count; ++j) bad |= !(std::fabs(commands[j]) <= FLT_MAX);
+  if (bad)
+    for (int j = 0; j < 2 * count; ++j)
+      if (!std::isfinite(commands[j]))
+        throw std::invalid_argument(fmt::format(
+            "{} action for environment {}, axis {} ({}) is {}; actions must be finite",
+            role_name(r), begin + j / 2, j % 2, j % 2 == 0 ? "lateral" : "angular", commands[j]));
   RodState& rod = state_.rod[int(r)];
-  for (int i = 0; i < count; ++i)
-    for (int a = 0; a < 2; ++a) {
-      float v = commands[2 * i + a];
-      if (!std::isfinite(v))
-        throw std::invalid_argument(
-            fmt::format("{} action for environment {}, axis {} ({}) is {}; actions must be finite",
-                        role_name(r), begin + i, a, a == 0 ? "lateral" : "angular", v));
-      (a == 0 ? rod.cmd_lateral : rod.cmd_angular)[begin + i] = std::clamp(v, -1.0f, 1.0f);
-    }
+  float* lat = &rod.cmd_lateral[begin];
+  float* ang = &rod.cmd_angular[begin];
+  for (int i = 0; i < count; ++i) {
+    lat[i] = std::clamp(commands[2 * i], -1.0f, 1.0f);
+    ang[i] = std::clamp(commands[2 * i + 1], -1.0f, 1.0f);
+  }
 }
 
 // --- physics of one chunk ---------------------------------------------------------------
@@ -488,12 +497,7 @@ void BatchEnv::write_observation_chunk(Role role, int base, int rows, float* obs
       cfg_, impl_->params, impl_->channels, state_, role,
       [base](const LaneF& a) { return lanes::load(&a[base]); },
       [&](FloatW v) { lanes::store(features[k++], v); });
-  // Row-major element j of the chunk's rows is feature j % dim of lane j / dim.
-  const int32_t* from = impl_->transpose[int(role)].data();
-  const float* tile = &features[0][0];
-  float* dst = obs + size_t(base) * dim;
-  const int n = rows * dim;
-  for (int j = 0; j < n; ++j) dst[j] = tile[from[j]];
+  kernels::tile_to_rows(&features[0][0], dim, rows, obs + size_t(base) * dim);
 }
 
 void BatchEnv::write_observations(Role r, float* obs) const {

@@ -12,6 +12,7 @@
 #include "engine/scripted_policy.h"
 #include "engine/step_params.h"
 #include "kernels/physics.h"
+#include "kernels/transpose.h"
 #include "tests/engine/physics_util.h"
 
 namespace foos::test {
@@ -339,6 +340,60 @@ TEST(Observations, StayWithinTheirEncodings) {
     EXPECT_GT(contacts, 0);
     EXPECT_GT(in_range, 0);
   }
+}
+
+// The chunk writer (features lane-parallel, then transposed) equals the row writer bit for
+// bit, for every channel, both roles and both tasks, in a batch whose last chunk is partial;
+// and it writes nothing past the last environment's row.
+TEST(Observations, ChunkWriterEqualsRowWriter) {
+  for (Task task : {Task::striker, Task::game}) {
+    EnvConfig cfg;
+    cfg.task = task;
+    cfg.channels = {Channel::ball,     Channel::in_range,         Channel::own_rod,
+                    Channel::opponent, Channel::player_positions, Channel::contact};
+    const int E = 2 * lanes::kLanes + 5;
+    BatchEnv env(cfg, E, 8);
+    std::vector<float> obs[2];
+    StepOutputs o;
+    const float kCanary = -12345.0f;
+    for (int r = 0; r < 2; ++r) {
+      obs[r].assign(size_t(E + 1) * env.obs_dim(Role(r)), kCanary);
+      o.obs[r] = obs[r].data();
+    }
+    std::vector<float> row(32);
+    for (int t = 0; t < 300; ++t) {
+      apply_scripted(ScriptedKind::random, Role::striker, env, 3);
+      apply_scripted(ScriptedKind::tracker, Role::goalkeeper, env, 3);
+      env.step(o);
+      for (int r = 0; r < 2; ++r) {
+        const int d = env.obs_dim(Role(r));
+        for (int i = 0; i < E; ++i) {
+          env.write_observation_row(Role(r), i, row.data());
+          ASSERT_EQ(std::memcmp(row.data(), &obs[r][size_t(i) * d], sizeof(float) * d), 0)
+              << "role " << r << " env " << i << " step " << t;
+        }
+        for (int k = 0; k < d; ++k) ASSERT_EQ(obs[r][size_t(E) * d + k], kCanary);
+      }
+    }
+  }
+}
+
+// The in-register transpose of feature tiles into rows against its element-by-element
+// reference, for every width an observation can have and every partial chunk.
+TEST(Kernels, TileToRowsMatchesReference) {
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<float> u(-1, 1);
+  std::vector<float> tile(32 * lanes::kLanes);
+  for (float& v : tile) v = u(rng);
+  for (int dim = 1; dim <= 32; ++dim)
+    for (int rows = 1; rows <= lanes::kLanes; ++rows) {
+      std::vector<float> fast(size_t(lanes::kLanes + 1) * dim, 7.0f), ref = fast;
+      kernels::tile_to_rows(tile.data(), dim, rows, fast.data());
+      kernels::tile_to_rows_reference(tile.data(), dim, rows, ref.data());
+      ASSERT_EQ(fast, ref) << "dim " << dim << " rows " << rows;
+      for (size_t j = size_t(rows) * dim; j < fast.size(); ++j)
+        ASSERT_EQ(fast[j], 7.0f) << "wrote past the last row";
+    }
 }
 
 TEST(Observations, FinalObservationIsTheTerminalState) {

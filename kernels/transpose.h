@@ -1,0 +1,83 @@
+// Feature tiles to row-major observations.
+//
+// The observation writer computes a chunk's observations feature by feature (one lane per
+// environment): tile[k][l] is feature k of lane l. The caller's buffer is row-major,
+// [environment][feature]. This turns the first `rows` lanes of a tile into rows.
+//
+// With AVX-512, blocks of 16 features x 16 lanes are transposed in registers (the usual
+// four rounds of unpack and 128-bit lane shuffles) and each row is written with one masked
+// store; elsewhere, and as the reference the tests compare it with, element by element.
+#pragma once
+
+#include <cstdint>
+
+#include "kernels/lanes.h"
+
+#if defined(__AVX512F__)
+#include <immintrin.h>
+#endif
+
+namespace foos::kernels {
+
+// Reference: dst[l * dim + k] = tile[k * kLanes + l] for l < rows, k < dim.
+inline void tile_to_rows_reference(const float* tile, int dim, int rows, float* dst) {
+  for (int l = 0; l < rows; ++l)
+    for (int k = 0; k < dim; ++k) dst[l * dim + k] = tile[k * lanes::kLanes + l];
+}
+
+#if defined(__AVX512F__)
+// In place: r[i] element j becomes r[j] element i.
+inline void transpose16x16(__m512 r[16]) {
+  __m512 t[16];
+  // rows 2i, 2i+1 interleaved: lane q of t[2i] = (a[4q], b[4q], a[4q+1], b[4q+1])
+  for (int i = 0; i < 8; ++i) {
+    t[2 * i] = _mm512_unpacklo_ps(r[2 * i], r[2 * i + 1]);
+    t[2 * i + 1] = _mm512_unpackhi_ps(r[2 * i], r[2 * i + 1]);
+  }
+  // u[4i + j], 128-bit lane q: rows 4i..4i+3 of column 4q + j
+  __m512 u[16];
+  for (int i = 0; i < 4; ++i) {
+    __m512d a = _mm512_castps_pd(t[4 * i]), b = _mm512_castps_pd(t[4 * i + 1]);
+    __m512d c = _mm512_castps_pd(t[4 * i + 2]), d = _mm512_castps_pd(t[4 * i + 3]);
+    u[4 * i + 0] = _mm512_castpd_ps(_mm512_unpacklo_pd(a, c));
+    u[4 * i + 1] = _mm512_castpd_ps(_mm512_unpackhi_pd(a, c));
+    u[4 * i + 2] = _mm512_castpd_ps(_mm512_unpacklo_pd(b, d));
+    u[4 * i + 3] = _mm512_castpd_ps(_mm512_unpackhi_pd(b, d));
+  }
+  // column 4q + j = (u[j][q], u[4 + j][q], u[8 + j][q], u[12 + j][q]) by 128-bit lanes
+  for (int j = 0; j < 4; ++j) {
+    __m512 lo01 = _mm512_shuffle_f32x4(u[j], u[4 + j], _MM_SHUFFLE(1, 0, 1, 0));
+    __m512 hi01 = _mm512_shuffle_f32x4(u[8 + j], u[12 + j], _MM_SHUFFLE(1, 0, 1, 0));
+    __m512 lo23 = _mm512_shuffle_f32x4(u[j], u[4 + j], _MM_SHUFFLE(3, 2, 3, 2));
+    __m512 hi23 = _mm512_shuffle_f32x4(u[8 + j], u[12 + j], _MM_SHUFFLE(3, 2, 3, 2));
+    r[0 + j] = _mm512_shuffle_f32x4(lo01, hi01, _MM_SHUFFLE(2, 0, 2, 0));
+    r[4 + j] = _mm512_shuffle_f32x4(lo01, hi01, _MM_SHUFFLE(3, 1, 3, 1));
+    r[8 + j] = _mm512_shuffle_f32x4(lo23, hi23, _MM_SHUFFLE(2, 0, 2, 0));
+    r[12 + j] = _mm512_shuffle_f32x4(lo23, hi23, _MM_SHUFFLE(3, 1, 3, 1));
+  }
+}
+#endif
+
+// dst[l * dim + k] = tile[k * kLanes + l] for l < rows <= kLanes, k < dim.
+inline void tile_to_rows(const float* tile, int dim, int rows, float* dst) {
+#if defined(__AVX512F__)
+  static_assert(lanes::kLanes % 16 == 0);
+  for (int k0 = 0; k0 < dim; k0 += 16) {
+    const int width = dim - k0 < 16 ? dim - k0 : 16;
+    const __mmask16 mask = __mmask16((1u << width) - 1u);
+    for (int l0 = 0; l0 < rows; l0 += 16) {
+      __m512 r[16];
+      for (int k = 0; k < 16; ++k)
+        r[k] =
+            k < width ? _mm512_loadu_ps(tile + (k0 + k) * lanes::kLanes + l0) : _mm512_setzero_ps();
+      transpose16x16(r);
+      const int n = rows - l0 < 16 ? rows - l0 : 16;
+      for (int l = 0; l < n; ++l) _mm512_mask_storeu_ps(dst + (l0 + l) * dim + k0, mask, r[l]);
+    }
+  }
+#else
+  tile_to_rows_reference(tile, dim, rows, dst);
+#endif
+}
+
+}  // namespace foos::kernels
