@@ -121,7 +121,9 @@ BatchEnv::BatchEnv(const EnvConfig& cfg, int num_envs, uint64_t seed, int thread
         fmt::format("BatchEnv: need at least 1 environment, got {}", num_envs));
   if (threads < 0)
     throw std::invalid_argument(fmt::format("BatchEnv: threads must be >= 0, got {}", threads));
-  padded_ = (num_envs + kLanes - 1) / kLanes * kLanes;
+  // a batch smaller than one wide chunk steps narrow chunks (the same bits, less padding)
+  chunk_lanes_ = num_envs < kLanes ? lanes::kNarrowLanes : kLanes;
+  padded_ = (num_envs + chunk_lanes_ - 1) / chunk_lanes_ * chunk_lanes_;
   impl_ = std::make_unique<Impl>(threads);
   impl_->params = make_step_params(cfg_);
   impl_->channels = cfg_.effective_channels();
@@ -254,19 +256,19 @@ void BatchEnv::set_commands(Role r, int begin, int count, const float* commands)
 
 // --- physics of one chunk ---------------------------------------------------------------
 
+template <int N>
 static void simulate_chunk(const StepParams& p, int substeps, BatchState& s, int base) {
-  using lanes::load;
+  using F = typename lanes::Vec<N>::F;
+  auto load = [base](const LaneF& a) { return lanes::load<F>(&a[base]); };
   using lanes::store;
-  BallLanes<FloatW> b{load(&s.px[base]), load(&s.py[base]), load(&s.pz[base]),
-                      load(&s.vx[base]), load(&s.vy[base]), load(&s.vz[base]),
-                      load(&s.wx[base]), load(&s.wy[base]), load(&s.wz[base])};
-  RodLanes<FloatW> rods[kernels::kRods];
+  BallLanes<F> b{load(s.px), load(s.py), load(s.pz), load(s.vx), load(s.vy),
+                 load(s.vz), load(s.wx), load(s.wy), load(s.wz)};
+  RodLanes<F> rods[kernels::kRods];
   for (int r = 0; r < kernels::kRods; ++r) {
     const RodState& rs = s.rod[r];
-    rods[r] = {load(&rs.lateral[base]),     load(&rs.lateral_vel[base]),
-               load(&rs.angle[base]),       load(&rs.angular_vel[base]),
-               load(&rs.cmd_lateral[base]), load(&rs.cmd_angular[base]),
-               lanes::splat<FloatW>(0.0f)};
+    rods[r] = {load(rs.lateral),     load(rs.lateral_vel), load(rs.angle),
+               load(rs.angular_vel), load(rs.cmd_lateral), load(rs.cmd_angular),
+               lanes::splat<F>(0.0f)};
   }
   for (int k = 0; k < substeps; ++k) kernels::substep(p, b, rods);
   store(&s.px[base], b.px), store(&s.py[base], b.py), store(&s.pz[base], b.pz);
@@ -280,52 +282,45 @@ static void simulate_chunk(const StepParams& p, int substeps, BatchState& s, int
   }
 }
 
-// The lane types of the post-physics passes: a chunk's values for kLanes environments.
-using lanes::MaskW;
-using IntW = lanes::IntW;
-
-static IntW load_int(const int32_t* p) {
-  IntW v;
-  std::memcpy(&v, p, sizeof v);
-  return v;
-}
-static void store_int(int32_t* p, IntW v) {
-  std::memcpy(p, &v, sizeof v);
-}
-static IntW bit_if(MaskW m, int bit) {
+template <class I>
+static I bit_if(I m, int bit) {
   return m & bit;
 }
 
 // The first `rows` lanes of a chunk's values into a caller's per-environment buffer
 // (nothing when the caller did not ask for it).
-static void write_chunk(float* dst, int base, int rows, FloatW v) {
+template <class F>
+static void write_chunk(float* dst, int base, int rows, F v) {
   if (!dst) return;
-  if (rows == kLanes)
+  if (rows == lanes::lanes_of<F>)
     lanes::store(dst + base, v);
   else
     for (int l = 0; l < rows; ++l) dst[base + l] = v[l];
 }
-static void write_chunk(uint8_t* dst, int base, int rows, IntW v) {
+template <class I>
+static void write_bytes(uint8_t* dst, int base, int rows, I v) {
   if (!dst) return;
-  typedef uint8_t BytesW __attribute__((vector_size(kLanes)));
-  BytesW bytes = __builtin_convertvector(v, BytesW);
+  typedef uint8_t Bytes __attribute__((vector_size(lanes::lanes_of<I>)));
+  Bytes bytes = __builtin_convertvector(v, Bytes);
   std::memcpy(dst + base, &bytes, size_t(rows));
 }
-static void write_flags(uint8_t* dst, int base, int rows, MaskW m) {
-  write_chunk(dst, base, rows, m & 1);  // a mask lane is -1 or 0
+template <class I>
+static void write_flags(uint8_t* dst, int base, int rows, I m) {
+  write_bytes(dst, base, rows, I(m & 1));  // a mask lane is -1 or 0
 }
 
 // Can any present rod reach the ball where it lies? Within a rod's x reach (foot tip plus
 // both radii) and laterally within some figure's span of travel.
-static MaskW ball_reachable(const StepParams& p, FloatW px, FloatW pz) {
+template <class F>
+static lanes::Mask<F> ball_reachable(const StepParams& p, F px, F pz) {
   using lanes::mand;
   using lanes::mor;
   using lanes::vabs;
   const float reach = p.reach + p.figure_radius + p.r;
-  MaskW any = MaskW{} != 0;  // all false
+  lanes::Mask<F> any = lanes::Mask<F>{} != 0;  // all false
   for (int r = 0; r < kernels::kRods; ++r) {
     if (p.figures[r] == 0) continue;
-    MaskW lateral = any;
+    lanes::Mask<F> lateral = any;
     for (int f = 0; f < p.figures[r]; ++f)
       lateral = mor(lateral, vabs(pz - p.figure_z[r][f]) <= p.travel[r] + p.figure_radius + p.r);
     any = mor(any, mand(vabs(px - p.rod_x[r]) <= reach, lateral));
@@ -336,85 +331,102 @@ static MaskW ball_reachable(const StepParams& p, FloatW px, FloatW pz) {
 // Events and the striker's reward of a chunk after its physics (paper eq. 5), lane-parallel:
 // +goal, behind_striker, or the shaping F = gamma psi(s') - psi(s). Updates the chunk's
 // bookkeeping (rest time, episode step, potential, event bits) and returns the reward.
-static FloatW chunk_events(const EnvConfig& cfg, const StepParams& p, int max_steps, BatchState& s,
-                           int base) {
-  using lanes::load;
+template <int N>
+static typename lanes::Vec<N>::F chunk_events(const EnvConfig& cfg, const StepParams& p,
+                                              int max_steps, BatchState& s, int base) {
+  using F = typename lanes::Vec<N>::F;
+  using I = typename lanes::Vec<N>::I;
   using lanes::mand;
   using lanes::mnot;
   using lanes::select;
   using lanes::splat;
   using lanes::store;
+  auto load = [base](const LaneF& a) { return lanes::load<F>(&a[base]); };
   const TableDesc& t = cfg.table;
-  const FloatW px = load(&s.px[base]), pz = load(&s.pz[base]);
-  const FloatW vx = load(&s.vx[base]), vy = load(&s.vy[base]), vz = load(&s.vz[base]);
-  IntW ev =
-      bit_if(load(&s.rod[int(Role::striker)].contact[base]) > 0.0f, kEventContactStriker) |
-      bit_if(load(&s.rod[int(Role::goalkeeper)].contact[base]) > 0.0f, kEventContactGoalkeeper);
-  MaskW goal = px < -t.ball_radius;
-  MaskW behind = px > t.striker.x + t.behind_margin;
-  FloatW speed = lanes::vsqrt(vx * vx + vy * vy + vz * vz);
-  MaskW still = mand(speed < t.rest_speed, mnot(ball_reachable(p, px, pz)));
-  FloatW rest_time = select(still, load(&s.rest_time[base]) + t.dt(), splat<FloatW>(0.0f));
+  const F px = load(s.px), pz = load(s.pz);
+  const F vx = load(s.vx), vy = load(s.vy), vz = load(s.vz);
+  I ev = bit_if(I(load(s.rod[int(Role::striker)].contact) > 0.0f), kEventContactStriker) |
+         bit_if(I(load(s.rod[int(Role::goalkeeper)].contact) > 0.0f), kEventContactGoalkeeper);
+  I goal = px < -t.ball_radius;
+  I behind = px > t.striker.x + t.behind_margin;
+  F speed = lanes::vsqrt(vx * vx + vy * vy + vz * vz);
+  I still = mand(I(speed < t.rest_speed), mnot(ball_reachable(p, px, pz)));
+  F rest_time = select(still, load(s.rest_time) + t.dt(), splat<F>(0.0f));
   store(&s.rest_time[base], rest_time);
-  MaskW live = mand(mnot(goal), mnot(behind));
-  MaskW stopped = mand(live, rest_time >= t.rest_time);
-  IntW step = load_int(&s.episode_step[base]) + 1;
-  store_int(&s.episode_step[base], step);
-  MaskW timeout = mand(mand(live, mnot(stopped)), step >= max_steps);
-  FloatW psi_next = striker_potential(t, cfg.task, px, pz);
-  FloatW reward = t.shaping_gamma * psi_next - load(&s.potential[base]);
-  reward = select(goal, splat<FloatW>(t.goal_reward), reward);
-  reward = select(behind, splat<FloatW>(t.behind_striker_reward), reward);
+  I live = mand(mnot(goal), mnot(behind));
+  I stopped = mand(live, I(rest_time >= t.rest_time));
+  I step = lanes::load_int<I>(&s.episode_step[base]) + 1;
+  lanes::store_int(&s.episode_step[base], step);
+  I timeout = mand(mand(live, mnot(stopped)), I(step >= max_steps));
+  F psi_next = striker_potential(t, cfg.task, px, pz);
+  F reward = t.shaping_gamma * psi_next - load(s.potential);
+  reward = select(goal, splat<F>(t.goal_reward), reward);
+  reward = select(behind, splat<F>(t.behind_striker_reward), reward);
   ev = ev | bit_if(goal, kEventGoal) | bit_if(behind, kEventBehindStriker) |
        bit_if(stopped, kEventStopped) | bit_if(timeout, kEventTimeout);
   store(&s.potential[base], psi_next);
-  store_int(&s.events[base], ev);
+  lanes::store_int(&s.events[base], ev);
   return reward;
 }
 
 void BatchEnv::step(const StepOutputs& out) {
+  if (chunk_lanes_ == kLanes)
+    step_chunks<kLanes>(out);
+  else
+    step_chunks<lanes::kNarrowLanes>(out);
+}
+
+template <int N>
+void BatchEnv::step_chunks(const StepOutputs& out) {
+  using F = typename lanes::Vec<N>::F;
+  using I = typename lanes::Vec<N>::I;
   const StepParams& p = impl_->params;
-  const int nchunks = padded_ / kLanes;
+  const int nchunks = padded_ / N;
   const int substeps = cfg_.table.substeps;
   const int max_steps = cfg_.table.max_episode_steps();
   constexpr int kEnded = kEventGoal | kEventBehindStriker | kEventStopped | kEventTimeout;
   constexpr int kTerminal = kEventGoal | kEventBehindStriker | kEventStopped;
-  impl_->arena.execute([&] {
-    tbb::parallel_for(
-        tbb::blocked_range<int>(0, nchunks, 4), [&](const tbb::blocked_range<int>& range) {
-          for (int chunk = range.begin(); chunk != range.end(); ++chunk) {
-            const int base = chunk * kLanes;
-            const int rows = std::min(kLanes, num_envs_ - base);  // the rest is padding
-            simulate_chunk(p, substeps, state_, base);
-            FloatW reward = chunk_events(cfg_, p, max_steps, state_, base);
-            IntW ev = load_int(&state_.events[base]);
-            write_chunk(out.reward[int(Role::striker)], base, rows, reward);
-            // zero-sum: the goalkeeper's reward is exactly the negative, terminal events included
-            write_chunk(out.reward[int(Role::goalkeeper)], base, rows, -reward);
-            write_flags(out.terminated, base, rows, (ev & kTerminal) != 0);
-            write_flags(out.truncated, base, rows, (ev & int(kEventTimeout)) != 0);
-            write_chunk(out.events, base, rows, ev);
-            // Ended episodes (a few lanes per step): final snapshot and observation, then the
-            // auto-reset. Padding lanes reset too (kept alive and finite) but are never reported.
-            if (lanes::any_lane((ev & kEnded) != 0))
-              for (int l = 0; l < kLanes; ++l) {
-                if (!(ev[l] & kEnded)) continue;
-                const int i = base + l;
-                if (l < rows) {
-                  if (out.final_snapshots) out.final_snapshots[i] = snapshot(i);
-                  for (int role = 0; role < kNumRoles; ++role)
-                    if (out.final_obs[role])
-                      write_observation_row(Role(role), i,
-                                            out.final_obs[role] + size_t(i) * obs_dim_[role]);
-                }
-                state_.episode[i] += 1;
-                spawn(cfg_, seed_, state_, i, has_ball_start_ ? &ball_start_ : nullptr);
-              }
+  auto chunks = [&](const tbb::blocked_range<int>& range) {
+    for (int chunk = range.begin(); chunk != range.end(); ++chunk) {
+      const int base = chunk * N;
+      const int rows = std::min(N, num_envs_ - base);  // the rest is padding
+      simulate_chunk<N>(p, substeps, state_, base);
+      F reward = chunk_events<N>(cfg_, p, max_steps, state_, base);
+      I ev = lanes::load_int<I>(&state_.events[base]);
+      write_chunk(out.reward[int(Role::striker)], base, rows, reward);
+      // zero-sum: the goalkeeper's reward is exactly the negative, terminal events included
+      write_chunk(out.reward[int(Role::goalkeeper)], base, rows, F(-reward));
+      write_flags(out.terminated, base, rows, I((ev & kTerminal) != 0));
+      write_flags(out.truncated, base, rows, I((ev & int(kEventTimeout)) != 0));
+      write_bytes(out.events, base, rows, ev);
+      // Ended episodes (a few lanes per step): final snapshot and observation, then the
+      // auto-reset. Padding lanes reset too (kept alive and finite) but are never reported.
+      if (lanes::any_lane(I((ev & kEnded) != 0)))
+        for (int l = 0; l < N; ++l) {
+          if (!(ev[l] & kEnded)) continue;
+          const int i = base + l;
+          if (l < rows) {
+            if (out.final_snapshots) out.final_snapshots[i] = snapshot(i);
             for (int role = 0; role < kNumRoles; ++role)
-              if (out.obs[role]) write_observation_chunk(Role(role), base, rows, out.obs[role]);
+              if (out.final_obs[role])
+                write_observation_row(Role(role), i,
+                                      out.final_obs[role] + size_t(i) * obs_dim_[role]);
           }
-        });
-  });
+          state_.episode[i] += 1;
+          spawn(cfg_, seed_, state_, i, has_ball_start_ ? &ball_start_ : nullptr);
+        }
+      for (int role = 0; role < kNumRoles; ++role)
+        if (out.obs[role]) write_observation_chunk<N>(Role(role), base, rows, out.obs[role]);
+    }
+  };
+  // A grain of kGrain chunks per task; a batch of one grain runs on the calling thread
+  // (entering the arena costs more than stepping a few environments).
+  constexpr int kGrain = 4;
+  if (nchunks <= kGrain)
+    chunks(tbb::blocked_range<int>(0, nchunks));
+  else
+    impl_->arena.execute(
+        [&] { tbb::parallel_for(tbb::blocked_range<int>(0, nchunks, kGrain), chunks); });
 }
 
 // --- observations -----------------------------------------------------------------------
@@ -489,20 +501,27 @@ void BatchEnv::write_observation_row(Role role, int i, float* o) const {
 
 // Rows [base, base + rows) of role's observations: the features of the chunk lane-parallel,
 // then transposed into the caller's row-major [E][obs_dim] buffer.
+template <int N>
 void BatchEnv::write_observation_chunk(Role role, int base, int rows, float* obs) const {
+  using F = typename lanes::Vec<N>::F;
   const int dim = obs_dim_[int(role)];
-  alignas(64) float features[kMaxObsDim][kLanes];
+  alignas(64) float features[kMaxObsDim][N];
   int k = 0;
-  observation_features<FloatW>(
+  observation_features<F>(
       cfg_, impl_->params, impl_->channels, state_, role,
-      [base](const LaneF& a) { return lanes::load(&a[base]); },
-      [&](FloatW v) { lanes::store(features[k++], v); });
-  kernels::tile_to_rows(&features[0][0], dim, rows, obs + size_t(base) * dim);
+      [base](const LaneF& a) { return lanes::load<F>(&a[base]); },
+      [&](F v) { lanes::store(features[k++], v); });
+  kernels::tile_to_rows<N>(&features[0][0], dim, rows, obs + size_t(base) * dim);
 }
 
 void BatchEnv::write_observations(Role r, float* obs) const {
-  for (int base = 0; base < num_envs_; base += kLanes)
-    write_observation_chunk(r, base, std::min(kLanes, num_envs_ - base), obs);
+  for (int base = 0; base < num_envs_; base += chunk_lanes_) {
+    const int rows = std::min(chunk_lanes_, num_envs_ - base);
+    if (chunk_lanes_ == kLanes)
+      write_observation_chunk<kLanes>(r, base, rows, obs);
+    else
+      write_observation_chunk<lanes::kNarrowLanes>(r, base, rows, obs);
+  }
 }
 
 EnvSnapshot BatchEnv::snapshot(int i) const {

@@ -112,13 +112,18 @@ class BatchEnv {
   void write_observation_row(Role r, int env, float* row) const;
 
  private:
+  // One step of every chunk of N lanes (N = chunk_lanes_).
+  template <int N>
+  void step_chunks(const StepOutputs& out);
   // Rows [base, base + rows) of role r's observations into obs ([E][obs_dim]); base is the
-  // first environment of a chunk.
+  // first environment of a chunk of N lanes.
+  template <int N>
   void write_observation_chunk(Role r, int base, int rows, float* obs) const;
 
   EnvConfig cfg_;
   int num_envs_;
   int padded_;
+  int chunk_lanes_;  // lanes per chunk: kLanes, or kNarrowLanes for a batch smaller than that
   uint64_t seed_;
   int obs_dim_[kNumRoles];
   BatchState state_;

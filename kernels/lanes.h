@@ -12,6 +12,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstring>
+#include <type_traits>
 
 namespace foos::lanes {
 
@@ -27,135 +28,191 @@ inline constexpr int kLanes = 32;
 inline constexpr int kLanes = 16;
 #endif
 
-typedef float FloatW __attribute__((vector_size(kLanes * sizeof(float))));
-typedef int32_t MaskW __attribute__((vector_size(kLanes * sizeof(int32_t))));  // -1 true, 0 false
-typedef int32_t IntW __attribute__((vector_size(kLanes * sizeof(int32_t))));
+// N lanes of floats and of int32 (masks: -1 true, 0 false).
+template <int N>
+struct Vec {
+  typedef float F __attribute__((vector_size(N * sizeof(float))));
+  typedef int32_t I __attribute__((vector_size(N * sizeof(int32_t))));
+};
+
+// Small batches (fewer environments than kLanes) step chunks of kNarrowLanes instead, so a
+// single environment does not pay for 31 padding lanes. Every lane executes the same
+// instructions at any width, so the narrow and the wide chunks give the same bits.
+inline constexpr int kNarrowLanes = 8;
+
+using FloatW = Vec<kLanes>::F;
+using MaskW = Vec<kLanes>::I;
+using IntW = Vec<kLanes>::I;
+
+// Lane count of a vector type (float or int32 lanes); 0 for anything else.
+template <class V>
+inline constexpr int lanes_of = 0;
+template <>
+inline constexpr int lanes_of<Vec<kNarrowLanes>::F> = kNarrowLanes;
+template <>
+inline constexpr int lanes_of<Vec<kNarrowLanes>::I> = kNarrowLanes;
+template <>
+inline constexpr int lanes_of<FloatW> = kLanes;
+template <>
+inline constexpr int lanes_of<IntW> = kLanes;
+
+template <class V>
+concept FloatLanes = lanes_of<V> >
+0 && sizeof(V) == lanes_of<V> * sizeof(float) && requires(V v) {
+  v[0] + 1.0f;
+}
+&&!requires(V v) {
+  v[0] | 1;
+};
+template <class V>
+concept IntLanes = lanes_of<V> >
+0 && requires(V v) {
+  v[0] | 1;
+};
 
 template <class F>
-struct MaskOf;
+struct MaskOf {
+  using type = typename Vec<lanes_of<F>>::I;
+};
 template <>
 struct MaskOf<float> {
   using type = bool;
-};
-template <>
-struct MaskOf<FloatW> {
-  using type = MaskW;
 };
 template <class F>
 using Mask = typename MaskOf<F>::type;
 
 // --- construction and memory ---
 template <class F>
-inline F splat(float x);
-template <>
-inline float splat<float>(float x) {
-  return x;
-}
-template <>
-inline FloatW splat<FloatW>(float x) {
-  return FloatW{} + x;
+inline F splat(float x) {
+  if constexpr (std::is_same_v<F, float>)
+    return x;
+  else
+    return F{} + x;
 }
 
-inline FloatW load(const float* p) {
-  FloatW v;
+template <class V = FloatW>
+inline V load(const float* p) {
+  V v;
   std::memcpy(&v, p, sizeof v);
   return v;
 }
-inline void store(float* p, FloatW v) {
+template <FloatLanes V>
+inline void store(float* p, V v) {
   std::memcpy(p, &v, sizeof v);
 }
-inline float load1(const float* p) {
-  return *p;
+template <class V = IntW>
+inline V load_int(const int32_t* p) {
+  V v;
+  std::memcpy(&v, p, sizeof v);
+  return v;
+}
+template <IntLanes V>
+inline void store_int(int32_t* p, V v) {
+  std::memcpy(p, &v, sizeof v);
 }
 
 // --- selects and masks ---
 inline float select(bool m, float a, float b) {
   return m ? a : b;
 }
-inline FloatW select(MaskW m, FloatW a, FloatW b) {
+template <FloatLanes F>
+inline F select(Mask<F> m, F a, F b) {
   return m ? a : b;
 }
 inline bool mand(bool a, bool b) {
   return a && b;
 }
-inline MaskW mand(MaskW a, MaskW b) {
+template <IntLanes M>
+inline M mand(M a, M b) {
   return a & b;
 }
 inline bool mor(bool a, bool b) {
   return a || b;
 }
-inline MaskW mor(MaskW a, MaskW b) {
+template <IntLanes M>
+inline M mor(M a, M b) {
   return a | b;
 }
 inline bool mnot(bool a) {
   return !a;
 }
-inline MaskW mnot(MaskW a) {
+template <IntLanes M>
+inline M mnot(M a) {
   return ~a;
 }
 inline bool any_lane(bool m) {
   return m;
 }
-inline bool any_lane(MaskW m) {
+template <IntLanes M>
+inline bool any_lane(M m) {
   int32_t acc = 0;
 #pragma GCC unroll 64
-  for (int i = 0; i < kLanes; ++i) acc |= m[i];
+  for (int i = 0; i < lanes_of<M>; ++i) acc |= m[i];
   return acc != 0;
 }
 inline float mask_to_float(bool m) {
   return m ? 1.0f : 0.0f;
 }
-inline FloatW mask_to_float(MaskW m) {
-  return m ? splat<FloatW>(1.0f) : splat<FloatW>(0.0f);
+template <IntLanes M>
+inline auto mask_to_float(M m) {
+  using F = typename Vec<lanes_of<M>>::F;
+  return m ? splat<F>(1.0f) : splat<F>(0.0f);
 }
 
 // --- arithmetic (elementwise; loops over a constant trip count vectorise to one instruction) ---
 inline float vmin(float a, float b) {
   return a < b ? a : b;
 }
-inline FloatW vmin(FloatW a, FloatW b) {
+template <FloatLanes F>
+inline F vmin(F a, F b) {
   return a < b ? a : b;
 }
 inline float vmax(float a, float b) {
   return a > b ? a : b;
 }
-inline FloatW vmax(FloatW a, FloatW b) {
+template <FloatLanes F>
+inline F vmax(F a, F b) {
   return a > b ? a : b;
 }
 inline float vclamp(float x, float lo, float hi) {
   return vmin(vmax(x, lo), hi);
 }
-inline FloatW vclamp(FloatW x, FloatW lo, FloatW hi) {
+template <FloatLanes F>
+inline F vclamp(F x, F lo, F hi) {
   return vmin(vmax(x, lo), hi);
 }
-inline FloatW vclamp(FloatW x, float lo, float hi) {
-  return vclamp(x, splat<FloatW>(lo), splat<FloatW>(hi));
+template <FloatLanes F>
+inline F vclamp(F x, float lo, float hi) {
+  return vclamp(x, splat<F>(lo), splat<F>(hi));
 }
 inline float vabs(float a) {
   return std::fabs(a);
 }
-inline FloatW vabs(FloatW a) {
-  FloatW r;
+template <FloatLanes F>
+inline F vabs(F a) {
+  F r;
 #pragma GCC unroll 64
-  for (int i = 0; i < kLanes; ++i) r[i] = __builtin_fabsf(a[i]);
+  for (int i = 0; i < lanes_of<F>; ++i) r[i] = __builtin_fabsf(a[i]);
   return r;
 }
 inline float vsqrt(float a) {
   return std::sqrt(a);
 }
-inline FloatW vsqrt(FloatW a) {
-  FloatW r;
+template <FloatLanes F>
+inline F vsqrt(F a) {
+  F r;
 #pragma GCC unroll 64
-  for (int i = 0; i < kLanes; ++i) r[i] = __builtin_sqrtf(a[i]);
+  for (int i = 0; i < lanes_of<F>; ++i) r[i] = __builtin_sqrtf(a[i]);
   return r;
 }
 inline float vfloor(float a) {
   return std::floor(a);
 }
-inline FloatW vfloor(FloatW a) {
-  FloatW r;
+template <FloatLanes F>
+inline F vfloor(F a) {
+  F r;
 #pragma GCC unroll 64
-  for (int i = 0; i < kLanes; ++i) r[i] = __builtin_floorf(a[i]);
+  for (int i = 0; i < lanes_of<F>; ++i) r[i] = __builtin_floorf(a[i]);
   return r;
 }
 // Elementwise multiply-add written as two operations. With FMA contraction the compiler may

@@ -17,12 +17,20 @@
 #include <immintrin.h>
 #endif
 
+// g++ 12 warns inside its own AVX-512 shuffle intrinsics (their undefined pass-through
+// operand, GCC bug 105593); the code below initialises every register it uses.
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#endif
+
 namespace foos::kernels {
 
-// Reference: dst[l * dim + k] = tile[k * kLanes + l] for l < rows, k < dim.
+// Reference: dst[l * dim + k] = tile[k * N + l] for l < rows <= N, k < dim.
+template <int N>
 inline void tile_to_rows_reference(const float* tile, int dim, int rows, float* dst) {
   for (int l = 0; l < rows; ++l)
-    for (int k = 0; k < dim; ++k) dst[l * dim + k] = tile[k * lanes::kLanes + l];
+    for (int k = 0; k < dim; ++k) dst[l * dim + k] = tile[k * N + l];
 }
 
 #if defined(__AVX512F__)
@@ -58,26 +66,33 @@ inline void transpose16x16(__m512 r[16]) {
 }
 #endif
 
-// dst[l * dim + k] = tile[k * kLanes + l] for l < rows <= kLanes, k < dim.
+// dst[l * dim + k] = tile[k * N + l] for l < rows <= N, k < dim.
+template <int N>
 inline void tile_to_rows(const float* tile, int dim, int rows, float* dst) {
 #if defined(__AVX512F__)
-  static_assert(lanes::kLanes % 16 == 0);
+  if constexpr (N % 16 != 0) {
+    tile_to_rows_reference<N>(tile, dim, rows, dst);
+    return;
+  }
   for (int k0 = 0; k0 < dim; k0 += 16) {
     const int width = dim - k0 < 16 ? dim - k0 : 16;
     const __mmask16 mask = __mmask16((1u << width) - 1u);
     for (int l0 = 0; l0 < rows; l0 += 16) {
       __m512 r[16];
       for (int k = 0; k < 16; ++k)
-        r[k] =
-            k < width ? _mm512_loadu_ps(tile + (k0 + k) * lanes::kLanes + l0) : _mm512_setzero_ps();
+        r[k] = k < width ? _mm512_loadu_ps(tile + (k0 + k) * N + l0) : _mm512_setzero_ps();
       transpose16x16(r);
       const int n = rows - l0 < 16 ? rows - l0 : 16;
       for (int l = 0; l < n; ++l) _mm512_mask_storeu_ps(dst + (l0 + l) * dim + k0, mask, r[l]);
     }
   }
 #else
-  tile_to_rows_reference(tile, dim, rows, dst);
+  tile_to_rows_reference<N>(tile, dim, rows, dst);
 #endif
 }
 
 }  // namespace foos::kernels
+
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic pop
+#endif

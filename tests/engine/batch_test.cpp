@@ -388,8 +388,8 @@ TEST(Kernels, TileToRowsMatchesReference) {
   for (int dim = 1; dim <= 32; ++dim)
     for (int rows = 1; rows <= lanes::kLanes; ++rows) {
       std::vector<float> fast(size_t(lanes::kLanes + 1) * dim, 7.0f), ref = fast;
-      kernels::tile_to_rows(tile.data(), dim, rows, fast.data());
-      kernels::tile_to_rows_reference(tile.data(), dim, rows, ref.data());
+      kernels::tile_to_rows<lanes::kLanes>(tile.data(), dim, rows, fast.data());
+      kernels::tile_to_rows_reference<lanes::kLanes>(tile.data(), dim, rows, ref.data());
       ASSERT_EQ(fast, ref) << "dim " << dim << " rows " << rows;
       for (size_t j = size_t(rows) * dim; j < fast.size(); ++j)
         ASSERT_EQ(fast[j], 7.0f) << "wrote past the last row";
