@@ -378,7 +378,10 @@ class ContactSolver {
     // lower bound for the separations of all the other surfaces, min(side walls
     // w/2 - |z| - r, far wall, ceiling, ramps, and x - r, which bounds the end wall, posts,
     // crossbar and the inside of the goal), skips them all at once.
-    if (p_.cull_contacts) {
+    bool touched = false;  // accumulated impulses from an earlier pass must be revisited
+    if constexpr (kMulti)
+      for (int i = 1; i < kStaticContacts; ++i) touched |= touched_[i];
+    if (p_.cull_contacts && !touched) {
       F gap = vmin(vmin(p_.half_width - vabs(b.pz), b.px), p_.field_length - b.px);
       gap = vmin(gap, p_.ceiling - b.py) - p_.r;
       if (ramps) gap = vmin(gap, vmin(s_pos, s_neg));
