@@ -355,8 +355,8 @@ static typename lanes::Vec<N>::F chunk_events(const EnvConfig& cfg, const StepPa
   store(&s.rest_time[base], rest_time);
   I live = mand(mnot(goal), mnot(behind));
   I stopped = mand(live, I(rest_time >= t.rest_time));
-  I step = lanes::load_int<I>(&s.episode_step[base]) + 1;
-  lanes::store_int(&s.episode_step[base], step);
+  I step = lanes::load<I>(&s.episode_step[base]) + 1;
+  lanes::store(&s.episode_step[base], step);
   I timeout = mand(mand(live, mnot(stopped)), I(step >= max_steps));
   F psi_next = striker_potential(t, cfg.task, px, pz);
   F reward = t.shaping_gamma * psi_next - load(s.potential);
@@ -365,7 +365,7 @@ static typename lanes::Vec<N>::F chunk_events(const EnvConfig& cfg, const StepPa
   ev = ev | bit_if(goal, kEventGoal) | bit_if(behind, kEventBehindStriker) |
        bit_if(stopped, kEventStopped) | bit_if(timeout, kEventTimeout);
   store(&s.potential[base], psi_next);
-  lanes::store_int(&s.events[base], ev);
+  lanes::store(&s.events[base], ev);
   return reward;
 }
 
@@ -392,7 +392,7 @@ void BatchEnv::step_chunks(const StepOutputs& out) {
       const int rows = std::min(N, num_envs_ - base);  // the rest is padding
       simulate_chunk<N>(p, substeps, state_, base);
       F reward = chunk_events<N>(cfg_, p, max_steps, state_, base);
-      I ev = lanes::load_int<I>(&state_.events[base]);
+      I ev = lanes::load<I>(&state_.events[base]);
       write_chunk(out.reward[int(Role::striker)], base, rows, reward);
       // zero-sum: the goalkeeper's reward is exactly the negative, terminal events included
       write_chunk(out.reward[int(Role::goalkeeper)], base, rows, F(-reward));

@@ -90,24 +90,17 @@ inline F splat(float x) {
     return F{} + x;
 }
 
-template <class V = FloatW>
-inline V load(const float* p) {
+// V's lanes from / to consecutive elements (float lanes from floats, int lanes from int32).
+template <class V = FloatW, class T>
+inline V load(const T* p) {
+  static_assert(sizeof(T) == sizeof(float));
   V v;
   std::memcpy(&v, p, sizeof v);
   return v;
 }
-template <FloatLanes V>
-inline void store(float* p, V v) {
-  std::memcpy(p, &v, sizeof v);
-}
-template <class V = IntW>
-inline V load_int(const int32_t* p) {
-  V v;
-  std::memcpy(&v, p, sizeof v);
-  return v;
-}
-template <IntLanes V>
-inline void store_int(int32_t* p, V v) {
+template <class T, class V>
+inline void store(T* p, V v) {
+  static_assert(sizeof(T) == sizeof(float) && lanes_of<V> > 0);
   std::memcpy(p, &v, sizeof v);
 }
 

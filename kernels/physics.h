@@ -15,7 +15,9 @@
 
 #include "kernels/lanes.h"
 
-// Every kernel is inlined into the chunk loop, so a chunk's lanes stay in registers.
+// The small kernels are inlined into their callers, so a chunk's lanes stay in registers.
+// ContactSolver's two passes (figures, statics) stay separate functions: inlined into the
+// chunk loop they spilled registers and measured slower.
 #define FOOS_INLINE inline __attribute__((always_inline))
 
 namespace foos::kernels {
