@@ -36,7 +36,8 @@ Registrar reg("", [](CLI::App& app) {
   c->add_option("--threads", o->threads, "Threads (0 = all cores)")
       ->check(CLI::Range(0, 1024))
       ->capture_default_str();
-  c->add_option("--config", o->config, "Table config JSON (docs/config.md)");
+  c->add_option("--config", o->config,
+                "Table config JSON (docs/config.md); default: the checkpoint's stored table");
   c->add_option("--record", o->record,
                 "Write a replay of environments [0, --record-envs) to this file");
   c->add_option("--record-envs", o->record_envs, "How many environments --record records")

@@ -113,7 +113,6 @@ std::unique_ptr<RodPolicy> make_play_policy(const std::string& spec, Role role,
 }
 
 EnvConfig play_env_config(const PlayOptions& o) {
-  EnvConfig cfg = o.config.empty() ? EnvConfig{} : load_config(o.config);
   struct Loaded {
     std::string flag, path;
     AgentCheckpoint ckpt;
@@ -127,6 +126,39 @@ EnvConfig play_env_config(const PlayOptions& o) {
           fmt::format("{} {}: not a policy (idle, random, tracker{}) and no such checkpoint file",
                       flag, spec, flag == "--goalkeeper" ? ", none" : ""));
     ck.push_back({flag, spec, load_agent_checkpoint(spec)});
+  }
+  // The table: --config when given, else the one the checkpoints were trained on (stored in
+  // them), else the default.
+  EnvConfig cfg;
+  std::string table_source = "default table";
+  if (!o.config.empty()) {
+    cfg = load_config(o.config);
+    table_source = o.config;
+  } else if (!ck.empty()) {
+    auto stored = [](const Loaded& l) {
+      if (l.ckpt.table_config_json.empty()) return EnvConfig{};  // none stored: the default
+      return parse_config(l.ckpt.table_config_json, l.path + " (its stored engine config)");
+    };
+    cfg = stored(ck[0]);
+    table_source = ck[0].path + " (its stored engine config)";
+    if (ck.size() == 2) {
+      // task, channels and action space are settled below; the physical table must agree
+      nlohmann::json a = nlohmann::json::parse(config_to_json(cfg)),
+                     b = nlohmann::json::parse(config_to_json(stored(ck[1])));
+      for (nlohmann::json* j : {&a, &b}) j->erase("task"), j->erase("observation");
+      if (a != b) {
+        std::string key;
+        for (const auto& [group, values] : a.items())
+          for (const auto& [name, v] : values.items())
+            if (key.empty() &&
+                (!b.contains(group) || !b[group].contains(name) || b[group][name] != v))
+              key = group + "." + name;
+        throw std::invalid_argument(fmt::format(
+            "{} {} and {} {} were trained on different tables ({} differs); pass --config FILE "
+            "to play both on one table",
+            ck[0].flag, ck[0].path, ck[1].flag, ck[1].path, key.empty() ? "a key" : key));
+      }
+    }
   }
   std::string task = o.task;
   if (task.empty()) {
@@ -168,7 +200,7 @@ EnvConfig play_env_config(const PlayOptions& o) {
       cfg.action_bins = a.action_nvec[0];
     }
   }
-  validate(cfg, o.config.empty() ? "default table" : o.config);
+  validate(cfg, table_source);
   return cfg;
 }
 

@@ -214,6 +214,43 @@ TEST_F(TrainPlay, StrikerCheckpointAsGoalkeeperFailsClearly) {
   EXPECT_NE(missing.out.find("no such checkpoint file"), std::string::npos) << missing.out;
 }
 
+// A checkpoint plays on the table it was trained on (stored in it) unless --config says
+// otherwise; two checkpoints trained on different tables need a --config.
+TEST_F(TrainPlay, PlaysOnTheTableTheCheckpointWasTrainedOn) {
+  const fs::path table = *dir_ / "small_ball.json", train = *dir_ / "train_small_ball.json";
+  std::ofstream(table) << R"({"ball": {"radius": 0.0172}, "materials": {"field_friction": 0.12}})";
+  std::ofstream(train) << nlohmann::json{{"table", table.string()}}.dump();
+  const fs::path run = *dir_ / "small_ball";
+  const CmdResult t = run_foos(fmt::format(
+      "train --task goalkeeper --config {} --samples 2048 --seed 3 --threads 2 --quiet --out {}",
+      train.string(), run.string()));
+  ASSERT_EQ(t.rc, 0) << t.out;
+  const std::string keeper = (run / "agent.ckpt").string();
+
+  PlayOptions o;
+  o.striker = "tracker";
+  o.goalkeeper = keeper;
+  EnvConfig cfg = play_env_config(o);
+  EXPECT_FLOAT_EQ(cfg.table.ball_radius, 0.0172f);
+  EXPECT_FLOAT_EQ(cfg.table.field_friction, 0.12f);
+  EXPECT_EQ(cfg.task, Task::game);
+  // --config overrides the stored table
+  const fs::path plain = *dir_ / "default_table.json";
+  std::ofstream(plain) << "{}";
+  o.config = plain.string();
+  cfg = play_env_config(o);
+  EXPECT_FLOAT_EQ(cfg.table.ball_radius, EnvConfig{}.table.ball_radius);
+
+  // the default-table striker against this keeper: refused without --config, naming the key
+  const std::string striker = (run_dir() / "agent.ckpt").string();
+  const CmdResult both = run_foos(
+      fmt::format("play --striker {} --goalkeeper {} --task game --episodes 8", striker, keeper));
+  EXPECT_NE(both.rc, 0);
+  EXPECT_NE(both.out.find("trained on different tables (ball.radius differs)"), std::string::npos)
+      << both.out;
+  EXPECT_NE(both.out.find("--config"), std::string::npos) << both.out;
+}
+
 TEST_F(TrainPlay, CheckpointsThatCannotShareABatchFailClearly) {
   // a goalkeeper trained in the game task observes the opponent; the striker trained alone
   // does not: both rods of one batch get the same channels, so they cannot play each other
