@@ -346,17 +346,21 @@ AgentCheckpoint Trainer::checkpoint() const {
 // --- trainer state (JSON) ---------------------------------------------------------------
 
 namespace {
+// The lanes of the batch's real environments. The padding lanes past num_envs are left out:
+// they never influence a real lane, and their count depends on the chunk width of the
+// machine (kernels/lanes.h), which must not tie a checkpoint to one CPU.
 template <class A>
-json lanes(const A& a) {
-  return json(std::vector<typename A::Scalar>(a.data(), a.data() + a.size()));
+json lanes(const A& a, int n) {
+  return json(std::vector<typename A::Scalar>(a.data(), a.data() + n));
 }
 template <class A>
-void unlanes(const json& j, const char* name, A& a) {
+void unlanes(const json& j, const char* name, A& a, int n) {
   auto v = j.at(name).get<std::vector<typename A::Scalar>>();
-  if (Eigen::Index(v.size()) != a.size())
+  // n lanes, or more: states written before padding was left out hold the padding too
+  if (int(v.size()) < n)
     throw std::invalid_argument(
-        fmt::format("trainer state: '{}' has {} lanes, expected {}", name, v.size(), a.size()));
-  std::copy(v.begin(), v.end(), a.data());
+        fmt::format("trainer state: '{}' has {} lanes, expected {}", name, v.size(), n));
+  std::copy(v.begin(), v.begin() + n, a.data());
 }
 template <class S, class F>
 void visit_state(S& s, F&& f) {
@@ -382,7 +386,7 @@ std::string Trainer::save_state() const {
   j["num_envs"] = buf_.E;
   j["seed"] = cfg_.seed;
   json env;
-  visit_state(env_->state(), [&](const char* n, auto& a) { env[n] = lanes(a); });
+  visit_state(env_->state(), [&](const char* n, auto& a) { env[n] = lanes(a, buf_.E); });
   j["env"] = env;
   j["ep_return"] = ep_return_;
   j["ep_steps"] = ep_steps_;
@@ -407,7 +411,8 @@ void Trainer::restore_state(const std::string& text) {
     if (j.at("num_envs").get<int>() != buf_.E || j.at("seed").get<uint64_t>() != cfg_.seed)
       throw std::invalid_argument(
           "trainer state: saved for a different num_envs or seed than the config");
-    visit_state(env_->mutable_state(), [&](const char* n, auto& a) { unlanes(j.at("env"), n, a); });
+    visit_state(env_->mutable_state(),
+                [&](const char* n, auto& a) { unlanes(j.at("env"), n, a, buf_.E); });
     ep_return_ = j.at("ep_return").get<std::vector<double>>();
     ep_steps_ = j.at("ep_steps").get<std::vector<int32_t>>();
     if (int(ep_return_.size()) != buf_.E || int(ep_steps_.size()) != buf_.E)

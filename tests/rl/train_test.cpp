@@ -182,6 +182,10 @@ TEST(Trainer, SameSeedIsBitIdenticalAndResumeContinuesExactly) {
     b.train_rollout();
   }
   EXPECT_EQ(a.agent().net.params, b.agent().net.params);
+  // the saved state holds the real environments only (padding lanes depend on the CPU's
+  // chunk width and never influence a real lane)
+  const auto state = nlohmann::json::parse(a.checkpoint().trainer_state_json);
+  EXPECT_EQ(state.at("env").at("px").size(), size_t(c.num_envs));
   // resume a third trainer from a's checkpoint and state, then continue both
   Trainer r(c, std::nullopt, a.checkpoint());
   for (int i = 0; i < 2; ++i) {
