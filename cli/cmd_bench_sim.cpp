@@ -11,6 +11,7 @@
 #include "cli/command.h"
 #include "engine/env.h"
 #include "engine/scripted_policy.h"
+#include "kernels/lanes.h"
 
 namespace foos::cli {
 
@@ -30,8 +31,10 @@ struct BenchSimArgs {
 
 // Steps the batch with random actions for both rods (new commands every step, as training
 // does) for about `seconds`, split into `repeats` timed windows; returns the median rate.
-double measure_foos(const EnvConfig& cfg, int envs, int threads, double seconds, int repeats) {
+double measure_foos(const EnvConfig& cfg, int envs, int threads, double seconds, int repeats,
+                    int* chunk_lanes) {
   BatchEnv env(cfg, envs, 7, threads);
+  *chunk_lanes = env.chunk_lanes();
   std::vector<float> obs_s(size_t(envs) * env.obs_dim(Role::striker)),
       obs_g(size_t(envs) * env.obs_dim(Role::goalkeeper));
   std::vector<float> rew_s(envs), rew_g(envs), fin_s(obs_s.size()), fin_g(obs_g.size());
@@ -67,12 +70,15 @@ double measure_foos(const EnvConfig& cfg, int envs, int threads, double seconds,
   return bench::median_rate(run, envs, seconds, repeats);
 }
 
-void report(const BenchSimArgs& a, int envs, int threads, double rate, double mj_rate) {
+void report(const BenchSimArgs& a, int envs, int threads, int chunk_lanes, double rate,
+            double mj_rate) {
   if (a.json) {
     nlohmann::json j{{"envs", envs},
                      {"threads", threads},
                      {"env_steps_per_s", rate},
-                     {"ns_per_step", 1e9 / rate}};
+                     {"ns_per_step", 1e9 / rate},
+                     {"chunk_lanes", chunk_lanes},
+                     {"simd", lanes::kSimdName}};
     if (mj_rate > 0) {
       j["mujoco_env_steps_per_s"] = mj_rate;
       j["ratio"] = rate / mj_rate;
@@ -96,11 +102,13 @@ int run_bench_sim(const BenchSimArgs& a) {
   if (!a.json)
     fmt::print(
         "foos bench sim: task {}, {} sub-steps of {:.3f} ms per 1/{} s step, median of {} "
-        "windows\n",
-        a.task, cfg.table.substeps, 1e3 * cfg.table.substep_dt(), cfg.table.control_hz, a.repeats);
+        "windows; {} chunks of {} environments ({} below that many)\n",
+        a.task, cfg.table.substeps, 1e3 * cfg.table.substep_dt(), cfg.table.control_hz, a.repeats,
+        lanes::kSimdName, lanes::kLanes, lanes::kNarrowLanes);
   for (int t : thread_list)
     for (int e : env_list) {
-      double rate = measure_foos(cfg, e, t, a.seconds, a.repeats);
+      int chunk_lanes = 0;
+      double rate = measure_foos(cfg, e, t, a.seconds, a.repeats, &chunk_lanes);
       double mj = 0;
       if (a.vs_mujoco) {
         if (!bench::mujoco_available())
@@ -110,7 +118,7 @@ int run_bench_sim(const BenchSimArgs& a) {
         // linear in them: one mjData each) for the same wall time.
         mj = bench::mujoco_env_steps_per_s(cfg, std::min(e, 256 * t), t, a.seconds, a.repeats);
       }
-      report(a, e, t, rate, mj);
+      report(a, e, t, chunk_lanes, rate, mj);
     }
   return 0;
 }

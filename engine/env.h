@@ -74,6 +74,9 @@ class BatchEnv {
   const TableDesc& table() const { return cfg_.table; }
   uint64_t seed() const { return seed_; }
   int threads() const;
+  // Environments per SIMD chunk: lanes::kLanes, or lanes::kNarrowLanes for a batch smaller
+  // than one wide chunk.
+  int chunk_lanes() const { return chunk_lanes_; }
 
   // Starts a fresh episode in every environment (episode counters restart at 0) and writes
   // the first observations. obs[r] may be null.

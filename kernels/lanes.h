@@ -28,6 +28,17 @@ inline constexpr int kLanes = 32;
 inline constexpr int kLanes = 16;
 #endif
 
+// The instruction set the lane types compile to, for benchmark reports.
+#if defined(__AVX512F__)
+inline constexpr const char* kSimdName = "AVX-512";
+#elif defined(__AVX2__)
+inline constexpr const char* kSimdName = "AVX2";
+#elif defined(__AVX__)
+inline constexpr const char* kSimdName = "AVX";
+#else
+inline constexpr const char* kSimdName = "SSE";
+#endif
+
 // N lanes of floats and of int32 (masks: -1 true, 0 false).
 template <int N>
 struct Vec {

@@ -5,8 +5,10 @@
 #include <cstdio>
 #include <fstream>
 #include <nlohmann/json.hpp>
+
 #include <sstream>
 #include <string>
+#include "kernels/lanes.h"
 
 namespace {
 
@@ -101,6 +103,12 @@ TEST(Cli, BenchSimJsonLine) {
   EXPECT_EQ(j["envs"].get<int>(), 64);
   EXPECT_GT(j["env_steps_per_s"].get<double>(), 0);
   EXPECT_NEAR(j["ns_per_step"].get<double>(), 1e9 / j["env_steps_per_s"].get<double>(), 1e-6);
+  EXPECT_EQ(j["chunk_lanes"].get<int>(), foos::lanes::kLanes);
+  EXPECT_EQ(j["simd"].get<std::string>(), foos::lanes::kSimdName);
+  // a batch smaller than one wide chunk steps narrow chunks
+  r = run("bench sim --envs 3 --threads 1 --seconds 0.05 --repeats 1 --json");
+  ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_EQ(nlohmann::json::parse(r.out)["chunk_lanes"].get<int>(), foos::lanes::kNarrowLanes);
 }
 
 }  // namespace
