@@ -1,6 +1,6 @@
 // The batch state: nothing but arrays, one lane per environment (like MuJoCo's mjData,
-// for E environments at once). Every array has `padded` entries, a multiple of the SIMD
-// width kLanes; lanes past num_envs are simulated but never read.
+// for E environments at once). Every array has `padded` entries, a multiple of the chunk
+// width (BatchEnv::chunk_lanes()); lanes past num_envs are simulated but never read.
 #pragma once
 
 #include <Eigen/Core>

@@ -524,6 +524,16 @@ void BatchEnv::write_observations(Role r, float* obs) const {
   }
 }
 
+void BatchEnv::set_ball_start(const BallStart& start) {
+  for (int k = 0; k < 3; ++k)
+    for (auto [what, v] : {std::pair{"position", start.pos[k]}, {"velocity", start.vel[k]}})
+      if (!std::isfinite(v))
+        throw std::invalid_argument(fmt::format(
+            "ball start: {} component {} is {}; give finite numbers", what, "xyz"[k], v));
+  ball_start_ = start;
+  has_ball_start_ = true;
+}
+
 EnvSnapshot BatchEnv::snapshot(int i) const {
   if (i < 0 || i >= num_envs_)
     throw std::invalid_argument(

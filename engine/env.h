@@ -62,7 +62,7 @@ struct BallStart {
 
 class BatchEnv {
  public:
-  // threads: 0 = all cores. The batch is padded internally to a multiple of the SIMD width.
+  // threads: 0 = all cores. The batch is padded internally to a multiple of chunk_lanes().
   BatchEnv(const EnvConfig& cfg, int num_envs, uint64_t seed, int threads = 0);
   ~BatchEnv();
   BatchEnv(const BatchEnv&) = delete;
@@ -96,10 +96,8 @@ class BatchEnv {
 
   // Every later episode starts from this ball state instead of the spawn lines; takes effect
   // from the next reset() (call reset() right after to apply it to the current episodes).
-  void set_ball_start(const BallStart& start) {
-    ball_start_ = start;
-    has_ball_start_ = true;
-  }
+  // Throws std::invalid_argument for a non-finite component.
+  void set_ball_start(const BallStart& start);
 
   EnvSnapshot snapshot(int env) const;
   // Read access to the arrays, for scripted policies, traces and checkpoints.

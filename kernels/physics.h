@@ -288,9 +288,9 @@ class ContactSolver {
   //
   // Figures of one rod sit apart along z, so in most sub-steps at most one of them, the
   // one nearest the ball laterally, can reach it in each lane. When every lane's second
-  // nearest figure is out of reach, only the nearest is solved (the others would give
-  // exactly zero impulse, so the order they are visited in does not matter); otherwise
-  // all of them are, in order.
+  // nearest figure is out of reach before and after the nearest one is solved, only the
+  // nearest is solved (the others give exactly zero impulse wherever they are visited, so
+  // their order does not matter); otherwise all of them are, in order.
   void figures() {
     const float gap_x_off = p_.reach + p_.figure_radius + p_.r;
     const float gap_z_off = p_.figure_radius + p_.r;
@@ -317,10 +317,20 @@ class ContactSolver {
           dz_near = select(nearer, dz, dz_near);
           adz_near = select(nearer, adz, adz_near);
         }
-        if (!any_lane(vmax(gap_x, adz_second - gap_z_off) < reach(u))) {
-          if (any_lane(vmax(gap_x, adz_near - gap_z_off) < reach(u)))
-            figure(r, figure_slot(r, 0), ax, ay, dz_near);
-          continue;
+        F gap_second = vmax(gap_x, adz_second - gap_z_off);
+        if (!any_lane(gap_second < reach(u))) {
+          if (!any_lane(vmax(gap_x, adz_near - gap_z_off) < reach(u))) continue;
+          // The figures after the nearest one meet the velocity it leaves (an overlap
+          // push-out can speed the ball up): if one of them may then act, undo and visit all
+          // of them in order.
+          const BallLanes<F> before = b_;
+          const F flag_before = rods_[r].contact;
+          const bool touched_before = touched_[figure_slot(r, 0)];
+          figure(r, figure_slot(r, 0), ax, ay, dz_near);
+          if (!any_lane(gap_second < reach(u))) continue;
+          b_ = before;
+          rods_[r].contact = flag_before;
+          touched_[figure_slot(r, 0)] = touched_before;
         }
       }
       for (int f = 0; f < nfig; ++f) {

@@ -209,6 +209,41 @@ TEST(Kernels, SkippingIdleContactsIsExact) {
   }
   EXPECT_EQ(compared, 800);
   EXPECT_GT(touching, 500) << "the states should exercise figure contacts";
+
+  // Figures close together (a table may set them 36 mm apart): a ball pushed out of one
+  // figure's overlap flies at the next one within the same sub-step, so solving only the
+  // nearest figure would miss the second contact.
+  EnvConfig close;
+  close.table.striker.figure_offsets = {0.0f, 0.036f};
+  validate(close, "close figures");
+  std::uniform_real_distribution<float> u(0, 1);
+  int pushed = 0;
+  for (int trial = 0; trial < 50; ++trial) {
+    StepParams on = make_step_params(close), off = on;
+    off.cull_contacts = false;
+    const TableDesc& t = close.table;
+    LaneStates st(t, rng, 0);
+    for (int l = 0; l < kLanes; ++l) {  // resting ball inside figure 0, rods at rest
+      st.ball[0][l] = t.striker.x + 0.002f * (u(rng) - 0.5f);  // rods at rest, no command
+      st.ball[1][l] = 0.04f + 0.002f * u(rng);
+      // 1 to 4.5 mm clear of figure 1 (36 mm away; figure_radius + r = 28.5 mm), deep in figure 0
+      st.ball[2][l] = 0.003f + 0.0035f * u(rng);
+      for (int k = 3; k < 9; ++k) st.ball[k][l] = 0.01f * (u(rng) - 0.5f);
+      for (int r = 0; r < kRods; ++r)
+        for (int k = 0; k < 6; ++k) st.rod[r][k][l] = 0.0f;
+    }
+    BallLanes<FloatW> ba, bb;
+    RodLanes<FloatW> ra[kRods], rb[kRods];
+    st.load(0, ba, ra);
+    st.load(0, bb, rb);
+    substep(on, ba, ra);
+    substep(off, bb, rb);
+    auto fa = ball_fields(ba), fb = ball_fields(bb);
+    for (int k = 0; k < 9; ++k)
+      ASSERT_EQ(std::memcmp(fa[k], fb[k], sizeof(FloatW)), 0) << "close figures, field " << k;
+    for (int l = 0; l < kLanes; ++l) pushed += std::fabs(bb.vz[l]) > 1.0f;
+  }
+  EXPECT_GT(pushed, 100) << "the states should push the ball out fast towards the next figure";
 }
 
 TEST(Kernels, SinCosMatchesLibm) {

@@ -94,6 +94,9 @@ TEST(Cli, BadInputFailsWithAClearMessage) {
   r = run("sim --ball 1,2,x,4,5,6");
   EXPECT_NE(r.code, 0);
   EXPECT_NE(r.out.find("--ball"), std::string::npos) << r.out;
+  r = run("sim --ball 0.2,0.0175,nan,0,0,0");
+  EXPECT_NE(r.code, 0);
+  EXPECT_NE(r.out.find("ball start: position component z is nan"), std::string::npos) << r.out;
 }
 
 TEST(Cli, BenchSimJsonLine) {
