@@ -288,9 +288,9 @@ class ContactSolver {
   //
   // Figures of one rod sit apart along z, so in most sub-steps at most one of them, the
   // one nearest the ball laterally, can reach it in each lane. When every lane's second
-  // nearest figure is out of reach before and after the nearest one is solved, only the
-  // nearest is solved (the others give exactly zero impulse wherever they are visited, so
-  // their order does not matter); otherwise all of them are, in order.
+  // nearest figure is out of reach, also at the speed the nearest one's impulse can leave,
+  // only the nearest is solved (the others give exactly zero impulse wherever they are
+  // visited, so their order does not matter); otherwise all of them are, in order.
   void figures() {
     const float gap_x_off = p_.reach + p_.figure_radius + p_.r;
     const float gap_z_off = p_.figure_radius + p_.r;
@@ -320,30 +320,33 @@ class ContactSolver {
         F gap_second = vmax(gap_x, adz_second - gap_z_off);
         if (!any_lane(gap_second < reach(u))) {
           if (!any_lane(vmax(gap_x, adz_near - gap_z_off) < reach(u))) continue;
-          // The figures after the nearest one meet the velocity it leaves (an overlap
-          // push-out can speed the ball up): if one of them may then act, undo and visit all
-          // of them in order.
-          const BallLanes<F> before = b_;
-          const F flag_before = rods_[r].contact;
-          const bool touched_before = touched_[figure_slot(r, 0)];
-          figure(r, figure_slot(r, 0), ax, ay, dz_near);
-          if (!any_lane(gap_second < reach(u))) continue;
-          b_ = before;
-          rods_[r].contact = flag_before;
-          touched_[figure_slot(r, 0)] = touched_before;
+          // The figures after the nearest one meet the velocity its impulse leaves (an
+          // overlap push-out can speed the ball up). That impulse changes v by
+          // dl = max(target - vn, 0) along n and by at most mu dl across (the friction
+          // cone), so |v'|_1 <= |v|_1 + sqrt(3) (1 + mu) dl. Only if the other figures stay
+          // out of reach at that speed is the nearest one solved alone.
+          const Contact<F> c = figure_contact(r, ax, ay, dz_near);
+          F vn = (b_.vx - c.ux) * c.nx + (b_.vy - c.uy) * c.ny + (b_.vz - c.uz) * c.nz;
+          F dv = vmax(c.target - vn, splat<F>(0.0f)) * (1.7321f * (1.0f + p_.figure_mu) * 1.001f);
+          F speed = vmax(speed0_, speed_l1(b_) + dv);
+          if (!any_lane(gap_second < (speed + u) * (p_.h * 1.001f) + 1e-6f)) {
+            solve(figure_slot(r, 0), c);
+            continue;
+          }
         }
       }
       for (int f = 0; f < nfig; ++f) {
         const int i = figure_slot(r, f);
         F dz = b_.pz - (rod.lat + p_.figure_z[r][f]);
-        if (may_act(i, vmax(gap_x, vabs(dz) - gap_z_off), u)) figure(r, i, ax, ay, dz);
+        if (may_act(i, vmax(gap_x, vabs(dz) - gap_z_off), u))
+          solve(i, figure_contact(r, ax, ay, dz));
       }
     }
   }
 
-  // Solves the capsule contact of a figure of rod r at lateral offset dz = c_z - z_figure
-  // from the ball (ax, ay: the ball centre relative to the rod axis).
-  FOOS_INLINE void figure(int r, int i, F ax, F ay, F dz) {
+  // The capsule contact of a figure of rod r at lateral offset dz = c_z - z_figure from the
+  // ball (ax, ay: the ball centre relative to the rod axis).
+  FOOS_INLINE Contact<F> figure_contact(int r, F ax, F ay, F dz) {
     const RodLanes<F>& rod = rods_[r];
     if (!have_trig_[r]) {
       vsincos(rod.ang, sin_[r], cos_[r]);
@@ -366,7 +369,7 @@ class ContactSolver {
     F vn0 = (v0x_ - c.ux) * c.nx + (v0y_ - c.uy) * c.ny + (v0z_ - c.uz) * c.nz;
     c.target = contact_target(p_, c.s, vn0, p_.figure_e);
     c.mu = c.mu_static = p_.figure_mu;
-    solve(i, c);
+    return c;
   }
 
   // Index layout: 0 field, 1-2 corner ramps, 3-4 side walls, 5 goal end wall, 6 far end
