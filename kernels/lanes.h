@@ -189,35 +189,35 @@ template <FloatLanes F>
 inline F vclamp(F x, float lo, float hi) {
   return vclamp(x, splat<F>(lo), splat<F>(hi));
 }
+// A scalar builtin lane by lane: the loop over a constant lane count vectorises to one
+// instruction per register (vsqrtps, vrndscaleps, an and-mask for fabs).
+template <FloatLanes F, class Op>
+inline F per_lane(F a, Op op) {
+  F r;
+#pragma GCC unroll 64
+  for (int i = 0; i < lanes_of<F>; ++i) r[i] = op(a[i]);
+  return r;
+}
 inline float vabs(float a) {
   return std::fabs(a);
 }
 template <FloatLanes F>
 inline F vabs(F a) {
-  F r;
-#pragma GCC unroll 64
-  for (int i = 0; i < lanes_of<F>; ++i) r[i] = __builtin_fabsf(a[i]);
-  return r;
+  return per_lane(a, [](float x) { return __builtin_fabsf(x); });
 }
 inline float vsqrt(float a) {
   return std::sqrt(a);
 }
 template <FloatLanes F>
 inline F vsqrt(F a) {
-  F r;
-#pragma GCC unroll 64
-  for (int i = 0; i < lanes_of<F>; ++i) r[i] = __builtin_sqrtf(a[i]);
-  return r;
+  return per_lane(a, [](float x) { return __builtin_sqrtf(x); });
 }
 inline float vfloor(float a) {
   return std::floor(a);
 }
 template <FloatLanes F>
 inline F vfloor(F a) {
-  F r;
-#pragma GCC unroll 64
-  for (int i = 0; i < lanes_of<F>; ++i) r[i] = __builtin_floorf(a[i]);
-  return r;
+  return per_lane(a, [](float x) { return __builtin_floorf(x); });
 }
 // Elementwise multiply-add written as two operations. With FMA contraction the compiler may
 // fuse it, identically on every lane (scalar reference and SIMD may then differ in the last
