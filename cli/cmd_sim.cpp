@@ -10,7 +10,8 @@
 
 #include "cli/command.h"
 #include "engine/env.h"
-#include "engine/scripted_policy.h"
+#include "rl/episode_runner.h"
+#include "rl/policy.h"
 #ifdef FOOS_HAVE_VIEW
 #include "view/replay.h"
 #endif
@@ -80,13 +81,19 @@ void trace_row(std::FILE* f, long step, const EnvSnapshot& s) {
 int run_sim(const SimArgs& a) {
   EnvConfig cfg = a.config.empty() ? EnvConfig{} : load_config(a.config);
   cfg.task = task_from_name(a.task);
-  ScriptedKind striker = scripted_kind_from_name(a.striker);
-  bool keeper_present = a.goalkeeper != "none";
-  if (cfg.task == Task::game && !keeper_present)
+  for (const auto& [option, name] :
+       {std::pair{"--striker", a.striker}, {"--goalkeeper", a.goalkeeper}})
+    if (name != "none" && !is_scripted_policy_name(name))
+      throw std::invalid_argument(fmt::format(
+          "{} {}: foos sim plays the scripted policies idle, random and tracker (none: an empty "
+          "goal); checkpoints play in foos play",
+          option, name));
+  std::unique_ptr<Policy> striker = make_scripted_policy(a.striker, Role::striker, a.seed);
+  std::unique_ptr<Policy> keeper = make_scripted_policy(a.goalkeeper, Role::goalkeeper, a.seed);
+  if (cfg.task == Task::game && !keeper)
     throw std::invalid_argument(
         "--task game needs a goalkeeper policy (idle, random or tracker), not none");
-  cfg.goalkeeper_present = keeper_present;
-  ScriptedKind keeper = keeper_present ? scripted_kind_from_name(a.goalkeeper) : ScriptedKind::idle;
+  cfg.goalkeeper_present = keeper != nullptr;
   if (a.trace_env >= a.envs)
     throw std::invalid_argument(
         fmt::format("--trace-env {} is outside --envs {}", a.trace_env, a.envs));
@@ -101,14 +108,9 @@ int run_sim(const SimArgs& a) {
     env.reset(nullptr, nullptr);
   }
   const int E = a.envs;
-  std::vector<float> rew(E);
-  std::vector<uint8_t> term(E), trunc(E), events(E);
-  std::vector<EnvSnapshot> finals(E);
-  StepOutputs out;
-  out.reward[int(Role::striker)] = rew.data();
-  out.terminated = term.data();
-  out.truncated = trunc.data();
-  out.events = events.data();
+  RunnerOptions ropt;
+  ropt.final_snapshots = a.trace_env >= 0 || !a.record.empty();
+  EpisodeRunner runner(env, {Match{0, E, striker.get(), keeper.get()}}, ropt);
   std::FILE* trace = nullptr;
   if (a.trace_env >= 0) {
     trace = std::fopen(a.trace_out.c_str(), "w");
@@ -117,7 +119,6 @@ int run_sim(const SimArgs& a) {
           fmt::format("--trace-out {}: cannot open for writing", a.trace_out));
     trace_header(trace);
     trace_row(trace, 0, env.snapshot(a.trace_env));
-    out.final_snapshots = finals.data();
   }
 #ifdef FOOS_HAVE_VIEW
   std::unique_ptr<ReplayRecorder> recorder;
@@ -127,40 +128,22 @@ int run_sim(const SimArgs& a) {
     recorder = std::make_unique<ReplayRecorder>(env, ids, a.record_episodes, a.striker,
                                                 a.goalkeeper, a.seed);
     recorder->record(env);
-    out.final_snapshots = finals.data();
   }
 #else
   if (!a.record.empty())
     throw std::invalid_argument("--record: this build has no replay support (view/)");
 #endif
-  long episodes = 0, goals = 0, behind = 0, stopped = 0, timeouts = 0, ended_steps = 0;
-  double striker_return = 0;
-  std::vector<int> steps_in(E, 0);
   for (int t = 0; t < a.steps; ++t) {
-    apply_scripted(striker, Role::striker, env, a.seed);
-    if (keeper_present) apply_scripted(keeper, Role::goalkeeper, env, a.seed);
-    env.step(out);
-    for (int i = 0; i < E; ++i) {
-      striker_return += rew[i];
-      steps_in[i] += 1;
-      if (term[i] || trunc[i]) {
-        episodes += 1;
-        goals += (events[i] & kEventGoal) != 0;
-        behind += (events[i] & kEventBehindStriker) != 0;
-        stopped += (events[i] & kEventStopped) != 0;
-        timeouts += (events[i] & kEventTimeout) != 0;
-        ended_steps += steps_in[i];
-        steps_in[i] = 0;
-      }
-    }
+    runner.play_step();
 #ifdef FOOS_HAVE_VIEW
-    if (recorder && !recorder->done()) recorder->record(env, finals.data());
+    if (recorder && !recorder->done()) recorder->record(env, runner.final_snapshots());
 #endif
     if (trace) {
-      if (term[a.trace_env] || trunc[a.trace_env])
-        trace_row(trace, t + 1, finals[a.trace_env]);
+      const int i = a.trace_env;
+      if (runner.terminated()[i] || runner.truncated()[i])
+        trace_row(trace, t + 1, runner.final_snapshots()[i]);
       else
-        trace_row(trace, t + 1, env.snapshot(a.trace_env));
+        trace_row(trace, t + 1, env.snapshot(i));
     }
   }
   if (trace) std::fclose(trace);
@@ -174,14 +157,15 @@ int run_sim(const SimArgs& a) {
   j["envs"] = E;
   j["steps"] = a.steps;
   j["seed"] = a.seed;
-  j["episodes"] = episodes;
-  j["goals"] = goals;
-  j["behind_striker"] = behind;
-  j["stopped"] = stopped;
-  j["timeouts"] = timeouts;
-  j["goal_rate"] = episodes ? double(goals) / double(episodes) : 0.0;
-  j["mean_episode_steps"] = episodes ? double(ended_steps) / double(episodes) : 0.0;
-  j["striker_reward_per_env_step"] = striker_return / (double(E) * a.steps);
+  const EpisodeTally& t = runner.tally(0);
+  j["episodes"] = t.episodes;
+  j["goals"] = t.goals;
+  j["behind_striker"] = t.behind_striker;
+  j["stopped"] = t.stopped;
+  j["timeouts"] = t.timeouts;
+  j["goal_rate"] = t.episodes ? t.goal_rate() : 0.0;
+  j["mean_episode_steps"] = t.episodes ? t.mean_episode_steps() : 0.0;
+  j["striker_reward_per_env_step"] = runner.reward_sum(0, Role::striker) / (double(E) * a.steps);
   fmt::print("{}\n", j.dump());
   return 0;
 }

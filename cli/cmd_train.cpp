@@ -23,11 +23,12 @@
 #include "cli/command.h"
 #include "rl/agent_checkpoint.h"
 #include "rl/checkpoint_io.h"
+#include "rl/checkpoint_rotation.h"
 #include "rl/evaluate.h"
+#include "rl/file_io.h"
 #include "rl/trainer.h"
 #ifdef FOOS_HAVE_VIEW
-#include "view/play.h"
-#include "view/replay.h"
+#include "view/record_rollout.h"
 #include "view/report.h"
 #endif
 
@@ -55,10 +56,6 @@ extern "C" void on_sigint(int) {
   std::signal(SIGINT, SIG_DFL);  // a second Ctrl-C ends the process at once
 }
 
-void write_text(const std::string& path, const std::string& text) {
-  write_file_atomic(path, text.data(), text.size());
-}
-
 const char* kCsvHeader =
     "samples,wall_s,mean_return,goal_rate,behind_striker_rate,mean_episode_steps,episodes,"
     "rollout/ep_rew_mean,rollout/ep_len_mean,train/policy_gradient_loss,train/value_loss,"
@@ -70,18 +67,16 @@ std::string num(double v) {
   return std::isfinite(v) ? fmt::format("{:.8g}", v) : "nan";
 }
 
-std::string csv_row(const RolloutReport& r) {
+std::string csv_row(const RolloutReport& r, Role role) {
   const auto& e = r.episodes;
-  const double n = double(e.episodes);
-  const double nan = std::nan("");
   const auto& p = r.ppo;
   const double dt = r.sim_s + r.inference_s + r.update_s;
   std::vector<std::string> f = {fmt::format("{}", r.samples),
                                 num(r.wall_s),
-                                num(n ? e.return_sum / n : nan),
-                                num(n ? e.goals / n : nan),
-                                num(n ? e.behind_striker / n : nan),
-                                num(n ? e.steps_sum / n : nan),
+                                num(e.mean_return(role)),
+                                num(e.goal_rate()),
+                                num(e.behind_striker_rate()),
+                                num(e.mean_episode_steps()),
                                 fmt::format("{}", e.episodes),
                                 num(r.ep_rew_mean),
                                 num(r.ep_len_mean),
@@ -98,7 +93,7 @@ std::string csv_row(const RolloutReport& r) {
                                 num(p.clip_range_vf),
                                 num(p.std),
                                 num(p.grad_norm),
-                                num(dt > 0 ? r.rollout_samples / dt : nan),
+                                num(dt > 0 ? r.rollout_samples / dt : std::nan("")),
                                 num(r.sim_s),
                                 num(r.inference_s),
                                 num(r.update_s)};
@@ -125,111 +120,41 @@ void truncate_csv(const std::string& path, int64_t rows) {
   std::ofstream(path, std::ios::trunc) << kept;
 }
 
-// The learned agent (sampled and deterministic) and the scripted tracker on the same rod,
-// against each opponent the issue asks for: striker vs an empty goal and vs the tracker
-// goalkeeper; goalkeeper vs the tracker striker. Written to DIR/eval.json.
-void evaluate_run(const TrainConfig& cfg, const Agent& agent, int episodes,
-                  const std::string& out) {
-  nlohmann::json j;
-  const Role role = cfg.task == "striker" ? Role::striker : Role::goalkeeper;
-  const std::vector<std::string> opponents = role == Role::striker
-                                                 ? std::vector<std::string>{"none", "tracker"}
-                                                 : std::vector<std::string>{"tracker"};
-  for (const std::string& opp : opponents) {
-    TrainConfig c = cfg;
-    c.opponent = opp;
-    const EnvConfig e = make_env_config(c);
-    std::optional<EvalPlayer> o;
-    if (opp != "none") o = EvalPlayer{nullptr, true, scripted_kind_from_name(opp)};
-    auto put = [&](const std::string& who, const EvalResult& r) {
-      j[opp][who] = {{"episodes", r.episodes},
-                     {"mean_return", r.mean_return},
-                     {"goal_rate", r.goal_rate},
-                     {"behind_striker_rate", r.behind_striker_rate},
-                     {"mean_episode_steps", r.mean_episode_steps}};
-      fmt::print(stderr,
-                 "  vs {:<8} {:<22} goal rate {:5.1f}% | return {:7.3f} | behind striker {:5.1f}% "
-                 "| {:.0f} steps\n",
-                 opp, who, 100 * r.goal_rate, r.mean_return, 100 * r.behind_striker_rate,
-                 r.mean_episode_steps);
-    };
-    put("agent_deterministic",
-        evaluate(e, role, EvalPlayer{&agent, true}, o, episodes, cfg.seed + 1000, cfg.threads));
-    put("agent_sampled",
-        evaluate(e, role, EvalPlayer{&agent, false}, o, episodes, cfg.seed + 1000, cfg.threads));
-    put("scripted_tracker", evaluate(e, role, EvalPlayer{nullptr, true, ScriptedKind::tracker}, o,
-                                     episodes, cfg.seed + 1000, cfg.threads));
-  }
-  const std::string text = j.dump(2) + "\n";
-  write_text((fs::path(out) / "eval.json").string(), text);
-}
-
-#ifdef FOOS_HAVE_VIEW
-// One episode in each of `envs` environments of the current policy, deterministic (the mode
-// of every action), written to DIR/replays/rollout-<N>.foosreplay. It plays in its own small
-// batch with the trainer's engine config and a copy of the agent (frozen normaliser, own
-// random stream), so the training batch, its random streams and its statistics are never
-// touched: a run is bit-identical with or without recording. The batch seed is the same for
-// every rollout, so successive replays start from the same ball positions.
-std::string record_rollout(const Trainer& tr, const std::optional<AgentCheckpoint>& opp_ckpt,
-                           const std::string& out, int64_t rollout, int envs) {
-  const TrainConfig& cfg = tr.config();
-  const Role role = tr.role(), orole = other(role);
-  const uint64_t seed = cfg.seed ^ 0x7265636f7264ull;  // "record"
-  BatchEnv env(tr.env_config(), envs, seed, 1);
-  const std::string me_name = fmt::format("{} (rollout {})", role_name(role), rollout);
-  std::unique_ptr<RodPolicy> me = make_frozen_policy(tr.agent(), me_name, seed, true);
-  std::unique_ptr<RodPolicy> them;
-  std::string them_name = "none";
-  const OpponentSpec os = resolve_opponent(cfg);
-  if (os.kind == OpponentSpec::kScripted) {
-    them_name = scripted_kind_name(os.scripted);
-    them = make_scripted_policy(them_name, orole, env.config(), seed);
-  } else if (os.kind == OpponentSpec::kAgent) {
-    them_name = os.path;
-    them = make_frozen_policy(from_checkpoint(*opp_ckpt, os.path), os.path, seed,
-                              cfg.opponent_deterministic);
-  }
-  std::vector<int> ids;
-  for (int i = 0; i < envs; ++i) ids.push_back(i);
-  ReplayRecorder rec(env, ids, 1, role == Role::striker ? me_name : them_name,
-                     role == Role::striker ? them_name : me_name, seed);
-  std::vector<EnvSnapshot> finals(static_cast<size_t>(envs));
-  StepOutputs so;
-  so.final_snapshots = finals.data();
-  rec.record(env);
-  // every episode ends by the time limit at the latest
-  const int max_steps = env.config().table.max_episode_steps() + 1;
-  for (int t = 0; t < max_steps && !rec.done(); ++t) {
-    me->act(role, env);
-    if (them) them->act(orole, env);
-    env.step(so);
-    rec.record(env, finals.data());
-  }
-  const fs::path dir = fs::path(out) / "replays";
-  fs::create_directories(dir);
-  const std::string path = (dir / fmt::format("rollout-{:06}.foosreplay", rollout)).string();
-  save_replay(path, rec.take());
-  return path;
-}
-#endif
-
-void run_train(const TrainArgs& a, const CLI::App& cmd) {
-  if (a.eval_only) {
-    if (a.resume.empty())
-      throw std::runtime_error("--eval-only needs --resume DIR (the run to evaluate)");
-    const TrainConfig cfg =
-        load_train_config((fs::path(a.resume) / "config.json").string(), TrainConfig{});
-    const std::string ck = (fs::path(a.resume) / "agent.ckpt").string();
-    const Agent agent = from_checkpoint(load_agent_checkpoint(ck), ck);
-    fmt::print(stderr, "foos train: evaluating {} over {} episodes per opponent\n", ck,
-               a.eval_episodes);
-    evaluate_run(cfg, agent, std::max(1, a.eval_episodes), a.resume);
-    return;
-  }
+// What a run is, resolved from the command line: its config (preset, --config and flags,
+// or the resumed run's config.json), the output folder, the checkpoint it resumes from and
+// its frozen opponent's checkpoint.
+struct Run {
   TrainConfig cfg;
-  std::string out = a.out;
-  std::optional<AgentCheckpoint> resume_ckpt;
+  std::string out;
+  std::optional<AgentCheckpoint> resume;
+  std::optional<AgentCheckpoint> opponent;
+};
+
+// The newest checkpoint of the run in `dir`: agent.ckpt or the latest periodic one,
+// whichever has more rollouts.
+AgentCheckpoint newest_checkpoint(const std::string& dir, const TrainConfig& cfg) {
+  std::vector<std::string> candidates;
+  const std::string fin = (fs::path(dir) / "agent.ckpt").string();
+  if (fs::exists(fin)) candidates.push_back(fin);
+  const fs::path cdir = fs::path(dir) / "checkpoints";
+  if (fs::exists(cdir))
+    if (auto l = CheckpointRotation(cdir.string(), cfg.checkpoint_keep).latest())
+      candidates.push_back(*l);
+  if (candidates.empty())
+    throw std::runtime_error(
+        fmt::format("--resume {}: no agent.ckpt and no checkpoints/ckpt-*.ckpt there", dir));
+  std::optional<AgentCheckpoint> best;
+  for (const auto& c : candidates) {
+    AgentCheckpoint k = load_agent_checkpoint(c);
+    if (!best || k.rollouts > best->rollouts) best = std::move(k);
+  }
+  return std::move(*best);
+}
+
+Run resolve_run(const TrainArgs& a, const CLI::App& cmd) {
+  Run run;
+  TrainConfig& cfg = run.cfg;
+  run.out = a.out;
   if (!a.resume.empty()) {
     // The resumed run keeps its own config; only --samples, --threads and --out may change.
     for (const char* opt : {"--task", "--opponent", "--preset", "--config", "--seed"})
@@ -239,25 +164,11 @@ void run_train(const TrainArgs& a, const CLI::App& cmd) {
                         "only --samples, "
                         "--threads, --checkpoint-every and --out may be given",
                         a.resume, opt));
-    const std::string cfg_path = (fs::path(a.resume) / "config.json").string();
-    cfg = load_train_config(cfg_path, TrainConfig{});
-    if (out.empty()) out = a.resume;
-    std::vector<std::string> candidates;
-    const std::string fin = (fs::path(a.resume) / "agent.ckpt").string();
-    if (fs::exists(fin)) candidates.push_back(fin);
-    const fs::path cdir = fs::path(a.resume) / "checkpoints";
-    if (fs::exists(cdir))
-      if (auto l = CheckpointRotation(cdir.string(), cfg.checkpoint_keep).latest())
-        candidates.push_back(*l);
-    if (candidates.empty())
-      throw std::runtime_error(
-          fmt::format("--resume {}: no agent.ckpt and no checkpoints/ckpt-*.ckpt there", a.resume));
-    for (const auto& c : candidates) {
-      AgentCheckpoint k = load_agent_checkpoint(c);
-      if (!resume_ckpt || k.rollouts > resume_ckpt->rollouts) resume_ckpt = std::move(k);
-    }
-    fmt::print(stderr, "foos train: resuming from rollout {} ({} samples)\n", resume_ckpt->rollouts,
-               resume_ckpt->samples);
+    cfg = load_train_config((fs::path(a.resume) / "config.json").string(), TrainConfig{});
+    if (run.out.empty()) run.out = a.resume;
+    run.resume = newest_checkpoint(a.resume, cfg);
+    fmt::print(stderr, "foos train: resuming from rollout {} ({} samples)\n", run.resume->rollouts,
+               run.resume->samples);
   } else {
     cfg = train_preset(a.preset);
     if (!a.config.empty()) cfg = load_train_config(a.config, cfg);
@@ -269,14 +180,11 @@ void run_train(const TrainArgs& a, const CLI::App& cmd) {
   if (cmd.count("--threads")) cfg.threads = a.threads;
   if (cmd.count("--checkpoint-every")) cfg.checkpoint_every_rollouts = a.checkpoint_every;
   validate(cfg, "command line");
-  if (out.empty()) throw std::runtime_error("--out DIR is required");
-  fs::create_directories(out);
+  if (run.out.empty()) throw std::runtime_error("--out DIR is required");
 #ifndef FOOS_HAVE_VIEW
   if (a.record_every > 0)
     throw std::runtime_error("--record-every: this foos was built without view/ (Embree)");
 #endif
-
-  std::optional<AgentCheckpoint> opp;
   const OpponentSpec os = resolve_opponent(cfg);
   if (os.kind == OpponentSpec::kAgent) {
     if (!fs::exists(os.path))
@@ -284,85 +192,156 @@ void run_train(const TrainArgs& a, const CLI::App& cmd) {
           fmt::format("--opponent {}: not a scripted policy (idle, random, tracker, none) and no "
                       "such checkpoint file",
                       os.path));
-    opp = load_agent_checkpoint(os.path);
+    run.opponent = load_agent_checkpoint(os.path);
   }
-  std::unique_ptr<Trainer> tr = resume_ckpt ? std::make_unique<Trainer>(cfg, opp, *resume_ckpt)
-                                            : std::make_unique<Trainer>(cfg, opp);
-  write_text((fs::path(out) / "config.json").string(), train_config_to_json(cfg) + "\n");
-  write_text((fs::path(out) / "table.json").string(), config_to_json(tr->env_config()) + "\n");
-  const std::string csv = (fs::path(out) / "progress.csv").string();
-  if (resume_ckpt && fs::exists(csv)) {
-    truncate_csv(csv, resume_ckpt->rollouts);
-  } else {
-    std::ofstream(csv, std::ios::trunc) << kCsvHeader;
-  }
-  std::FILE* csvf = std::fopen(csv.c_str(), "a");
-  if (!csvf) throw std::runtime_error(fmt::format("{}: cannot open for writing", csv));
-  std::unique_ptr<CheckpointRotation> rot;
-  if (cfg.checkpoint_every_rollouts > 0)
-    rot = std::make_unique<CheckpointRotation>((fs::path(out) / "checkpoints").string(),
-                                               cfg.checkpoint_keep);
+  return run;
+}
 
+// The run's files: config.json and table.json (rewritten), progress.csv (continued after
+// the resumed checkpoint's rows) and the checkpoint rotation.
+struct Outputs {
+  std::FILE* csv = nullptr;
+  std::unique_ptr<CheckpointRotation> rotation;
+  ~Outputs() {
+    if (csv) std::fclose(csv);
+  }
+};
+
+void open_outputs(const Run& run, const Trainer& tr, Outputs& o) {
+  fs::create_directories(run.out);
+  write_text_atomic((fs::path(run.out) / "config.json").string(),
+                    train_config_to_json(run.cfg) + "\n");
+  write_text_atomic((fs::path(run.out) / "table.json").string(),
+                    config_to_json(tr.env_config()) + "\n");
+  const std::string csv = (fs::path(run.out) / "progress.csv").string();
+  if (run.resume && fs::exists(csv))
+    truncate_csv(csv, run.resume->rollouts);
+  else
+    std::ofstream(csv, std::ios::trunc) << kCsvHeader;
+  o.csv = std::fopen(csv.c_str(), "a");
+  if (!o.csv) throw std::runtime_error(fmt::format("{}: cannot open for writing", csv));
+  if (run.cfg.checkpoint_every_rollouts > 0)
+    o.rotation = std::make_unique<CheckpointRotation>((fs::path(run.out) / "checkpoints").string(),
+                                                      run.cfg.checkpoint_keep);
+}
+
+// The live progress line: every 0.25 s on a terminal (rewritten in place), every 5 s to a
+// file or pipe.
+class ProgressLine {
+ public:
+  ProgressLine(bool quiet, int64_t start_samples)
+      : quiet_(quiet), tty_(isatty(fileno(stderr))), start_samples_(start_samples) {}
+  void update(const RolloutReport& r, const TrainConfig& cfg, bool last) {
+    const auto now = Clock::now();
+    if (quiet_ || (seconds_since(last_print_) < (tty_ ? 0.25 : 5.0) && !last)) return;
+    last_print_ = now;
+    const double el = seconds_since(start_);
+    const double sps = el > 0 ? (r.samples - start_samples_) / el : 0;
+    const bool any = r.episodes.episodes > 0;
+    const Role role = cfg.task == "striker" ? Role::striker : Role::goalkeeper;
+    const std::string line = fmt::format(
+        "samples {}/{} ({:.1f}%) | {:.0f} samples/s | return {} | goal rate {} | ETA {}", r.samples,
+        cfg.samples, 100.0 * r.samples / cfg.samples, sps,
+        any ? fmt::format("{:.3f}", r.episodes.mean_return(role)) : "-",
+        any ? fmt::format("{:.1f}%", 100.0 * r.episodes.goal_rate()) : "-",
+        hms(sps > 0 ? (cfg.samples - r.samples) / sps : NAN));
+    if (tty_)
+      fmt::print(stderr, "\r{:<100}", line);
+    else
+      fmt::print(stderr, "{}\n", line);
+  }
+  void close() const {
+    if (tty_ && !quiet_) fmt::print(stderr, "\n");
+  }
+  double elapsed() const { return seconds_since(start_); }
+
+ private:
+  static double seconds_since(Clock::time_point t) {
+    return std::chrono::duration<double>(Clock::now() - t).count();
+  }
+  bool quiet_, tty_;
+  int64_t start_samples_;
+  Clock::time_point start_ = Clock::now(), last_print_ = Clock::now() - std::chrono::hours(1);
+};
+
+// Rollouts until the sample budget or Ctrl-C: a progress.csv row each, a checkpoint every
+// checkpoint_every_rollouts, a replay every --record-every.
+void train_loop(Trainer& tr, const Run& run, const TrainArgs& a, Outputs& o, ProgressLine& line) {
+  const TrainConfig& cfg = run.cfg;
   g_stop.store(false);
   std::signal(SIGINT, on_sigint);
-  const bool tty = isatty(fileno(stderr));
-  const double every = tty ? 0.25 : 5.0;
-  auto last_print = Clock::now() - std::chrono::hours(1);
-  const auto start = Clock::now();
-  const int64_t start_samples = tr->agent().samples;
-  RolloutReport r;
-  while (!tr->done() && !g_stop.load()) {
-    r = tr->train_rollout();
-    std::fputs(csv_row(r).c_str(), csvf);
-    std::fflush(csvf);
-    if (rot && r.rollouts % cfg.checkpoint_every_rollouts == 0) {
-      rot->save(tr->checkpoint(),
-                std::isfinite(r.ep_rew_mean) ? std::optional<double>(r.ep_rew_mean) : std::nullopt);
-    }
+  while (!tr.done() && !g_stop.load()) {
+    const RolloutReport r = tr.train_rollout();
+    std::fputs(csv_row(r, tr.role()).c_str(), o.csv);
+    std::fflush(o.csv);
+    if (o.rotation && r.rollouts % cfg.checkpoint_every_rollouts == 0)
+      o.rotation->save(tr.checkpoint(), std::isfinite(r.ep_rew_mean)
+                                            ? std::optional<double>(r.ep_rew_mean)
+                                            : std::nullopt);
 #ifdef FOOS_HAVE_VIEW
     if (a.record_every > 0 && r.rollouts % a.record_every == 0)
-      record_rollout(*tr, opp, out, r.rollouts, a.record_envs);
+      save_rollout_replay(tr, run.opponent, run.out, r.rollouts, a.record_envs);
+#else
+    (void)a;
 #endif
-    const auto now = Clock::now();
-    if (!a.quiet &&
-        (std::chrono::duration<double>(now - last_print).count() >= every || tr->done())) {
-      last_print = now;
-      const double el = std::chrono::duration<double>(now - start).count();
-      const double sps = el > 0 ? (r.samples - start_samples) / el : 0;
-      const double n = double(r.episodes.episodes);
-      const std::string line = fmt::format(
-          "samples {}/{} ({:.1f}%) | {:.0f} samples/s | return {} | goal rate {} | ETA {}",
-          r.samples, cfg.samples, 100.0 * r.samples / cfg.samples, sps,
-          n ? fmt::format("{:.3f}", r.episodes.return_sum / n) : "-",
-          n ? fmt::format("{:.1f}%", 100.0 * r.episodes.goals / n) : "-",
-          hms(sps > 0 ? (cfg.samples - r.samples) / sps : NAN));
-      if (tty)
-        fmt::print(stderr, "\r{:<100}", line);
-      else
-        fmt::print(stderr, "{}\n", line);
-    }
+    line.update(r, cfg, tr.done());
   }
   std::signal(SIGINT, SIG_DFL);
-  std::fclose(csvf);
-  if (tty && !a.quiet) fmt::print(stderr, "\n");
-  save_agent_checkpoint(tr->checkpoint(), (fs::path(out) / "agent.ckpt").string());
-  const double el = std::chrono::duration<double>(Clock::now() - start).count();
+}
+
+void write_evaluation(const TrainConfig& cfg, const Agent& agent, int episodes,
+                      const std::string& dir) {
+  const nlohmann::json j = evaluate_run(
+      cfg, agent, episodes, [](const std::string& l) { fmt::print(stderr, "  {}\n", l); });
+  write_text_atomic((fs::path(dir) / "eval.json").string(), j.dump(2) + "\n");
+}
+
+// The final checkpoint (also after Ctrl-C), the evaluation and the report.
+void finish_run(const Trainer& tr, const Run& run, const TrainArgs& a, double elapsed) {
+  const std::string final_path = (fs::path(run.out) / "agent.ckpt").string();
+  save_agent_checkpoint(tr.checkpoint(), final_path);
   fmt::print(stderr, "foos train: {} after {} samples ({} rollouts) in {:.1f} s; wrote {}\n",
-             g_stop.load() ? "stopped by Ctrl-C" : "done", tr->agent().samples,
-             tr->agent().rollouts, el, (fs::path(out) / "agent.ckpt").string());
+             g_stop.load() ? "stopped by Ctrl-C" : "done", tr.agent().samples, tr.agent().rollouts,
+             elapsed, final_path);
   if (a.eval_episodes > 0) {
     fmt::print(stderr, "foos train: evaluating over {} episodes per opponent\n", a.eval_episodes);
-    evaluate_run(cfg, tr->agent(), a.eval_episodes, out);
+    write_evaluation(run.cfg, tr.agent(), a.eval_episodes, run.out);
   }
 #ifdef FOOS_HAVE_VIEW
   // The run's outputs are all saved by now: a report that cannot be built is a warning.
   try {
-    fmt::print(stderr, "foos train: wrote {}\n", write_run_report(out));
+    fmt::print(stderr, "foos train: wrote {}\n", write_run_report(run.out));
   } catch (const std::exception& e) {
     fmt::print(stderr, "foos train: warning: no report: {} (foos report {} retries)\n", e.what(),
-               out);
+               run.out);
   }
 #endif
+}
+
+void evaluate_only(const TrainArgs& a) {
+  if (a.resume.empty())
+    throw std::runtime_error("--eval-only needs --resume DIR (the run to evaluate)");
+  const TrainConfig cfg =
+      load_train_config((fs::path(a.resume) / "config.json").string(), TrainConfig{});
+  const std::string ck = (fs::path(a.resume) / "agent.ckpt").string();
+  const Agent agent = from_checkpoint(load_agent_checkpoint(ck), ck);
+  fmt::print(stderr, "foos train: evaluating {} over {} episodes per opponent\n", ck,
+             a.eval_episodes);
+  write_evaluation(cfg, agent, std::max(1, a.eval_episodes), a.resume);
+}
+
+void run_train(const TrainArgs& a, const CLI::App& cmd) {
+  if (a.eval_only) return evaluate_only(a);
+  const Run run = resolve_run(a, cmd);
+  std::unique_ptr<Trainer> tr = run.resume
+                                    ? std::make_unique<Trainer>(run.cfg, run.opponent, *run.resume)
+                                    : std::make_unique<Trainer>(run.cfg, run.opponent);
+  Outputs outputs;
+  open_outputs(run, *tr, outputs);
+  ProgressLine line(a.quiet, tr->agent().samples);
+  train_loop(*tr, run, a, outputs, line);
+  line.close();
+  finish_run(*tr, run, a, line.elapsed());
 }
 
 Registrar reg("", [](CLI::App& app) {

@@ -9,6 +9,8 @@
 
 #include <cstdint>
 #include <memory>
+#include <string>
+#include <variant>
 #include <vector>
 
 #include "engine/batch_state.h"
@@ -40,6 +42,45 @@ struct StepOutputs {
   // [E] snapshots of the last state of every episode that ended in this step (the state
   // before the auto-reset), for traces and replays; other entries are left untouched.
   struct EnvSnapshot* final_snapshots = nullptr;
+};
+
+// Outcomes of ended episodes, counted the same way by every loop that plays episodes
+// (training, evaluation, foos play, foos sim, the league's tournament).
+struct EpisodeTally {
+  int64_t episodes = 0;  // ended episodes (terminated or truncated)
+  int64_t goals = 0, behind_striker = 0, stopped = 0, timeouts = 0;  // by Event bit
+  double return_sum[kNumRoles] = {0, 0};  // raw (unshaped by training) returns per rod
+  int64_t steps_sum = 0;                  // control steps of the ended episodes
+
+  void add(uint8_t events, const double (&returns)[kNumRoles], int64_t steps) {
+    episodes += 1;
+    goals += (events & kEventGoal) != 0;
+    behind_striker += (events & kEventBehindStriker) != 0;
+    stopped += (events & kEventStopped) != 0;
+    timeouts += (events & kEventTimeout) != 0;
+    for (int r = 0; r < kNumRoles; ++r) return_sum[r] += returns[r];
+    steps_sum += steps;
+  }
+  void add(const EpisodeTally& o) {
+    episodes += o.episodes, goals += o.goals, behind_striker += o.behind_striker;
+    stopped += o.stopped, timeouts += o.timeouts, steps_sum += o.steps_sum;
+    for (int r = 0; r < kNumRoles; ++r) return_sum[r] += o.return_sum[r];
+  }
+  // Per ended episode; NaN when none ended.
+  double mean_return(Role r) const { return ratio(return_sum[int(r)]); }
+  double goal_rate() const { return ratio(double(goals)); }
+  double behind_striker_rate() const { return ratio(double(behind_striker)); }
+  double mean_episode_steps() const { return ratio(double(steps_sum)); }
+
+ private:
+  double ratio(double x) const { return episodes ? x / double(episodes) : __builtin_nan(""); }
+};
+
+// One array of the batch state with the real environments' lanes only (no padding: its
+// amount depends on the CPU's chunk width), for checkpoints (BatchEnv::export_state).
+struct StateField {
+  std::string name;  // BatchState::visit's name, e.g. "px", "rod.striker.angle"
+  std::variant<std::vector<float>, std::vector<int32_t>, std::vector<uint32_t>> lanes;
 };
 
 // One environment's physical state, for traces, replays and rendering.
@@ -106,6 +147,20 @@ class BatchEnv {
   // state on resume. The arrays are the whole mutable state of the batch (Impl holds only
   // constants), so restoring them restores the simulation exactly.
   BatchState& mutable_state() { return state_; }
+
+  // Every array of the batch state (BatchState::visit), num_envs lanes each. Together with
+  // the constant config and seed this is the whole simulation: import_state of an export
+  // continues bit-identically.
+  std::vector<StateField> export_state() const;
+  // Restores an export of a batch of the same config and num_envs. Every field must be
+  // present with the array's type and at least num_envs lanes (lanes past num_envs, written
+  // by older versions that stored the padding, are ignored); throws std::invalid_argument
+  // naming `source` and the field otherwise. Observations are not rewritten: call
+  // write_observations for the current ones.
+  void import_state(const std::vector<StateField>& fields, const std::string& source);
+  // FNV-1a 64 over the bits of every field's real lanes, in visit order: a fingerprint of
+  // the simulation state (the golden-hash determinism test pins it).
+  uint64_t state_hash() const;
 
   // Writes role r's observation of environment rows [0, E) into obs ([E][obs_dim]).
   void write_observations(Role r, float* obs) const;

@@ -1,17 +1,16 @@
 # PPO, rollouts, policies (sees the engine only through engine/env.h).
 file(GLOB FOOS_RL_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 if(FOOS_ENGINE_ONLY)
-  set(FOOS_RL_SOURCES "")
+  # the simulator's own callers (foos sim) need only the policy interface and the runner
+  set(FOOS_RL_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/policy.cpp
+                      ${CMAKE_CURRENT_SOURCE_DIR}/episode_runner.cpp)
 endif()
-if(FOOS_RL_SOURCES)
-  add_library(foos_rl STATIC ${FOOS_RL_SOURCES})
-else()
-  add_library(foos_rl INTERFACE)
-endif()
-if(FOOS_RL_SOURCES)
-  target_include_directories(foos_rl PUBLIC ${PROJECT_SOURCE_DIR})
-  # OpenSSL's libcrypto: SHA-256 of checkpoint files (rl/checkpoint_io.cpp)
+add_library(foos_rl STATIC ${FOOS_RL_SOURCES})
+target_include_directories(foos_rl PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(foos_rl PUBLIC foos_engine foos_options fmt::fmt)
+if(NOT FOOS_ENGINE_ONLY)
+  # OpenSSL's libcrypto: SHA-256 of checkpoint files (rl/file_io.cpp)
   find_package(OpenSSL REQUIRED)
-  target_link_libraries(foos_rl PUBLIC foos_engine foos_schemas foos_options Eigen3::Eigen TBB::tbb
-                        nlohmann_json::nlohmann_json fmt::fmt OpenSSL::Crypto)
+  target_link_libraries(foos_rl PUBLIC foos_schemas Eigen3::Eigen TBB::tbb
+                        nlohmann_json::nlohmann_json OpenSSL::Crypto)
 endif()

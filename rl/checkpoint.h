@@ -23,19 +23,19 @@ struct NormalizerStats {
 
 struct AgentCheckpoint {
   // identity
-  std::string role;                     // "striker" or "goalkeeper"
-  std::vector<std::string> channels;    // observation channel groups, in order
+  std::string role;                   // "striker" or "goalkeeper"
+  std::vector<std::string> channels;  // observation channel groups, in order
   int32_t obs_dim = 0;
-  std::string action_space;             // "multi_discrete" or "continuous"
-  std::vector<int32_t> action_nvec;     // {11, 11} for multi_discrete; {2} (dims) for continuous
+  std::string action_space;          // "multi_discrete" or "continuous"
+  std::vector<int32_t> action_nvec;  // {11, 11} for multi_discrete; {2} (dims) for continuous
   // networks (actor, critic; log_std for continuous) and optimiser
-  std::vector<Tensor> params;           // every parameter, named
-  std::vector<Tensor> adam_m, adam_v;   // same names and shapes as params
+  std::vector<Tensor> params;          // every parameter, named
+  std::vector<Tensor> adam_m, adam_v;  // same names and shapes as params
   int64_t adam_step = 0;
   // normalisers (VecNormalize): observations and (optionally) returns
   NormalizerStats obs_norm;
-  NormalizerStats ret_norm;             // mean/var of size 1 when enabled
-  std::vector<double> ret_running;      // per-environment discounted return accumulator
+  NormalizerStats ret_norm;         // mean/var of size 1 when enabled
+  std::vector<double> ret_running;  // per-environment discounted return accumulator
   // RNG and counters
   std::vector<uint64_t> rng_state;
   int64_t samples = 0, rollouts = 0, updates = 0;

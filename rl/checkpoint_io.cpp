@@ -1,9 +1,8 @@
-// Agent and league checkpoint files, the atomic writer and checkpoint rotation.
+// Agent and league checkpoint files: validation, FlatBuffers conversion, loading and saving.
 // Format and integrity rules: docs/checkpoints.md.
 #include "rl/checkpoint_io.h"
 
 #include <fcntl.h>
-#include <openssl/evp.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -49,40 +48,6 @@ std::string fix_for(Side side) {
   throw CheckpointError(fmt::format("{}: {}; {}", source, what, fix_for(side)));
 }
 
-// ---- SHA-256 --------------------------------------------------------------------------
-
-struct DigestCtx {
-  EVP_MD_CTX* ctx = EVP_MD_CTX_new();
-  DigestCtx() {
-    if (!ctx || EVP_DigestInit_ex(ctx, EVP_sha256(), nullptr) != 1)
-      throw CheckpointError("SHA-256: OpenSSL EVP_DigestInit_ex failed");
-  }
-  ~DigestCtx() { EVP_MD_CTX_free(ctx); }
-  DigestCtx(const DigestCtx&) = delete;
-  DigestCtx& operator=(const DigestCtx&) = delete;
-  void update(const void* p, size_t n) {
-    if (n && EVP_DigestUpdate(ctx, p, n) != 1)
-      throw CheckpointError("SHA-256: OpenSSL EVP_DigestUpdate failed");
-  }
-  std::array<uint8_t, 32> final() {
-    std::array<uint8_t, 32> md{};
-    unsigned len = 0;
-    if (EVP_DigestFinal_ex(ctx, md.data(), &len) != 1 || len != md.size())
-      throw CheckpointError("SHA-256: OpenSSL EVP_DigestFinal_ex failed");
-    return md;
-  }
-};
-
-std::string to_hex(const uint8_t* p, size_t n) {
-  static constexpr char kDigits[] = "0123456789abcdef";
-  std::string s(2 * n, '0');
-  for (size_t i = 0; i < n; ++i) {
-    s[2 * i] = kDigits[p[i] >> 4];
-    s[2 * i + 1] = kDigits[p[i] & 15];
-  }
-  return s;
-}
-
 bool from_hex(const std::string& s, uint8_t out[32]) {
   if (s.size() != 64) return false;
   auto nibble = [](char c) -> int {
@@ -102,7 +67,7 @@ bool from_hex(const std::string& s, uint8_t out[32]) {
 // read as zero.
 std::array<uint8_t, 32> file_checksum(const uint8_t* data, size_t size, size_t offset) {
   static constexpr uint8_t kZero[32] = {};
-  DigestCtx d;
+  Sha256 d;
   d.update(data, offset);
   d.update(kZero, 32);
   d.update(data + offset + 32, size - offset - 32);
@@ -183,7 +148,7 @@ void check_checksum_and_version(const uint8_t* data, size_t size, const Root* ro
           "{}: the file is corrupted: its SHA-256 checksum {} does not match its contents {} "
           "(flipped bits or a partial copy); use another checkpoint (the rotation keeps the "
           "last few)",
-          source, to_hex(stored->Data(), 32), to_hex(computed.data(), 32)));
+          source, hex_string(stored->Data(), 32), hex_string(computed.data(), 32)));
   }
   uint32_t v = root->schema_version();
   if (v == 0)
@@ -584,7 +549,7 @@ LeagueCheckpoint parse_league(const uint8_t* raw, size_t size, const std::string
   auto members = [](const flatbuffers::Vector<flatbuffers::Offset<fb::LeagueMember>>* v) {
     std::vector<LeagueMember> out;
     for (const auto* m : *v)
-      out.push_back({m->path()->str(), to_hex(m->sha256()->bytes()->Data(), 32)});
+      out.push_back({m->path()->str(), hex_string(m->sha256()->bytes()->Data(), 32)});
     return out;
   };
   l.strikers = members(r->strikers());
@@ -625,120 +590,11 @@ fs::path folder_of(const std::string& path) {
 
 }  // namespace
 
-// ---- Files -----------------------------------------------------------------------------
-
-void write_file_atomic(const std::string& path, const void* data, size_t size) {
-  const fs::path dir = folder_of(path);
-  // mkstemp gives a unique name even when a killed writer with a recycled pid left one.
-  std::string tmpl = path + ".tmp.XXXXXX";
-  int fd = ::mkostemp(tmpl.data(), O_CLOEXEC);
-  if (fd < 0)
-    throw CheckpointError(fmt::format(
-        "{}: cannot create a temporary file in {}: {}; check that the folder exists and is "
-        "writable",
-        path, dir.string(), std::strerror(errno)));
-  const std::string tmp = tmpl;
-  auto fail_io = [&](const char* step) {
-    int err = errno;
-    ::close(fd);
-    ::unlink(tmp.c_str());
-    throw CheckpointError(fmt::format("{}: {} {} failed: {}; check free space and permissions",
-                                      path, step, tmp, std::strerror(err)));
-  };
-  if (::fchmod(fd, 0644) != 0) fail_io("fchmod");  // mkstemp creates 0600
-  const auto* p = static_cast<const uint8_t*>(data);
-  size_t left = size;
-  while (left > 0) {
-    ssize_t n = ::write(fd, p, left);
-    if (n < 0) {
-      if (errno == EINTR) continue;
-      fail_io("write to");
-    }
-    p += n;
-    left -= static_cast<size_t>(n);
-  }
-  if (::fsync(fd) != 0) fail_io("fsync of");
-  if (::close(fd) != 0) {
-    int err = errno;
-    ::unlink(tmp.c_str());
-    throw CheckpointError(fmt::format("{}: closing {} failed: {}", path, tmp, std::strerror(err)));
-  }
-  if (::rename(tmp.c_str(), path.c_str()) != 0) {
-    int err = errno;
-    ::unlink(tmp.c_str());
-    throw CheckpointError(fmt::format("{}: renaming {} over it failed: {}; check permissions", path,
-                                      tmp, std::strerror(err)));
-  }
-  // Make the rename durable. Some filesystems cannot fsync a folder (EINVAL): the rename is
-  // still atomic there, only not yet on disk.
-  int dfd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
-  if (dfd < 0)
-    throw CheckpointError(fmt::format("{}: cannot open folder {} to fsync it: {}", path,
-                                      dir.string(), std::strerror(errno)));
-  if (::fsync(dfd) != 0 && errno != EINVAL) {
-    int err = errno;
-    ::close(dfd);
-    throw CheckpointError(
-        fmt::format("{}: fsync of folder {} failed: {}", path, dir.string(), std::strerror(err)));
-  }
-  ::close(dfd);
-}
-
-std::vector<uint8_t> read_file_bytes(const std::string& path) {
-  int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
-  if (fd < 0)
-    throw CheckpointError(
-        fmt::format("{}: cannot open: {}; check the path", path, std::strerror(errno)));
-  std::unique_ptr<int, void (*)(int*)> guard(&fd, [](int* f) { ::close(*f); });
-  struct stat st {};
-  if (::fstat(fd, &st) != 0)
-    throw CheckpointError(fmt::format("{}: cannot stat: {}", path, std::strerror(errno)));
-  if (S_ISDIR(st.st_mode))
-    throw CheckpointError(fmt::format(
-        "{}: is a folder, not a file; pass a checkpoint file (e.g. {}/best.ckpt)", path, path));
-  if (!S_ISREG(st.st_mode))
-    throw CheckpointError(fmt::format("{}: is not a regular file; pass a checkpoint file", path));
-  if (static_cast<uint64_t>(st.st_size) > kMaxFileSize)
-    throw CheckpointError(fmt::format(
-        "{}: the file is {} bytes long, larger than any FlatBuffers checkpoint can be (2 GiB); "
-        "pass a foos checkpoint file",
-        path, st.st_size));
-  std::vector<uint8_t> bytes(static_cast<size_t>(st.st_size));
-  size_t got = 0;
-  while (got < bytes.size()) {
-    ssize_t n = ::read(fd, bytes.data() + got, bytes.size() - got);
-    if (n < 0) {
-      if (errno == EINTR) continue;
-      throw CheckpointError(fmt::format("{}: read failed: {}", path, std::strerror(errno)));
-    }
-    if (n == 0) break;  // shrank while reading: parse what is there (it will fail verification)
-    got += static_cast<size_t>(n);
-  }
-  bytes.resize(got);
-  return bytes;
-}
-
-std::vector<uint8_t> sha256(const void* data, size_t size) {
-  DigestCtx d;
-  d.update(data, size);
-  auto md = d.final();
-  return {md.begin(), md.end()};
-}
-
-std::string sha256_hex(const void* data, size_t size) {
-  auto md = sha256(data, size);
-  return to_hex(md.data(), md.size());
-}
-
-std::string sha256_file_hex(const std::string& path) {
-  auto bytes = read_file_bytes(path);
-  return sha256_hex(bytes.data(), bytes.size());
-}
-
 // ---- Agent ----------------------------------------------------------------------------
 
-std::vector<uint8_t> serialize_agent_checkpoint(const AgentCheckpoint& ckpt) {
-  return serialize_agent(ckpt, "agent checkpoint");
+std::vector<uint8_t> serialize_agent_checkpoint(const AgentCheckpoint& ckpt,
+                                                const std::string& source) {
+  return serialize_agent(ckpt, source);
 }
 
 AgentCheckpoint parse_agent_checkpoint(const uint8_t* data, size_t size,
@@ -853,106 +709,6 @@ CheckpointKind detect_checkpoint_kind(const uint8_t* data, size_t size) {
   if (fb::AgentCheckpointBufferHasIdentifier(data)) return CheckpointKind::agent;
   if (fb::LeagueCheckpointBufferHasIdentifier(data)) return CheckpointKind::league;
   return CheckpointKind::unknown;
-}
-
-CheckpointRotation::CheckpointRotation(std::string dir, int keep_last)
-    : dir_(std::move(dir)), keep_last_(keep_last) {
-  if (keep_last_ < 1)
-    throw CheckpointError(
-        fmt::format("{}: keep_last is {}, expected >= 1 checkpoints to keep", dir_, keep_last_));
-  std::error_code ec;
-  fs::create_directories(dir_, ec);
-  if (ec)
-    throw CheckpointError(
-        fmt::format("{}: cannot create the checkpoint folder: {}", dir_, ec.message()));
-  for (const auto& e : fs::directory_iterator(dir_, ec)) {
-    const std::string name = e.path().filename().string();
-    if (name.find(".tmp.") != std::string::npos &&
-        (name.rfind("ckpt-", 0) == 0 || name.rfind("best.", 0) == 0))
-      fs::remove(e.path(), ec);
-  }
-  const std::string json_path = (fs::path(dir_) / "best.json").string();
-  if (fs::exists(json_path)) {
-    auto bytes = read_file_bytes(json_path);
-    auto j = nlohmann::json::parse(bytes.begin(), bytes.end(), nullptr, false);
-    if (j.is_discarded() || !j.is_object() || !j.contains("score") || !j["score"].is_number())
-      throw CheckpointError(fmt::format(
-          "{}: expected {{\"score\": <number>, ...}}; delete the file to start a new best",
-          json_path));
-    best_score_ = j["score"].get<double>();
-  }
-  prune("");
-}
-
-std::string CheckpointRotation::file_name(int64_t rollouts) {
-  return fmt::format("ckpt-{:09d}.ckpt", rollouts);
-}
-
-std::string CheckpointRotation::best_path() const {
-  return (fs::path(dir_) / "best.ckpt").string();
-}
-
-std::string CheckpointRotation::save(const AgentCheckpoint& ckpt, std::optional<double> score) {
-  if (score && !std::isfinite(*score))
-    throw CheckpointError(fmt::format("{}: best score {} is not finite", dir_, *score));
-  const std::string path = (fs::path(dir_) / file_name(ckpt.rollouts)).string();
-  auto bytes = serialize_agent(ckpt, path);
-  write_file_atomic(path, bytes.data(), bytes.size());
-  if (score && (!best_score_ || *score > *best_score_)) {
-    // best.ckpt first, then its score: a kill in between leaves a best.ckpt at least as good
-    // as best.json says.
-    write_file_atomic(best_path(), bytes.data(), bytes.size());
-    std::string j = nlohmann::json{{"score", *score}, {"rollouts", ckpt.rollouts}}.dump() + "\n";
-    write_file_atomic((fs::path(dir_) / "best.json").string(), j.data(), j.size());
-    best_score_ = score;
-  }
-  prune(path);
-  return path;
-}
-
-// Oldest by rollouts first, never `keep` (a resume from an earlier checkpoint can write a
-// smaller number than files already there).
-void CheckpointRotation::prune(const std::string& keep) {
-  auto files = list();
-  size_t excess = files.size() > static_cast<size_t>(keep_last_)
-                      ? files.size() - static_cast<size_t>(keep_last_)
-                      : 0;
-  for (const auto& f : files) {
-    if (excess == 0) break;
-    if (f == keep) continue;
-    std::error_code ec;
-    fs::remove(f, ec);
-    if (ec)
-      throw CheckpointError(fmt::format("{}: cannot delete old checkpoint: {}", f, ec.message()));
-    --excess;
-  }
-}
-
-std::vector<std::string> CheckpointRotation::list() const {
-  std::vector<std::pair<int64_t, std::string>> found;
-  std::error_code ec;
-  for (const auto& e : fs::directory_iterator(dir_, ec)) {
-    const std::string name = e.path().filename().string();
-    // ckpt-<digits>.ckpt
-    if (name.size() < 11 || name.rfind("ckpt-", 0) != 0 ||
-        name.compare(name.size() - 5, 5, ".ckpt") != 0)
-      continue;
-    std::string digits = name.substr(5, name.size() - 10);
-    if (digits.empty() || digits.size() > 18 ||
-        !std::all_of(digits.begin(), digits.end(), [](char c) { return c >= '0' && c <= '9'; }))
-      continue;
-    found.emplace_back(std::stoll(digits), e.path().string());
-  }
-  std::sort(found.begin(), found.end());
-  std::vector<std::string> out;
-  for (auto& f : found) out.push_back(std::move(f.second));
-  return out;
-}
-
-std::optional<std::string> CheckpointRotation::latest() const {
-  auto files = list();
-  if (files.empty()) return std::nullopt;
-  return files.back();
 }
 
 // ---- detail ---------------------------------------------------------------------------

@@ -1,7 +1,7 @@
 // Checkpoint files: agent checkpoints (schemas/checkpoint.fbs, identifier "FOSA") and league
-// checkpoints (schemas/league.fbs, identifier "FOSL"), the atomic file writer every binary
-// output of the project uses, and checkpoint rotation. The layout is documented in
-// docs/checkpoints.md.
+// checkpoints (schemas/league.fbs, identifier "FOSL"). They are written through the atomic
+// writer of rl/file_io.h; rl/checkpoint_rotation.h keeps a run's periodic ones. The layout is
+// documented in docs/checkpoints.md.
 //
 // Loading never trusts the file: it checks the size, the file identifier, runs the
 // FlatBuffers Verifier, compares the SHA-256 checksum, checks the schema version and then
@@ -17,37 +17,18 @@
 #include <vector>
 
 #include "rl/checkpoint.h"
+#include "rl/file_io.h"
 
 namespace foos {
 
 // A checkpoint file that cannot be read, written or used (missing, corrupted, foreign,
-// from a newer foos, or not matching the environment it is loaded into).
-class CheckpointError : public std::runtime_error {
- public:
-  using std::runtime_error::runtime_error;
-};
+// from a newer foos, or not matching the environment it is loaded into): a FileError, whose
+// message names the file, what is wrong and how to fix it.
+using CheckpointError = FileError;
 
 // Schema versions this build writes and reads (a file with a larger version is refused).
 inline constexpr uint32_t kAgentCheckpointVersion = 1;
 inline constexpr uint32_t kLeagueCheckpointVersion = 1;
-
-// ---------------------------------------------------------------------------------------
-// Files
-
-// Writes `size` bytes to `path` so that a crash or kill at any moment leaves either the old
-// file or the new one, never a mix: write a temporary file in the same folder, fsync it,
-// rename it over `path` (atomic on POSIX), fsync the folder so the rename itself is durable.
-// Throws CheckpointError (naming the path and the system error) on failure; the temporary
-// file is removed then. The folder must exist.
-void write_file_atomic(const std::string& path, const void* data, size_t size);
-
-// Reads a whole file. Throws CheckpointError naming the path when it cannot be read.
-std::vector<uint8_t> read_file_bytes(const std::string& path);
-
-// SHA-256 (FIPS 180-4, via OpenSSL libcrypto) as 32 raw bytes / 64 lowercase hex digits.
-std::vector<uint8_t> sha256(const void* data, size_t size);
-std::string sha256_hex(const void* data, size_t size);
-std::string sha256_file_hex(const std::string& path);
 
 // ---------------------------------------------------------------------------------------
 // Agent checkpoints (the AgentCheckpoint struct is in rl/checkpoint.h)
@@ -56,7 +37,9 @@ std::string sha256_file_hex(const std::string& path);
 // CheckpointError when the struct is inconsistent (a tensor whose data does not match its
 // shape, Adam moments that do not match the parameters, normaliser sizes that do not match
 // obs_dim, non-finite values), so that nothing written can fail to load.
-std::vector<uint8_t> serialize_agent_checkpoint(const AgentCheckpoint& ckpt);
+// `source` names the file being written in errors.
+std::vector<uint8_t> serialize_agent_checkpoint(const AgentCheckpoint& ckpt,
+                                                const std::string& source = "agent checkpoint");
 // Parses file bytes; `source` names the file in error messages.
 AgentCheckpoint parse_agent_checkpoint(const uint8_t* data, size_t size, const std::string& source);
 
@@ -112,43 +95,11 @@ std::string league_member_path(const std::string& league_path, const LeagueMembe
 AgentCheckpoint load_league_member(const std::string& league_path, const LeagueMember& member);
 
 // ---------------------------------------------------------------------------------------
-// Kinds and rotation
+// Kinds
 
 enum class CheckpointKind { agent, league, unknown };
 // Which file this is, from its FlatBuffers file identifier (bytes 4..7) alone.
 CheckpointKind detect_checkpoint_kind(const uint8_t* data, size_t size);
-
-// Periodic checkpoints of one training run in one folder: DIR/ckpt-<rollouts>.ckpt (rollouts
-// zero-padded to 9 digits so names sort by age), keeping the newest `keep_last`, plus
-// DIR/best.ckpt, a copy of the checkpoint with the highest score so far; the best score is
-// kept in DIR/best.json so it survives a resume.
-class CheckpointRotation {
- public:
-  // Creates `dir` when missing, removes temporary files left by a killed writer (one
-  // training run per folder) and the oldest periodic checkpoints beyond keep_last (a kill
-  // between a save and its pruning leaves one extra).
-  CheckpointRotation(std::string dir, int keep_last);
-
-  // Saves the checkpoint, deletes the oldest ones beyond keep_last, and replaces best.ckpt
-  // when `score` is given and is higher than every earlier score. Returns the path written.
-  std::string save(const AgentCheckpoint& ckpt, std::optional<double> score = std::nullopt);
-
-  // The periodic checkpoints in the folder, oldest first.
-  std::vector<std::string> list() const;
-  // The newest periodic checkpoint (what --resume DIR continues from), if any.
-  std::optional<std::string> latest() const;
-  std::string best_path() const;
-  std::optional<double> best_score() const { return best_score_; }
-
-  static std::string file_name(int64_t rollouts);  // "ckpt-000000123.ckpt"
-
- private:
-  std::string dir_;
-  int keep_last_;
-  std::optional<double> best_score_;
-
-  void prune(const std::string& keep);  // delete the oldest beyond keep_last_, never `keep`
-};
 
 namespace detail {
 // Sets the checksum field of a finished agent or league buffer (tests build deliberately

@@ -1,52 +1,27 @@
 #include "rl/evaluate.h"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <memory>
 #include <stdexcept>
 #include <vector>
 
+#include "rl/agent_policy.h"
+#include "rl/episode_runner.h"
+#include "rl/trainer.h"
+
 namespace foos {
 
 namespace {
 
-class Player {
- public:
-  Player(const EvalPlayer& p, Role r, const BatchEnv& env, uint64_t seed)
-      : p_(p), role_(r), seed_(seed) {
-    const int E = env.num_envs();
-    if (p.agent) {
-      if (p.agent->spec().net.obs_dim != env.obs_dim(r))
-        throw std::invalid_argument(
-            "evaluate: the agent's observation size does not match the task's");
-      frozen_ = std::make_unique<FrozenPolicy>(*p.agent, seed, p.deterministic);
-      obs_.assign(size_t(E) * env.obs_dim(r), 0.0f);
-      bins_.assign(size_t(E) * 2, 0);
-    }
-    cmd_.assign(size_t(E) * 2, 0.0f);
-  }
-  float* obs() { return frozen_ ? obs_.data() : nullptr; }
-  void act(BatchEnv& env) {
-    const int E = env.num_envs();
-    if (!frozen_) {
-      scripted_commands(p_.scripted, role_, env, 0, E, seed_, cmd_.data());
-      env.set_commands(role_, 0, E, cmd_.data());
-    } else if (frozen_->agent().spec().net.head == HeadKind::multi_discrete) {
-      frozen_->act(obs_.data(), E, bins_.data(), nullptr);
-      env.set_actions_discrete(role_, 0, E, bins_.data());
-    } else {
-      frozen_->act(obs_.data(), E, nullptr, cmd_.data());
-      env.set_actions_continuous(role_, 0, E, cmd_.data());
-    }
-  }
-
- private:
-  EvalPlayer p_;
-  Role role_;
-  uint64_t seed_;
-  std::unique_ptr<FrozenPolicy> frozen_;
-  AlignedVector<float> obs_, cmd_;
-  AlignedVector<int32_t> bins_;
-};
+std::unique_ptr<Policy> make_player(const EvalPlayer& p, Role r, const BatchEnv& env,
+                                    uint64_t seed) {
+  if (!p.agent) return std::make_unique<ScriptedPolicy>(p.scripted, seed);
+  if (p.agent->spec().net.obs_dim != env.obs_dim(r))
+    throw std::invalid_argument("evaluate: the agent's observation size does not match the task's");
+  return std::make_unique<AgentPolicy>(*p.agent, role_name(r), seed, p.deterministic);
+}
 
 }  // namespace
 
@@ -57,52 +32,63 @@ EvalResult evaluate(const EnvConfig& cfg, Role role, const EvalPlayer& player,
   const int E = std::min(episodes, 256);
   const int per_env = (episodes + E - 1) / E;
   BatchEnv env(cfg, E, seed, threads);
-  Player me(player, role, env, seed ^ 0x1234);
-  std::optional<Player> opp;
-  if (opponent) opp.emplace(*opponent, other(role), env, seed ^ 0x5678);
-  float* obs[kNumRoles] = {nullptr, nullptr};
-  obs[int(role)] = me.obs();
-  if (opp) obs[int(other(role))] = opp->obs();
-  env.reset(obs[0], obs[1]);
-  std::vector<float> rew(E);
-  std::vector<uint8_t> term(E), trunc(E), ev(E);
-  std::vector<int> done_count(E, 0);
-  std::vector<double> ret(E, 0), steps(E, 0);
+  std::unique_ptr<Policy> me = make_player(player, role, env, seed ^ 0x1234);
+  std::unique_ptr<Policy> opp;
+  if (opponent) opp = make_player(*opponent, other(role), env, seed ^ 0x5678);
+  Match m{0, E, nullptr, nullptr};
+  (role == Role::striker ? m.striker : m.goalkeeper) = me.get();
+  (role == Role::striker ? m.goalkeeper : m.striker) = opp.get();
+  RunnerOptions opt;
+  opt.episodes_per_env = per_env;
+  EpisodeRunner runner(env, {m}, opt);
+  runner.reset();
+  while (!runner.quota_met()) runner.play_step();
+  const EpisodeTally& t = runner.tally(0);
   EvalResult r;
-  double rsum = 0, ssum = 0;
-  int64_t goals = 0, behind = 0;
-  int remaining = E;
-  StepOutputs out;
-  out.obs[0] = obs[0];
-  out.obs[1] = obs[1];
-  out.reward[int(role)] = rew.data();
-  out.terminated = term.data();
-  out.truncated = trunc.data();
-  out.events = ev.data();
-  while (remaining > 0) {
-    me.act(env);
-    if (opp) opp->act(env);
-    env.step(out);
-    for (int e = 0; e < E; ++e) {
-      if (done_count[e] >= per_env) continue;
-      ret[e] += rew[e];
-      steps[e] += 1;
-      if (term[e] || trunc[e]) {
-        r.episodes += 1;
-        rsum += ret[e];
-        ssum += steps[e];
-        goals += (ev[e] & kEventGoal) ? 1 : 0;
-        behind += (ev[e] & kEventBehindStriker) ? 1 : 0;
-        ret[e] = steps[e] = 0;
-        if (++done_count[e] == per_env) --remaining;
-      }
-    }
-  }
-  r.mean_return = rsum / r.episodes;
-  r.mean_episode_steps = ssum / r.episodes;
-  r.goal_rate = double(goals) / r.episodes;
-  r.behind_striker_rate = double(behind) / r.episodes;
+  r.episodes = t.episodes;
+  r.mean_return = t.mean_return(role);
+  r.mean_episode_steps = t.mean_episode_steps();
+  r.goal_rate = t.goal_rate();
+  r.behind_striker_rate = t.behind_striker_rate();
   return r;
+}
+
+nlohmann::json evaluate_run(const TrainConfig& cfg, const Agent& agent, int episodes,
+                            const std::function<void(const std::string&)>& log) {
+  nlohmann::json j;
+  const Role role = cfg.task == "striker" ? Role::striker : Role::goalkeeper;
+  const std::vector<std::string> opponents = role == Role::striker
+                                                 ? std::vector<std::string>{"none", "tracker"}
+                                                 : std::vector<std::string>{"tracker"};
+  for (const std::string& opp : opponents) {
+    TrainConfig c = cfg;
+    c.opponent = opp;
+    const EnvConfig e = make_env_config(c);
+    std::optional<EvalPlayer> o;
+    if (opp != "none") o = EvalPlayer{nullptr, true, scripted_kind_from_name(opp)};
+    auto put = [&](const std::string& who, const EvalResult& r) {
+      j[opp][who] = {{"episodes", r.episodes},
+                     {"mean_return", r.mean_return},
+                     {"goal_rate", r.goal_rate},
+                     {"behind_striker_rate", r.behind_striker_rate},
+                     {"mean_episode_steps", r.mean_episode_steps}};
+      if (log)
+        log(
+            fmt::format("vs {:<8} {:<22} goal rate {:5.1f}% | return {:7.3f} | behind striker "
+                        "{:5.1f}% | {:.0f} "
+                        "steps",
+                        opp, who, 100 * r.goal_rate, r.mean_return, 100 * r.behind_striker_rate,
+                        r.mean_episode_steps));
+    };
+    const uint64_t seed = cfg.seed + 1000;
+    put("agent_deterministic",
+        evaluate(e, role, EvalPlayer{&agent, true}, o, episodes, seed, cfg.threads));
+    put("agent_sampled",
+        evaluate(e, role, EvalPlayer{&agent, false}, o, episodes, seed, cfg.threads));
+    put("scripted_tracker", evaluate(e, role, EvalPlayer{nullptr, true, ScriptedKind::tracker}, o,
+                                     episodes, seed, cfg.threads));
+  }
+  return j;
 }
 
 }  // namespace foos

@@ -4,12 +4,15 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 
 #include "engine/env.h"
 #include "engine/scripted_policy.h"
 #include "rl/agent.h"
+#include "rl/train_config.h"
 
 namespace foos {
 
@@ -33,5 +36,14 @@ struct EvalPlayer {
 EvalResult evaluate(const EnvConfig& cfg, Role role, const EvalPlayer& player,
                     const std::optional<EvalPlayer>& opponent, int episodes, uint64_t seed,
                     int threads);
+
+// The evaluation of a training run (foos train --eval-episodes, DIR/eval.json): the learned
+// agent (deterministic and sampled) and the scripted tracker on the same rod, against each
+// baseline opponent: the striker against an empty goal and the tracker goalkeeper, the
+// goalkeeper against the tracker striker. Returns {opponent: {player: {episodes,
+// mean_return, goal_rate, behind_striker_rate, mean_episode_steps}}}; `log` gets one
+// readable line per entry.
+nlohmann::json evaluate_run(const TrainConfig& cfg, const Agent& agent, int episodes,
+                            const std::function<void(const std::string&)>& log = {});
 
 }  // namespace foos

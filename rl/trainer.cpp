@@ -9,6 +9,7 @@
 #include <limits>
 #include <nlohmann/json.hpp>
 #include <stdexcept>
+#include <variant>
 
 #include "rl/agent_checkpoint.h"
 
@@ -164,143 +165,131 @@ void Trainer::init(const std::optional<AgentCheckpoint>& opponent_ckpt) {
   final_obs_.assign(size_t(E) * D, 0.0f);
   boot_obs_.assign(size_t(E) * D, 0.0f);
   boot_val_.assign(E, 0.0f);
+  final_values_.assign(E, 0.0f);
   boot_idx_.assign(E, 0);
-  cmd_.assign(size_t(E) * 2, 0.0f);
-  ep_return_.assign(E, 0.0);
-  ep_steps_.assign(E, 0);
 
   opp_seed_ = cfg_.seed ^ kOpponentStream;
-  if (opp_.kind == OpponentSpec::kAgent) {
-    if (!opponent_ckpt)
-      throw std::invalid_argument("opponent '" + opp_.path + "': its checkpoint was not loaded");
-    Agent o = from_checkpoint(*opponent_ckpt, opp_.path);
-    const Role orole = other(role_);
-    if (o.spec().role != role_name(orole))
-      throw std::invalid_argument(fmt::format("opponent {}: a {} checkpoint cannot play the {} rod",
-                                              opp_.path, o.spec().role, role_name(orole)));
-    if (o.spec().net.obs_dim != env_->obs_dim(orole))
-      throw std::invalid_argument(
-          fmt::format("opponent {}: trained on {} observation values, this task gives the {} {}",
-                      opp_.path, o.spec().net.obs_dim, role_name(orole), env_->obs_dim(orole)));
-    if (o.spec().channels != agent_.spec().channels)
-      throw std::invalid_argument(fmt::format(
-          "opponent {}: trained with other observation channels than this task's", opp_.path));
-    if ((o.spec().net.head == HeadKind::continuous) !=
-        (env_cfg_.action_space == ActionSpace::continuous))
-      throw std::invalid_argument(
-          fmt::format("opponent {}: its action space ({}) differs from the task's", opp_.path,
-                      o.action_space_name()));
-    opp_policy_ =
-        std::make_unique<FrozenPolicy>(std::move(o), opp_seed_, cfg_.opponent_deterministic);
-    opp_obs_.assign(size_t(E) * env_->obs_dim(orole), 0.0f);
-    opp_bins_.assign(size_t(E) * 2, 0);
-  }
-  if (opp_.kind != OpponentSpec::kNone) opp_cmd_.assign(size_t(E) * 2, 0.0f);
+  const Role orole = other(role_);
+  opponent_ = make_opponent_policy(opp_, opponent_ckpt, orole, env_cfg_, env_->obs_dim(orole),
+                                   agent_.spec().channels, opp_seed_, cfg_.opponent_deterministic);
+  learner_ = std::make_unique<LearnerPolicy>(agent_);
+  Match m{0, E, nullptr, nullptr};
+  (role_ == Role::striker ? m.striker : m.goalkeeper) = learner_.get();
+  (role_ == Role::striker ? m.goalkeeper : m.striker) = opponent_.get();
+  runner_ = std::make_unique<EpisodeRunner>(*env_, std::vector<Match>{m});
+}
+
+std::unique_ptr<Policy> make_opponent_policy(const OpponentSpec& spec,
+                                             const std::optional<AgentCheckpoint>& ckpt, Role role,
+                                             const EnvConfig& cfg, int obs_dim,
+                                             const std::vector<std::string>& channels,
+                                             uint64_t seed, bool deterministic) {
+  if (spec.kind == OpponentSpec::kNone) return nullptr;
+  if (spec.kind == OpponentSpec::kScripted)
+    return std::make_unique<ScriptedPolicy>(spec.scripted, seed);
+  if (!ckpt)
+    throw std::invalid_argument("opponent '" + spec.path + "': its checkpoint was not loaded");
+  Agent o = from_checkpoint(*ckpt, spec.path);
+  if (o.spec().role != role_name(role))
+    throw std::invalid_argument(fmt::format("opponent {}: a {} checkpoint cannot play the {} rod",
+                                            spec.path, o.spec().role, role_name(role)));
+  if (o.spec().net.obs_dim != obs_dim)
+    throw std::invalid_argument(
+        fmt::format("opponent {}: trained on {} observation values, this task gives the {} {}",
+                    spec.path, o.spec().net.obs_dim, role_name(role), obs_dim));
+  if (o.spec().channels != channels)
+    throw std::invalid_argument(fmt::format(
+        "opponent {}: trained with other observation channels than this task's", spec.path));
+  if ((o.spec().net.head == HeadKind::continuous) != (cfg.action_space == ActionSpace::continuous))
+    throw std::invalid_argument(
+        fmt::format("opponent {}: its action space ({}) differs from the task's", spec.path,
+                    o.action_space_name()));
+  return std::make_unique<AgentPolicy>(std::move(o), spec.path, seed, deterministic);
 }
 
 void Trainer::first_observation() {
-  float* obs[kNumRoles] = {nullptr, nullptr};
-  obs[int(role_)] = buf_.obs.data();
-  if (opp_policy_) obs[int(other(role_))] = opp_obs_.data();
-  env_->reset(obs[0], obs[1]);
+  runner_->reset(role_ == Role::goalkeeper ? buf_.obs.data() : nullptr,
+                 role_ == Role::striker ? buf_.obs.data() : nullptr);
   // VecNormalize.reset(): update with the first observations, then normalise them
   agent_.obs_norm.update(buf_.obs.data(), buf_.E);
   agent_.obs_norm.normalize(buf_.obs.data(), buf_.E);
 }
 
-void Trainer::collect(EpisodeStats& ep, double& sim_s, double& inference_s) {
+void Trainer::collect(EpisodeTally& ep, double& sim_s, double& inference_s) {
   const int T = buf_.T, E = buf_.E, D = buf_.D, K = buf_.K;
-  const Role orole = other(role_);
-  Agent& a = agent_;
+  runner_->clear_tallies();
   for (int t = 0; t < T; ++t) {
     const size_t o = size_t(t) * E;
-    float* obs_t = &buf_.obs[o * D];
+    const float* obs_t = &buf_.obs[o * D];
     const auto t0 = Clock::now();
-    // 1. one batched forward pass for all environments
-    if (buf_.discrete) {
-      a.net.act(obs_t, E, a.rng, false, &buf_.bins[o * K], nullptr, &buf_.logp[o], &buf_.values[o]);
-    } else {
-      a.net.act(obs_t, E, a.rng, false, nullptr, &buf_.actions[o * K], &buf_.logp[o],
-                &buf_.values[o]);
-      // the unclipped sample stays in the rollout; the env gets it clipped
-      for (int i = 0; i < E * K; ++i) cmd_[i] = std::clamp(buf_.actions[o * K + i], -1.0f, 1.0f);
-    }
-    if (opp_policy_) {
-      if (env_cfg_.action_space == ActionSpace::multi_discrete)
-        opp_policy_->act(opp_obs_.data(), E, opp_bins_.data(), nullptr);
-      else
-        opp_policy_->act(opp_obs_.data(), E, nullptr, opp_cmd_.data());
-    }
+    // act: one batched forward pass of the learner over all environments, and the opponent
+    learner_->set_outputs(buf_.discrete ? &buf_.bins[o * K] : nullptr,
+                          buf_.discrete ? nullptr : &buf_.actions[o * K], &buf_.logp[o],
+                          &buf_.values[o]);
+    runner_->act(role_ == Role::goalkeeper ? obs_t : nullptr,
+                 role_ == Role::striker ? obs_t : nullptr);
     const auto t1 = Clock::now();
-    // 2. actions of both rods, 3. the step, written into the rollout
-    if (buf_.discrete)
-      env_->set_actions_discrete(role_, 0, E, &buf_.bins[o * K]);
-    else
-      env_->set_actions_continuous(role_, 0, E, cmd_.data());
-    if (opp_.kind == OpponentSpec::kScripted) {
-      scripted_commands(opp_.scripted, orole, *env_, 0, E, opp_seed_, opp_cmd_.data());
-      env_->set_commands(orole, 0, E, opp_cmd_.data());
-    } else if (opp_policy_) {
-      if (env_cfg_.action_space == ActionSpace::multi_discrete)
-        env_->set_actions_discrete(orole, 0, E, opp_bins_.data());
-      else
-        env_->set_actions_continuous(orole, 0, E, opp_cmd_.data());
-    }
+    // step: written into the rollout
     StepOutputs out;
-    out.obs[int(role_)] = obs_t + size_t(E) * D;
+    out.obs[int(role_)] = &buf_.obs[(o + E) * D];
     out.reward[int(role_)] = &buf_.rewards[o];
     out.terminated = &buf_.terminated[o];
     out.truncated = &buf_.truncated[o];
     out.events = &buf_.events[o];
     out.final_obs[int(role_)] = final_obs_.data();
-    if (opp_policy_) out.obs[int(orole)] = opp_obs_.data();
-    env_->step(out);
+    runner_->step(out);
     const auto t2 = Clock::now();
-    // 4. raw statistics, normalisation, bootstrap
-    float* rew = &buf_.rewards[o];
-    uint8_t* done = &buf_.done[o];
-    int nboot = 0;
-    for (int e = 0; e < E; ++e) {
-      done[e] = buf_.terminated[o + e] | buf_.truncated[o + e];
-      ep_return_[e] += rew[e];
-      ep_steps_[e] += 1;
-      if (done[e]) {
-        const uint8_t ev = buf_.events[o + e];
-        ep.episodes += 1;
-        ep.goals += (ev & kEventGoal) ? 1 : 0;
-        ep.behind_striker += (ev & kEventBehindStriker) ? 1 : 0;
-        ep.return_sum += ep_return_[e];
-        ep.steps_sum += ep_steps_[e];
-        window_.emplace_back(ep_return_[e], double(ep_steps_[e]));
-        if (window_.size() > kWindow) window_.pop_front();
-        ep_return_[e] = 0;
-        ep_steps_[e] = 0;
-        if (buf_.truncated[o + e] && !buf_.terminated[o + e]) {
-          std::memcpy(&boot_obs_[size_t(nboot) * D], &final_obs_[size_t(e) * D], sizeof(float) * D);
-          boot_idx_[nboot++] = e;
-        }
-      }
-    }
-    a.obs_norm.update(out.obs[int(role_)], E);
-    a.obs_norm.normalize(out.obs[int(role_)], E);
-    a.ret_norm.step(rew, done);
-    if (nboot > 0) {
-      // final observations normalised with the statistics that include this step (VecNormalize)
-      a.obs_norm.normalize(boot_obs_.data(), nboot);
-      a.net.value(boot_obs_.data(), nboot, boot_val_.data());
-      for (int b = 0; b < nboot; ++b) rew[boot_idx_[b]] += float(cfg_.gamma) * boot_val_[b];
-    }
+    record(t);
+    bootstrap(t);
     const auto t3 = Clock::now();
     inference_s += seconds(t0, t1) + seconds(t2, t3);
     sim_s += seconds(t1, t2);
   }
+  ep = runner_->tally(0);
   const auto t0 = Clock::now();
-  a.net.value(&buf_.obs[size_t(T) * E * D], E, buf_.last_values.data());
+  agent_.net.value(&buf_.obs[size_t(T) * E * D], E, buf_.last_values.data());
   compute_gae(T, E, buf_.rewards.data(), buf_.values.data(), buf_.done.data(),
               buf_.last_values.data(), cfg_.gamma, cfg_.gae_lambda, buf_.advantages.data(),
               buf_.returns.data());
   inference_s += seconds(t0, Clock::now());
-  a.samples += int64_t(T) * E;
+  agent_.samples += int64_t(T) * E;
+}
+
+// Done flags, the episode window, VecNormalize of obs[t + 1] and the reward scaling.
+void Trainer::record(int t) {
+  const int E = buf_.E;
+  const size_t o = size_t(t) * E;
+  for (int e = 0; e < E; ++e) buf_.done[o + e] = buf_.terminated[o + e] | buf_.truncated[o + e];
+  for (const EndedEpisode& ep : runner_->ended()) {
+    window_.emplace_back(ep.returns[int(role_)], double(ep.steps));
+    if (window_.size() > kWindow) window_.pop_front();
+  }
+  float* next_obs = &buf_.obs[(o + E) * buf_.D];
+  agent_.obs_norm.update(next_obs, E);
+  agent_.obs_norm.normalize(next_obs, E);
+  agent_.ret_norm.step(&buf_.rewards[o], &buf_.done[o]);
+}
+
+// The truncation bootstrap (add_truncation_bootstrap): the final observations of episodes
+// the time limit cut, normalised with the statistics that include this step (VecNormalize),
+// valued in one batch.
+void Trainer::bootstrap(int t) {
+  const int E = buf_.E, D = buf_.D;
+  const size_t o = size_t(t) * E;
+  int nboot = 0;
+  for (const EndedEpisode& ep : runner_->ended()) {
+    const size_t e = size_t(ep.env);
+    if (buf_.truncated[o + e] && !buf_.terminated[o + e]) {
+      std::memcpy(&boot_obs_[size_t(nboot) * D], &final_obs_[e * D], sizeof(float) * D);
+      boot_idx_[nboot++] = ep.env;
+    }
+  }
+  if (nboot == 0) return;
+  agent_.obs_norm.normalize(boot_obs_.data(), nboot);
+  agent_.net.value(boot_obs_.data(), nboot, boot_val_.data());
+  for (int b = 0; b < nboot; ++b) final_values_[size_t(boot_idx_[b])] = boot_val_[b];
+  add_truncation_bootstrap(E, &buf_.rewards[o], &buf_.terminated[o], &buf_.truncated[o],
+                           final_values_.data(), cfg_.gamma);
 }
 
 PpoMetrics Trainer::update() {
@@ -345,55 +334,22 @@ AgentCheckpoint Trainer::checkpoint() const {
 
 // --- trainer state (JSON) ---------------------------------------------------------------
 
-namespace {
-// The lanes of the batch's real environments. The padding lanes past num_envs are left out:
-// they never influence a real lane, and their count depends on the chunk width of the
-// machine (kernels/lanes.h), which must not tie a checkpoint to one CPU.
-template <class A>
-json lanes(const A& a, int n) {
-  return json(std::vector<typename A::Scalar>(a.data(), a.data() + n));
-}
-template <class A>
-void unlanes(const json& j, const char* name, A& a, int n) {
-  auto v = j.at(name).get<std::vector<typename A::Scalar>>();
-  // n lanes, or more: states written before padding was left out hold the padding too
-  if (int(v.size()) < n)
-    throw std::invalid_argument(
-        fmt::format("trainer state: '{}' has {} lanes, expected {}", name, v.size(), n));
-  std::copy(v.begin(), v.begin() + n, a.data());
-}
-template <class S, class F>
-void visit_state(S& s, F&& f) {
-  f("px", s.px), f("py", s.py), f("pz", s.pz), f("vx", s.vx), f("vy", s.vy), f("vz", s.vz);
-  f("wx", s.wx), f("wy", s.wy), f("wz", s.wz), f("rest_time", s.rest_time),
-      f("potential", s.potential);
-  f("episode_step", s.episode_step), f("episode", s.episode), f("events", s.events);
-  for (int r = 0; r < kNumRoles; ++r) {
-    auto& d = s.rod[r];
-    const std::string p = std::string("rod.") + role_name(Role(r)) + ".";
-    auto g = [&](const char* n, auto& a) { f((p + n).c_str(), a); };
-    g("lateral", d.lateral), g("lateral_vel", d.lateral_vel), g("angle", d.angle);
-    g("angular_vel", d.angular_vel), g("cmd_lateral", d.cmd_lateral),
-        g("cmd_angular", d.cmd_angular);
-    g("contact", d.contact);
-  }
-}
-}  // namespace
-
 std::string Trainer::save_state() const {
   json j;
   j["format"] = "foos-trainer-state-1";
   j["num_envs"] = buf_.E;
   j["seed"] = cfg_.seed;
   json env;
-  visit_state(env_->state(), [&](const char* n, auto& a) { env[n] = lanes(a, buf_.E); });
+  for (const StateField& f : env_->export_state())
+    std::visit([&](const auto& lanes) { env[f.name] = lanes; }, f.lanes);
   j["env"] = env;
-  j["ep_return"] = ep_return_;
-  j["ep_steps"] = ep_steps_;
+  j["ep_return"] = runner_->episode_returns(role_);
+  j["ep_return_opponent"] = runner_->episode_returns(other(role_));
+  j["ep_steps"] = runner_->episode_steps();
   json w = json::array();
   for (const auto& [r, l] : window_) w.push_back({r, l});
   j["window"] = w;
-  if (opp_policy_) j["opponent_rng"] = opp_policy_->rng_state();
+  if (opponent_ && !opponent_->rng_state().empty()) j["opponent_rng"] = opponent_->rng_state();
   return j.dump();
 }
 
@@ -411,16 +367,32 @@ void Trainer::restore_state(const std::string& text) {
     if (j.at("num_envs").get<int>() != buf_.E || j.at("seed").get<uint64_t>() != cfg_.seed)
       throw std::invalid_argument(
           "trainer state: saved for a different num_envs or seed than the config");
-    visit_state(env_->mutable_state(),
-                [&](const char* n, auto& a) { unlanes(j.at("env"), n, a, buf_.E); });
-    ep_return_ = j.at("ep_return").get<std::vector<double>>();
-    ep_steps_ = j.at("ep_steps").get<std::vector<int32_t>>();
-    if (int(ep_return_.size()) != buf_.E || int(ep_steps_.size()) != buf_.E)
+    // the engine's fields, typed as the engine exports them
+    std::vector<StateField> fields = env_->export_state();
+    const json& env = j.at("env");
+    for (StateField& f : fields) {
+      if (!env.contains(f.name))
+        throw std::invalid_argument(
+            fmt::format("trainer state: no batch state field '{}'", f.name));
+      std::visit([&](auto& lanes) { env.at(f.name).get_to(lanes); }, f.lanes);
+    }
+    env_->import_state(fields, "trainer state");
+    std::vector<double>& ret = runner_->episode_returns(role_);
+    std::vector<double>& opp_ret = runner_->episode_returns(other(role_));
+    std::vector<int32_t>& steps = runner_->episode_steps();
+    ret = j.at("ep_return").get<std::vector<double>>();
+    steps = j.at("ep_steps").get<std::vector<int32_t>>();
+    // states before the runner kept the opponent's returns (never reported) have none
+    opp_ret = j.contains("ep_return_opponent")
+                  ? j.at("ep_return_opponent").get<std::vector<double>>()
+                  : std::vector<double>(size_t(buf_.E), 0.0);
+    if (int(ret.size()) != buf_.E || int(steps.size()) != buf_.E || int(opp_ret.size()) != buf_.E)
       throw std::invalid_argument("trainer state: episode accumulators do not match num_envs");
     window_.clear();
     for (const auto& p : j.at("window"))
       window_.emplace_back(p.at(0).get<double>(), p.at(1).get<double>());
-    if (opp_policy_) opp_policy_->set_rng_state(j.at("opponent_rng").get<std::vector<uint64_t>>());
+    if (opponent_ && !opponent_->rng_state().empty())
+      opponent_->set_rng_state(j.at("opponent_rng").get<std::vector<uint64_t>>());
   } catch (const json::exception& e) {
     throw std::invalid_argument(std::string("trainer state: ") + e.what());
   }
@@ -428,7 +400,7 @@ void Trainer::restore_state(const std::string& text) {
   // normaliser statistics: rewrite them exactly as the last step did.
   env_->write_observations(role_, buf_.obs.data());
   agent_.obs_norm.normalize(buf_.obs.data(), buf_.E);
-  if (opp_policy_) env_->write_observations(other(role_), opp_obs_.data());
+  runner_->write_observations();
 }
 
 }  // namespace foos

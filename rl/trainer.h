@@ -2,14 +2,17 @@
 // engine writes observations, rewards and flags straight into the rollout storage), GAE
 // with the truncation bootstrap, and the PPO update.
 //
-// One step of collection, for all E environments at once:
-//   1. inference: one batched actor + critic forward over obs[t] ([E][D], normalised),
-//      sampled actions, their log-probs and values written into the rollout;
-//   2. the opponent rod: scripted (idle / random / tracker) or a frozen agent;
-//   3. env.step writes obs[t+1], reward[t], terminated[t], truncated[t], events[t] and the
-//      final observations of ended episodes;
-//   4. raw episode statistics, VecNormalize (update with obs[t+1], normalise it in place;
-//      optional reward scaling), and the truncation bootstrap r += gamma V(final_obs).
+// One step of collection, for all E environments at once, through the episode runner
+// (rl/episode_runner.h) with the learner and the opponent as its two policies:
+//   act        one batched actor + critic forward over obs[t] ([E][D], normalised), the
+//              sampled actions, their log-probs and values written into the rollout; the
+//              opponent rod: scripted (idle / random / tracker) or a frozen agent;
+//   step       env.step writes obs[t+1], reward[t], terminated[t], truncated[t], events[t]
+//              and the final observations of ended episodes; the runner tallies the raw
+//              episode statistics;
+//   record     done flags, the last-100 episode window, VecNormalize (update with obs[t+1],
+//              normalise it in place; optional reward scaling);
+//   bootstrap  r += gamma V(final_obs) where the time limit cut an episode.
 #pragma once
 
 #include <cstdint>
@@ -22,7 +25,9 @@
 #include "engine/env.h"
 #include "engine/scripted_policy.h"
 #include "rl/agent.h"
+#include "rl/agent_policy.h"
 #include "rl/checkpoint.h"
+#include "rl/episode_runner.h"
 #include "rl/ppo.h"
 #include "rl/train_config.h"
 
@@ -44,18 +49,12 @@ struct RolloutBuffer {
   RolloutData data() const;
 };
 
-// Episode statistics from raw (unnormalised) rewards.
-struct EpisodeStats {
-  int64_t episodes = 0, goals = 0, behind_striker = 0;
-  double return_sum = 0, steps_sum = 0;
-};
-
 struct RolloutReport {
   int64_t samples = 0;  // learner transitions so far
   int64_t rollouts = 0;
   int64_t rollout_samples = 0;  // transitions in this rollout (num_envs * n_steps_per_env)
   double wall_s = 0;            // training time so far (across resumes)
-  EpisodeStats episodes;        // episodes that ended during this rollout
+  EpisodeTally episodes;        // episodes that ended during this rollout (raw rewards)
   double ep_rew_mean = 0, ep_len_mean = 0;  // SB3 rollout/ep_*_mean: the last 100 episodes
   PpoMetrics ppo;
   double sim_s = 0, inference_s = 0, update_s = 0;  // this rollout's split
@@ -70,6 +69,14 @@ struct OpponentSpec {
 
 // Resolves cfg.opponent ("default" per task) and checks that it makes sense for the task.
 OpponentSpec resolve_opponent(const TrainConfig& cfg);
+// The opponent as a policy for rod `role` of env config `cfg` (null for kNone). A frozen
+// agent is built from `ckpt` (its loaded checkpoint) and checked against the rod: its role,
+// observation size and channels, action space. `seed` keys its random stream.
+std::unique_ptr<Policy> make_opponent_policy(const OpponentSpec& spec,
+                                             const std::optional<AgentCheckpoint>& ckpt, Role role,
+                                             const EnvConfig& cfg, int obs_dim,
+                                             const std::vector<std::string>& channels,
+                                             uint64_t seed, bool deterministic);
 // The engine config of a training run: the table (cfg.table or the default), the task's
 // mode, action space, shaping gamma = cfg.gamma and goalkeeper presence.
 EnvConfig make_env_config(const TrainConfig& cfg);
@@ -87,7 +94,7 @@ class Trainer {
 
   // Collects one rollout and runs the PPO update on it.
   RolloutReport train_rollout();
-  void collect(EpisodeStats& ep, double& sim_s, double& inference_s);
+  void collect(EpisodeTally& ep, double& sim_s, double& inference_s);
   PpoMetrics update();
 
   bool done() const { return agent_.samples >= cfg_.samples; }
@@ -110,6 +117,9 @@ class Trainer {
   void init(const std::optional<AgentCheckpoint>& opponent_ckpt);
   void first_observation();
   void restore_state(const std::string& text);
+  // the phases of one collection step t (act and step are the runner's)
+  void record(int t);
+  void bootstrap(int t);
 
   TrainConfig cfg_;
   EnvConfig env_cfg_;
@@ -117,18 +127,19 @@ class Trainer {
   OpponentSpec opp_;
   std::unique_ptr<BatchEnv> env_;
   Agent agent_;
-  std::unique_ptr<FrozenPolicy> opp_policy_;
+  std::unique_ptr<LearnerPolicy> learner_;
+  std::unique_ptr<Policy> opponent_;
+  std::unique_ptr<EpisodeRunner> runner_;
   uint64_t opp_seed_ = 0;
   RolloutBuffer buf_;
   PpoConfig ppo_;
   PpoScratch scratch_;
   std::unique_ptr<ArenaHolder> arena_;
-  // per-step scratch
-  AlignedVector<float> final_obs_, opp_obs_, opp_cmd_, cmd_, boot_obs_, boot_val_;
-  std::vector<int32_t> opp_bins_, boot_idx_;
-  // raw episode accumulators and the last-100 window
-  std::vector<double> ep_return_;
-  std::vector<int32_t> ep_steps_;
+  // per-step scratch of the bootstrap: the final observations of every ended episode, those
+  // cut by the time limit gathered, their values, scattered back per environment
+  AlignedVector<float> final_obs_, boot_obs_, boot_val_, final_values_;
+  std::vector<int32_t> boot_idx_;
+  // the last-100 window of (raw return, length) of ended episodes
   std::deque<std::pair<double, double>> window_;
 };
 

@@ -11,57 +11,14 @@
 #include <utility>
 #include <vector>
 
-#include "engine/scripted_policy.h"
-#include "rl/agent.h"
 #include "rl/agent_checkpoint.h"
+#include "rl/agent_policy.h"
 #include "rl/checkpoint_io.h"
+#include "rl/episode_runner.h"
 
 namespace foos {
 
 namespace {
-
-class ScriptedRodPolicy : public RodPolicy {
- public:
-  ScriptedRodPolicy(ScriptedKind k, uint64_t seed) : kind_(k), seed_(seed) {}
-  void act(Role r, BatchEnv& env) override { apply_scripted(kind_, r, env, seed_); }
-  std::string name() const override { return scripted_kind_name(kind_); }
-
- private:
-  ScriptedKind kind_;
-  uint64_t seed_;
-};
-
-// A frozen trained agent: it reads the rod's observation from the batch state (the same
-// function of the state the trainer's step outputs are) and sets that rod's actions.
-class AgentRodPolicy : public RodPolicy {
- public:
-  AgentRodPolicy(std::string path, Agent agent, uint64_t seed, bool deterministic)
-      : path_(std::move(path)), frozen_(std::move(agent), seed, deterministic) {}
-  void act(Role r, BatchEnv& env) override {
-    const int E = env.num_envs(), D = env.obs_dim(r);
-    if (D != frozen_.obs_dim())
-      throw std::invalid_argument(fmt::format("{}: the {} rod observes {} values, the agent {}",
-                                              path_, role_name(r), D, frozen_.obs_dim()));
-    obs_.resize(size_t(E) * size_t(D));
-    env.write_observations(r, obs_.data());
-    if (frozen_.agent().spec().net.head == HeadKind::multi_discrete) {
-      bins_.resize(size_t(E) * 2);
-      frozen_.act(obs_.data(), E, bins_.data(), nullptr);
-      env.set_actions_discrete(r, 0, E, bins_.data());
-    } else {
-      cmd_.resize(size_t(E) * 2);
-      frozen_.act(obs_.data(), E, nullptr, cmd_.data());
-      env.set_actions_continuous(r, 0, E, cmd_.data());
-    }
-  }
-  std::string name() const override { return path_; }
-
- private:
-  std::string path_;
-  FrozenPolicy frozen_;
-  std::vector<float> obs_, cmd_;
-  std::vector<int32_t> bins_;
-};
 
 // The task a checkpoint was trained in: task.mode of the engine config stored in it.
 std::string trained_task(const AgentCheckpoint& c, const std::string& path) {
@@ -74,42 +31,11 @@ std::string trained_task(const AgentCheckpoint& c, const std::string& path) {
   }
 }
 
-// Independent sampling streams for the two rods when agents play stochastically.
-constexpr uint64_t kAgentStream[kNumRoles] = {0x676f616c6b656570ull, 0x737472696b657221ull};
-
 }  // namespace
 
-std::unique_ptr<RodPolicy> make_frozen_policy(Agent agent, std::string name, uint64_t seed,
-                                              bool deterministic) {
-  return std::make_unique<AgentRodPolicy>(std::move(name), std::move(agent), seed, deterministic);
-}
-
-bool is_scripted_spec(const std::string& spec) {
-  return spec == "none" || is_scripted_policy_name(spec);
-}
-
-std::unique_ptr<RodPolicy> make_agent_policy(const std::string& path, Role role,
-                                             const EnvConfig& cfg, uint64_t seed,
-                                             bool deterministic) {
-  const AgentCheckpoint ck = load_agent_checkpoint(path);
-  // obs_dim depends on the table (figures per rod) and the channels: ask the engine
-  const BatchEnv probe(cfg, 1, seed, 1);
-  std::vector<std::string> channels;
-  for (Channel c : cfg.effective_channels()) channels.push_back(channel_name(c));
-  expect_observation_spec(ck, role_name(role), channels, probe.obs_dim(role), path);
-  const bool continuous = cfg.action_space == ActionSpace::continuous;
-  expect_action_spec(
-      ck, action_space_name(cfg.action_space),
-      continuous ? std::vector<int32_t>{2} : std::vector<int32_t>{cfg.action_bins, cfg.action_bins},
-      path);
-  return std::make_unique<AgentRodPolicy>(path, from_checkpoint(ck, path),
-                                          seed ^ kAgentStream[int(role)], deterministic);
-}
-
-std::unique_ptr<RodPolicy> make_play_policy(const std::string& spec, Role role,
-                                            const EnvConfig& cfg, uint64_t seed) {
-  if (is_scripted_spec(spec)) return make_scripted_policy(spec, role, cfg, seed);
-  return make_agent_policy(spec, role, cfg, seed, true);
+std::unique_ptr<Policy> make_play_policy(const std::string& spec, Role role, const EnvConfig& cfg,
+                                         uint64_t seed) {
+  return make_policy(spec, role, cfg, seed, true);
 }
 
 EnvConfig play_env_config(const PlayOptions& o) {
@@ -204,22 +130,6 @@ EnvConfig play_env_config(const PlayOptions& o) {
   return cfg;
 }
 
-std::unique_ptr<RodPolicy> make_scripted_policy(const std::string& spec, Role role,
-                                                const EnvConfig&, uint64_t seed) {
-  if (spec == "none") {
-    if (role == Role::striker)
-      throw std::invalid_argument(
-          "--striker none: the striker needs a policy (idle, random, tracker)");
-    return nullptr;
-  }
-  if (!is_scripted_policy_name(spec)) {
-    throw std::invalid_argument(fmt::format(
-        "--{} {}: unknown policy; use idle, random or tracker{}, or an agent checkpoint file",
-        role_name(role), spec, role == Role::goalkeeper ? ", or none for an empty goal" : ""));
-  }
-  return std::make_unique<ScriptedRodPolicy>(scripted_kind_from_name(spec), seed);
-}
-
 void wilson_interval(long k, long n, double* lo, double* hi) {
   // Wilson (1927): (p + z^2/2n +- z sqrt(p(1-p)/n + z^2/4n^2)) / (1 + z^2/n).
   if (n <= 0) {
@@ -241,20 +151,15 @@ PlayResult run_play(const PlayOptions& o, const PolicyFactory& factory) {
   if (cfg.task == Task::game && !cfg.goalkeeper_present)
     throw std::invalid_argument(
         "--task game needs a goalkeeper (idle, random, tracker or a checkpoint), not none");
-  std::unique_ptr<RodPolicy> striker = factory(o.striker, Role::striker, cfg, o.seed);
-  std::unique_ptr<RodPolicy> keeper = factory(o.goalkeeper, Role::goalkeeper, cfg, o.seed);
+  std::unique_ptr<Policy> striker = factory(o.striker, Role::striker, cfg, o.seed);
+  std::unique_ptr<Policy> keeper = factory(o.goalkeeper, Role::goalkeeper, cfg, o.seed);
 
   BatchEnv env(cfg, o.envs, o.seed, o.threads);
   const int E = o.envs;
-  const size_t n_envs = size_t(E);
-  std::vector<float> rew(n_envs, 0.0f);
-  std::vector<uint8_t> term(n_envs), trunc(n_envs), events(n_envs);
-  std::vector<EnvSnapshot> finals(n_envs);
-  StepOutputs out;
-  out.reward[int(Role::striker)] = rew.data();
-  out.terminated = term.data();
-  out.truncated = trunc.data();
-  out.events = events.data();
+  RunnerOptions ropt;
+  ropt.final_snapshots = !o.record.empty();
+  EpisodeRunner runner(env, {Match{0, E, striker.get(), keeper.get()}}, ropt);
+  runner.write_observations();
 
   std::unique_ptr<ReplayRecorder> rec;
   if (!o.record.empty()) {
@@ -264,43 +169,26 @@ PlayResult run_play(const PlayOptions& o, const PolicyFactory& factory) {
     std::vector<int> ids;
     for (int i = 0; i < o.record_envs; ++i) ids.push_back(i);
     rec = std::make_unique<ReplayRecorder>(env, ids, 0, o.striker, o.goalkeeper, o.seed);
-    out.final_snapshots = finals.data();
     rec->record(env);
   }
 
   PlayResult r;
   r.task = task_name(cfg.task);
-  std::vector<double> ret(n_envs, 0.0);
-  std::vector<long> len(n_envs, 0);
-  double return_sum = 0;
-  long length_sum = 0;
-  while (r.episodes < o.episodes) {
-    striker->act(Role::striker, env);
-    if (keeper) keeper->act(Role::goalkeeper, env);
-    env.step(out);
-    ++r.steps;
-    for (int i = 0; i < E; ++i) {
-      ret[size_t(i)] += rew[size_t(i)];
-      len[size_t(i)] += 1;
-      if (!(term[size_t(i)] || trunc[size_t(i)])) continue;
-      const uint8_t ev = events[size_t(i)];
-      r.episodes += 1;
-      r.goals += (ev & kEventGoal) != 0;
-      r.behind_striker += (ev & kEventBehindStriker) != 0;
-      r.stopped += (ev & kEventStopped) != 0;
-      r.timeouts += (ev & kEventTimeout) != 0;
-      return_sum += ret[size_t(i)];
-      length_sum += len[size_t(i)];
-      ret[size_t(i)] = 0;
-      len[size_t(i)] = 0;
-    }
-    if (rec) rec->record(env, finals.data());
+  while (runner.tally(0).episodes < o.episodes) {
+    runner.play_step();
+    if (rec) rec->record(env, runner.final_snapshots());
   }
-  const double n = double(r.episodes);
-  r.mean_return = return_sum / n;
-  r.mean_episode_steps = double(length_sum) / n;
-  r.goal_rate = double(r.goals) / n;
-  r.behind_striker_rate = double(r.behind_striker) / n;
+  const EpisodeTally& t = runner.tally(0);
+  r.steps = long(runner.steps());
+  r.episodes = long(t.episodes);
+  r.goals = long(t.goals);
+  r.behind_striker = long(t.behind_striker);
+  r.stopped = long(t.stopped);
+  r.timeouts = long(t.timeouts);
+  r.mean_return = t.mean_return(Role::striker);
+  r.mean_episode_steps = t.mean_episode_steps();
+  r.goal_rate = t.goal_rate();
+  r.behind_striker_rate = t.behind_striker_rate();
   wilson_interval(r.goals, r.episodes, &r.goal_rate_lo, &r.goal_rate_hi);
   if (rec) {
     r.replay = rec->take();

@@ -1,10 +1,11 @@
 // Evaluation episodes between two policies (foos play): goal rate with its Wilson 95%
 // interval, behind-striker rate, mean return, episode length; optionally recorded.
 //
-// Counting is the one of foos sim: the batch is stepped in lockstep and every episode that
-// ends in a step is counted. play stops after the first step at which at least `episodes`
-// episodes have ended, so `foos sim --steps <steps of play>` with the same seed, batch
-// size and policies counts exactly the same episodes.
+// Counting is the episode runner's (rl/episode_runner.h), as in foos sim: the batch is
+// stepped in lockstep and every episode that ends in a step is counted. play stops after
+// the first step at which at least `episodes` episodes have ended, so `foos sim --steps
+// <steps of play>` with the same seed, batch size and policies counts exactly the same
+// episodes.
 #pragma once
 
 #include <functional>
@@ -13,53 +14,18 @@
 #include <string>
 
 #include "engine/env.h"
-#include "rl/agent.h"
+#include "rl/policy.h"
 #include "view/replay.h"
 
 namespace foos {
 
-// One rod's controller for a whole batch. A trained agent (checkpoint) implements the
-// same interface; the factory below decides which one a name on the command line means.
-class RodPolicy {
- public:
-  virtual ~RodPolicy() = default;
-  // Sets rod r's commands or actions for every environment of the batch.
-  virtual void act(Role r, BatchEnv& env) = 0;
-  virtual std::string name() const = 0;
-};
-
 // spec: a policy name or a checkpoint path. Returns null for "none" (no goalkeeper: an
-// empty goal).
-using PolicyFactory = std::function<std::unique_ptr<RodPolicy>(
-    const std::string& spec, Role role, const EnvConfig& cfg, uint64_t seed)>;
+// empty goal). The default is rl/agent_policy.h's make_policy (deterministic agents).
+using PolicyFactory = std::function<std::unique_ptr<Policy>(const std::string& spec, Role role,
+                                                            const EnvConfig& cfg, uint64_t seed)>;
 
-// Scripted policies (engine/scripted_policy.h): idle, random, tracker; "none" for the
-// goalkeeper. Anything else throws std::invalid_argument naming the choices.
-std::unique_ptr<RodPolicy> make_scripted_policy(const std::string& spec, Role role,
-                                                const EnvConfig& cfg, uint64_t seed);
-
-// A trained agent (an agent checkpoint written by foos train) playing `role` frozen: its
-// observation normaliser never updates, actions are the mode (argmax per axis, or the
-// Gaussian mean) unless `deterministic` is false. Throws CheckpointError naming the file
-// when it cannot be loaded, was trained for the other rod, or its observation or action
-// spec differs from what `cfg` gives that rod.
-std::unique_ptr<RodPolicy> make_agent_policy(const std::string& path, Role role,
-                                             const EnvConfig& cfg, uint64_t seed,
-                                             bool deterministic = true);
-
-// An agent already in memory (foos train's current policy), played frozen as above; `name`
-// is what replays and reports call it.
-std::unique_ptr<RodPolicy> make_frozen_policy(Agent agent, std::string name, uint64_t seed,
-                                              bool deterministic = true);
-
-// True for the names make_scripted_policy takes (idle, random, tracker, none); anything
-// else on the command line is a checkpoint path.
-bool is_scripted_spec(const std::string& spec);
-
-// The default factory of foos play: scripted names as make_scripted_policy, anything else
-// as make_agent_policy (deterministic).
-std::unique_ptr<RodPolicy> make_play_policy(const std::string& spec, Role role,
-                                            const EnvConfig& cfg, uint64_t seed);
+std::unique_ptr<Policy> make_play_policy(const std::string& spec, Role role, const EnvConfig& cfg,
+                                         uint64_t seed);
 
 struct PlayOptions {
   std::string striker = "tracker";

@@ -4,7 +4,7 @@
 
 #include <cstring>
 
-#include "rl/checkpoint_io.h"
+#include "rl/file_io.h"
 #include "schemas/replay_generated.h"
 
 namespace foos {

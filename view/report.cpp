@@ -12,7 +12,7 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "rl/checkpoint_io.h"
+#include "rl/file_io.h"
 #include "view/replay.h"
 #include "view/video.h"
 

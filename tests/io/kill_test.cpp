@@ -16,6 +16,7 @@
 
 #include "checkpoint_fixtures.h"
 #include "rl/checkpoint_io.h"
+#include "rl/checkpoint_rotation.h"
 
 namespace foos {
 namespace {

@@ -9,6 +9,7 @@
 
 #include "checkpoint_fixtures.h"
 #include "rl/checkpoint_io.h"
+#include "rl/checkpoint_rotation.h"
 #include "schemas/checkpoint_generated.h"
 
 namespace foos {

@@ -190,7 +190,7 @@ TEST(Trainer, SameSeedIsBitIdenticalAndResumeContinuesExactly) {
   Trainer r(c, std::nullopt, a.checkpoint());
   for (int i = 0; i < 2; ++i) {
     const RolloutReport x = a.train_rollout(), y = r.train_rollout();
-    EXPECT_EQ(x.episodes.return_sum, y.episodes.return_sum);
+    EXPECT_EQ(x.episodes.return_sum[int(Role::striker)], y.episodes.return_sum[int(Role::striker)]);
     EXPECT_EQ(x.ppo.loss, y.ppo.loss);
   }
   EXPECT_EQ(a.agent().net.params, r.agent().net.params);
