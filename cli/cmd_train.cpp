@@ -231,14 +231,13 @@ class ProgressLine {
  public:
   ProgressLine(bool quiet, int64_t start_samples)
       : quiet_(quiet), tty_(isatty(fileno(stderr))), start_samples_(start_samples) {}
-  void update(const RolloutReport& r, const TrainConfig& cfg, bool last) {
+  void update(const RolloutReport& r, const TrainConfig& cfg, Role role, bool last) {
     const auto now = Clock::now();
     if (quiet_ || (seconds_since(last_print_) < (tty_ ? 0.25 : 5.0) && !last)) return;
     last_print_ = now;
     const double el = seconds_since(start_);
     const double sps = el > 0 ? (r.samples - start_samples_) / el : 0;
     const bool any = r.episodes.episodes > 0;
-    const Role role = cfg.task == "striker" ? Role::striker : Role::goalkeeper;
     const std::string line = fmt::format(
         "samples {}/{} ({:.1f}%) | {:.0f} samples/s | return {} | goal rate {} | ETA {}", r.samples,
         cfg.samples, 100.0 * r.samples / cfg.samples, sps,
@@ -284,7 +283,7 @@ void train_loop(Trainer& tr, const Run& run, const TrainArgs& a, Outputs& o, Pro
 #else
     (void)a;
 #endif
-    line.update(r, cfg, tr.done());
+    line.update(r, cfg, tr.role(), tr.done());
   }
   std::signal(SIGINT, SIG_DFL);
 }

@@ -237,6 +237,13 @@ Task task_from_name(const std::string& name) {
 const char* action_space_name(ActionSpace a) {
   return kActionSpaceNames[int(a)];
 }
+ActionSpace action_space_from_name(const std::string& name) {
+  int i = index_of(kActionSpaceNames, name);
+  if (i < 0)
+    throw ConfigError(
+        fmt::format("unknown action space '{}'; use one of {}", name, joined(kActionSpaceNames)));
+  return ActionSpace(i);
+}
 const char* channel_name(Channel c) {
   return kChannelNames[int(c)];
 }

@@ -35,6 +35,7 @@ Task task_from_name(const std::string& name);
 
 enum class ActionSpace : int { multi_discrete = 0, continuous = 1 };
 const char* action_space_name(ActionSpace a);
+ActionSpace action_space_from_name(const std::string& name);  // throws ConfigError
 
 // Observation channel groups (domain.md, "Observations").
 enum class Channel : int { own_rod = 0, player_positions, ball, contact, in_range, opponent };

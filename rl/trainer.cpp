@@ -59,35 +59,43 @@ RolloutData RolloutBuffer::data() const {
 }
 
 OpponentSpec resolve_opponent(const TrainConfig& cfg) {
-  OpponentSpec o;
+  return resolve_task(cfg).opponent;
+}
+
+TrainTask resolve_task(const TrainConfig& cfg) {
+  validate(cfg, "training config");
+  TrainTask t;
+  t.role = role_from_name(cfg.task);
   std::string name = cfg.opponent;
-  if (name == "default") name = cfg.task == "striker" ? "none" : "tracker";
+  if (name == "default") name = t.role == Role::striker ? "none" : "tracker";
   if (name == "none") {
-    if (cfg.task == "goalkeeper")
+    if (t.role == Role::goalkeeper)
       throw TrainConfigError(
           "opponent 'none': the goalkeeper task needs a striker to defend against");
-    o.kind = OpponentSpec::kNone;
+    t.opponent.kind = OpponentSpec::kNone;
   } else if (is_scripted_policy_name(name)) {
-    o.kind = OpponentSpec::kScripted;
-    o.scripted = scripted_kind_from_name(name);
+    t.opponent.kind = OpponentSpec::kScripted;
+    t.opponent.scripted = scripted_kind_from_name(name);
   } else {
-    o.kind = OpponentSpec::kAgent;
-    o.path = name;
+    t.opponent.kind = OpponentSpec::kAgent;
+    t.opponent.path = name;
   }
-  return o;
+  if (cfg.env_task == "auto")
+    t.env_task = t.role == Role::striker && t.opponent.kind != OpponentSpec::kAgent ? Task::striker
+                                                                                    : Task::game;
+  else
+    t.env_task = task_from_name(cfg.env_task);
+  t.action_space = action_space_from_name(cfg.action_space);
+  return t;
 }
 
 EnvConfig make_env_config(const TrainConfig& cfg) {
   EnvConfig e = cfg.table.empty() ? EnvConfig{} : load_config(cfg.table);
-  const OpponentSpec opp = resolve_opponent(cfg);
-  if (cfg.env_task == "auto")
-    e.task = cfg.task == "striker" && opp.kind != OpponentSpec::kAgent ? Task::striker : Task::game;
-  else
-    e.task = cfg.env_task == "striker" ? Task::striker : Task::game;
-  e.action_space =
-      cfg.action_space == "continuous" ? ActionSpace::continuous : ActionSpace::multi_discrete;
+  const TrainTask t = resolve_task(cfg);
+  e.task = t.env_task;
+  e.action_space = t.action_space;
   e.action_bins = cfg.action_bins;
-  e.goalkeeper_present = opp.kind != OpponentSpec::kNone;
+  e.goalkeeper_present = t.opponent.kind != OpponentSpec::kNone;
   // F = gamma psi(s') - psi(s) must use the learner's gamma to keep the optimal policy
   e.table.shaping_gamma = float(cfg.gamma);
   validate(e, cfg.table.empty() ? "default table" : cfg.table);
@@ -119,10 +127,9 @@ Trainer::Trainer(const TrainConfig& cfg, const std::optional<AgentCheckpoint>& o
 Trainer::~Trainer() = default;
 
 void Trainer::init(const std::optional<AgentCheckpoint>& opponent_ckpt) {
-  validate(cfg_, "training config");
+  task_ = resolve_task(cfg_);
+  role_ = task_.role;
   env_cfg_ = make_env_config(cfg_);
-  opp_ = resolve_opponent(cfg_);
-  role_ = cfg_.task == "striker" ? Role::striker : Role::goalkeeper;
   const int E = cfg_.num_envs;
   env_ = std::make_unique<BatchEnv>(env_cfg_, E, cfg_.seed, cfg_.threads);
   arena_ = std::make_unique<ArenaHolder>(cfg_.threads);
@@ -131,8 +138,8 @@ void Trainer::init(const std::optional<AgentCheckpoint>& opponent_ckpt) {
   spec.role = role_name(role_);
   for (Channel c : env_cfg_.effective_channels()) spec.channels.push_back(channel_name(c));
   spec.net.obs_dim = env_->obs_dim(role_);
-  spec.net.head =
-      cfg_.action_space == "continuous" ? HeadKind::continuous : HeadKind::multi_discrete;
+  spec.net.head = task_.action_space == ActionSpace::continuous ? HeadKind::continuous
+                                                                : HeadKind::multi_discrete;
   spec.net.nvec = {cfg_.action_bins, cfg_.action_bins};
   spec.net.action_dim = 2;
   spec.net.actor_layers = cfg_.actor_layers;
@@ -170,8 +177,9 @@ void Trainer::init(const std::optional<AgentCheckpoint>& opponent_ckpt) {
 
   opp_seed_ = cfg_.seed ^ kOpponentStream;
   const Role orole = other(role_);
-  opponent_ = make_opponent_policy(opp_, opponent_ckpt, orole, env_cfg_, env_->obs_dim(orole),
-                                   agent_.spec().channels, opp_seed_, cfg_.opponent_deterministic);
+  opponent_ =
+      make_opponent_policy(task_.opponent, opponent_ckpt, orole, env_cfg_, env_->obs_dim(orole),
+                           agent_.spec().channels, opp_seed_, cfg_.opponent_deterministic);
   learner_ = std::make_unique<LearnerPolicy>(agent_);
   Match m{0, E, nullptr, nullptr};
   (role_ == Role::striker ? m.striker : m.goalkeeper) = learner_.get();

@@ -67,6 +67,18 @@ struct OpponentSpec {
   std::string path;  // agent checkpoint
 };
 
+// The training config's choices as the types the code works with, parsed once here (the
+// config itself keeps the strings of its JSON file): the learner's rod, its opponent, the
+// engine's task and the action space.
+struct TrainTask {
+  Role role = Role::striker;
+  OpponentSpec opponent;
+  Task env_task = Task::striker;  // env_task, with auto resolved
+  ActionSpace action_space = ActionSpace::multi_discrete;
+};
+// Throws TrainConfigError for a config that validate() would refuse.
+TrainTask resolve_task(const TrainConfig& cfg);
+
 // Resolves cfg.opponent ("default" per task) and checks that it makes sense for the task.
 OpponentSpec resolve_opponent(const TrainConfig& cfg);
 // The opponent as a policy for rod `role` of env config `cfg` (null for kNone). A frozen
@@ -102,7 +114,8 @@ class Trainer {
   const EnvConfig& env_config() const { return env_cfg_; }
   Agent& agent() { return agent_; }
   const Agent& agent() const { return agent_; }
-  Role role() const { return role_; }
+  Role role() const { return task_.role; }
+  const TrainTask& task() const { return task_; }
   BatchEnv& env() { return *env_; }
   const RolloutBuffer& buffer() const { return buf_; }
 
@@ -123,8 +136,8 @@ class Trainer {
 
   TrainConfig cfg_;
   EnvConfig env_cfg_;
-  Role role_ = Role::striker;
-  OpponentSpec opp_;
+  TrainTask task_;
+  Role role_ = Role::striker;  // task_.role
   std::unique_ptr<BatchEnv> env_;
   Agent agent_;
   std::unique_ptr<LearnerPolicy> learner_;

@@ -119,12 +119,9 @@ EnvConfig play_env_config(const PlayOptions& o) {
     const AgentCheckpoint& a = ck[0].ckpt;
     cfg.channels.clear();
     for (const std::string& c : a.channels) cfg.channels.push_back(channel_from_name(c));
-    if (a.action_space == "continuous") {
-      cfg.action_space = ActionSpace::continuous;
-    } else if (a.action_space == "multi_discrete" && !a.action_nvec.empty()) {
-      cfg.action_space = ActionSpace::multi_discrete;
-      cfg.action_bins = a.action_nvec[0];
-    }
+    // the loader has checked the name and that a multi-discrete agent has its bins
+    cfg.action_space = action_space_from_name(a.action_space);
+    if (cfg.action_space == ActionSpace::multi_discrete) cfg.action_bins = a.action_nvec[0];
   }
   validate(cfg, table_source);
   return cfg;

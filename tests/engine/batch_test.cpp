@@ -18,13 +18,27 @@
 namespace foos::test {
 namespace {
 
+// The bits of every array of the batch state (BatchState::visit) for environment i: a new
+// array joins the comparison without an edit here.
+using EnvBits = std::vector<uint32_t>;
+EnvBits env_bits(const BatchEnv& env, int i) {
+  EnvBits bits;
+  BatchState::visit(env.state(), [&](const char*, const auto& a) {
+    uint32_t b;
+    static_assert(sizeof(a[i]) == sizeof b);
+    std::memcpy(&b, &a[i], sizeof b);
+    bits.push_back(b);
+  });
+  return bits;
+}
+
 // Runs the first `track` environments of a batch of `envs` for `steps` steps of the game
-// with the random scripted policy on both rods; returns their snapshots step by step.
-std::vector<EnvSnapshot> trajectory(int envs, int threads, int track, int steps, uint64_t seed) {
+// with the random scripted policy on both rods; returns their states step by step.
+std::vector<EnvBits> trajectory(int envs, int threads, int track, int steps, uint64_t seed) {
   EnvConfig cfg;
   cfg.task = Task::game;
   BatchEnv env(cfg, envs, seed, threads);
-  std::vector<EnvSnapshot> out;
+  std::vector<EnvBits> out;
   std::vector<EnvSnapshot> finals(envs);
   StepOutputs o;
   o.final_snapshots = finals.data();
@@ -32,19 +46,13 @@ std::vector<EnvSnapshot> trajectory(int envs, int threads, int track, int steps,
     apply_scripted(ScriptedKind::random, Role::striker, env, seed);
     apply_scripted(ScriptedKind::tracker, Role::goalkeeper, env, seed);
     env.step(o);
-    for (int i = 0; i < track; ++i) out.push_back(env.snapshot(i));
+    for (int i = 0; i < track; ++i) out.push_back(env_bits(env, i));
   }
   return out;
 }
 
-bool same_bits(const EnvSnapshot& a, const EnvSnapshot& b) {
-  return std::memcmp(a.ball_pos, b.ball_pos, sizeof a.ball_pos) == 0 &&
-         std::memcmp(a.ball_vel, b.ball_vel, sizeof a.ball_vel) == 0 &&
-         std::memcmp(a.ball_spin, b.ball_spin, sizeof a.ball_spin) == 0 &&
-         std::memcmp(a.rod_lateral, b.rod_lateral, sizeof a.rod_lateral) == 0 &&
-         std::memcmp(a.rod_angle, b.rod_angle, sizeof a.rod_angle) == 0 &&
-         std::memcmp(a.rod_angular_vel, b.rod_angular_vel, sizeof a.rod_angular_vel) == 0 &&
-         a.events == b.events && a.episode == b.episode && a.episode_step == b.episode_step;
+bool same_bits(const EnvBits& a, const EnvBits& b) {
+  return a == b;
 }
 
 TEST(Batch, TrajectoriesAreBitIdenticalAcrossBatchSizesAndThreads) {
