@@ -102,6 +102,45 @@ EnvConfig make_env_config(const TrainConfig& cfg) {
   return e;
 }
 
+AgentSpec make_agent_spec(const TrainConfig& cfg, const TrainTask& task, int obs_dim,
+                          const std::vector<std::string>& channels) {
+  AgentSpec spec;
+  spec.role = role_name(task.role);
+  spec.channels = channels;
+  spec.net.obs_dim = obs_dim;
+  spec.net.head = task.action_space == ActionSpace::continuous ? HeadKind::continuous
+                                                               : HeadKind::multi_discrete;
+  spec.net.nvec = {cfg.action_bins, cfg.action_bins};
+  spec.net.action_dim = 2;
+  spec.net.actor_layers = cfg.actor_layers;
+  spec.net.critic_layers = cfg.critic_layers;
+  spec.net.log_std_init = cfg.log_std_init;
+  spec.ortho_init = cfg.ortho_init;
+  spec.obs_norm = cfg.obs_norm;
+  spec.obs_clip = cfg.obs_clip;
+  spec.reward_norm = cfg.reward_norm;
+  spec.reward_clip = cfg.reward_clip;
+  spec.gamma = cfg.gamma;
+  spec.num_envs = cfg.num_envs;
+  return spec;
+}
+
+PpoConfig make_ppo_config(const TrainConfig& cfg) {
+  PpoConfig p;
+  p.loss.clip_range = cfg.clip_range;
+  p.loss.clip_range_vf = cfg.clip_range_vf;
+  p.loss.ent_coef = cfg.ent_coef;
+  p.loss.vf_coef = cfg.vf_coef;
+  p.loss.normalize_advantage = cfg.normalize_advantage;
+  p.n_epochs = cfg.n_epochs;
+  p.minibatch_size = cfg.minibatch_size;
+  p.learning_rate = cfg.learning_rate;
+  p.max_grad_norm = cfg.max_grad_norm;
+  p.target_kl = cfg.target_kl;
+  p.parallel = cfg.threads > 1;
+  return p;
+}
+
 Trainer::Trainer(const TrainConfig& cfg, const std::optional<AgentCheckpoint>& opponent_ckpt)
     : cfg_(cfg) {
   init(opponent_ckpt);
@@ -134,37 +173,11 @@ void Trainer::init(const std::optional<AgentCheckpoint>& opponent_ckpt) {
   env_ = std::make_unique<BatchEnv>(env_cfg_, E, cfg_.seed, cfg_.threads);
   arena_ = std::make_unique<ArenaHolder>(cfg_.threads);
 
-  AgentSpec spec;
-  spec.role = role_name(role_);
-  for (Channel c : env_cfg_.effective_channels()) spec.channels.push_back(channel_name(c));
-  spec.net.obs_dim = env_->obs_dim(role_);
-  spec.net.head = task_.action_space == ActionSpace::continuous ? HeadKind::continuous
-                                                                : HeadKind::multi_discrete;
-  spec.net.nvec = {cfg_.action_bins, cfg_.action_bins};
-  spec.net.action_dim = 2;
-  spec.net.actor_layers = cfg_.actor_layers;
-  spec.net.critic_layers = cfg_.critic_layers;
-  spec.net.log_std_init = cfg_.log_std_init;
-  spec.ortho_init = cfg_.ortho_init;
-  spec.obs_norm = cfg_.obs_norm;
-  spec.obs_clip = cfg_.obs_clip;
-  spec.reward_norm = cfg_.reward_norm;
-  spec.reward_clip = cfg_.reward_clip;
-  spec.gamma = cfg_.gamma;
-  spec.num_envs = E;
+  std::vector<std::string> channels;
+  for (Channel c : env_cfg_.effective_channels()) channels.push_back(channel_name(c));
+  const AgentSpec spec = make_agent_spec(cfg_, task_, env_->obs_dim(role_), channels);
   agent_ = Agent(spec, cfg_.seed);
-
-  ppo_.loss.clip_range = cfg_.clip_range;
-  ppo_.loss.clip_range_vf = cfg_.clip_range_vf;
-  ppo_.loss.ent_coef = cfg_.ent_coef;
-  ppo_.loss.vf_coef = cfg_.vf_coef;
-  ppo_.loss.normalize_advantage = cfg_.normalize_advantage;
-  ppo_.n_epochs = cfg_.n_epochs;
-  ppo_.minibatch_size = cfg_.minibatch_size;
-  ppo_.learning_rate = cfg_.learning_rate;
-  ppo_.max_grad_norm = cfg_.max_grad_norm;
-  ppo_.target_kl = cfg_.target_kl;
-  ppo_.parallel = cfg_.threads > 1;
+  ppo_ = make_ppo_config(cfg_);
 
   const int D = spec.net.obs_dim, K = spec.net.action_components();
   buf_.allocate(cfg_.n_steps_per_env, E, D, K, spec.net.head == HeadKind::multi_discrete);

@@ -79,6 +79,11 @@ struct TrainTask {
 // Throws TrainConfigError for a config that validate() would refuse.
 TrainTask resolve_task(const TrainConfig& cfg);
 
+// The learner's agent and its PPO settings, from the config.
+AgentSpec make_agent_spec(const TrainConfig& cfg, const TrainTask& task, int obs_dim,
+                          const std::vector<std::string>& channels);
+PpoConfig make_ppo_config(const TrainConfig& cfg);
+
 // Resolves cfg.opponent ("default" per task) and checks that it makes sense for the task.
 OpponentSpec resolve_opponent(const TrainConfig& cfg);
 // The opponent as a policy for rod `role` of env config `cfg` (null for kNone). A frozen
