@@ -113,9 +113,12 @@ struct BatchEnv::Impl {
   explicit Impl(int threads) : arena(threads > 0 ? threads : tbb::task_arena::automatic) {}
 };
 
-BatchEnv::BatchEnv(const EnvConfig& cfg, int num_envs, uint64_t seed, int threads)
-    : cfg_(cfg), num_envs_(num_envs), seed_(seed) {
+BatchEnv::BatchEnv(const EnvConfig& cfg, int num_envs, uint64_t seed, int threads, int first_env)
+    : cfg_(cfg), num_envs_(num_envs), first_env_(first_env), seed_(seed) {
   validate(cfg_, "config");
+  if (first_env < 0 || int64_t(first_env) + num_envs > (int64_t(1) << 31))
+    throw std::invalid_argument(fmt::format(
+        "BatchEnv: first_env {} must be >= 0 with first_env + num_envs < 2^31", first_env));
   if (num_envs < 1)
     throw std::invalid_argument(
         fmt::format("BatchEnv: need at least 1 environment, got {}", num_envs));
@@ -142,14 +145,14 @@ int BatchEnv::threads() const {
   return impl_->arena.max_concurrency();
 }
 
-// Start state of environment `lane` for its current episode number (domain.md, "Episodes"):
-// at rest on a spawn line, rods centred and upright. In the game the side alternates with
-// the episode number: even episodes in front of the striker (Fig. 2), odd ones in front of
-// the goalkeeper on its wider line (Fig. 9).
-static void spawn(const EnvConfig& cfg, uint64_t seed, BatchState& s, int lane,
+// Start state of environment `lane` (numbered `id` for its random stream) for its current
+// episode number (domain.md, "Episodes"): at rest on a spawn line, rods centred and
+// upright. In the game the side alternates with the episode number: even episodes in front
+// of the striker (Fig. 2), odd ones in front of the goalkeeper on its wider line (Fig. 9).
+static void spawn(const EnvConfig& cfg, uint64_t seed, BatchState& s, int lane, uint32_t id,
                   const BallStart* fixed) {
   const TableDesc& t = cfg.table;
-  auto u = kernels::philox(seed, kernels::kStreamSpawn, uint32_t(lane), s.episode[lane], 0);
+  auto u = kernels::philox(seed, kernels::kStreamSpawn, id, s.episode[lane], 0);
   float x, z;
   bool keeper_side = cfg.task == Task::game && (s.episode[lane] % 2 == 1);
   if (keeper_side) {
@@ -189,7 +192,8 @@ void BatchEnv::reset(float* obs_goalkeeper, float* obs_striker) {
   for (int i = 0; i < padded_; ++i) {
     state_.episode[i] = 0;
     state_.events[i] = 0;
-    spawn(cfg_, seed_, state_, i, has_ball_start_ ? &ball_start_ : nullptr);
+    spawn(cfg_, seed_, state_, i, uint32_t(first_env_ + i),
+          has_ball_start_ ? &ball_start_ : nullptr);
   }
   if (obs_goalkeeper) write_observations(Role::goalkeeper, obs_goalkeeper);
   if (obs_striker) write_observations(Role::striker, obs_striker);
@@ -413,7 +417,8 @@ void BatchEnv::step_chunks(const StepOutputs& out) {
                                       out.final_obs[role] + size_t(i) * obs_dim_[role]);
           }
           state_.episode[i] += 1;
-          spawn(cfg_, seed_, state_, i, has_ball_start_ ? &ball_start_ : nullptr);
+          spawn(cfg_, seed_, state_, i, uint32_t(first_env_ + i),
+                has_ball_start_ ? &ball_start_ : nullptr);
         }
       for (int role = 0; role < kNumRoles; ++role)
         if (out.obs[role]) write_observation_chunk<N>(Role(role), base, rows, out.obs[role]);

@@ -104,7 +104,11 @@ struct BallStart {
 class BatchEnv {
  public:
   // threads: 0 = all cores. The batch is padded internally to a multiple of chunk_lanes().
-  BatchEnv(const EnvConfig& cfg, int num_envs, uint64_t seed, int threads = 0);
+  // first_env numbers the environments for their random streams: environment i of this
+  // batch is environment first_env + i of a larger one with the same seed, and given the
+  // same actions follows the same trajectory bit for bit (a slice of a tournament or of a
+  // league batch played on its own, or on another machine).
+  BatchEnv(const EnvConfig& cfg, int num_envs, uint64_t seed, int threads = 0, int first_env = 0);
   ~BatchEnv();
   BatchEnv(const BatchEnv&) = delete;
   BatchEnv& operator=(const BatchEnv&) = delete;
@@ -114,6 +118,7 @@ class BatchEnv {
   const EnvConfig& config() const { return cfg_; }
   const TableDesc& table() const { return cfg_.table; }
   uint64_t seed() const { return seed_; }
+  int first_env() const { return first_env_; }
   int threads() const;
   // Environments per SIMD chunk: lanes::kLanes, or lanes::kNarrowLanes for a batch smaller
   // than one wide chunk.
@@ -178,6 +183,7 @@ class BatchEnv {
 
   EnvConfig cfg_;
   int num_envs_;
+  int first_env_;
   int padded_;
   int chunk_lanes_;  // lanes per chunk: kLanes, or kNarrowLanes for a batch smaller than that
   uint64_t seed_;

@@ -22,7 +22,8 @@ const char* scripted_kind_name(ScriptedKind k);
 
 // Commands [count][2] (lateral, angular) for environments [begin, begin + count) of rod r.
 // `random` draws from a counter-based stream keyed by (seed, env, episode, episode step,
-// rod), so it too is independent of batch size and threads.
+// rod), with env numbered from the batch's first_env, so it too is independent of batch
+// size, threads and where in a larger batch the environment sits.
 void scripted_commands(ScriptedKind kind, Role r, const BatchEnv& env, int begin, int count,
                        uint64_t seed, float* commands);
 

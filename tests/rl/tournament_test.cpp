@@ -1,0 +1,106 @@
+// The round-robin tournament: the batched sweep against each pair on its own, and the
+// choice of every agent's strongest opponent.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <memory>
+#include <vector>
+
+#include "rl/agent_policy.h"
+#include "rl/tournament.h"
+
+namespace foos {
+namespace {
+
+using ::testing::ElementsAre;
+using ::testing::HasSubstr;
+
+EnvConfig game() {
+  EnvConfig cfg;
+  cfg.task = Task::game;
+  return cfg;
+}
+
+Agent small_agent(Role role, uint64_t seed) {
+  const EnvConfig cfg = game();
+  BatchEnv probe(cfg, 1, 0, 1);
+  AgentSpec spec;
+  spec.role = role_name(role);
+  for (Channel c : cfg.effective_channels()) spec.channels.push_back(channel_name(c));
+  spec.net.obs_dim = probe.obs_dim(role);
+  spec.net.actor_layers = spec.net.critic_layers = {16};
+  return Agent(spec, seed);
+}
+
+TEST(Tournament, SweepEqualsEveryPairOnItsOwn) {
+  // three strikers (two agents, random) and two goalkeepers (an agent, the tracker)
+  std::vector<std::unique_ptr<Policy>> owned;
+  owned.push_back(std::make_unique<AgentPolicy>(small_agent(Role::striker, 1), "s0", 1, true));
+  owned.push_back(std::make_unique<AgentPolicy>(small_agent(Role::striker, 2), "s1", 1, true));
+  owned.push_back(std::make_unique<ScriptedPolicy>(ScriptedKind::random, 4));
+  owned.push_back(std::make_unique<AgentPolicy>(small_agent(Role::goalkeeper, 3), "g0", 1, true));
+  owned.push_back(std::make_unique<ScriptedPolicy>(ScriptedKind::tracker, 4));
+  const std::vector<Policy*> s = {owned[0].get(), owned[1].get(), owned[2].get()};
+  const std::vector<Policy*> g = {owned[3].get(), owned[4].get()};
+  TournamentOptions opt;
+  opt.episodes_per_pair = 23;  // rounded up to 24: 12 environments per pair
+  opt.seed = 5;
+  opt.threads = 2;
+  const TournamentResult sweep = run_tournament(game(), s, g, opt);
+  const TournamentResult pairs = run_tournament_pairwise(game(), s, g, opt);
+  ASSERT_EQ(sweep.pairs.size(), 6u);
+  EXPECT_EQ(sweep.episodes_per_pair, 24);
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 2; ++j) {
+      const EpisodeTally &a = sweep.at(i, j), &b = pairs.at(i, j);
+      EXPECT_EQ(a.episodes, 24) << i << "," << j;
+      EXPECT_EQ(a.episodes, b.episodes);
+      EXPECT_EQ(a.goals, b.goals) << i << "," << j;
+      EXPECT_EQ(a.behind_striker, b.behind_striker) << i << "," << j;
+      EXPECT_EQ(a.steps_sum, b.steps_sum) << i << "," << j;
+      EXPECT_EQ(a.return_sum[1], b.return_sum[1]) << i << "," << j;
+    }
+  EXPECT_EQ(sweep.striker_return(), pairs.striker_return());
+  // the pairs differ from each other, so a mix-up of pairs would show
+  const auto ret = sweep.striker_return();
+  EXPECT_NE(ret[0], ret[1]);
+  EXPECT_NE(ret[0], ret[2]);
+  // the sweep steps the whole batch until its longest episode ends, the pairs their own
+  EXPECT_GE(sweep.env_steps, pairs.env_steps);
+}
+
+TEST(Tournament, StrongestOpponentIsTheWorstResultWithTiesToTheLowestIndex) {
+  // rows: strikers, columns: goalkeepers (striker's mean return)
+  const std::vector<double> m = {
+      0.5, -0.2, -0.2,  // striker 0: goalkeepers 1 and 2 tie at its lowest: 1
+      0.1, 0.3,  -0.4,  // striker 1: goalkeeper 2
+      0.9, 0.3,  0.2,   // striker 2: goalkeeper 2
+  };
+  const OpponentChoice c = strongest_opponents(m, 3, 3);
+  EXPECT_THAT(c.striker_opponents, ElementsAre(1, 2, 2));
+  // goalkeeper j: the striker with the highest return in column j (ties: the lowest index)
+  EXPECT_THAT(c.goalkeeper_opponents, ElementsAre(2, 1, 2));
+  const OpponentChoice all_tied = strongest_opponents(std::vector<double>(4, 0.0), 2, 2);
+  EXPECT_THAT(all_tied.striker_opponents, ElementsAre(0, 0));
+  EXPECT_THAT(all_tied.goalkeeper_opponents, ElementsAre(0, 0));
+  EXPECT_THROW(strongest_opponents(m, 2, 3), std::invalid_argument);
+}
+
+TEST(Tournament, BadInputFailsClearly) {
+  ScriptedPolicy p(ScriptedKind::idle, 1);
+  TournamentOptions opt;
+  try {
+    run_tournament(game(), {}, {&p}, opt);
+    ADD_FAILURE();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_THAT(e.what(), HasSubstr("at least one striker and one goalkeeper"));
+  }
+  opt.episodes_per_pair = 0;
+  EXPECT_THROW(run_tournament(game(), {&p}, {&p}, opt), std::invalid_argument);
+  opt.episodes_per_pair = 2;
+  EXPECT_THROW(run_tournament(game(), {&p}, {nullptr}, opt), std::invalid_argument);
+  EXPECT_THROW(run_tournament(EnvConfig{}, {&p}, {&p}, opt), std::invalid_argument);  // no game
+}
+
+}  // namespace
+}  // namespace foos
