@@ -48,12 +48,16 @@ class LearnerPolicy : public Policy {
   void set_outputs(int32_t* bins, float* raw_actions, float* logp, float* values) {
     bins_ = bins, raw_actions_ = raw_actions, logp_ = logp, values_ = values;
   }
+  // The normalised observations the next act() reads ([rows][obs_dim]).
+  void set_observations(const float* obs) { obs_ = obs; }
+  const float* own_observations() const override { return obs_; }
   void act(const ActRequest& req, int32_t* bins, float* actions) override;
 
  private:
   Agent& agent_;
   int32_t* bins_ = nullptr;
   float *raw_actions_ = nullptr, *logp_ = nullptr, *values_ = nullptr;
+  const float* obs_ = nullptr;
 };
 
 // The agent checkpoint at `path` (written by foos train) playing `role` frozen, as

@@ -85,7 +85,13 @@ void EpisodeRunner::act(const float* obs_goalkeeper, const float* obs_striker) {
   for (Group& g : groups_) {
     const int r = int(g.role), D = env_.obs_dim(g.role);
     const float* obs = nullptr;
-    if (g.policy->needs_observations()) {
+    if (const float* own = g.policy->own_observations()) {
+      if (g.slices.size() != 1)
+        throw std::logic_error(
+            fmt::format("episode runner: {} keeps its own observations, so it plays one slice only",
+                        g.policy->name()));
+      obs = own;
+    } else if (g.policy->needs_observations()) {
       const float* all = given[r] ? given[r] : cur_.obs[r];
       if (!all)
         throw std::logic_error(

@@ -48,6 +48,9 @@ class Policy {
   // neither writes nor gathers observations for them.
   virtual bool needs_observations() const = 0;
   virtual ActionKind action_kind() const = 0;
+  // The observations the policy acts on when it keeps its own (the learner: its normalised
+  // rollout slot, the rows of its one slice); null: the runner gathers the batch's.
+  virtual const float* own_observations() const { return nullptr; }
   // Writes [rows][2] actions into `bins` (ActionKind::bins) or `actions` (the others).
   virtual void act(const ActRequest& req, int32_t* bins, float* actions) = 0;
   // The policy's own random stream, for a bit-identical resume (empty: it has none).

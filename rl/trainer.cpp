@@ -29,34 +29,7 @@ double seconds(Clock::time_point a, Clock::time_point b) {
   return std::chrono::duration<double>(b - a).count();
 }
 constexpr uint64_t kOpponentStream = 0x6f70706f6e656e74ull;  // "opponent"
-constexpr size_t kWindow = 100;                              // SB3's ep_info_buffer
 }  // namespace
-
-void RolloutBuffer::allocate(int T_, int E_, int D_, int K_, bool discrete_) {
-  T = T_, E = E_, D = D_, K = K_, discrete = discrete_;
-  const size_t n = size_t(T) * E;
-  obs.assign((n + E) * D, 0.0f);
-  if (discrete)
-    bins.assign(n * K, 0);
-  else
-    actions.assign(n * K, 0.0f);
-  for (auto* v : {&logp, &values, &rewards, &advantages, &returns}) v->assign(n, 0.0f);
-  for (auto* v : {&terminated, &truncated, &done, &events}) v->assign(n, 0);
-  last_values.assign(E, 0.0f);
-}
-
-RolloutData RolloutBuffer::data() const {
-  RolloutData d;
-  d.N = T * E;
-  d.obs = obs.data();
-  d.act_bins = discrete ? bins.data() : nullptr;
-  d.act_values = discrete ? nullptr : actions.data();
-  d.logp = logp.data();
-  d.values = values.data();
-  d.advantages = advantages.data();
-  d.returns = returns.data();
-  return d;
-}
 
 OpponentSpec resolve_opponent(const TrainConfig& cfg) {
   return resolve_task(cfg).opponent;
@@ -143,8 +116,10 @@ PpoConfig make_ppo_config(const TrainConfig& cfg) {
 
 Trainer::Trainer(const TrainConfig& cfg, const std::optional<AgentCheckpoint>& opponent_ckpt)
     : cfg_(cfg) {
-  init(opponent_ckpt);
-  first_observation();
+  init(opponent_ckpt, std::nullopt);
+  runner_->reset(role() == Role::goalkeeper ? learner_->obs_slot(0) : nullptr,
+                 role() == Role::striker ? learner_->obs_slot(0) : nullptr);
+  learner_->first_observation(learner_->obs_slot(0));
 }
 
 Trainer::Trainer(const TrainConfig& cfg, const std::optional<AgentCheckpoint>& opponent_ckpt,
@@ -154,49 +129,38 @@ Trainer::Trainer(const TrainConfig& cfg, const std::optional<AgentCheckpoint>& o
     throw std::invalid_argument(
         "resume checkpoint: it has no trainer state (an exported agent?); resume from a checkpoint "
         "written by foos train");
-  init(opponent_ckpt);
-  Agent a = from_checkpoint(resume, "resume checkpoint");
-  if (a.net.num_params() != agent_.net.num_params() ||
-      a.spec().net.obs_dim != agent_.spec().net.obs_dim)
-    throw std::invalid_argument("resume checkpoint: its networks do not match the training config");
-  agent_ = std::move(a);
+  init(opponent_ckpt, from_checkpoint(resume, "resume checkpoint"));
   restore_state(resume.trainer_state_json);
 }
 
 Trainer::~Trainer() = default;
 
-void Trainer::init(const std::optional<AgentCheckpoint>& opponent_ckpt) {
+void Trainer::init(const std::optional<AgentCheckpoint>& opponent_ckpt,
+                   std::optional<Agent> agent) {
   task_ = resolve_task(cfg_);
-  role_ = task_.role;
   env_cfg_ = make_env_config(cfg_);
   const int E = cfg_.num_envs;
+  const Role role = task_.role, orole = other(role);
   env_ = std::make_unique<BatchEnv>(env_cfg_, E, cfg_.seed, cfg_.threads);
   arena_ = std::make_unique<ArenaHolder>(cfg_.threads);
 
   std::vector<std::string> channels;
   for (Channel c : env_cfg_.effective_channels()) channels.push_back(channel_name(c));
-  const AgentSpec spec = make_agent_spec(cfg_, task_, env_->obs_dim(role_), channels);
-  agent_ = Agent(spec, cfg_.seed);
-  ppo_ = make_ppo_config(cfg_);
-
-  const int D = spec.net.obs_dim, K = spec.net.action_components();
-  buf_.allocate(cfg_.n_steps_per_env, E, D, K, spec.net.head == HeadKind::multi_discrete);
-  agent_.net.reserve(std::max(E, cfg_.minibatch_size));
-  final_obs_.assign(size_t(E) * D, 0.0f);
-  boot_obs_.assign(size_t(E) * D, 0.0f);
-  boot_val_.assign(E, 0.0f);
-  final_values_.assign(E, 0.0f);
-  boot_idx_.assign(E, 0);
-
-  opp_seed_ = cfg_.seed ^ kOpponentStream;
-  const Role orole = other(role_);
+  const AgentSpec spec = make_agent_spec(cfg_, task_, env_->obs_dim(role), channels);
+  Agent fresh(spec, cfg_.seed);
+  if (agent && (agent->net.num_params() != fresh.net.num_params() ||
+                agent->spec().net.obs_dim != spec.net.obs_dim))
+    throw std::invalid_argument("resume checkpoint: its networks do not match the training config");
+  learner_ = std::make_unique<Learner>(agent ? std::move(*agent) : std::move(fresh), role, 0, 0, E,
+                                       cfg_.n_steps_per_env, make_ppo_config(cfg_), cfg_.gamma,
+                                       cfg_.gae_lambda);
+  final_obs_.assign(size_t(E) * spec.net.obs_dim, 0.0f);
   opponent_ =
       make_opponent_policy(task_.opponent, opponent_ckpt, orole, env_cfg_, env_->obs_dim(orole),
-                           agent_.spec().channels, opp_seed_, cfg_.opponent_deterministic);
-  learner_ = std::make_unique<LearnerPolicy>(agent_);
+                           channels, cfg_.seed ^ kOpponentStream, cfg_.opponent_deterministic);
   Match m{0, E, nullptr, nullptr};
-  (role_ == Role::striker ? m.striker : m.goalkeeper) = learner_.get();
-  (role_ == Role::striker ? m.goalkeeper : m.striker) = opponent_.get();
+  (role == Role::striker ? m.striker : m.goalkeeper) = learner_->policy();
+  (role == Role::striker ? m.goalkeeper : m.striker) = opponent_.get();
   runner_ = std::make_unique<EpisodeRunner>(*env_, std::vector<Match>{m});
 }
 
@@ -228,101 +192,36 @@ std::unique_ptr<Policy> make_opponent_policy(const OpponentSpec& spec,
   return std::make_unique<AgentPolicy>(std::move(o), spec.path, seed, deterministic);
 }
 
-void Trainer::first_observation() {
-  runner_->reset(role_ == Role::goalkeeper ? buf_.obs.data() : nullptr,
-                 role_ == Role::striker ? buf_.obs.data() : nullptr);
-  // VecNormalize.reset(): update with the first observations, then normalise them
-  agent_.obs_norm.update(buf_.obs.data(), buf_.E);
-  agent_.obs_norm.normalize(buf_.obs.data(), buf_.E);
-}
-
 void Trainer::collect(EpisodeTally& ep, double& sim_s, double& inference_s) {
-  const int T = buf_.T, E = buf_.E, D = buf_.D, K = buf_.K;
+  const int T = cfg_.n_steps_per_env;
+  Learner& l = *learner_;
   runner_->clear_tallies();
   for (int t = 0; t < T; ++t) {
-    const size_t o = size_t(t) * E;
-    const float* obs_t = &buf_.obs[o * D];
     const auto t0 = Clock::now();
     // act: one batched forward pass of the learner over all environments, and the opponent
-    learner_->set_outputs(buf_.discrete ? &buf_.bins[o * K] : nullptr,
-                          buf_.discrete ? nullptr : &buf_.actions[o * K], &buf_.logp[o],
-                          &buf_.values[o]);
-    runner_->act(role_ == Role::goalkeeper ? obs_t : nullptr,
-                 role_ == Role::striker ? obs_t : nullptr);
+    l.begin_step(t);
+    runner_->act();
     const auto t1 = Clock::now();
-    // step: written into the rollout
-    StepOutputs out;
-    out.obs[int(role_)] = &buf_.obs[(o + E) * D];
-    out.reward[int(role_)] = &buf_.rewards[o];
-    out.terminated = &buf_.terminated[o];
-    out.truncated = &buf_.truncated[o];
-    out.events = &buf_.events[o];
-    out.final_obs[int(role_)] = final_obs_.data();
+    // step: written straight into the rollout's slot t
+    StepOutputs out = l.slot_outputs(t);
+    out.final_obs[int(role())] = final_obs_.data();
     runner_->step(out);
     const auto t2 = Clock::now();
-    record(t);
-    bootstrap(t);
+    // record and bootstrap
+    l.end_step(t, *runner_, final_obs_.data());
     const auto t3 = Clock::now();
     inference_s += seconds(t0, t1) + seconds(t2, t3);
     sim_s += seconds(t1, t2);
   }
   ep = runner_->tally(0);
   const auto t0 = Clock::now();
-  agent_.net.value(&buf_.obs[size_t(T) * E * D], E, buf_.last_values.data());
-  compute_gae(T, E, buf_.rewards.data(), buf_.values.data(), buf_.done.data(),
-              buf_.last_values.data(), cfg_.gamma, cfg_.gae_lambda, buf_.advantages.data(),
-              buf_.returns.data());
+  l.finish_collection();
   inference_s += seconds(t0, Clock::now());
-  agent_.samples += int64_t(T) * E;
-}
-
-// Done flags, the episode window, VecNormalize of obs[t + 1] and the reward scaling.
-void Trainer::record(int t) {
-  const int E = buf_.E;
-  const size_t o = size_t(t) * E;
-  for (int e = 0; e < E; ++e) buf_.done[o + e] = buf_.terminated[o + e] | buf_.truncated[o + e];
-  for (const EndedEpisode& ep : runner_->ended()) {
-    window_.emplace_back(ep.returns[int(role_)], double(ep.steps));
-    if (window_.size() > kWindow) window_.pop_front();
-  }
-  float* next_obs = &buf_.obs[(o + E) * buf_.D];
-  agent_.obs_norm.update(next_obs, E);
-  agent_.obs_norm.normalize(next_obs, E);
-  agent_.ret_norm.step(&buf_.rewards[o], &buf_.done[o]);
-}
-
-// The truncation bootstrap (add_truncation_bootstrap): the final observations of episodes
-// the time limit cut, normalised with the statistics that include this step (VecNormalize),
-// valued in one batch.
-void Trainer::bootstrap(int t) {
-  const int E = buf_.E, D = buf_.D;
-  const size_t o = size_t(t) * E;
-  int nboot = 0;
-  for (const EndedEpisode& ep : runner_->ended()) {
-    const size_t e = size_t(ep.env);
-    if (buf_.truncated[o + e] && !buf_.terminated[o + e]) {
-      std::memcpy(&boot_obs_[size_t(nboot) * D], &final_obs_[e * D], sizeof(float) * D);
-      boot_idx_[nboot++] = ep.env;
-    }
-  }
-  if (nboot == 0) return;
-  agent_.obs_norm.normalize(boot_obs_.data(), nboot);
-  agent_.net.value(boot_obs_.data(), nboot, boot_val_.data());
-  for (int b = 0; b < nboot; ++b) final_values_[size_t(boot_idx_[b])] = boot_val_[b];
-  add_truncation_bootstrap(E, &buf_.rewards[o], &buf_.terminated[o], &buf_.truncated[o],
-                           final_values_.data(), cfg_.gamma);
 }
 
 PpoMetrics Trainer::update() {
   PpoMetrics m;
-  arena_->arena.execute([&] {
-    m = ppo_update(agent_.net, agent_.adam, agent_.rng, buf_.data(), ppo_, scratch_,
-                   agent_.updates);
-  });
-  // the observation after the rollout starts the next one
-  std::memcpy(buf_.obs.data(), &buf_.obs[size_t(buf_.T) * buf_.E * buf_.D],
-              sizeof(float) * size_t(buf_.E) * buf_.D);
-  agent_.rollouts += 1;
+  arena_->arena.execute([&] { m = learner_->update(); });
   return m;
 }
 
@@ -334,21 +233,18 @@ RolloutReport Trainer::train_rollout() {
   r.ppo = update();
   const auto t2 = Clock::now();
   r.update_s = seconds(t1, t2);
-  agent_.wall_s += seconds(t0, t2);
-  r.samples = agent_.samples;
-  r.rollouts = agent_.rollouts;
-  r.rollout_samples = int64_t(buf_.T) * buf_.E;
-  r.wall_s = agent_.wall_s;
-  double sr = 0, sl = 0;
-  for (const auto& [ret, len] : window_) sr += ret, sl += len;
-  const double nan = std::numeric_limits<double>::quiet_NaN();
-  r.ep_rew_mean = window_.empty() ? nan : sr / window_.size();
-  r.ep_len_mean = window_.empty() ? nan : sl / window_.size();
+  agent().wall_s += seconds(t0, t2);
+  r.samples = agent().samples;
+  r.rollouts = agent().rollouts;
+  r.rollout_samples = cfg_.rollout_transitions();
+  r.wall_s = agent().wall_s;
+  r.ep_rew_mean = learner_->ep_rew_mean();
+  r.ep_len_mean = learner_->ep_len_mean();
   return r;
 }
 
 AgentCheckpoint Trainer::checkpoint() const {
-  AgentCheckpoint c = to_checkpoint(agent_, train_config_to_json(cfg_), config_to_json(env_cfg_));
+  AgentCheckpoint c = to_checkpoint(agent(), train_config_to_json(cfg_), config_to_json(env_cfg_));
   c.trainer_state_json = save_state();
   return c;
 }
@@ -358,17 +254,17 @@ AgentCheckpoint Trainer::checkpoint() const {
 std::string Trainer::save_state() const {
   json j;
   j["format"] = "foos-trainer-state-1";
-  j["num_envs"] = buf_.E;
+  j["num_envs"] = cfg_.num_envs;
   j["seed"] = cfg_.seed;
   json env;
   for (const StateField& f : env_->export_state())
     std::visit([&](const auto& lanes) { env[f.name] = lanes; }, f.lanes);
   j["env"] = env;
-  j["ep_return"] = runner_->episode_returns(role_);
-  j["ep_return_opponent"] = runner_->episode_returns(other(role_));
+  j["ep_return"] = runner_->episode_returns(role());
+  j["ep_return_opponent"] = runner_->episode_returns(other(role()));
   j["ep_steps"] = runner_->episode_steps();
   json w = json::array();
-  for (const auto& [r, l] : window_) w.push_back({r, l});
+  for (const auto& [r, l] : learner_->window()) w.push_back({r, l});
   j["window"] = w;
   if (opponent_ && !opponent_->rng_state().empty()) j["opponent_rng"] = opponent_->rng_state();
   return j.dump();
@@ -385,7 +281,8 @@ void Trainer::restore_state(const std::string& text) {
   try {
     if (j.at("format") != "foos-trainer-state-1")
       throw std::invalid_argument("trainer state: unknown format (expected foos-trainer-state-1)");
-    if (j.at("num_envs").get<int>() != buf_.E || j.at("seed").get<uint64_t>() != cfg_.seed)
+    const int E = cfg_.num_envs;
+    if (j.at("num_envs").get<int>() != E || j.at("seed").get<uint64_t>() != cfg_.seed)
       throw std::invalid_argument(
           "trainer state: saved for a different num_envs or seed than the config");
     // the engine's fields, typed as the engine exports them
@@ -398,20 +295,21 @@ void Trainer::restore_state(const std::string& text) {
       std::visit([&](auto& lanes) { env.at(f.name).get_to(lanes); }, f.lanes);
     }
     env_->import_state(fields, "trainer state");
-    std::vector<double>& ret = runner_->episode_returns(role_);
-    std::vector<double>& opp_ret = runner_->episode_returns(other(role_));
+    std::vector<double>& ret = runner_->episode_returns(role());
+    std::vector<double>& opp_ret = runner_->episode_returns(other(role()));
     std::vector<int32_t>& steps = runner_->episode_steps();
     ret = j.at("ep_return").get<std::vector<double>>();
     steps = j.at("ep_steps").get<std::vector<int32_t>>();
     // states before the runner kept the opponent's returns (never reported) have none
     opp_ret = j.contains("ep_return_opponent")
                   ? j.at("ep_return_opponent").get<std::vector<double>>()
-                  : std::vector<double>(size_t(buf_.E), 0.0);
-    if (int(ret.size()) != buf_.E || int(steps.size()) != buf_.E || int(opp_ret.size()) != buf_.E)
+                  : std::vector<double>(size_t(E), 0.0);
+    if (int(ret.size()) != E || int(steps.size()) != E || int(opp_ret.size()) != E)
       throw std::invalid_argument("trainer state: episode accumulators do not match num_envs");
-    window_.clear();
+    std::deque<std::pair<double, double>> window;
     for (const auto& p : j.at("window"))
-      window_.emplace_back(p.at(0).get<double>(), p.at(1).get<double>());
+      window.emplace_back(p.at(0).get<double>(), p.at(1).get<double>());
+    learner_->set_window(std::move(window));
     if (opponent_ && !opponent_->rng_state().empty())
       opponent_->set_rng_state(j.at("opponent_rng").get<std::vector<uint64_t>>());
   } catch (const json::exception& e) {
@@ -419,8 +317,8 @@ void Trainer::restore_state(const std::string& text) {
   }
   // The current observations are a function of the restored state and the (restored)
   // normaliser statistics: rewrite them exactly as the last step did.
-  env_->write_observations(role_, buf_.obs.data());
-  agent_.obs_norm.normalize(buf_.obs.data(), buf_.E);
+  env_->write_observations(role(), learner_->obs_slot(0));
+  learner_->restore_observation(learner_->obs_slot(0));
   runner_->write_observations();
 }
 

@@ -16,7 +16,6 @@
 #pragma once
 
 #include <cstdint>
-#include <deque>
 #include <memory>
 #include <optional>
 #include <string>
@@ -28,26 +27,13 @@
 #include "rl/agent_policy.h"
 #include "rl/checkpoint.h"
 #include "rl/episode_runner.h"
+#include "rl/learner.h"
 #include "rl/ppo.h"
 #include "rl/train_config.h"
 
 namespace foos {
 
 class ArenaHolder;
-
-// Storage of one rollout of T steps of E environments, [T][E] order.
-struct RolloutBuffer {
-  int T = 0, E = 0, D = 0, K = 0;
-  bool discrete = true;
-  AlignedVector<float> obs;      // [(T + 1)][E][D], slot T = the observation after the rollout
-  AlignedVector<int32_t> bins;   // [T][E][K] (multi_discrete)
-  AlignedVector<float> actions;  // [T][E][K] (continuous, unclipped)
-  AlignedVector<float> logp, values, rewards, advantages, returns;  // [T][E]
-  std::vector<uint8_t> terminated, truncated, done, events;         // [T][E]
-  AlignedVector<float> last_values;                                 // [E]
-  void allocate(int T, int E, int D, int K, bool discrete);
-  RolloutData data() const;
-};
 
 struct RolloutReport {
   int64_t samples = 0;  // learner transitions so far
@@ -114,15 +100,15 @@ class Trainer {
   void collect(EpisodeTally& ep, double& sim_s, double& inference_s);
   PpoMetrics update();
 
-  bool done() const { return agent_.samples >= cfg_.samples; }
+  bool done() const { return agent().samples >= cfg_.samples; }
   const TrainConfig& config() const { return cfg_; }
   const EnvConfig& env_config() const { return env_cfg_; }
-  Agent& agent() { return agent_; }
-  const Agent& agent() const { return agent_; }
+  Agent& agent() { return learner_->agent(); }
+  const Agent& agent() const { return learner_->agent(); }
   Role role() const { return task_.role; }
   const TrainTask& task() const { return task_; }
   BatchEnv& env() { return *env_; }
-  const RolloutBuffer& buffer() const { return buf_; }
+  const RolloutBuffer& buffer() const { return learner_->buffer(); }
 
   // The agent plus trainer_state_json (save_state()), so that it can be resumed.
   AgentCheckpoint checkpoint() const;
@@ -132,33 +118,19 @@ class Trainer {
   std::string save_state() const;
 
  private:
-  void init(const std::optional<AgentCheckpoint>& opponent_ckpt);
-  void first_observation();
+  // The batch, the opponent and the learner (playing `agent`, or a fresh agent when null).
+  void init(const std::optional<AgentCheckpoint>& opponent_ckpt, std::optional<Agent> agent);
   void restore_state(const std::string& text);
-  // the phases of one collection step t (act and step are the runner's)
-  void record(int t);
-  void bootstrap(int t);
 
   TrainConfig cfg_;
   EnvConfig env_cfg_;
   TrainTask task_;
-  Role role_ = Role::striker;  // task_.role
   std::unique_ptr<BatchEnv> env_;
-  Agent agent_;
-  std::unique_ptr<LearnerPolicy> learner_;
+  std::unique_ptr<Learner> learner_;
   std::unique_ptr<Policy> opponent_;
   std::unique_ptr<EpisodeRunner> runner_;
-  uint64_t opp_seed_ = 0;
-  RolloutBuffer buf_;
-  PpoConfig ppo_;
-  PpoScratch scratch_;
   std::unique_ptr<ArenaHolder> arena_;
-  // per-step scratch of the bootstrap: the final observations of every ended episode, those
-  // cut by the time limit gathered, their values, scattered back per environment
-  AlignedVector<float> final_obs_, boot_obs_, boot_val_, final_values_;
-  std::vector<int32_t> boot_idx_;
-  // the last-100 window of (raw return, length) of ended episodes
-  std::deque<std::pair<double, double>> window_;
+  AlignedVector<float> final_obs_;  // [E][D] final observations of the learner's rod
 };
 
 }  // namespace foos
