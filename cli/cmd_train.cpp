@@ -21,11 +21,13 @@
 #include <vector>
 
 #include "cli/command.h"
+#include "cli/progress.h"
 #include "rl/agent_checkpoint.h"
 #include "rl/checkpoint_io.h"
 #include "rl/checkpoint_rotation.h"
 #include "rl/evaluate.h"
 #include "rl/file_io.h"
+#include "rl/train_progress.h"
 #include "rl/trainer.h"
 #ifdef FOOS_HAVE_VIEW
 #include "view/record_rollout.h"
@@ -54,59 +56,6 @@ std::atomic<bool> g_stop{false};
 extern "C" void on_sigint(int) {
   g_stop.store(true);
   std::signal(SIGINT, SIG_DFL);  // a second Ctrl-C ends the process at once
-}
-
-const char* kCsvHeader =
-    "samples,wall_s,mean_return,goal_rate,behind_striker_rate,mean_episode_steps,episodes,"
-    "rollout/ep_rew_mean,rollout/ep_len_mean,train/policy_gradient_loss,train/value_loss,"
-    "train/entropy_loss,train/approx_kl,train/clip_fraction,train/explained_variance,"
-    "train/learning_rate,train/loss,train/n_updates,train/clip_range,train/clip_range_vf,"
-    "train/std,train/grad_norm,time/fps,sim_s,inference_s,update_s\n";
-
-std::string num(double v) {
-  return std::isfinite(v) ? fmt::format("{:.8g}", v) : "nan";
-}
-
-std::string csv_row(const RolloutReport& r, Role role) {
-  const auto& e = r.episodes;
-  const auto& p = r.ppo;
-  const double dt = r.sim_s + r.inference_s + r.update_s;
-  std::vector<std::string> f = {fmt::format("{}", r.samples),
-                                num(r.wall_s),
-                                num(e.mean_return(role)),
-                                num(e.goal_rate()),
-                                num(e.behind_striker_rate()),
-                                num(e.mean_episode_steps()),
-                                fmt::format("{}", e.episodes),
-                                num(r.ep_rew_mean),
-                                num(r.ep_len_mean),
-                                num(p.policy_gradient_loss),
-                                num(p.value_loss),
-                                num(p.entropy_loss),
-                                num(p.approx_kl),
-                                num(p.clip_fraction),
-                                num(p.explained_variance),
-                                num(p.learning_rate),
-                                num(p.loss),
-                                fmt::format("{}", p.n_updates),
-                                num(p.clip_range),
-                                num(p.clip_range_vf),
-                                num(p.std),
-                                num(p.grad_norm),
-                                num(dt > 0 ? r.rollout_samples / dt : std::nan("")),
-                                num(r.sim_s),
-                                num(r.inference_s),
-                                num(r.update_s)};
-  std::string s;
-  for (size_t i = 0; i < f.size(); ++i) s += (i ? "," : "") + f[i];
-  return s + "\n";
-}
-
-std::string hms(double s) {
-  if (!std::isfinite(s) || s < 0) return "?";
-  const long t = long(s + 0.5);
-  return t >= 3600 ? fmt::format("{}:{:02}:{:02}", t / 3600, t / 60 % 60, t % 60)
-                   : fmt::format("{}:{:02}", t / 60, t % 60);
 }
 
 // Keeps the header and the first `rows` data rows (a resumed run rewrites what came after
@@ -217,7 +166,7 @@ void open_outputs(const Run& run, const Trainer& tr, Outputs& o) {
   if (run.resume && fs::exists(csv))
     truncate_csv(csv, run.resume->rollouts);
   else
-    std::ofstream(csv, std::ios::trunc) << kCsvHeader;
+    std::ofstream(csv, std::ios::trunc) << kProgressCsvHeader;
   o.csv = std::fopen(csv.c_str(), "a");
   if (!o.csv) throw std::runtime_error(fmt::format("{}: cannot open for writing", csv));
   if (run.cfg.checkpoint_every_rollouts > 0)
@@ -271,7 +220,7 @@ void train_loop(Trainer& tr, const Run& run, const TrainArgs& a, Outputs& o, Pro
   std::signal(SIGINT, on_sigint);
   while (!tr.done() && !g_stop.load()) {
     const RolloutReport r = tr.train_rollout();
-    std::fputs(csv_row(r, tr.role()).c_str(), o.csv);
+    std::fputs(progress_csv_row(r, tr.role()).c_str(), o.csv);
     std::fflush(o.csv);
     if (o.rotation && r.rollouts % cfg.checkpoint_every_rollouts == 0)
       o.rotation->save(tr.checkpoint(), std::isfinite(r.ep_rew_mean)

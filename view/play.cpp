@@ -127,20 +127,6 @@ EnvConfig play_env_config(const PlayOptions& o) {
   return cfg;
 }
 
-void wilson_interval(long k, long n, double* lo, double* hi) {
-  // Wilson (1927): (p + z^2/2n +- z sqrt(p(1-p)/n + z^2/4n^2)) / (1 + z^2/n).
-  if (n <= 0) {
-    *lo = 0, *hi = 1;
-    return;
-  }
-  const double z = 1.959963984540054, p = double(k) / double(n), nn = double(n);
-  const double denom = 1 + z * z / nn;
-  const double centre = (p + z * z / (2 * nn)) / denom;
-  const double half = z * std::sqrt(p * (1 - p) / nn + z * z / (4 * nn * nn)) / denom;
-  *lo = std::max(0.0, centre - half);
-  *hi = std::min(1.0, centre + half);
-}
-
 PlayResult run_play(const PlayOptions& o, const PolicyFactory& factory) {
   if (o.episodes < 1) throw std::invalid_argument("--episodes must be at least 1");
   if (o.envs < 1) throw std::invalid_argument("--envs must be at least 1");

@@ -15,6 +15,7 @@
 
 #include "engine/env.h"
 #include "rl/policy.h"
+#include "rl/stats.h"  // wilson_interval
 #include "view/replay.h"
 
 namespace foos {
@@ -52,9 +53,6 @@ struct PlayResult {
   double behind_striker_rate = 0;
   std::optional<Replay> replay;
 };
-
-// Wilson score interval for k successes in n trials at z = 1.96 (95%).
-void wilson_interval(long k, long n, double* lo, double* hi);
 
 // The engine config of a play: the table of opt.config (or the default), the task, the
 // goalkeeper's presence, and, when a checkpoint plays, its observation channels and action

@@ -1,0 +1,198 @@
+// foos league: the multi-agent league of the paper's section 5.2 (docs/league.md), and
+// foos tournament: its round-robin sweep for any checkpoints and scripted policies.
+#include <fmt/core.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <cmath>
+#include <csignal>
+#include <filesystem>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <vector>
+
+#include "cli/command.h"
+#include "cli/progress.h"
+#include "rl/agent_policy.h"
+#include "rl/league.h"
+#include "rl/stats.h"
+#include "rl/tournament.h"
+#ifdef FOOS_HAVE_VIEW
+#include "view/league_report.h"
+#endif
+
+namespace foos::cli {
+
+namespace {
+
+namespace fs = std::filesystem;
+
+std::atomic<bool> g_stop{false};
+extern "C" void on_league_sigint(int) {
+  g_stop.store(true);
+  std::signal(SIGINT, SIG_DFL);  // a second Ctrl-C ends the process at once
+}
+
+struct LeagueArgs {
+  std::string preset = "quick", config, out, resume;
+  uint64_t seed = 1;
+  int threads = 2;
+  bool quiet = false, no_report = false;
+};
+
+void run_league_command(const LeagueArgs& a, const CLI::App& cmd) {
+  const bool resume = !a.resume.empty();
+  if (resume && (cmd.count("--preset") || cmd.count("--config") || cmd.count("--seed")))
+    throw std::invalid_argument(fmt::format(
+        "--resume {}: the league keeps its config.json; --preset, --config and --seed cannot "
+        "change",
+        a.resume));
+  if (!resume && a.out.empty()) throw std::invalid_argument("--out DIR is required");
+  const std::string dir = resume ? a.resume : a.out;
+  LeagueConfig cfg = league_preset(a.preset);
+  if (!a.config.empty()) cfg = load_league_config(a.config, cfg);
+  if (cmd.count("--seed")) cfg.seed = a.seed;
+  if (cmd.count("--threads")) cfg.threads = a.threads;
+  validate(cfg, "command line");
+  const bool tty = isatty(fileno(stderr));
+  double last = -1e9;
+  auto progress = [&](const LeagueProgress& p) {
+    if (a.quiet) return;
+    if (p.elapsed_s - last < (tty ? 0.25 : 5.0) && p.phase == "train") return;
+    last = p.elapsed_s;
+    const std::string line = fmt::format(
+        "iteration {} | {} | {} agents | samples {}/{} ({:.1f}%) | {:.0f} samples/s | {} | ETA {}",
+        p.iteration, p.phase, p.agents, p.samples, p.samples_total,
+        p.samples_total ? 100.0 * double(p.samples) / double(p.samples_total) : 100.0,
+        p.samples_per_s, hms(p.elapsed_s), hms(p.eta_s));
+    if (tty)
+      fmt::print(stderr, "\r{:<120}", line);
+    else
+      fmt::print(stderr, "{}\n", line);
+  };
+  g_stop.store(false);
+  std::signal(SIGINT, on_league_sigint);
+  const LeagueTiming t = run_league(cfg, dir, resume, progress, &g_stop);
+  std::signal(SIGINT, SIG_DFL);
+  if (tty && !a.quiet) fmt::print(stderr, "\n");
+  if (g_stop.load()) {
+    fmt::print(stderr,
+               "foos league: stopped by Ctrl-C; the last completed phase is saved, foos league "
+               "--resume {} continues\n",
+               dir);
+    return;
+  }
+  fmt::print(stderr,
+             "foos league: done in {:.1f} s (sweeps {:.1f} s, simulation {:.1f} s, inference "
+             "{:.1f} s, updates {:.1f} s; {} learner samples)\n",
+             t.total_s, t.sweep_s, t.sim_s, t.inference_s, t.update_s, t.samples);
+#ifdef FOOS_HAVE_VIEW
+  if (!a.no_report) {
+    try {
+      fmt::print(stderr, "foos league: wrote {}\n", write_league_report(dir));
+    } catch (const std::exception& e) {
+      fmt::print(stderr, "foos league: warning: no report: {}\n", e.what());
+    }
+  }
+#endif
+  fmt::print("{}\n", (fs::path(dir) / "report.html").string());
+}
+
+struct TournamentArgs {
+  std::vector<std::string> strikers, goalkeepers;
+  int episodes = 100;
+  uint64_t seed = 1;
+  int threads = 2;
+  std::string config;
+  bool json = false;
+};
+
+void run_tournament_command(const TournamentArgs& a) {
+  if (a.episodes < 1) throw std::invalid_argument("--episodes must be at least 1");
+  // the game with both rods, on the table of --config or the default; agents are checked
+  // against it (role, channels, action space)
+  EnvConfig cfg = a.config.empty() ? EnvConfig{} : load_config(a.config);
+  cfg.task = Task::game;
+  cfg.goalkeeper_present = true;
+  std::vector<std::unique_ptr<Policy>> owned;
+  std::vector<Policy*> s, g;
+  for (const auto& [names, role, out] : {std::tuple{&a.strikers, Role::striker, &s},
+                                         std::tuple{&a.goalkeepers, Role::goalkeeper, &g}})
+    for (const std::string& spec : *names) {
+      if (spec == "none")
+        throw std::invalid_argument("--goalkeepers none: the tournament plays the game, both rods");
+      owned.push_back(make_policy(spec, role, cfg, a.seed, true));
+      out->push_back(owned.back().get());
+    }
+  TournamentOptions opt;
+  opt.episodes_per_pair = a.episodes;
+  opt.seed = a.seed;
+  opt.threads = a.threads;
+  const TournamentResult r = run_tournament(cfg, s, g, opt);
+  nlohmann::json j;
+  j["strikers"] = a.strikers;
+  j["goalkeepers"] = a.goalkeepers;
+  j["episodes_per_pair"] = r.episodes_per_pair;
+  j["seconds"] = r.seconds;
+  for (int i = 0; i < r.strikers; ++i)
+    for (int k = 0; k < r.goalkeepers; ++k) {
+      const EpisodeTally& t = r.at(i, k);
+      double lo, hi;
+      wilson_interval(long(t.goals), long(t.episodes), &lo, &hi);
+      j["pairs"].push_back({{"striker", a.strikers[size_t(i)]},
+                            {"goalkeeper", a.goalkeepers[size_t(k)]},
+                            {"mean_return", t.mean_return(Role::striker)},
+                            {"goal_rate", t.goal_rate()},
+                            {"goal_rate_ci95", {lo, hi}},
+                            {"behind_striker_rate", t.behind_striker_rate()},
+                            {"mean_episode_steps", t.mean_episode_steps()},
+                            {"episodes", t.episodes}});
+    }
+  if (a.json) {
+    fmt::print("{}\n", j.dump());
+    return;
+  }
+  fmt::print("{} episodes per pair in {:.2f} s; goal rate (striker mean return)\n",
+             r.episodes_per_pair, r.seconds);
+  for (const auto& p : j["pairs"])
+    fmt::print("  {:<40} vs {:<40} {:5.1f}% ({:+.3f})\n", p["striker"].get<std::string>(),
+               p["goalkeeper"].get<std::string>(), 100 * p["goal_rate"].get<double>(),
+               p["mean_return"].get<double>());
+}
+
+Registrar reg("", [](CLI::App& app) {
+  auto a = std::make_shared<LeagueArgs>();
+  CLI::App* c = app.add_subcommand(
+      "league",
+      "The multi-agent league: strikers and goalkeepers trained against each other's "
+      "strongest (docs/league.md)");
+  c->add_option("--preset", a->preset, "quick (minutes), fast or paper")
+      ->check(CLI::IsMember(league_preset_names()))
+      ->capture_default_str();
+  c->add_option("--config", a->config, "League config JSON applied over the preset");
+  c->add_option("--seed", a->seed, "Seed")->capture_default_str();
+  c->add_option("--threads", a->threads, "Worker threads")->check(CLI::Range(1, 1024));
+  c->add_option("--out", a->out, "Output folder (new or empty)");
+  c->add_option("--resume", a->resume, "Continue the league in this folder");
+  c->add_flag("--quiet", a->quiet, "No progress line");
+  c->add_flag("--no-report", a->no_report, "Do not write report.html");
+  c->callback([a, c] { run_league_command(*a, *c); });
+
+  auto t = std::make_shared<TournamentArgs>();
+  CLI::App* tc = app.add_subcommand(
+      "tournament", "Every striker against every goalkeeper in one batched sweep (the game)");
+  tc->add_option("--strikers", t->strikers, "Striker checkpoints or scripted policies")->required();
+  tc->add_option("--goalkeepers", t->goalkeepers, "Goalkeeper checkpoints or scripted policies")
+      ->required();
+  tc->add_option("--episodes", t->episodes, "Episodes per pair (rounded up to even)")
+      ->capture_default_str();
+  tc->add_option("--seed", t->seed, "Seed")->capture_default_str();
+  tc->add_option("--threads", t->threads, "Threads")->check(CLI::Range(1, 1024));
+  tc->add_option("--config", t->config, "Table config JSON (docs/config.md)");
+  tc->add_flag("--json", t->json, "Print one JSON object");
+  tc->callback([t] { run_tournament_command(*t); });
+});
+
+}  // namespace
+
+}  // namespace foos::cli

@@ -1,0 +1,240 @@
+#include "view/league_report.h"
+
+#include <fmt/format.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <stdexcept>
+#include <vector>
+
+#include "rl/agent_policy.h"
+#include "rl/episode_runner.h"
+#include "rl/file_io.h"
+#include "rl/league.h"
+#include "view/replay.h"
+#include "view/report.h"
+#include "view/video.h"
+
+namespace foos {
+
+namespace fs = std::filesystem;
+using json = nlohmann::json;
+
+namespace {
+
+json read_json(const fs::path& p) {
+  std::ifstream f(p);
+  if (!f)
+    throw std::runtime_error(fmt::format("{}: missing; is this a finished league?", p.string()));
+  try {
+    return json::parse(f);
+  } catch (const json::exception& e) {
+    throw std::runtime_error(fmt::format("{}: not valid JSON: {}", p.string(), e.what()));
+  }
+}
+
+std::vector<std::vector<double>> matrix_of(const json& j, const char* key) {
+  std::vector<std::vector<double>> m;
+  for (const auto& row : j.at(key)) {
+    m.emplace_back();
+    for (const auto& v : row) m.back().push_back(v.is_number() ? v.get<double>() : NAN);
+  }
+  return m;
+}
+
+std::vector<std::string> short_names(const json& names) {
+  std::vector<std::string> out;
+  for (const auto& n : names) {
+    std::string s = n.get<std::string>();
+    // iter-K/strikers/striker-I.ckpt -> K:I
+    const auto it = s.find("iter-");
+    const auto dash = s.rfind('-'), dot = s.rfind(".ckpt");
+    if (it == 0 && dash != std::string::npos && dot != std::string::npos)
+      s = s.substr(5, s.find('/') - 5) + ":" + s.substr(dash + 1, dot - dash - 1);
+    out.push_back(s);
+  }
+  return out;
+}
+
+// Fig. 10: the mean return of every rollout of every agent of a role over all iterations,
+// one band across the ensemble.
+Band role_band(const fs::path& dir, Role role, int n, int iterations) {
+  std::vector<Series> runs;
+  for (int i = 0; i < n; ++i) {
+    Series s;
+    for (int k = 1; k <= iterations; ++k) {
+      const fs::path p = dir / fmt::format("iter-{}/progress/{}-{}.csv", k, role_name(role), i);
+      for (double v : read_csv(p.string()).values("mean_return")) {
+        s.x.push_back(double(s.x.size() + 1));
+        s.y.push_back(v);
+      }
+    }
+    runs.push_back(s);
+  }
+  return bootstrap_band(runs);
+}
+
+// One episode on each spawn side of final striker i against final goalkeeper i.
+void record_final_matches(const fs::path& dir, const LeagueConfig& cfg,
+                          const LeagueReportOptions& opt) {
+  const EnvConfig env_cfg = league_env_config(cfg);
+  for (int i = 0; i < std::min(opt.gif_matches, cfg.ensemble); ++i) {
+    const fs::path replay =
+        dir / "replays" / fmt::format("final-striker-{0}-vs-goalkeeper-{0}.foosreplay", i);
+    fs::path gif = replay;
+    gif.replace_extension(".gif");
+    if (fs::exists(gif)) continue;
+    fs::create_directories(replay.parent_path());
+    const std::string sp = league_agent_path(cfg.iterations, Role::striker, i);
+    const std::string gp = league_agent_path(cfg.iterations, Role::goalkeeper, i);
+    auto s = make_agent_policy((dir / sp).string(), Role::striker, env_cfg, 0, true);
+    auto g = make_agent_policy((dir / gp).string(), Role::goalkeeper, env_cfg, 0, true);
+    BatchEnv env(env_cfg, 1, cfg.seed, 1);
+    RunnerOptions ropt;
+    ropt.final_snapshots = true;
+    EpisodeRunner runner(env, {Match{0, 1, s.get(), g.get()}}, ropt);
+    runner.write_observations();
+    ReplayRecorder rec(env, {0}, 2, sp, gp, 0);
+    rec.record(env);
+    const int max_steps = 2 * (env_cfg.table.max_episode_steps() + 1);
+    for (int t = 0; t < max_steps && !rec.done(); ++t) {
+      runner.play_step();
+      rec.record(env, runner.final_snapshots());
+    }
+    const Replay r = rec.take();
+    save_replay(replay.string(), r);
+    VideoOptions v;
+    v.out = gif.string();
+    v.render.width = opt.gif_width;
+    v.render.height = opt.gif_height;
+    v.fps = opt.gif_fps;
+    v.max_frames = 600;
+    render_replay_video(r, v);
+  }
+}
+
+}  // namespace
+
+std::string write_league_report(const std::string& dir_s, const LeagueReportOptions& opt) {
+  const fs::path dir(dir_s);
+  const LeagueConfig cfg =
+      load_league_config((dir / "config.json").string(), league_preset("quick"));
+  const int n = cfg.ensemble, N = cfg.iterations;
+  Report report(fmt::format("foos league: {} strikers and {} goalkeepers, {} iterations", n, n, N));
+
+  // Fig. 10
+  {
+    ChartSpec c;
+    c.title = "Average cumulative reward per rollout (Fig. 10)";
+    c.x_label = "rollout";
+    c.y_label = "mean episode return";
+    c.width = 900;
+    c.height = 360;
+    const Band keepers = role_band(dir, Role::goalkeeper, n, N);
+    const Band strikers = role_band(dir, Role::striker, n, N);
+    c.bands = {keepers, strikers};
+    c.band_labels = {"goalkeepers", "strikers"};
+    double lo = 0, hi = 0;
+    for (const Band* b : {&keepers, &strikers})
+      for (size_t k = 0; k < b->lo.size(); ++k)
+        lo = std::min(lo, b->lo[k]), hi = std::max(hi, b->hi[k]);
+    for (int k = 1; k < N; ++k) {
+      // the game boundaries: iteration k + 1 starts after k l rollouts
+      Series s;
+      s.label = fmt::format("game {} starts", k + 1);
+      s.x = {double(k * cfg.rollouts_per_iteration) + 0.5,
+             double(k * cfg.rollouts_per_iteration) + 0.5};
+      s.y = {lo, hi};
+      s.color = "#888";
+      c.lines.push_back(s);
+    }
+    report.add_section(
+        "Training curves",
+        "<p>Mean raw return of the episodes that ended in each rollout, for every agent over "
+        "all its games, with the bootstrapped 95% band across the ensemble (goalkeepers red, "
+        "strikers blue in the paper; here the first two palette colours). The game is zero-sum: "
+        "each curve is measured against that agent's frozen opponent of the game.</p>" +
+            svg_line_chart(c));
+  }
+
+  // every iteration's sweep and the final one
+  {
+    std::string body;
+    for (int k = 1; k <= N + 1; ++k) {
+      const fs::path p =
+          k <= N ? dir / fmt::format("iter-{}/matrix.json", k) : dir / "final/matrix.json";
+      if (!fs::exists(p)) continue;
+      const json j = read_json(p);
+      const auto sn = short_names(j.at("strikers")), gn = short_names(j.at("goalkeepers"));
+      const std::string what =
+          k <= N ? fmt::format("iteration {} opening sweep", k) : "final sweep";
+      body += "<div class=\"charts\">" +
+              html_matrix(fmt::format("{}: goal rate (rows: strikers, columns: goalkeepers, "
+                                      "iteration:index; {} episodes per pair)",
+                                      what, j.at("episodes_per_pair").get<int>()),
+                          sn, gn, matrix_of(j, "goal_rate"), 0, 1) +
+              html_matrix(fmt::format("{}: striker mean return", what), sn, gn,
+                          matrix_of(j, "striker_return"), -1, 1) +
+              "</div>";
+      if (k <= N && fs::exists(dir / fmt::format("iter-{}/opponents.json", k))) {
+        const json o = read_json(dir / fmt::format("iter-{}/opponents.json", k));
+        body += "<p>Chosen opponents: strikers train against goalkeepers " +
+                o.at("striker_opponents").dump() + ", goalkeepers against strikers " +
+                o.at("goalkeeper_opponents").dump() + ".</p>";
+      }
+    }
+    report.add_section("Round-robin sweeps", body);
+  }
+
+  // cross-iteration table and ratings
+  if (fs::exists(dir / "cross/ratings.json")) {
+    const json m = read_json(dir / "cross/matrix.json");
+    const json r = read_json(dir / "cross/ratings.json");
+    std::string body = html_matrix(
+        fmt::format("goal rate of every iteration's strikers (rows) against every iteration's "
+                    "goalkeepers and the scripted baselines ({} episodes per pair; iteration 0: "
+                    "the untrained agents)",
+                    m.at("episodes_per_pair").get<int>()),
+        short_names(m.at("strikers")), short_names(m.at("goalkeepers")), matrix_of(m, "goal_rate"),
+        0, 1);
+    body += "<p>" + html_escape(r.at("rating_scale").get<std::string>()) +
+            "</p><table><tr><th>iteration</th><th>mean striker rating</th><th>mean goalkeeper "
+            "rating</th></tr>";
+    for (const auto& it : r.at("iteration_mean_rating"))
+      body += fmt::format("<tr><td>{}</td><td>{:.0f}</td><td>{:.0f}</td></tr>",
+                          it.at("iteration").get<int>(), it.at("striker_rating").get<double>(),
+                          it.at("goalkeeper_rating").get<double>());
+    body += "</table><table><tr><th>agent</th><th>rating</th></tr>";
+    for (const char* side : {"strikers", "goalkeepers"})
+      for (const auto& a : r.at(side))
+        body +=
+            fmt::format("<tr><td>{} {}</td><td>{:.0f}</td></tr>", side,
+                        html_escape(a.at("name").get<std::string>()), a.at("rating").get<double>());
+    body += "</table>";
+    report.add_section("Across iterations", body);
+  }
+
+  // GIFs of the final agents
+  if (opt.gif_matches > 0) {
+    record_final_matches(dir, cfg, opt);
+    std::string body;
+    for (const auto& e : fs::directory_iterator(dir / "replays"))
+      if (e.path().extension() == ".gif")
+        body += fmt::format(
+            "<figure><img class=\"replay\" src=\"data:image/gif;base64,{1}\"><figcaption>{0}"
+            "</figcaption></figure>",
+            html_escape(e.path().stem().string()),
+            base64_encode(read_file_bytes(e.path().string())));
+    report.add_section("Final agents", body);
+  }
+  const std::string out = (dir / "report.html").string();
+  write_text_atomic(out, report.html());
+  return out;
+}
+
+}  // namespace foos
