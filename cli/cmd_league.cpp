@@ -56,10 +56,14 @@ void run_league_command(const LeagueArgs& a, const CLI::App& cmd) {
   validate(cfg, "command line");
   const bool tty = isatty(fileno(stderr));
   double last = -1e9;
+  std::string last_phase;
   auto progress = [&](const LeagueProgress& p) {
     if (a.quiet) return;
-    if (p.elapsed_s - last < (tty ? 0.25 : 5.0) && p.phase == "train") return;
+    // a new phase always shows; within training every 0.25 s on a terminal, 5 s elsewhere
+    const std::string phase = fmt::format("{} {}", p.iteration, p.phase);
+    if (phase == last_phase && p.elapsed_s - last < (tty ? 0.25 : 5.0)) return;
     last = p.elapsed_s;
+    last_phase = phase;
     const std::string line = fmt::format(
         "iteration {} | {} | {} agents | samples {}/{} ({:.1f}%) | {:.0f} samples/s | {} | ETA {}",
         p.iteration, p.phase, p.agents, p.samples, p.samples_total,

@@ -1,0 +1,212 @@
+// foos league and foos tournament end to end: a tiny league runs, is killed mid-training and
+// mid-sweep, resumes and ends with the files of an uninterrupted run; bad input fails with
+// the file or key named and leaves no league that looks complete.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "rl/league.h"
+
+namespace foos {
+namespace {
+
+namespace fs = std::filesystem;
+using ::testing::HasSubstr;
+
+struct Cmd {
+  int rc = 0;
+  bool killed = false;
+  std::string out;
+};
+
+Cmd run(const std::string& args, const std::string& env = "") {
+  const std::string log = (fs::temp_directory_path() / "foos_league_cli.log").string();
+  const int rc =
+      std::system((env + " " + std::string(FOOS_BIN) + " " + args + " > " + log + " 2>&1").c_str());
+  Cmd c;
+  c.killed = WIFSIGNALED(rc) || (WIFEXITED(rc) && WEXITSTATUS(rc) == 128 + 9);
+  c.rc = WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
+  std::ifstream f(log);
+  std::stringstream ss;
+  ss << f.rdbuf();
+  c.out = ss.str();
+  return c;
+}
+
+std::string read(const fs::path& p) {
+  std::ifstream f(p, std::ios::binary);
+  std::stringstream ss;
+  ss << f.rdbuf();
+  return ss.str();
+}
+
+// progress.csv without its timing columns (wall_s, time/fps, sim_s, inference_s, update_s)
+std::string without_timings(const std::string& csv) {
+  std::stringstream in(csv);
+  std::string line, out;
+  while (std::getline(in, line)) {
+    std::stringstream ls(line);
+    std::string cell;
+    int col = 0;
+    while (std::getline(ls, cell, ',')) {
+      if (col != 1 && col < 22) out += cell + ",";
+      ++col;
+    }
+    out += "\n";
+  }
+  return out;
+}
+
+// Every file a league writes that must not depend on interruptions (report and GIFs aside).
+std::vector<std::string> league_files(const fs::path& dir) {
+  std::vector<std::string> files;
+  for (const auto& e : fs::recursive_directory_iterator(dir))
+    if (e.is_regular_file()) {
+      const std::string ext = e.path().extension().string();
+      if (ext == ".ckpt" || ext == ".json" || ext == ".csv" || ext == ".league")
+        files.push_back(fs::relative(e.path(), dir).string());
+    }
+  std::sort(files.begin(), files.end());
+  return files;
+}
+
+void expect_same_league(const fs::path& a, const fs::path& b) {
+  const auto fa = league_files(a), fb = league_files(b);
+  EXPECT_EQ(fa, fb);
+  for (const std::string& f : fa) {
+    if (f.find("progress/") != std::string::npos)
+      EXPECT_EQ(without_timings(read(a / f)), without_timings(read(b / f))) << f;
+    else
+      EXPECT_TRUE(read(a / f) == read(b / f)) << f << " differs";
+  }
+}
+
+const char* kTiny = R"({"ensemble": 2, "iterations": 2, "rollouts_per_iteration": 3,
+  "episodes_per_pair": 8, "cross_episodes_per_pair": 4,
+  "train": {"num_envs": 8, "n_steps_per_env": 32, "minibatch_size": 64, "n_epochs": 2,
+            "actor_layers": [16], "critic_layers": [16]}})";
+
+fs::path tiny_config() {
+  const fs::path p = fs::temp_directory_path() / "foos_league_tiny.json";
+  std::ofstream(p) << kTiny;
+  return p;
+}
+
+TEST(League, TinyLeagueResumesAfterKillsWithTheFilesOfAnUninterruptedRun) {
+  const fs::path base = fs::temp_directory_path() / "foos_league_e2e";
+  fs::remove_all(base);
+  const std::string cfg = tiny_config().string();
+  const fs::path whole = base / "whole", train_kill = base / "train_kill",
+                 sweep_kill = base / "sweep_kill";
+  Cmd c = run("league --config " + cfg + " --no-report --out " + whole.string());
+  ASSERT_EQ(c.rc, 0) << c.out;
+  EXPECT_THAT(c.out, HasSubstr("iteration 2 | train | 4 agents"));
+  // the outputs of every iteration
+  for (const char* f :
+       {"config.json", "league.league", "iter-0/strikers/striker-1.ckpt", "iter-1/matrix.json",
+        "iter-1/matrix.csv", "iter-1/opponents.json", "iter-2/progress/goalkeeper-1.csv",
+        "iter-2/goalkeepers/goalkeeper-0.ckpt", "final/matrix.json", "cross/ratings.json"})
+    EXPECT_TRUE(fs::exists(whole / f)) << f;
+  const auto m = nlohmann::json::parse(read(whole / "iter-2/matrix.json"));
+  EXPECT_EQ(m["pairs"].size(), 4u);
+  EXPECT_EQ(m["episodes_per_pair"], 8);
+  // killed (SIGKILL) before rollout 1 of iteration 2's training, and after iteration 2's
+  // sweep wrote its matrix but before it was recorded as done
+  for (const auto& [dir, at] :
+       {std::pair{train_kill, "train:2:1"}, std::pair{sweep_kill, "sweep:2"}}) {
+    c = run("league --config " + cfg + " --no-report --out " + dir.string(),
+            std::string("FOOS_LEAGUE_KILL_AT=") + at);
+    EXPECT_TRUE(c.killed) << at << ": " << c.out;
+    EXPECT_FALSE(fs::exists(dir / "final/matrix.json")) << at;
+    c = run("league --no-report --resume " + dir.string());
+    ASSERT_EQ(c.rc, 0) << at << ": " << c.out;
+    expect_same_league(whole, dir);
+  }
+  // a finished league resumed again changes nothing
+  c = run("league --no-report --resume " + whole.string());
+  EXPECT_EQ(c.rc, 0) << c.out;
+  expect_same_league(whole, train_kill);
+  // --out on a league folder refuses to overwrite it
+  c = run("league --config " + cfg + " --no-report --out " + whole.string());
+  EXPECT_NE(c.rc, 0);
+  EXPECT_THAT(c.out, HasSubstr("not empty"));
+}
+
+TEST(League, BadConfigsNameTheKey) {
+  auto message = [](const std::string& text) {
+    try {
+      parse_league_config(text, "my.json", league_preset("quick"));
+    } catch (const LeagueConfigError& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  EXPECT_THAT(message(R"({"ensemble": 0})"), HasSubstr("my.json: key 'ensemble'"));
+  EXPECT_THAT(message(R"({"episodes_per_pair": 0})"), HasSubstr("key 'episodes_per_pair'"));
+  EXPECT_THAT(message(R"({"ensembel": 4})"), HasSubstr("unknown key 'ensembel'"));
+  EXPECT_THAT(message(R"({"iterations": "3"})"), HasSubstr("key 'iterations' must be an integer"));
+  EXPECT_THAT(message(R"({"train": {"learning_rate": -1}})"), HasSubstr("learning_rate"));
+  EXPECT_THAT(message(R"({"preset": "huge"})"), HasSubstr("unknown league preset 'huge'"));
+  // the presets are what the issue asks for
+  const LeagueConfig p = league_preset("paper");
+  EXPECT_EQ(p.ensemble, 4);
+  EXPECT_EQ(p.iterations, 3);
+  EXPECT_EQ(p.rollouts_per_iteration, 1200);
+  EXPECT_EQ(p.train.rollout_transitions(), 2048);
+  EXPECT_EQ(p.episodes_per_pair, 100);
+  const LeagueConfig f = league_preset("fast");
+  EXPECT_EQ(int64_t(f.rollouts_per_iteration) * f.train.rollout_transitions(),
+            int64_t(p.rollouts_per_iteration) * p.train.rollout_transitions());
+  // the command line: a bad preset, a missing --out, a resume of a folder that is no league
+  Cmd c = run("league --preset huge --out /tmp/x");
+  EXPECT_NE(c.rc, 0);
+  c = run("league --config " + tiny_config().string());
+  EXPECT_THAT(c.out, HasSubstr("--out DIR is required"));
+  const fs::path empty = fs::temp_directory_path() / "foos_league_not_a_league";
+  fs::create_directories(empty);
+  c = run("league --resume " + empty.string());
+  EXPECT_NE(c.rc, 0);
+  EXPECT_THAT(c.out, HasSubstr("no config.json there"));
+}
+
+TEST(Tournament, CommandPlaysCheckpointsAndRefusesBadOnes) {
+  const fs::path base = fs::temp_directory_path() / "foos_tournament_cli";
+  fs::remove_all(base);
+  const fs::path league = base / "league";
+  ASSERT_EQ(
+      run("league --config " + tiny_config().string() + " --no-report --out " + league.string()).rc,
+      0);
+  const std::string s0 = (league / "iter-2/strikers/striker-0.ckpt").string();
+  const std::string g1 = (league / "iter-2/goalkeepers/goalkeeper-1.ckpt").string();
+  Cmd c = run("tournament --strikers " + s0 + " tracker --goalkeepers " + g1 +
+              " idle --episodes 6 --json");
+  ASSERT_EQ(c.rc, 0) << c.out;
+  const auto j = nlohmann::json::parse(c.out);
+  ASSERT_EQ(j["pairs"].size(), 4u);
+  for (const auto& p : j["pairs"]) EXPECT_EQ(p["episodes"], 6);
+  // a goalkeeper checkpoint given as a striker
+  c = run("tournament --strikers " + g1 + " --goalkeepers idle --episodes 2");
+  EXPECT_NE(c.rc, 0);
+  EXPECT_THAT(c.out, HasSubstr(g1));
+  // a damaged checkpoint
+  const fs::path bad = base / "half.ckpt";
+  const std::string bytes = read(s0);
+  std::ofstream(bad, std::ios::binary) << bytes.substr(0, bytes.size() / 2);
+  c = run("tournament --strikers " + bad.string() + " --goalkeepers idle --episodes 2");
+  EXPECT_NE(c.rc, 0);
+  EXPECT_THAT(c.out, HasSubstr(bad.string()));
+  c = run("tournament --strikers tracker --goalkeepers idle --episodes 0");
+  EXPECT_NE(c.rc, 0);
+  EXPECT_THAT(c.out, HasSubstr("--episodes"));
+}
+
+}  // namespace
+}  // namespace foos
