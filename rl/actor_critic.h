@@ -186,7 +186,9 @@ class ActorCritic {
     reserve(B);
     CMapM x(obs, spec_.obs_dim, B);
     CMapM z = actor_.forward(params.data(), x);
-    if (spec_.head == HeadKind::multi_discrete) {
+    if (spec_.head == HeadKind::multi_discrete && deterministic && !logp) {
+      md_.mode(z, bins);  // evaluation and frozen opponents: no softmax needed
+    } else if (spec_.head == HeadKind::multi_discrete) {
       md_.prepare(z);
       md_.sample(B, rng, deterministic, bins);
       if (logp) md_.logp_entropy(bins, B, logp, ent_.data());

@@ -107,6 +107,18 @@ struct MultiDiscreteHead {
     }
   }
 
+  // The mode straight from the logits z (total x B), without prepare(): the log-softmax
+  // shifts each dimension's logits by one constant, so its argmax is theirs (first of equals).
+  void mode(const CMapM& z, int32_t* actions) const {
+    const int B = int(z.cols());
+    for (int j = 0; j < B; ++j)
+      for (int d = 0; d < dims(); ++d) {
+        int pick = 0;
+        z.col(j).segment(offset[d], nvec[d]).maxCoeff(&pick);
+        actions[j * dims() + d] = pick;
+      }
+  }
+
   // Samples bins by inverse CDF (one uniform per dimension and column, column order) after
   // prepare(); deterministic=true takes the argmax instead.
   void sample(int B, Rng& rng, bool deterministic, int32_t* actions) const {

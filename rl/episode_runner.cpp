@@ -1,12 +1,19 @@
 #include "rl/episode_runner.h"
 
 #include <fmt/format.h>
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
 
 #include <algorithm>
 #include <cstring>
 #include <stdexcept>
 
 namespace foos {
+
+struct EpisodeRunner::Arena {
+  explicit Arena(int threads) : arena(threads) {}
+  tbb::task_arena arena;
+};
 
 EpisodeRunner::EpisodeRunner(BatchEnv& env, std::vector<Match> matches, RunnerOptions opt)
     : env_(env), matches_(std::move(matches)), opt_(opt) {
@@ -32,20 +39,21 @@ EpisodeRunner::EpisodeRunner(BatchEnv& env, std::vector<Match> matches, RunnerOp
       if (!p) continue;
       auto g = std::find_if(groups_.begin(), groups_.end(),
                             [&](const Group& x) { return x.policy == p && x.role == r; });
-      if (g == groups_.end()) g = groups_.insert(groups_.end(), Group{p, r, {}, {}, 0});
+      if (g == groups_.end()) g = groups_.insert(groups_.end(), Group{p, r, {}, {}, 0, {}, {}, {}});
       g->slices.push_back({mt.begin, mt.count});
       g->match_ids.push_back(int(m));
       g->rows += mt.count;
     }
   }
   // the runner's buffers: observations only for rods that some policy observes
-  int max_rows = 0, max_gather = 0;
   bool observed[kNumRoles] = {false, false};
-  for (const Group& g : groups_) {
-    max_rows = std::max(max_rows, g.rows);
+  for (Group& g : groups_) {
+    total_rows_ += g.rows;
+    g.actions.assign(size_t(g.rows) * 2, 0.0f);
+    g.bins.assign(size_t(g.rows) * 2, 0);
     if (g.policy->needs_observations()) {
       observed[int(g.role)] = true;
-      if (g.slices.size() > 1) max_gather = std::max(max_gather, g.rows * env.obs_dim(g.role));
+      if (g.slices.size() > 1) g.gather_obs.assign(size_t(g.rows) * env.obs_dim(g.role), 0.0f);
     }
   }
   for (int r = 0; r < kNumRoles; ++r) {
@@ -53,9 +61,7 @@ EpisodeRunner::EpisodeRunner(BatchEnv& env, std::vector<Match> matches, RunnerOp
     reward_[r].assign(size_t(E), 0.0f);
     ep_return_[r].assign(size_t(E), 0.0);
   }
-  gather_obs_.assign(size_t(max_gather), 0.0f);
-  actions_.assign(size_t(max_rows) * 2, 0.0f);
-  bins_.assign(size_t(max_rows) * 2, 0);
+  if (groups_.size() > 1 && env.threads() > 1) arena_ = std::make_shared<Arena>(env.threads());
   terminated_.assign(size_t(E), 0);
   truncated_.assign(size_t(E), 0);
   events_.assign(size_t(E), 0);
@@ -82,49 +88,59 @@ void EpisodeRunner::write_observations() {
 
 void EpisodeRunner::act(const float* obs_goalkeeper, const float* obs_striker) {
   const float* given[kNumRoles] = {obs_goalkeeper, obs_striker};
-  for (Group& g : groups_) {
-    const int r = int(g.role), D = env_.obs_dim(g.role);
-    const float* obs = nullptr;
-    if (const float* own = g.policy->own_observations()) {
-      if (g.slices.size() != 1)
-        throw std::logic_error(
-            fmt::format("episode runner: {} keeps its own observations, so it plays one slice only",
-                        g.policy->name()));
-      obs = own;
-    } else if (g.policy->needs_observations()) {
-      const float* all = given[r] ? given[r] : cur_.obs[r];
-      if (!all)
-        throw std::logic_error(
-            fmt::format("episode runner: no observations for the {} rod", role_name(g.role)));
-      if (g.slices.size() == 1) {
-        obs = all + size_t(g.slices[0].begin) * D;
-      } else {
-        // one forward pass over every environment the policy plays
-        float* dst = gather_obs_.data();
-        for (const EnvSlice& s : g.slices) {
-          std::memcpy(dst, all + size_t(s.begin) * D, sizeof(float) * size_t(s.count) * D);
-          dst += size_t(s.count) * D;
-        }
-        obs = gather_obs_.data();
+  // Policies act in parallel when there is enough work to share (each writes only its own
+  // environments' actions, and none reads another's); the result is the same either way.
+  if (arena_ && total_rows_ >= kParallelRows) {
+    arena_->arena.execute([&] {
+      tbb::parallel_for(size_t(0), groups_.size(), [&](size_t k) { act_group(groups_[k], given); });
+    });
+  } else {
+    for (Group& g : groups_) act_group(g, given);
+  }
+}
+
+void EpisodeRunner::act_group(Group& g, const float* const given[kNumRoles]) {
+  const int r = int(g.role), D = env_.obs_dim(g.role);
+  const float* obs = nullptr;
+  if (const float* own = g.policy->own_observations()) {
+    if (g.slices.size() != 1)
+      throw std::logic_error(
+          fmt::format("episode runner: {} keeps its own observations, so it plays one slice only",
+                      g.policy->name()));
+    obs = own;
+  } else if (g.policy->needs_observations()) {
+    const float* all = given[r] ? given[r] : cur_.obs[r];
+    if (!all)
+      throw std::logic_error(
+          fmt::format("episode runner: no observations for the {} rod", role_name(g.role)));
+    if (g.slices.size() == 1) {
+      obs = all + size_t(g.slices[0].begin) * D;
+    } else {
+      // one forward pass over every environment the policy plays
+      float* dst = g.gather_obs.data();
+      for (const EnvSlice& s : g.slices) {
+        std::memcpy(dst, all + size_t(s.begin) * D, sizeof(float) * size_t(s.count) * D);
+        dst += size_t(s.count) * D;
       }
+      obs = g.gather_obs.data();
     }
-    const ActRequest req{env_, g.role, g.slices, g.rows, obs};
-    g.policy->act(req, bins_.data(), actions_.data());
-    size_t row = 0;
-    for (const EnvSlice& s : g.slices) {
-      switch (g.policy->action_kind()) {
-        case ActionKind::bins:
-          env_.set_actions_discrete(g.role, s.begin, s.count, &bins_[row * 2]);
-          break;
-        case ActionKind::continuous:
-          env_.set_actions_continuous(g.role, s.begin, s.count, &actions_[row * 2]);
-          break;
-        case ActionKind::commands:
-          env_.set_commands(g.role, s.begin, s.count, &actions_[row * 2]);
-          break;
-      }
-      row += size_t(s.count);
+  }
+  const ActRequest req{env_, g.role, g.slices, g.rows, obs};
+  g.policy->act(req, g.bins.data(), g.actions.data());
+  size_t row = 0;
+  for (const EnvSlice& s : g.slices) {
+    switch (g.policy->action_kind()) {
+      case ActionKind::bins:
+        env_.set_actions_discrete(g.role, s.begin, s.count, &g.bins[row * 2]);
+        break;
+      case ActionKind::continuous:
+        env_.set_actions_continuous(g.role, s.begin, s.count, &g.actions[row * 2]);
+        break;
+      case ActionKind::commands:
+        env_.set_commands(g.role, s.begin, s.count, &g.actions[row * 2]);
+        break;
     }
+    row += size_t(s.count);
   }
 }
 

@@ -7,7 +7,8 @@
 // round-robin tournament puts every striker against every goalkeeper in one batch): at
 // every step each policy acts once, on all the environments it plays, its observations
 // gathered into one block when they are not contiguous. One step reads as its phases:
-//   act    every policy computes its actions; the runner applies them to the batch
+//   act    every policy computes its actions (the policies in parallel, on the batch's
+//          threads: each writes its own environments); the runner applies them
 //   step   BatchEnv::step writes observations, rewards, flags and events
 //   tally  per-environment returns and lengths; ended episodes go into their match's
 //          EpisodeTally and into ended()
@@ -15,6 +16,7 @@
 
 #include <array>
 #include <cstdint>
+#include <memory>
 #include <vector>
 
 #include "engine/env.h"
@@ -101,15 +103,23 @@ class EpisodeRunner {
   const std::vector<Match>& matches() const { return matches_; }
 
  private:
-  // One policy on one rod and every slice it plays, in match order.
+  // One policy on one rod and every slice it plays, in match order, with its own scratch
+  // (groups act in parallel).
   struct Group {
     Policy* policy;
     Role role;
     std::vector<EnvSlice> slices;
     std::vector<int> match_ids;
     int rows = 0;
+    AlignedVector<float> gather_obs, actions;
+    AlignedVector<int32_t> bins;
   };
+  void act_group(Group& g, const float* const given[kNumRoles]);
   void tally_step();
+
+  // below this many rows per step the policies act one after another (the hand-off to the
+  // thread pool costs more than it saves)
+  static constexpr int kParallelRows = 256;
 
   BatchEnv& env_;
   std::vector<Match> matches_;
@@ -117,8 +127,10 @@ class EpisodeRunner {
   std::vector<Group> groups_;
   std::vector<int> match_of_;  // [E] match index, -1 outside every match
   // the runner's buffers
-  AlignedVector<float> obs_[kNumRoles], reward_[kNumRoles], gather_obs_, actions_;
-  AlignedVector<int32_t> bins_;
+  AlignedVector<float> obs_[kNumRoles], reward_[kNumRoles];
+  struct Arena;  // the batch's threads, for the groups' act
+  std::shared_ptr<Arena> arena_;
+  int total_rows_ = 0;
   std::vector<uint8_t> terminated_, truncated_, events_;
   std::vector<EnvSnapshot> finals_;
   StepOutputs cur_;  // where the last step's outputs are
