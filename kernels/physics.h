@@ -7,8 +7,9 @@
 //   ContactSolver       figures, then field, corner ramps, walls, goal mouth (posts,
 //                       crossbar): normal, separation, surface velocity and target normal
 //                       velocity of each contact, then its sequential impulses: normal
-//                       (non-penetration, restitution, speculative) and Coulomb friction
-//                       with spin; contacts that cannot act are skipped (exactly)
+//                       (non-penetration, speculative) and Coulomb friction with spin;
+//                       contacts that cannot act are skipped (exactly); then restitution
+//                       on the contacts that carried load
 //   roll_resist         rolling resistance and drilling-spin decay on the field
 //   integrate_ball      p += v h
 #pragma once
@@ -81,7 +82,18 @@ struct Contact {
   F s;           // separation (m): distance from surface to ball surface, < 0 when overlapping
   F ux, uy, uz;  // velocity of the surface at the contact point (m/s)
   F target;      // lower bound on the relative normal velocity after the solve (m/s)
+  F vn0;         // relative normal velocity before this sub-step's forces (m/s)
+  float e;       // restitution
   float mu, mu_static;  // sliding and static friction coefficients
+};
+
+// What the restitution pass needs of a contact that was solved (ContactSolver::restitute).
+template <class F>
+struct Bounce {
+  F nx, ny, nz, ux, uy, uz;  // normal and surface velocity, as solved
+  F may;    // 1 where it approached faster than the threshold before the sub-step (and, with
+            // one iteration, carried load), else 0
+  float e;  // restitution
 };
 
 // The impulses a contact has accumulated in this sub-step's solve.
@@ -115,18 +127,14 @@ FOOS_INLINE void apply_ball_forces(const StepParams& p, BallLanes<F>& b) {
   b.vz = b.vz * p.drag_factor;
 }
 
-// Target normal velocity of a contact (Box2D v3 speculative contacts plus restitution):
+// Target normal velocity of a contact in the solve (Box2D v3 speculative contacts):
 //   s > 0:   vn >= -s / h            the ball may close the gap this sub-step, no further;
-//   s <= 0:  vn >= -baumgarte min(s + slop, 0) / h   pushes out an overlap beyond the slop;
-//   and if the ball hits this sub-step (s + vn0 h < 0) faster than the threshold,
-//            vn >= -e vn0            it bounces with restitution e.
-// vn0 is the relative normal velocity before the solve.
+//   s <= 0:  vn >= -baumgarte min(s + slop, 0) / h   pushes out an overlap beyond the slop.
+// Restitution is not part of the target: it is a pass of its own after the solve
+// (ContactSolver::restitute), as Box2D v3's b2ApplyRestitution.
 template <class F>
-FOOS_INLINE F contact_target(const StepParams& p, F s, F vn0, float e) {
-  F spec =
-      select(s > 0.0f, -s * p.inv_h, -p.baumgarte * vmin(s + p.slop, splat<F>(0.0f)) * p.inv_h);
-  auto hits = mand(vn0 < -p.restitution_threshold, s + vn0 * p.h < 0.0f);
-  return select(hits, vmax(spec, -e * vn0), spec);
+FOOS_INLINE F contact_target(const StepParams& p, F s) {
+  return select(s > 0.0f, -s * p.inv_h, -p.baumgarte * vmin(s + p.slop, splat<F>(0.0f)) * p.inv_h);
 }
 
 // Sequential impulses on one contact of a sphere against a kinematic surface.
@@ -195,24 +203,66 @@ FOOS_INLINE F speed_l1(const BallLanes<F>& b) {
 // by the next sub-steps) and never through the table.
 //
 // Skipping idle contacts (exact). With zero accumulated impulse a contact acts only if
-// target > vn. For s > 0 the target is -s / h, or -e vn0 when the ball hits within the
-// sub-step (s + vn0 h < 0). Since |vn| <= |v - u|_2 <= |v|_1 + |u|_1, a contact with
-//   s >= h (max(|v0|_1, |v|_1) + |u|_1) (1 + 1e-3) + 1e-6 m
-// (v0 the velocity before the solve, v the velocity when the contact is visited, u its
-// surface speed bound, the margin covering rounding) gives exactly zero impulse in that
-// lane. The solver evaluates a cheap lower bound `gap <= s` first and skips the contact when
-// the bound clears that reach in every lane of the chunk; skipping and solving a zero
-// impulse leave the same bits (canonical_zeros), so no lane depends on its neighbours.
+// target > vn. For s > 0 the target is -s / h (restitution is not in the target). Since
+// |vn| <= |v - u|_2 <= |v|_1 + |u|_1, a contact with
+//   s >= h (|v|_1 + |u|_1) (1 + 1e-3) + 1e-6 m
+// (v the velocity when the contact is visited, u its surface speed bound, the margin
+// covering rounding) gives exactly zero impulse in that lane. The solver evaluates a cheap
+// lower bound `gap <= s` first and skips the contact when the bound clears that reach in
+// every lane of the chunk; skipping and solving a zero impulse leave the same bits
+// (canonical_zeros), so no lane depends on its neighbours. The restitution pass visits
+// only contacts that carried normal impulse, which a skipped contact never does.
 // kMulti keeps the accumulated impulses across solver_iterations > 1.
+//
+// Restitution (restitute, after the last pass; Box2D v3's b2ApplyRestitution). A contact
+// bounces where it carried normal impulse in this sub-step's solve and its approach speed
+// is above the threshold, vn0 < -restitution_threshold, vn0 = (v0 - u) . n measured with
+// the velocity v0 before this sub-step's gravity: the gravity a resting or landing ball
+// gains in the sub-step is not reflected, so a bouncing ball's impact speed falls by e per
+// bounce and it comes to rest. The bounce raises the current normal velocity to -e vn0,
+//   dl = max(-e vn0 - vn, 0),  v += dl n,
+// one contact after the other, in the order they were solved.
 template <class F, bool kMulti>
 class ContactSolver {
  public:
-  ContactSolver(const StepParams& p, BallLanes<F>& b, RodLanes<F>* rods)
-      : p_(p), b_(b), rods_(rods), v0x_(b.vx), v0y_(b.vy), v0z_(b.vz), speed0_(speed_l1(b)) {
+  // v0: the ball's velocity before this sub-step's forces (apply_ball_forces)
+  ContactSolver(const StepParams& p, BallLanes<F>& b, RodLanes<F>* rods, F v0x, F v0y, F v0z)
+      : p_(p), b_(b), rods_(rods), v0x_(v0x), v0y_(v0y), v0z_(v0z) {
     for (bool& t : touched_) t = false;
     for (bool& t : have_trig_) t = false;
-    if constexpr (kMulti)
+    if constexpr (kMulti) {
       for (auto& a : acc_) a = Impulse<F>{zero(), zero(), zero(), zero()};
+      for (bool& t : bounced_) t = false;
+    }
+  }
+
+  // After the last pass: restitution on the contacts that carried load (see above).
+  FOOS_INLINE void restitute() {
+    const F ax = v0x_, ay = v0y_, az = v0z_;
+    F bounced = zero();
+    for (int k = 0; k < nbounce_; ++k) {
+      const Bounce<F>& c = bounce_[k];
+      auto may = c.may > 0.0f;
+      if constexpr (kMulti) may = mand(may, acc_[slot_[k]].lambda > 0.0f);
+      F an = (ax - c.ux) * c.nx + (ay - c.uy) * c.ny + (az - c.uz) * c.nz;
+      auto hit = mand(may, an < -p_.restitution_threshold);
+      F vn = (b_.vx - c.ux) * c.nx + (b_.vy - c.uy) * c.ny + (b_.vz - c.uz) * c.nz;
+      F dl = select(hit, vmax(-c.e * an - vn, zero()), zero());
+      b_.vx = b_.vx + dl * c.nx;
+      b_.vy = b_.vy + dl * c.ny;
+      b_.vz = b_.vz + dl * c.nz;
+      bounced = vmax(bounced, mask_to_float(hit));
+    }
+    // The last word. A bounce can send the ball at a static surface that the solve let go
+    // (a foot's bounce shoots it at the field or a wall that was out of reach): in the lanes
+    // that bounced, every static surface is solved again (same geometry, targets and exact
+    // skipping as the solve, normal impulse only), so no bounce carries the ball through
+    // the table.
+    if (!any_lane(bounced > 0.0f)) return;
+    last_word_ = bounced;
+    in_last_word_ = true;
+    statics();
+    in_last_word_ = false;
   }
 
   // One sequential-impulse pass over every contact.
@@ -236,22 +286,37 @@ class ContactSolver {
   static int figure_slot(int rod, int f) { return kStaticContacts + rod * kMaxFiguresPerRod + f; }
 
   // How far (m) a contact whose surface moves at |u|_1 <= u can act in the rest of the solve.
-  FOOS_INLINE F reach(F u) const {
-    return (vmax(speed0_, speed_l1(b_)) + u) * (p_.h * 1.001f) + 1e-6f;
-  }
+  FOOS_INLINE F reach(F u) const { return (speed_l1(b_) + u) * (p_.h * 1.001f) + 1e-6f; }
   FOOS_INLINE bool may_act(int i, F gap, F u) const {
     return !p_.cull_contacts || touched_[i] || any_lane(gap < reach(u));
   }
 
   FOOS_INLINE void solve(int i, const Contact<F>& c) {
+    auto fast = c.vn0 < -p_.restitution_threshold;
     if constexpr (kMulti) {
       solve_contact(p_, b_, c, acc_[i]);
+      // the geometry is the same in every pass; the load is checked in restitute
+      if (!bounced_[i] && any_lane(fast)) {
+        bounced_[i] = true;
+        keep_bounce(i, c, fast);
+      }
     } else {
       Impulse<F> a{zero(), zero(), zero(), zero()};
       solve_contact(p_, b_, c, a);
       record(i, a);
+      auto bounces = mand(fast, a.lambda > 0.0f);
+      if (any_lane(bounces)) keep_bounce(i, c, bounces);
     }
     touched_[i] = true;
+  }
+
+  template <class M>
+  FOOS_INLINE void keep_bounce(int i, const Contact<F>& c, M bounces) {
+    Bounce<F>& k = bounce_[nbounce_];
+    k.nx = c.nx, k.ny = c.ny, k.nz = c.nz, k.ux = c.ux, k.uy = c.uy, k.uz = c.uz;
+    k.may = mask_to_float(bounces);
+    k.e = c.e;
+    slot_[nbounce_++] = i;
   }
 
   FOOS_INLINE void record(int i, const Impulse<F>& a) {
@@ -265,10 +330,20 @@ class ContactSolver {
 
   // A static surface through the ball's contact point with normal n and separation s.
   FOOS_INLINE void static_surface(int i, F nx, F ny, F nz, F s, float mu, float mu_static) {
+    if (in_last_word_) {
+      F vn = b_.vx * nx + b_.vy * ny + b_.vz * nz;
+      F dl = select(last_word_ > 0.0f, vmax(contact_target(p_, s) - vn, zero()), zero());
+      b_.vx = b_.vx + dl * nx;
+      b_.vy = b_.vy + dl * ny;
+      b_.vz = b_.vz + dl * nz;
+      return;
+    }
     Contact<F> c;
     c.nx = nx, c.ny = ny, c.nz = nz, c.s = s;
     c.ux = c.uy = c.uz = zero();
-    c.target = contact_target(p_, s, v0x_ * nx + v0y_ * ny + v0z_ * nz, p_.wall_e);
+    c.target = contact_target(p_, s);
+    c.vn0 = v0x_ * nx + v0y_ * ny + v0z_ * nz;
+    c.e = p_.wall_e;
     c.mu = mu, c.mu_static = mu_static;
     solve(i, c);
   }
@@ -328,7 +403,7 @@ class ContactSolver {
           const Contact<F> c = figure_contact(r, ax, ay, dz_near);
           F vn = (b_.vx - c.ux) * c.nx + (b_.vy - c.uy) * c.ny + (b_.vz - c.uz) * c.nz;
           F dv = vmax(c.target - vn, splat<F>(0.0f)) * (1.7321f * (1.0f + p_.figure_mu) * 1.001f);
-          F speed = vmax(speed0_, speed_l1(b_) + dv);
+          F speed = speed_l1(b_) + dv;
           if (!any_lane(gap_second < (speed + u) * (p_.h * 1.001f) + 1e-6f)) {
             solve(figure_slot(r, 0), c);
             continue;
@@ -366,8 +441,9 @@ class ContactSolver {
     c.ux = -rod.angv * ly;
     c.uy = rod.angv * lx;
     c.uz = rod.latv;
-    F vn0 = (v0x_ - c.ux) * c.nx + (v0y_ - c.uy) * c.ny + (v0z_ - c.uz) * c.nz;
-    c.target = contact_target(p_, c.s, vn0, p_.figure_e);
+    c.vn0 = (v0x_ - c.ux) * c.nx + (v0y_ - c.uy) * c.ny + (v0z_ - c.uz) * c.nz;
+    c.target = contact_target(p_, c.s);
+    c.e = p_.figure_e;
     c.mu = c.mu_static = p_.figure_mu;
     return c;
   }
@@ -447,9 +523,15 @@ class ContactSolver {
   const StepParams& p_;
   BallLanes<F>& b_;
   RodLanes<F>* rods_;
-  const F v0x_, v0y_, v0z_;  // ball velocity before the solve (the targets use it)
-  const F speed0_;           // |v0|_1
+  const F v0x_, v0y_, v0z_;  // ball velocity before this sub-step's forces (restitution)
   bool touched_[kMaxContacts];
+  // contacts that may bounce, in the order they were solved (each slot at most once)
+  Bounce<F> bounce_[kMaxContacts];
+  int slot_[kMaxContacts];
+  int nbounce_ = 0;
+  bool in_last_word_ = false;  // restitute's pass over the static surfaces
+  F last_word_;                // 1 in the lanes it applies to
+  bool bounced_[kMulti ? kMaxContacts : 1];
   bool have_trig_[kRods];
   F sin_[kRods], cos_[kRods];
   Impulse<F> acc_[kMulti ? kMaxContacts : 1];
@@ -491,16 +573,19 @@ template <class F>
 FOOS_INLINE void substep(const StepParams& p, BallLanes<F>& b, RodLanes<F>* rods) {
   for (int r = 0; r < kRods; ++r)
     if (p.figures[r] > 0) motor_substep(p, r, rods[r]);
+  const F v0x = b.vx, v0y = b.vy, v0z = b.vz;  // before gravity: the approach restitution sees
   apply_ball_forces(p, b);
   F field_lambda;
   if (p.iterations == 1) {
-    ContactSolver<F, false> solver(p, b, rods);
+    ContactSolver<F, false> solver(p, b, rods, v0x, v0y, v0z);
     solver.pass();
+    solver.restitute();
     field_lambda = solver.field_lambda;
   } else {
-    ContactSolver<F, true> solver(p, b, rods);
+    ContactSolver<F, true> solver(p, b, rods, v0x, v0y, v0z);
     for (int it = 0; it < p.iterations; ++it) solver.pass();
     solver.finish();
+    solver.restitute();
     field_lambda = solver.field_lambda;
   }
   roll_resist(p, b, field_lambda);

@@ -81,6 +81,61 @@ TEST(Physics, WallBounceObeysRestitutionAndReflection) {
   EXPECT_LE(after.ball_pos[2], t.half_width() - r + 1e-3f);
 }
 
+// A ball dropped onto the field bounces with impact speeds v0, e v0, e^2 v0, ... (v0 =
+// sqrt(2 g h0)) until one is below restitution_threshold, and then rests. The flights take
+// sqrt(2 h0 / g) + sum_k 2 e^k v0 / g < sqrt(2 h0 / g) + 2 v0 e / ((1 - e) g), so out of
+// every rod's reach the `stopped` event fires within that plus rest_time (plus a control
+// step for the rest clock to start and one for the events).
+TEST(Physics, DroppedBallComesToRestAndStops) {
+  EnvConfig cfg = physics_config(false);
+  cfg.table.rest_time = EnvConfig{}.table.rest_time;
+  BatchEnv env(cfg, 1, 1);
+  const TableDesc& t = env.table();
+  const float r = t.ball_radius, h0 = 0.0125f, e = t.wall_restitution;
+  ASSERT_GT(std::fabs(0.25f - t.striker.x), t.figure_reach + t.figure_radius + r);
+  place_ball(env, 0, {0.25f, r + h0, 0.25f});
+  const float g = t.gravity, v0 = std::sqrt(2 * g * h0);
+  const float bound =
+      std::sqrt(2 * h0 / g) + 2 * v0 * e / ((1 - e) * g) + t.rest_time + 2 / t.control_hz;
+  uint8_t events = 0;
+  StepOutputs out;
+  out.events = &events;
+  int stopped_at = -1;
+  for (int k = 0; k < 300 && stopped_at < 0; ++k) {
+    EnvSnapshot before = env.snapshot(0);
+    env.step(out);
+    if (events & kEventStopped) {
+      stopped_at = k;
+      EXPECT_LT(speed(before), t.rest_speed);
+      EXPECT_NEAR(before.ball_pos[1], r, 1e-4f);
+    }
+  }
+  ASSERT_GE(stopped_at, 0) << "the ball never came to rest";
+  EXPECT_LE((stopped_at + 1) / t.control_hz, bound);
+}
+
+// A goalkeeper foot swinging down at 30-90 rad/s onto a ball that hops just above the
+// field (a state from the 10^7-step stress run) bounces it down at the field. The field
+// carried no load in the solve, so it is the bounce's velocity that must not carry the
+// ball through it: the ball never ends a step more than the stress test's 3 mm tolerance
+// below the field.
+TEST(Physics, FootBounceNeverSendsTheBallThroughTheField) {
+  BatchEnv env(physics_config(), 1, 1);
+  const TableDesc& t = env.table();
+  const float r = t.ball_radius, tol = 0.003f;
+  place_ball(env, 0,
+             {0.141401052f, 0.0205565114f, -0.116724223f, -0.458631754f, 0.312790334f, 1.68221748f,
+              -28.4864559f, 9.23171234f, 41.3945274f});
+  place_rod(env, 0, Role::goalkeeper, -0.0915069804f, 2.2208848f, -0.699999928f, -30.0f);
+  command(env, Role::goalkeeper, 0.6f, -0.6f);
+  command(env, Role::striker, 0.0f, 0.0f);
+  for (int k = 0; k < 4; ++k) {
+    env.step(StepOutputs{});
+    EnvSnapshot s = env.snapshot(0);
+    EXPECT_GE(s.ball_pos[1], r - tol) << "below the field, step " << k;
+  }
+}
+
 // A 15 m/s ball, fired at an upright goalkeeper figure from many angles, never ends up
 // overlapping it and never passes through it; fired at the walls it never leaves the field.
 TEST(Physics, FastBallNeverTunnels) {
