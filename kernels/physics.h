@@ -219,9 +219,17 @@ FOOS_INLINE F speed_l1(const BallLanes<F>& b) {
 // is above the threshold, vn0 < -restitution_threshold, vn0 = (v0 - u) . n measured with
 // the velocity v0 before this sub-step's gravity: the gravity a resting or landing ball
 // gains in the sub-step is not reflected, so a bouncing ball's impact speed falls by e per
-// bounce and it comes to rest. The bounce raises the current normal velocity to -e vn0,
-//   dl = max(-e vn0 - vn, 0),  v += dl n,
-// one contact after the other, in the order they were solved.
+// bounce and it comes to rest.
+//
+// The contacts bounce one after the other, in the order they were solved, as a sequence
+// of collisions: the approach velocity a starts at v0, and a bounce on contact i, with
+// an = (a - u) . n < -threshold, raises the current normal velocity to -e an and reflects
+// the approach, a += -(1 + e) an n, so the contacts after it see the ball leaving it:
+//   dl = max(-e an - vn, 0),  v += dl n.
+// Two contacts met in one sub-step (a post and the end wall in a corner) then never both
+// reflect the same approach: after the wall's bounce the post's approach is the reflected
+// velocity, usually separating. Against static surfaces each reflection scales a normal
+// component by e <= 1, so the bounces never add energy.
 template <class F, bool kMulti>
 class ContactSolver {
  public:
@@ -238,7 +246,7 @@ class ContactSolver {
 
   // After the last pass: restitution on the contacts that carried load (see above).
   FOOS_INLINE void restitute() {
-    const F ax = v0x_, ay = v0y_, az = v0z_;
+    F ax = v0x_, ay = v0y_, az = v0z_;  // the approach velocity, as the bounces so far left it
     F bounced = zero();
     for (int k = 0; k < nbounce_; ++k) {
       const Bounce<F>& c = bounce_[k];
@@ -251,6 +259,11 @@ class ContactSolver {
       b_.vx = b_.vx + dl * c.nx;
       b_.vy = b_.vy + dl * c.ny;
       b_.vz = b_.vz + dl * c.nz;
+      // the approach reflects too: the next contact sees the ball leaving this one
+      F da = select(hit, -(1.0f + c.e) * an, zero());
+      ax = ax + da * c.nx;
+      ay = ay + da * c.ny;
+      az = az + da * c.nz;
       bounced = vmax(bounced, mask_to_float(hit));
     }
     // The last word. A bounce can send the ball at a static surface that the solve let go

@@ -114,6 +114,53 @@ TEST(Physics, DroppedBallComesToRestAndStops) {
   EXPECT_LE((stopped_at + 1) / t.control_hz, bound);
 }
 
+// Kinetic plus potential energy of the ball.
+float energy(const TableDesc& t, const EnvSnapshot& s) {
+  const float inertia = 0.4f * t.ball_mass * t.ball_radius * t.ball_radius;
+  float w2 = s.ball_spin[0] * s.ball_spin[0] + s.ball_spin[1] * s.ball_spin[1] +
+             s.ball_spin[2] * s.ball_spin[2];
+  return 0.5f * t.ball_mass * speed(s) * speed(s) + 0.5f * inertia * w2 +
+         t.ball_mass * t.gravity * s.ball_pos[1];
+}
+
+// A ball driven into the corner between a goal post and the end wall meets both in one
+// sub-step. Each contact may reflect at most e times its own approach speed, so the bounce
+// never adds energy: the ball's energy never grows, for shots from either side of each post
+// at 30 to 60 degrees and 3 to 9 m/s.
+TEST(Physics, PostAndEndWallTogetherDoNotCreateEnergy) {
+  const int kN = 96;
+  BatchEnv env(physics_config(false), kN, 1);
+  const TableDesc& t = env.table();
+  const float r = t.ball_radius, g = 0.5f * t.goal_width;
+  for (int i = 0; i < kN; ++i) {
+    float side = i % 2 ? 1.0f : -1.0f;       // which post
+    float out = (i / 2) % 2 ? 1.0f : -1.0f;  // aimed just outside or just inside the mouth
+    float a = (30.0f + 30.0f * float((i / 4) % 6) / 5.0f) * kPi / 180.0f;
+    float v = 3.0f + 6.0f * float(i / 24) / 3.0f;
+    // the ball reaches x = r at z = aim, moving towards -x and towards the post
+    float aim = side * (g + out * 0.3f * r), dir = out > 0 ? -side : side;
+    float d = 0.06f;  // distance travelled to the aim point
+    place_ball(env, i,
+               {r + d * std::cos(a), r, aim - dir * d * std::sin(a), -v * std::cos(a), 0,
+                dir * v * std::sin(a)});
+  }
+  std::vector<float> prev(kN);
+  for (int i = 0; i < kN; ++i) prev[i] = energy(t, env.snapshot(i));
+  std::vector<uint8_t> events(kN), ended(kN, 0);
+  StepOutputs o;
+  o.events = events.data();
+  for (int k = 0; k < 8; ++k) {
+    env.step(o);
+    for (int i = 0; i < kN; ++i) {
+      if (events[i]) ended[i] = 1;
+      if (ended[i]) continue;
+      float en = energy(t, env.snapshot(i));
+      EXPECT_LE(en, prev[i] * (1 + 1e-5f) + 1e-7f) << "shot " << i << " step " << k;
+      prev[i] = en;
+    }
+  }
+}
+
 // A goalkeeper foot swinging down at 30-90 rad/s onto a ball that hops just above the
 // field (a state from the 10^7-step stress run) bounces it down at the field. The field
 // carried no load in the solve, so it is the bounce's velocity that must not carry the
