@@ -11,7 +11,7 @@
 //                       contacts that cannot act are skipped (exactly); then restitution
 //                       on the contacts that carried load
 //   roll_resist         rolling resistance and drilling-spin decay on the field
-//   integrate_ball      p += v h
+//   integrate_ball      p += v h (plus the bounces' move back to the surface, restitute)
 #pragma once
 
 #include "kernels/lanes.h"
@@ -91,6 +91,7 @@ struct Contact {
 template <class F>
 struct Bounce {
   F nx, ny, nz, ux, uy, uz;  // normal and surface velocity, as solved
+  F s;                       // separation, as solved
   F may;    // 1 where it approached faster than the threshold before the sub-step (and, with
             // one iteration, carried load), else 0
   float e;  // restitution
@@ -235,37 +236,23 @@ class ContactSolver {
  public:
   // v0: the ball's velocity before this sub-step's forces (apply_ball_forces)
   ContactSolver(const StepParams& p, BallLanes<F>& b, RodLanes<F>* rods, F v0x, F v0y, F v0z)
-      : p_(p), b_(b), rods_(rods), v0x_(v0x), v0y_(v0y), v0z_(v0z) {
+      : p_(p), b_(b), rods_(rods), v0x_(v0x), v0y_(v0y), v0z_(v0z), ax_(v0x), ay_(v0y), az_(v0z) {
     for (bool& t : touched_) t = false;
+    for (bool& t : kept_) t = false;
     for (bool& t : have_trig_) t = false;
-    if constexpr (kMulti) {
+    if constexpr (kMulti)
       for (auto& a : acc_) a = Impulse<F>{zero(), zero(), zero(), zero()};
-      for (bool& t : bounced_) t = false;
-    }
   }
 
   // After the last pass: restitution on the contacts that carried load (see above).
   FOOS_INLINE void restitute() {
-    F ax = v0x_, ay = v0y_, az = v0z_;  // the approach velocity, as the bounces so far left it
+    if (!any_bounce_) return;
+    // in the order of the solve: figures, then the static surfaces
     F bounced = zero();
-    for (int k = 0; k < nbounce_; ++k) {
-      const Bounce<F>& c = bounce_[k];
-      auto may = c.may > 0.0f;
-      if constexpr (kMulti) may = mand(may, acc_[slot_[k]].lambda > 0.0f);
-      F an = (ax - c.ux) * c.nx + (ay - c.uy) * c.ny + (az - c.uz) * c.nz;
-      auto hit = mand(may, an < -p_.restitution_threshold);
-      F vn = (b_.vx - c.ux) * c.nx + (b_.vy - c.uy) * c.ny + (b_.vz - c.uz) * c.nz;
-      F dl = select(hit, vmax(-c.e * an - vn, zero()), zero());
-      b_.vx = b_.vx + dl * c.nx;
-      b_.vy = b_.vy + dl * c.ny;
-      b_.vz = b_.vz + dl * c.nz;
-      // the approach reflects too: the next contact sees the ball leaving this one
-      F da = select(hit, -(1.0f + c.e) * an, zero());
-      ax = ax + da * c.nx;
-      ay = ay + da * c.ny;
-      az = az + da * c.nz;
-      bounced = vmax(bounced, mask_to_float(hit));
-    }
+    for (int i = kStaticContacts; i < kMaxContacts; ++i)
+      if (kept_[i]) bounced = vmax(bounced, bounce(i));
+    for (int i = 0; i < kStaticContacts; ++i)
+      if (kept_[i]) bounced = vmax(bounced, bounce(i));
     // The last word. A bounce can send the ball at a static surface that the solve let go
     // (a foot's bounce shoots it at the field or a wall that was out of reach): in the lanes
     // that bounced, every static surface is solved again (same geometry, targets and exact
@@ -276,6 +263,45 @@ class ContactSolver {
     in_last_word_ = true;
     statics();
     in_last_word_ = false;
+  }
+
+  // Position correction (m) from the bounces, added after integrate_ball.
+  F dpx = splat<F>(0.0f), dpy = splat<F>(0.0f), dpz = splat<F>(0.0f);
+
+  // The bounce of kept contact i; returns 1 in the lanes that bounced.
+  FOOS_INLINE F bounce(int i) {
+    const Bounce<F>& c = bounce_[i];
+    auto may = c.may > 0.0f;
+    if constexpr (kMulti) may = mand(may, acc_[i].lambda > 0.0f);
+    F an = (ax_ - c.ux) * c.nx + (ay_ - c.uy) * c.ny + (az_ - c.uz) * c.nz;
+    auto hit = mand(may, an < -p_.restitution_threshold);
+    F vn = (b_.vx - c.ux) * c.nx + (b_.vy - c.uy) * c.ny + (b_.vz - c.uz) * c.nz;
+    F dl = select(hit, vmax(-c.e * an - vn, zero()), zero());
+    b_.vx = b_.vx + dl * c.nx;
+    b_.vy = b_.vy + dl * c.ny;
+    b_.vz = b_.vz + dl * c.nz;
+    // the approach reflects too: the next contact sees the ball leaving this one
+    F da = select(hit, -(1.0f + c.e) * an, zero());
+    ax_ = ax_ + da * c.nx;
+    ay_ = ay_ + da * c.ny;
+    az_ = az_ + da * c.nz;
+    // A contact s > 0 away is met at t = s / -an into the sub-step; the ball leaves it at
+    // vn' = vn + dl for the rest, so it ends vn' (h - t) from it, not s + vn' h: move it
+    // back by s + vn' t, and it turns at the surface instead of s before it. A figure is
+    // already at its pose at the end of the sub-step (motor_substep runs first), where the
+    // ball ends s + (vn' + u . n) h - back from it: back is capped so that stays >= 0.
+    F t = vmin(c.s / vmax(-an, splat<F>(1e-6f)), splat<F>(p_.h));
+    F vn_out = vn + dl, un = c.ux * c.nx + c.uy * c.ny + c.uz * c.nz;
+    F back = vmin(c.s + vn_out * t, c.s + (vn_out + un) * p_.h);
+    // for the figures and the box's planes (not the corner ramps, whose planes run on below
+    // the field, nor the posts and the crossbar)
+    const bool planar = i == 0 || (i >= 3 && i <= 7) || i >= 11;
+    back = select(mand(hit, c.s > 0.0f), vmax(back, zero()), zero());
+    if (!planar) back = zero();
+    dpx = dpx - back * c.nx;
+    dpy = dpy - back * c.ny;
+    dpz = dpz - back * c.nz;
+    return mask_to_float(hit);
   }
 
   // One sequential-impulse pass over every contact.
@@ -308,11 +334,9 @@ class ContactSolver {
     auto fast = c.vn0 < -p_.restitution_threshold;
     if constexpr (kMulti) {
       solve_contact(p_, b_, c, acc_[i]);
-      // the geometry is the same in every pass; the load is checked in restitute
-      if (!bounced_[i] && any_lane(fast)) {
-        bounced_[i] = true;
-        keep_bounce(i, c, fast);
-      }
+      // a figure's geometry follows the velocity (figure_contact): the last pass's counts;
+      // the load is checked in restitute
+      if (kept_[i] || any_lane(fast)) keep_bounce(i, c, fast);
     } else {
       Impulse<F> a{zero(), zero(), zero(), zero()};
       solve_contact(p_, b_, c, a);
@@ -325,11 +349,11 @@ class ContactSolver {
 
   template <class M>
   FOOS_INLINE void keep_bounce(int i, const Contact<F>& c, M bounces) {
-    Bounce<F>& k = bounce_[nbounce_];
-    k.nx = c.nx, k.ny = c.ny, k.nz = c.nz, k.ux = c.ux, k.uy = c.uy, k.uz = c.uz;
+    Bounce<F>& k = bounce_[i];
+    k.nx = c.nx, k.ny = c.ny, k.nz = c.nz, k.ux = c.ux, k.uy = c.uy, k.uz = c.uz, k.s = c.s;
     k.may = mask_to_float(bounces);
     k.e = c.e;
-    slot_[nbounce_++] = i;
+    kept_[i] = any_bounce_ = true;
   }
 
   FOOS_INLINE void record(int i, const Impulse<F>& a) {
@@ -432,6 +456,19 @@ class ContactSolver {
     }
   }
 
+  // Closest point of the capsule axis to the ball centre at (ax, ay, dz) from the rod axis
+  // point: q = A + t d, t = clamp(a . d, 0, reach); n = (c - q) / |c - q|, dist = |c - q|.
+  FOOS_INLINE void capsule_normal(F sin_a, F cos_a, F ax, F ay, F dz, F& nx, F& ny, F& nz,
+                                  F& dist) const {
+    F t = vclamp(ax * sin_a - ay * cos_a, 0.0f, p_.reach);
+    F dx = ax - t * sin_a, dy = ay + t * cos_a;
+    dist = vsqrt(dx * dx + dy * dy + dz * dz);
+    F inv = 1.0f / vmax(dist, splat<F>(1e-9f));
+    nx = dx * inv;
+    ny = dy * inv;
+    nz = dz * inv;
+  }
+
   // The capsule contact of a figure of rod r at lateral offset dz = c_z - z_figure from the
   // ball (ax, ay: the ball centre relative to the rod axis).
   FOOS_INLINE Contact<F> figure_contact(int r, F ax, F ay, F dz) {
@@ -441,19 +478,44 @@ class ContactSolver {
       have_trig_[r] = true;
     }
     const F sin_a = sin_[r], cos_a = cos_[r];
-    F t = vclamp(ax * sin_a - ay * cos_a, 0.0f, p_.reach);
-    F dx = ax - t * sin_a, dy = ay + t * cos_a;
-    F dist = vsqrt(dx * dx + dy * dy + dz * dz);
-    F inv = 1.0f / vmax(dist, splat<F>(1e-9f));
+    const float radii = p_.r + p_.figure_radius;
     Contact<F> c;
-    c.nx = dx * inv;
-    c.ny = dy * inv;
-    c.nz = dz * inv;
-    c.s = dist - p_.r - p_.figure_radius;
+    capsule_normal(sin_a, cos_a, ax, ay, dz, c.nx, c.ny, c.nz, c.s);
+    c.s = c.s - radii;
     F lx = ax - p_.r * c.nx, ly = ay - p_.r * c.ny;
     c.ux = -rod.angv * ly;
     c.uy = rod.angv * lx;
     c.uz = rod.latv;
+    // Where the ball will meet the figure (time of impact). With w = v - u the velocity
+    // relative to the surface, the separation along the path c + w tau is convex in tau (the
+    // distance to a convex set), so Newton steps from tau = 0 stay before the first root:
+    // tau <- tau + s(tau) / -(w . n(tau)). Two steps place the contact where the ball meets
+    // the capsule, or show that it passes by (the slope turns positive, or tau reaches h).
+    // The contact is then the tangent plane there: normal n(tau), separation of the ball
+    // from that plane s(tau) - tau (w . n(tau)) (<= the true separation; the capsule lies
+    // behind the plane, so no tunnelling). The plane bounds vn as a speculative contact
+    // would, and a ball that passes the figure gets no impulse. Only lanes whose tangent at
+    // tau = 0 meets the surface within the sub-step (s > 0, s + h w . n < 0) are moved.
+    // Skipping stays exact: the plane acts only if s(tau) + (h - tau) w . n(tau) < 0, and
+    // s(tau) >= s - tau |w|, so only if s < h |w| <= h (|v|_1 + |u|_1), the same reach.
+    F wx = b_.vx - c.ux, wy = b_.vy - c.uy, wz = b_.vz - c.uz;
+    F wn = wx * c.nx + wy * c.ny + wz * c.nz;
+    auto probe = mand(c.s > 0.0f, c.s + wn * p_.h < 0.0f);
+    if (any_lane(probe)) {
+      F tau = zero(), sep = c.s, nx = c.nx, ny = c.ny, nz = c.nz;
+      for (int it = 0; it < 2; ++it) {
+        auto closing = wn < 0.0f;
+        F step = select(closing, sep / vmax(-wn, splat<F>(1e-9f)), zero());
+        tau = vmin(tau + step, splat<F>(p_.h));
+        capsule_normal(sin_a, cos_a, ax + wx * tau, ay + wy * tau, dz + wz * tau, nx, ny, nz, sep);
+        sep = sep - radii;
+        wn = wx * nx + wy * ny + wz * nz;
+      }
+      c.nx = select(probe, nx, c.nx);
+      c.ny = select(probe, ny, c.ny);
+      c.nz = select(probe, nz, c.nz);
+      c.s = select(probe, sep - tau * wn, c.s);
+    }
     c.vn0 = (v0x_ - c.ux) * c.nx + (v0y_ - c.uy) * c.ny + (v0z_ - c.uz) * c.nz;
     c.target = contact_target(p_, c.s);
     c.e = p_.figure_e;
@@ -538,13 +600,13 @@ class ContactSolver {
   RodLanes<F>* rods_;
   const F v0x_, v0y_, v0z_;  // ball velocity before this sub-step's forces (restitution)
   bool touched_[kMaxContacts];
-  // contacts that may bounce, in the order they were solved (each slot at most once)
+  F ax_, ay_, az_;  // the approach velocity, as the bounces so far left it (restitute)
+  // the contacts that may bounce (kept_), by slot
   Bounce<F> bounce_[kMaxContacts];
-  int slot_[kMaxContacts];
-  int nbounce_ = 0;
+  bool kept_[kMaxContacts];
+  bool any_bounce_ = false;
   bool in_last_word_ = false;  // restitute's pass over the static surfaces
   F last_word_;                // 1 in the lanes it applies to
-  bool bounced_[kMulti ? kMaxContacts : 1];
   bool have_trig_[kRods];
   F sin_[kRods], cos_[kRods];
   Impulse<F> acc_[kMulti ? kMaxContacts : 1];
@@ -588,21 +650,26 @@ FOOS_INLINE void substep(const StepParams& p, BallLanes<F>& b, RodLanes<F>* rods
     if (p.figures[r] > 0) motor_substep(p, r, rods[r]);
   const F v0x = b.vx, v0y = b.vy, v0z = b.vz;  // before gravity: the approach restitution sees
   apply_ball_forces(p, b);
-  F field_lambda;
+  F field_lambda, dpx, dpy, dpz;
   if (p.iterations == 1) {
     ContactSolver<F, false> solver(p, b, rods, v0x, v0y, v0z);
     solver.pass();
     solver.restitute();
     field_lambda = solver.field_lambda;
+    dpx = solver.dpx, dpy = solver.dpy, dpz = solver.dpz;
   } else {
     ContactSolver<F, true> solver(p, b, rods, v0x, v0y, v0z);
     for (int it = 0; it < p.iterations; ++it) solver.pass();
     solver.finish();
     solver.restitute();
     field_lambda = solver.field_lambda;
+    dpx = solver.dpx, dpy = solver.dpy, dpz = solver.dpz;
   }
   roll_resist(p, b, field_lambda);
   integrate_ball(p, b);
+  b.px = b.px + dpx;
+  b.py = b.py + dpy;
+  b.pz = b.pz + dpz;
   canonical_zeros(b);
 }
 

@@ -161,6 +161,64 @@ TEST(Physics, PostAndEndWallTogetherDoNotCreateEnergy) {
   }
 }
 
+// A ball fired past an upright figure at impact parameter b (its centre's offset from the
+// figure's plane) meets the capsule where |c - q| = R = r + figure_radius, i.e. with the
+// normal n = (sqrt(R^2 - b^2), 0, b) / R, and must bounce there and along that normal: the
+// normal velocity becomes -e times the approach along n, the tangential one changes by no
+// more than the friction cone allows, mu (1 + e) |vn|, and it turns at the surface, not a
+// sub-step's travel before it. Every sub-step is observed (control_hz 480, 1 sub-step).
+TEST(Physics, BallReboundsAtTheSurfaceAlongTheTrueNormal) {
+  EnvConfig cfg = physics_config();
+  cfg.table.control_hz = 480.0f;
+  cfg.table.substeps = 1;
+  const int kOffsets = 13, kSpeeds = 3, kN = kOffsets * kSpeeds;
+  BatchEnv env(cfg, kN, 1);
+  const TableDesc& t = env.table();
+  const float r = t.ball_radius, R = r + t.figure_radius, e = t.figure_restitution;
+  const float h = t.substep_dt(), gx = t.goalkeeper.x;
+  const float speeds[kSpeeds] = {3.0f, 12.0f, 25.0f};
+  float bs[kN], vs[kN];
+  for (int i = 0; i < kN; ++i) {
+    bs[i] = 0.9f * R * (float(i % kOffsets) / (kOffsets - 1) * 2 - 1);
+    vs[i] = speeds[i / kOffsets];
+    place_ball(env, i, {gx + R + 0.06f, r, bs[i], -vs[i], 0, 0});
+    place_rod(env, i, Role::goalkeeper, 0, 0);
+  }
+  command(env, Role::goalkeeper, 0, 0);
+  command(env, Role::striker, 0, 0);
+  std::vector<int> done(kN, 0);
+  for (int k = 0; k < 40; ++k) {
+    std::vector<EnvSnapshot> before(kN);
+    for (int i = 0; i < kN; ++i) before[i] = env.snapshot(i);
+    env.step(StepOutputs{});
+    for (int i = 0; i < kN; ++i) {
+      EnvSnapshot s = env.snapshot(i);
+      const float dvx = s.ball_vel[0] - before[i].ball_vel[0];
+      const float dvz = s.ball_vel[2] - before[i].ball_vel[2];
+      if (done[i] || std::sqrt(dvx * dvx + dvz * dvz) < 0.2f * vs[i]) continue;  // not yet
+      done[i] = 1;
+      const float b = bs[i];
+      const float nx = std::sqrt(R * R - b * b) / R, nz = b / R;  // true normal at contact
+      const float vin_n = before[i].ball_vel[0] * nx + before[i].ball_vel[2] * nz;
+      const float vin_t = before[i].ball_vel[0] * -nz + before[i].ball_vel[2] * nx;
+      const float vout_n = s.ball_vel[0] * nx + s.ball_vel[2] * nz;
+      const float vout_t = s.ball_vel[0] * -nz + s.ball_vel[2] * nx;
+      EXPECT_NEAR(vout_n, -e * vin_n, 0.05f * e * std::fabs(vin_n) + 0.01f * vs[i])
+          << "b " << b << " v " << vs[i];
+      EXPECT_LE(std::fabs(vout_t - vin_t),
+                t.figure_friction * (1 + e) * std::fabs(vin_n) + 0.02f * vs[i])
+          << "b " << b << " v " << vs[i];
+      // it left the surface within this sub-step
+      const float speed_out =
+          std::sqrt(s.ball_vel[0] * s.ball_vel[0] + s.ball_vel[2] * s.ball_vel[2]);
+      EXPECT_LE(figure_distance(t, s, Role::goalkeeper, 0) - R, speed_out * h + 1e-3f)
+          << "b " << b << " v " << vs[i];
+      EXPECT_GE(figure_distance(t, s, Role::goalkeeper, 0) - R, -t.contact_slop - 1e-4f);
+    }
+  }
+  for (int i = 0; i < kN; ++i) EXPECT_TRUE(done[i]) << "shot " << i << " never came back";
+}
+
 // A goalkeeper foot swinging down at 30-90 rad/s onto a ball that hops just above the
 // field (a state from the 10^7-step stress run) bounces it down at the field. The field
 // carried no load in the solve, so it is the bounce's velocity that must not carry the
