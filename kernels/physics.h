@@ -91,10 +91,11 @@ struct Contact {
 template <class F>
 struct Bounce {
   F nx, ny, nz, ux, uy, uz;  // normal and surface velocity, as solved
-  F s;                       // separation, as solved
-  F may;    // 1 where it approached faster than the threshold before the sub-step (and, with
-            // one iteration, carried load), else 0
-  float e;  // restitution
+  F s, target;               // separation and target normal velocity, as solved
+  F loaded;  // 1 where it carried normal impulse (one iteration; kMulti reads the accumulator)
+  F may;     // 1 where it also approached faster than the threshold before the sub-step
+  F t_hit;   // time of impact where it bounced from s > 0, else -1 (restitute)
+  float e;   // restitution
 };
 
 // The impulses a contact has accumulated in this sub-step's solve.
@@ -230,7 +231,10 @@ FOOS_INLINE F speed_l1(const BallLanes<F>& b) {
 // Two contacts met in one sub-step (a post and the end wall in a corner) then never both
 // reflect the same approach: after the wall's bounce the post's approach is the reflected
 // velocity, usually separating. Against static surfaces each reflection scales a normal
-// component by e <= 1, so the bounces never add energy.
+// component by e <= 1, so the bounces never add energy. In the lanes that bounced, the
+// loaded figures' solve targets are then imposed again and then every static surface's,
+// loaded or not (the last word: no bounce carries the ball through the table), and a ball
+// that bounced off a contact s > 0 away is moved back to turn at its surface.
 template <class F, bool kMulti>
 class ContactSolver {
  public:
@@ -253,26 +257,52 @@ class ContactSolver {
       if (kept_[i]) bounced = vmax(bounced, bounce(i));
     for (int i = 0; i < kStaticContacts; ++i)
       if (kept_[i]) bounced = vmax(bounced, bounce(i));
-    // The last word. A bounce can send the ball at a static surface that the solve let go
-    // (a foot's bounce shoots it at the field or a wall that was out of reach): in the lanes
-    // that bounced, every static surface is solved again (same geometry, targets and exact
-    // skipping as the solve, normal impulse only), so no bounce carries the ball through
-    // the table.
-    if (!any_lane(bounced > 0.0f)) return;
-    last_word_ = bounced;
+    // The last word. A bounce can drive the ball into another contact that carried load: a
+    // foot stamping on the ball bounces it into the field, and the field's bounce sends it
+    // back up into the foot. In the lanes that bounced, every loaded contact's solve target
+    // is imposed again, figures first and the static surfaces last, as in the solve, so
+    // the ball squirts out past a squeezing foot and never into the table.
+    auto again = bounced > 0.0f;
+    if (!any_lane(again)) return;
+    for (int i = kStaticContacts; i < kMaxContacts; ++i)
+      if (kept_[i]) impose(i, again);
+    // every static surface, loaded in the solve or not: a bounce may have sent the ball
+    // at one the solve let go (same geometry and targets, normal impulse only)
+    last_word_ = mask_to_float(again);
     in_last_word_ = true;
     statics();
     in_last_word_ = false;
+    // the planes of the table's box and the figures (not the ramps, whose planes run on
+    // below the field, nor the posts and the crossbar)
+    for (int i = 0; i < kMaxContacts; ++i)
+      if (kept_[i] && (i == 0 || (i >= 3 && i <= 7) || i >= 11)) turn_back(i);
+  }
+
+  template <class M>
+  FOOS_INLINE void impose(int i, M lanes) {
+    const Bounce<F>& c = bounce_[i];
+    auto on = mand(lanes, loaded(i));
+    F vn = (b_.vx - c.ux) * c.nx + (b_.vy - c.uy) * c.ny + (b_.vz - c.uz) * c.nz;
+    F dl = select(on, vmax(c.target - vn, zero()), zero());
+    b_.vx = b_.vx + dl * c.nx;
+    b_.vy = b_.vy + dl * c.ny;
+    b_.vz = b_.vz + dl * c.nz;
+  }
+
+  FOOS_INLINE auto loaded(int i) const {
+    if constexpr (kMulti)
+      return acc_[i].lambda > 0.0f;
+    else
+      return bounce_[i].loaded > 0.0f;
   }
 
   // Position correction (m) from the bounces, added after integrate_ball.
   F dpx = splat<F>(0.0f), dpy = splat<F>(0.0f), dpz = splat<F>(0.0f);
 
-  // The bounce of kept contact i; returns 1 in the lanes that bounced.
+  // The bounce of kept contact i (see above); returns 1 in the lanes that bounced.
   FOOS_INLINE F bounce(int i) {
-    const Bounce<F>& c = bounce_[i];
-    auto may = c.may > 0.0f;
-    if constexpr (kMulti) may = mand(may, acc_[i].lambda > 0.0f);
+    Bounce<F>& c = bounce_[i];
+    auto may = mand(c.may > 0.0f, loaded(i));
     F an = (ax_ - c.ux) * c.nx + (ay_ - c.uy) * c.ny + (az_ - c.uz) * c.nz;
     auto hit = mand(may, an < -p_.restitution_threshold);
     F vn = (b_.vx - c.ux) * c.nx + (b_.vy - c.uy) * c.ny + (b_.vz - c.uz) * c.nz;
@@ -285,23 +315,27 @@ class ContactSolver {
     ax_ = ax_ + da * c.nx;
     ay_ = ay_ + da * c.ny;
     az_ = az_ + da * c.nz;
-    // A contact s > 0 away is met at t = s / -an into the sub-step; the ball leaves it at
-    // vn' = vn + dl for the rest, so it ends vn' (h - t) from it, not s + vn' h: move it
-    // back by s + vn' t, and it turns at the surface instead of s before it. A figure is
-    // already at its pose at the end of the sub-step (motor_substep runs first), where the
-    // ball ends s + (vn' + u . n) h - back from it: back is capped so that stays >= 0.
-    F t = vmin(c.s / vmax(-an, splat<F>(1e-6f)), splat<F>(p_.h));
-    F vn_out = vn + dl, un = c.ux * c.nx + c.uy * c.ny + c.uz * c.nz;
-    F back = vmin(c.s + vn_out * t, c.s + (vn_out + un) * p_.h);
-    // for the figures and the box's planes (not the corner ramps, whose planes run on below
-    // the field, nor the posts and the crossbar)
-    const bool planar = i == 0 || (i >= 3 && i <= 7) || i >= 11;
-    back = select(mand(hit, c.s > 0.0f), vmax(back, zero()), zero());
-    if (!planar) back = zero();
+    // the time of impact of a contact s > 0 away, -1 where it did not bounce (turn_back)
+    c.t_hit = select(mand(hit, c.s > 0.0f), vmin(c.s / vmax(-an, splat<F>(1e-6f)), splat<F>(p_.h)),
+                     splat<F>(-1.0f));
+    return mask_to_float(hit);
+  }
+
+  // A contact s > 0 away is met at t = s / -an into the sub-step; the ball leaves it at its
+  // final relative normal velocity vn' for the rest, so it ends vn' (h - t) from it, not
+  // s + vn' h: move it back by s + vn' t, and it turns at the surface instead of s before it.
+  // A figure is already at its pose at the end of the sub-step (motor_substep runs first),
+  // where the ball ends s + (vn' + u . n) h - back from it: back is capped so that stays
+  // >= 0 (and a ball the last word stopped against the surface is not moved into it).
+  FOOS_INLINE void turn_back(int i) {
+    const Bounce<F>& c = bounce_[i];
+    F vn = (b_.vx - c.ux) * c.nx + (b_.vy - c.uy) * c.ny + (b_.vz - c.uz) * c.nz;
+    F un = c.ux * c.nx + c.uy * c.ny + c.uz * c.nz;
+    F back = vmin(c.s + vn * c.t_hit, c.s + (vn + un) * p_.h);
+    back = select(c.t_hit >= 0.0f, vmax(back, zero()), zero());
     dpx = dpx - back * c.nx;
     dpy = dpy - back * c.ny;
     dpz = dpz - back * c.nz;
-    return mask_to_float(hit);
   }
 
   // One sequential-impulse pass over every contact.
@@ -335,25 +369,27 @@ class ContactSolver {
     if constexpr (kMulti) {
       solve_contact(p_, b_, c, acc_[i]);
       // a figure's geometry follows the velocity (figure_contact): the last pass's counts;
-      // the load is checked in restitute
-      if (kept_[i] || any_lane(fast)) keep_bounce(i, c, fast);
+      // the load is read from the accumulator in restitute
+      keep(i, c, splat<F>(1.0f), mask_to_float(fast));
     } else {
       Impulse<F> a{zero(), zero(), zero(), zero()};
       solve_contact(p_, b_, c, a);
       record(i, a);
-      auto bounces = mand(fast, a.lambda > 0.0f);
-      if (any_lane(bounces)) keep_bounce(i, c, bounces);
+      auto loaded = a.lambda > 0.0f;
+      if (any_lane(loaded)) keep(i, c, mask_to_float(loaded), mask_to_float(mand(fast, loaded)));
     }
     touched_[i] = true;
   }
 
-  template <class M>
-  FOOS_INLINE void keep_bounce(int i, const Contact<F>& c, M bounces) {
+  FOOS_INLINE void keep(int i, const Contact<F>& c, F loaded, F may) {
     Bounce<F>& k = bounce_[i];
     k.nx = c.nx, k.ny = c.ny, k.nz = c.nz, k.ux = c.ux, k.uy = c.uy, k.uz = c.uz, k.s = c.s;
-    k.may = mask_to_float(bounces);
+    k.target = c.target;
+    k.loaded = loaded;
+    k.may = may;
     k.e = c.e;
-    kept_[i] = any_bounce_ = true;
+    kept_[i] = true;
+    any_bounce_ = any_bounce_ || any_lane(may > 0.0f);
   }
 
   FOOS_INLINE void record(int i, const Impulse<F>& a) {
@@ -482,6 +518,32 @@ class ContactSolver {
     Contact<F> c;
     capsule_normal(sin_a, cos_a, ax, ay, dz, c.nx, c.ny, c.nz, c.s);
     c.s = c.s - radii;
+    // A foot that moved into the ball in this sub-step (it turns up to angular_speed h =
+    // 0.31 rad, 20 mm at the ball's lever, and is 22 mm thick) may have its closest point
+    // above the ball or past its centre: that normal pushes the ball into the field or on
+    // through the foot. Where the ball overlaps (s < 0), the normal is taken from the foot's
+    // pose at the start of the sub-step (angle a - omega h, lateral - v_lateral h), the side
+    // the foot came from, and the separation is the distance along it that takes the ball
+    // out of the foot: with p = (c - q) . n0 and |c - q| the end pose's closest point,
+    // depth = sqrt(R^2 - (|c - q|^2 - p^2)) - p (= R - |c - q| when n0 is the end pose's
+    // normal, as for a rod at rest).
+    auto deep = c.s < 0.0f;
+    if (any_lane(deep)) {
+      F sd, cd;
+      vsincos(vclamp(rod.angv * p_.h, -3.14159265f, 3.14159265f), sd, cd);
+      F sin0 = sin_a * cd - cos_a * sd, cos0 = cos_a * cd + sin_a * sd;  // a - omega h
+      F dz0 = dz + rod.latv * p_.h;
+      F nx0, ny0, nz0, dist0;
+      capsule_normal(sin0, cos0, ax, ay, dz0, nx0, ny0, nz0, dist0);
+      F dist = c.s + radii;
+      F pn = dist * (c.nx * nx0 + c.ny * ny0 + c.nz * nz0);
+      F depth = vsqrt(vmax(radii * radii - (dist * dist - pn * pn), zero())) - pn;
+      auto use0 = mand(deep, dist0 > 1e-6f);
+      c.nx = select(use0, nx0, c.nx);
+      c.ny = select(use0, ny0, c.ny);
+      c.nz = select(use0, nz0, c.nz);
+      c.s = select(use0, -depth, c.s);
+    }
     F lx = ax - p_.r * c.nx, ly = ay - p_.r * c.ny;
     c.ux = -rod.angv * ly;
     c.uy = rod.angv * lx;
@@ -517,7 +579,18 @@ class ContactSolver {
       c.s = select(probe, sep - tau * wn, c.s);
     }
     c.vn0 = (v0x_ - c.ux) * c.nx + (v0y_ - c.uy) * c.ny + (v0z_ - c.uz) * c.nz;
-    c.target = contact_target(p_, c.s);
+    // The figure is already at its pose at the end of the sub-step (motor_substep runs
+    // first), so the ball must also end outside that pose: s + (v . n) h >= 0, i.e.
+    // (v - u) . n >= -s / h - u . n. Where the surface recedes (u . n < 0) this is the
+    // stronger speculative bound (without it a ball chasing a foot that swings away ends
+    // |u . n| h inside it), and in an overlap it pushes the ball all the way out of the
+    // foot's end pose, which the baumgarte fraction alone would not do against a foot that
+    // moves in 20 mm per sub-step. Skipping keeps its reach: for s > 0 it acts only if
+    // s < -h v . n <= h |v|_1. (Not on the planes at the time of impact, whose reach
+    // argument is the relative one.)
+    F un = c.ux * c.nx + c.uy * c.ny + c.uz * c.nz;
+    F target = contact_target(p_, c.s);
+    c.target = select(probe, target, vmax(target, -c.s * p_.inv_h - un));
     c.e = p_.figure_e;
     c.mu = c.mu_static = p_.figure_mu;
     return c;

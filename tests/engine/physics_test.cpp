@@ -219,6 +219,51 @@ TEST(Physics, BallReboundsAtTheSurfaceAlongTheTrueNormal) {
   for (int i = 0; i < kN; ++i) EXPECT_TRUE(done[i]) << "shot " << i << " never came back";
 }
 
+// A foot swinging up to 150 rad/s down onto a ball nearly at rest behind the rod (the
+// state of the repro, seed 91, step 193): it turns 0.31 rad per sub-step, 20 mm at
+// the ball, nearly its own thickness, so in one sub-step its axis can pass the ball's
+// centre. The ball must be pushed out in front of it, never through it: after every
+// sub-step it overlaps the foot by no more than the slop plus 2 mm (what the field's last
+// word can leave of a push that points slightly into the field), and it leaves faster than
+// the foot's contact point, omega times the lever.
+TEST(Physics, SwingingFootPushesARestingBallOutOfItsWay) {
+  EnvConfig cfg = physics_config(false);
+  cfg.table.control_hz = 480.0f;
+  cfg.table.substeps = 1;
+  BatchEnv env(cfg, 1, 1);
+  const TableDesc& t = env.table();
+  ASSERT_NEAR(t.striker.figure_offsets[2], 0.183f, 1e-6f);
+  place_ball(env, 0,
+             {0.321071059f, 0.0177072641f, 0.178656459f, 0.0664661229f, 0.0253819078f,
+              -0.126401648f, -7.22310162f, 27.4271545f, -3.79814315f});
+  place_rod(env, 0, Role::striker, -0.00304167205f, -2.43723106f, -0.966666818f, 90.0f);
+  command(env, Role::striker, 0.8f, 1.0f);
+  uint8_t events = 0;
+  StepOutputs o;
+  o.events = &events;
+  float worst = 0, lever = 0, omega = 0, vx = 0;
+  bool hit = false;
+  for (int k = 0; k < 16; ++k) {
+    EnvSnapshot before = env.snapshot(0);
+    env.step(o);
+    if (events & (kEventGoal | kEventBehindStriker)) break;
+    EnvSnapshot s = env.snapshot(0);
+    worst =
+        std::max(worst, t.ball_radius + t.figure_radius - figure_distance(t, s, Role::striker, 2));
+    if (!hit && s.ball_vel[0] > 1.0f) {
+      hit = true;
+      float dx = before.ball_pos[0] - t.striker.x, dy = before.ball_pos[1] - t.rod_height;
+      lever = std::sqrt(dx * dx + dy * dy) - t.ball_radius;
+      omega = s.rod_angular_vel[1];
+    }
+    if (hit) EXPECT_GT(s.ball_vel[0], 0.0f) << "sub-step " << k;
+    vx = s.ball_vel[0];
+  }
+  ASSERT_TRUE(hit) << "the foot never hit the ball";
+  EXPECT_LE(worst, t.contact_slop + 0.002f);
+  EXPECT_GT(vx, omega * lever);
+}
+
 // A goalkeeper foot swinging down at 30-90 rad/s onto a ball that hops just above the
 // field (a state from the 10^7-step stress run) bounces it down at the field. The field
 // carried no load in the solve, so it is the bounce's velocity that must not carry the
