@@ -376,7 +376,11 @@ class ContactSolver {
       solve_contact(p_, b_, c, a);
       record(i, a);
       auto loaded = a.lambda > 0.0f;
-      if (any_lane(loaded)) keep(i, c, mask_to_float(loaded), mask_to_float(mand(fast, loaded)));
+      // restitute needs a static surface only where it may bounce (its last word runs over
+      // all of them anyway), a figure wherever it carried load
+      auto may = mand(fast, loaded);
+      if (any_lane(i < kStaticContacts ? may : loaded))
+        keep(i, c, mask_to_float(loaded), mask_to_float(may));
     }
     touched_[i] = true;
   }
