@@ -7,10 +7,11 @@
 //   ContactSolver       figures, then field, corner ramps, walls, goal mouth (posts,
 //                       crossbar): normal, separation, surface velocity and target normal
 //                       velocity of each contact, then its sequential impulses: normal
-//                       (non-penetration, restitution, speculative) and Coulomb friction
-//                       with spin; contacts that cannot act are skipped (exactly)
+//                       (non-penetration, speculative) and Coulomb friction with spin;
+//                       contacts that cannot act are skipped (exactly); then restitution
+//                       on the contacts that carried load
 //   roll_resist         rolling resistance and drilling-spin decay on the field
-//   integrate_ball      p += v h
+//   integrate_ball      p += v h (plus the bounces' move back to the surface, restitute)
 #pragma once
 
 #include "kernels/lanes.h"
@@ -81,7 +82,20 @@ struct Contact {
   F s;           // separation (m): distance from surface to ball surface, < 0 when overlapping
   F ux, uy, uz;  // velocity of the surface at the contact point (m/s)
   F target;      // lower bound on the relative normal velocity after the solve (m/s)
+  F vn0;         // relative normal velocity before this sub-step's forces (m/s)
+  float e;       // restitution
   float mu, mu_static;  // sliding and static friction coefficients
+};
+
+// What the restitution pass needs of a contact that was solved (ContactSolver::restitute).
+template <class F>
+struct Bounce {
+  F nx, ny, nz, ux, uy, uz;  // normal and surface velocity, as solved
+  F s, target;               // separation and target normal velocity, as solved
+  F loaded;  // 1 where it carried normal impulse (one iteration; kMulti reads the accumulator)
+  F may;     // 1 where it also approached faster than the threshold before the sub-step
+  F t_hit;   // time of impact where it bounced from s > 0, else -1 (restitute)
+  float e;   // restitution
 };
 
 // The impulses a contact has accumulated in this sub-step's solve.
@@ -115,18 +129,14 @@ FOOS_INLINE void apply_ball_forces(const StepParams& p, BallLanes<F>& b) {
   b.vz = b.vz * p.drag_factor;
 }
 
-// Target normal velocity of a contact (Box2D v3 speculative contacts plus restitution):
+// Target normal velocity of a contact in the solve (Box2D v3 speculative contacts):
 //   s > 0:   vn >= -s / h            the ball may close the gap this sub-step, no further;
-//   s <= 0:  vn >= -baumgarte min(s + slop, 0) / h   pushes out an overlap beyond the slop;
-//   and if the ball hits this sub-step (s + vn0 h < 0) faster than the threshold,
-//            vn >= -e vn0            it bounces with restitution e.
-// vn0 is the relative normal velocity before the solve.
+//   s <= 0:  vn >= -baumgarte min(s + slop, 0) / h   pushes out an overlap beyond the slop.
+// Restitution is not part of the target: it is a pass of its own after the solve
+// (ContactSolver::restitute), as Box2D v3's b2ApplyRestitution.
 template <class F>
-FOOS_INLINE F contact_target(const StepParams& p, F s, F vn0, float e) {
-  F spec =
-      select(s > 0.0f, -s * p.inv_h, -p.baumgarte * vmin(s + p.slop, splat<F>(0.0f)) * p.inv_h);
-  auto hits = mand(vn0 < -p.restitution_threshold, s + vn0 * p.h < 0.0f);
-  return select(hits, vmax(spec, -e * vn0), spec);
+FOOS_INLINE F contact_target(const StepParams& p, F s) {
+  return select(s > 0.0f, -s * p.inv_h, -p.baumgarte * vmin(s + p.slop, splat<F>(0.0f)) * p.inv_h);
 }
 
 // Sequential impulses on one contact of a sphere against a kinematic surface.
@@ -195,24 +205,137 @@ FOOS_INLINE F speed_l1(const BallLanes<F>& b) {
 // by the next sub-steps) and never through the table.
 //
 // Skipping idle contacts (exact). With zero accumulated impulse a contact acts only if
-// target > vn. For s > 0 the target is -s / h, or -e vn0 when the ball hits within the
-// sub-step (s + vn0 h < 0). Since |vn| <= |v - u|_2 <= |v|_1 + |u|_1, a contact with
-//   s >= h (max(|v0|_1, |v|_1) + |u|_1) (1 + 1e-3) + 1e-6 m
-// (v0 the velocity before the solve, v the velocity when the contact is visited, u its
-// surface speed bound, the margin covering rounding) gives exactly zero impulse in that
-// lane. The solver evaluates a cheap lower bound `gap <= s` first and skips the contact when
-// the bound clears that reach in every lane of the chunk; skipping and solving a zero
-// impulse leave the same bits (canonical_zeros), so no lane depends on its neighbours.
+// target > vn. For s > 0 the target is -s / h (restitution is not in the target). Since
+// |vn| <= |v - u|_2 <= |v|_1 + |u|_1, a contact with
+//   s >= h (|v|_1 + |u|_1) (1 + 1e-3) + 1e-6 m
+// (v the velocity when the contact is visited, u its surface speed bound, the margin
+// covering rounding) gives exactly zero impulse in that lane. The solver evaluates a cheap
+// lower bound `gap <= s` first and skips the contact when the bound clears that reach in
+// every lane of the chunk; skipping and solving a zero impulse leave the same bits
+// (canonical_zeros), so no lane depends on its neighbours. The restitution pass visits
+// only contacts that carried normal impulse, which a skipped contact never does.
 // kMulti keeps the accumulated impulses across solver_iterations > 1.
+//
+// Restitution (restitute, after the last pass; Box2D v3's b2ApplyRestitution). A contact
+// bounces where it carried normal impulse in this sub-step's solve and its approach speed
+// is above the threshold, vn0 < -restitution_threshold, vn0 = (v0 - u) . n measured with
+// the velocity v0 before this sub-step's gravity: the gravity a resting or landing ball
+// gains in the sub-step is not reflected, so a bouncing ball's impact speed falls by e per
+// bounce and it comes to rest.
+//
+// The contacts bounce one after the other, in the order they were solved, as a sequence
+// of collisions: the approach velocity a starts at v0, and a bounce on contact i, with
+// an = (a - u) . n < -threshold, raises the current normal velocity to -e an and reflects
+// the approach, a += -(1 + e) an n, so the contacts after it see the ball leaving it:
+//   dl = max(-e an - vn, 0),  v += dl n.
+// Two contacts met in one sub-step (a post and the end wall in a corner) then never both
+// reflect the same approach: after the wall's bounce the post's approach is the reflected
+// velocity, usually separating. Against static surfaces each reflection scales a normal
+// component by e <= 1, so the bounces never add energy. In the lanes that bounced, the
+// loaded figures' solve targets are then imposed again and then every static surface's,
+// loaded or not (the last word: no bounce carries the ball through the table), and a ball
+// that bounced off a contact s > 0 away is moved back to turn at its surface.
 template <class F, bool kMulti>
 class ContactSolver {
  public:
-  ContactSolver(const StepParams& p, BallLanes<F>& b, RodLanes<F>* rods)
-      : p_(p), b_(b), rods_(rods), v0x_(b.vx), v0y_(b.vy), v0z_(b.vz), speed0_(speed_l1(b)) {
+  // v0: the ball's velocity before this sub-step's forces (apply_ball_forces)
+  ContactSolver(const StepParams& p, BallLanes<F>& b, RodLanes<F>* rods, F v0x, F v0y, F v0z)
+      : p_(p), b_(b), rods_(rods), v0x_(v0x), v0y_(v0y), v0z_(v0z), ax_(v0x), ay_(v0y), az_(v0z) {
     for (bool& t : touched_) t = false;
+    for (bool& t : kept_) t = false;
     for (bool& t : have_trig_) t = false;
     if constexpr (kMulti)
       for (auto& a : acc_) a = Impulse<F>{zero(), zero(), zero(), zero()};
+  }
+
+  // After the last pass: restitution on the contacts that carried load (see above).
+  FOOS_INLINE void restitute() {
+    if (!any_bounce_) return;
+    // in the order of the solve: figures, then the static surfaces
+    F bounced = zero();
+    for (int i = kStaticContacts; i < kMaxContacts; ++i)
+      if (kept_[i]) bounced = vmax(bounced, bounce(i));
+    for (int i = 0; i < kStaticContacts; ++i)
+      if (kept_[i]) bounced = vmax(bounced, bounce(i));
+    // The last word. A bounce can drive the ball into another contact that carried load: a
+    // foot stamping on the ball bounces it into the field, and the field's bounce sends it
+    // back up into the foot. In the lanes that bounced, every loaded contact's solve target
+    // is imposed again, figures first and the static surfaces last, as in the solve, so
+    // the ball squirts out past a squeezing foot and never into the table.
+    auto again = bounced > 0.0f;
+    if (!any_lane(again)) return;
+    for (int i = kStaticContacts; i < kMaxContacts; ++i)
+      if (kept_[i]) impose(i, again);
+    // every static surface, loaded in the solve or not: a bounce may have sent the ball
+    // at one the solve let go (same geometry and targets, normal impulse only)
+    last_word_ = mask_to_float(again);
+    in_last_word_ = true;
+    statics();
+    in_last_word_ = false;
+    // the planes of the table's box and the figures (not the ramps, whose planes run on
+    // below the field, nor the posts and the crossbar)
+    for (int i = 0; i < kMaxContacts; ++i)
+      if (kept_[i] && (i == 0 || (i >= 3 && i <= 7) || i >= 11)) turn_back(i);
+  }
+
+  template <class M>
+  FOOS_INLINE void impose(int i, M lanes) {
+    const Bounce<F>& c = bounce_[i];
+    auto on = mand(lanes, loaded(i));
+    F vn = (b_.vx - c.ux) * c.nx + (b_.vy - c.uy) * c.ny + (b_.vz - c.uz) * c.nz;
+    F dl = select(on, vmax(c.target - vn, zero()), zero());
+    b_.vx = b_.vx + dl * c.nx;
+    b_.vy = b_.vy + dl * c.ny;
+    b_.vz = b_.vz + dl * c.nz;
+  }
+
+  FOOS_INLINE auto loaded(int i) const {
+    if constexpr (kMulti)
+      return acc_[i].lambda > 0.0f;
+    else
+      return bounce_[i].loaded > 0.0f;
+  }
+
+  // Position correction (m) from the bounces, added after integrate_ball.
+  F dpx = splat<F>(0.0f), dpy = splat<F>(0.0f), dpz = splat<F>(0.0f);
+
+  // The bounce of kept contact i (see above); returns 1 in the lanes that bounced.
+  FOOS_INLINE F bounce(int i) {
+    Bounce<F>& c = bounce_[i];
+    auto may = mand(c.may > 0.0f, loaded(i));
+    F an = (ax_ - c.ux) * c.nx + (ay_ - c.uy) * c.ny + (az_ - c.uz) * c.nz;
+    auto hit = mand(may, an < -p_.restitution_threshold);
+    F vn = (b_.vx - c.ux) * c.nx + (b_.vy - c.uy) * c.ny + (b_.vz - c.uz) * c.nz;
+    F dl = select(hit, vmax(-c.e * an - vn, zero()), zero());
+    b_.vx = b_.vx + dl * c.nx;
+    b_.vy = b_.vy + dl * c.ny;
+    b_.vz = b_.vz + dl * c.nz;
+    // the approach reflects too: the next contact sees the ball leaving this one
+    F da = select(hit, -(1.0f + c.e) * an, zero());
+    ax_ = ax_ + da * c.nx;
+    ay_ = ay_ + da * c.ny;
+    az_ = az_ + da * c.nz;
+    // the time of impact of a contact s > 0 away, -1 where it did not bounce (turn_back)
+    c.t_hit = select(mand(hit, c.s > 0.0f), vmin(c.s / vmax(-an, splat<F>(1e-6f)), splat<F>(p_.h)),
+                     splat<F>(-1.0f));
+    return mask_to_float(hit);
+  }
+
+  // A contact s > 0 away is met at t = s / -an into the sub-step; the ball leaves it at its
+  // final relative normal velocity vn' for the rest, so it ends vn' (h - t) from it, not
+  // s + vn' h: move it back by s + vn' t, and it turns at the surface instead of s before it.
+  // A figure is already at its pose at the end of the sub-step (motor_substep runs first),
+  // where the ball ends s + (vn' + u . n) h - back from it: back is capped so that stays
+  // >= 0 (and a ball the last word stopped against the surface is not moved into it).
+  FOOS_INLINE void turn_back(int i) {
+    const Bounce<F>& c = bounce_[i];
+    F vn = (b_.vx - c.ux) * c.nx + (b_.vy - c.uy) * c.ny + (b_.vz - c.uz) * c.nz;
+    F un = c.ux * c.nx + c.uy * c.ny + c.uz * c.nz;
+    F back = vmin(c.s + vn * c.t_hit, c.s + (vn + un) * p_.h);
+    back = select(c.t_hit >= 0.0f, vmax(back, zero()), zero());
+    dpx = dpx - back * c.nx;
+    dpy = dpy - back * c.ny;
+    dpz = dpz - back * c.nz;
   }
 
   // One sequential-impulse pass over every contact.
@@ -236,22 +359,41 @@ class ContactSolver {
   static int figure_slot(int rod, int f) { return kStaticContacts + rod * kMaxFiguresPerRod + f; }
 
   // How far (m) a contact whose surface moves at |u|_1 <= u can act in the rest of the solve.
-  FOOS_INLINE F reach(F u) const {
-    return (vmax(speed0_, speed_l1(b_)) + u) * (p_.h * 1.001f) + 1e-6f;
-  }
+  FOOS_INLINE F reach(F u) const { return (speed_l1(b_) + u) * (p_.h * 1.001f) + 1e-6f; }
   FOOS_INLINE bool may_act(int i, F gap, F u) const {
     return !p_.cull_contacts || touched_[i] || any_lane(gap < reach(u));
   }
 
   FOOS_INLINE void solve(int i, const Contact<F>& c) {
+    auto fast = c.vn0 < -p_.restitution_threshold;
     if constexpr (kMulti) {
       solve_contact(p_, b_, c, acc_[i]);
+      // a figure's geometry follows the velocity (figure_contact): the last pass's counts;
+      // the load is read from the accumulator in restitute
+      keep(i, c, splat<F>(1.0f), mask_to_float(fast));
     } else {
       Impulse<F> a{zero(), zero(), zero(), zero()};
       solve_contact(p_, b_, c, a);
       record(i, a);
+      auto loaded = a.lambda > 0.0f;
+      // restitute needs a static surface only where it may bounce (its last word runs over
+      // all of them anyway), a figure wherever it carried load
+      auto may = mand(fast, loaded);
+      if (any_lane(i < kStaticContacts ? may : loaded))
+        keep(i, c, mask_to_float(loaded), mask_to_float(may));
     }
     touched_[i] = true;
+  }
+
+  FOOS_INLINE void keep(int i, const Contact<F>& c, F loaded, F may) {
+    Bounce<F>& k = bounce_[i];
+    k.nx = c.nx, k.ny = c.ny, k.nz = c.nz, k.ux = c.ux, k.uy = c.uy, k.uz = c.uz, k.s = c.s;
+    k.target = c.target;
+    k.loaded = loaded;
+    k.may = may;
+    k.e = c.e;
+    kept_[i] = true;
+    any_bounce_ = any_bounce_ || any_lane(may > 0.0f);
   }
 
   FOOS_INLINE void record(int i, const Impulse<F>& a) {
@@ -265,10 +407,20 @@ class ContactSolver {
 
   // A static surface through the ball's contact point with normal n and separation s.
   FOOS_INLINE void static_surface(int i, F nx, F ny, F nz, F s, float mu, float mu_static) {
+    if (in_last_word_) {
+      F vn = b_.vx * nx + b_.vy * ny + b_.vz * nz;
+      F dl = select(last_word_ > 0.0f, vmax(contact_target(p_, s) - vn, zero()), zero());
+      b_.vx = b_.vx + dl * nx;
+      b_.vy = b_.vy + dl * ny;
+      b_.vz = b_.vz + dl * nz;
+      return;
+    }
     Contact<F> c;
     c.nx = nx, c.ny = ny, c.nz = nz, c.s = s;
     c.ux = c.uy = c.uz = zero();
-    c.target = contact_target(p_, s, v0x_ * nx + v0y_ * ny + v0z_ * nz, p_.wall_e);
+    c.target = contact_target(p_, s);
+    c.vn0 = v0x_ * nx + v0y_ * ny + v0z_ * nz;
+    c.e = p_.wall_e;
     c.mu = mu, c.mu_static = mu_static;
     solve(i, c);
   }
@@ -328,7 +480,7 @@ class ContactSolver {
           const Contact<F> c = figure_contact(r, ax, ay, dz_near);
           F vn = (b_.vx - c.ux) * c.nx + (b_.vy - c.uy) * c.ny + (b_.vz - c.uz) * c.nz;
           F dv = vmax(c.target - vn, splat<F>(0.0f)) * (1.7321f * (1.0f + p_.figure_mu) * 1.001f);
-          F speed = vmax(speed0_, speed_l1(b_) + dv);
+          F speed = speed_l1(b_) + dv;
           if (!any_lane(gap_second < (speed + u) * (p_.h * 1.001f) + 1e-6f)) {
             solve(figure_slot(r, 0), c);
             continue;
@@ -344,6 +496,19 @@ class ContactSolver {
     }
   }
 
+  // Closest point of the capsule axis to the ball centre at (ax, ay, dz) from the rod axis
+  // point: q = A + t d, t = clamp(a . d, 0, reach); n = (c - q) / |c - q|, dist = |c - q|.
+  FOOS_INLINE void capsule_normal(F sin_a, F cos_a, F ax, F ay, F dz, F& nx, F& ny, F& nz,
+                                  F& dist) const {
+    F t = vclamp(ax * sin_a - ay * cos_a, 0.0f, p_.reach);
+    F dx = ax - t * sin_a, dy = ay + t * cos_a;
+    dist = vsqrt(dx * dx + dy * dy + dz * dz);
+    F inv = 1.0f / vmax(dist, splat<F>(1e-9f));
+    nx = dx * inv;
+    ny = dy * inv;
+    nz = dz * inv;
+  }
+
   // The capsule contact of a figure of rod r at lateral offset dz = c_z - z_figure from the
   // ball (ax, ay: the ball centre relative to the rod axis).
   FOOS_INLINE Contact<F> figure_contact(int r, F ax, F ay, F dz) {
@@ -353,21 +518,84 @@ class ContactSolver {
       have_trig_[r] = true;
     }
     const F sin_a = sin_[r], cos_a = cos_[r];
-    F t = vclamp(ax * sin_a - ay * cos_a, 0.0f, p_.reach);
-    F dx = ax - t * sin_a, dy = ay + t * cos_a;
-    F dist = vsqrt(dx * dx + dy * dy + dz * dz);
-    F inv = 1.0f / vmax(dist, splat<F>(1e-9f));
+    const float radii = p_.r + p_.figure_radius;
     Contact<F> c;
-    c.nx = dx * inv;
-    c.ny = dy * inv;
-    c.nz = dz * inv;
-    c.s = dist - p_.r - p_.figure_radius;
+    capsule_normal(sin_a, cos_a, ax, ay, dz, c.nx, c.ny, c.nz, c.s);
+    c.s = c.s - radii;
+    // A foot that moved into the ball in this sub-step (it turns up to angular_speed h =
+    // 0.31 rad, 20 mm at the ball's lever, and is 22 mm thick) may have its closest point
+    // above the ball or past its centre: that normal pushes the ball into the field or on
+    // through the foot. Where the ball overlaps (s < 0), the normal is taken from the foot's
+    // pose at the start of the sub-step (angle a - omega h, lateral - v_lateral h), the side
+    // the foot came from, and the separation is the distance along it that takes the ball
+    // out of the foot: with p = (c - q) . n0 and |c - q| the end pose's closest point,
+    // depth = sqrt(R^2 - (|c - q|^2 - p^2)) - p (= R - |c - q| when n0 is the end pose's
+    // normal, as for a rod at rest).
+    auto deep = c.s < 0.0f;
+    if (any_lane(deep)) {
+      F sd, cd;
+      vsincos(vclamp(rod.angv * p_.h, -3.14159265f, 3.14159265f), sd, cd);
+      F sin0 = sin_a * cd - cos_a * sd, cos0 = cos_a * cd + sin_a * sd;  // a - omega h
+      F dz0 = dz + rod.latv * p_.h;
+      F nx0, ny0, nz0, dist0;
+      capsule_normal(sin0, cos0, ax, ay, dz0, nx0, ny0, nz0, dist0);
+      F dist = c.s + radii;
+      F pn = dist * (c.nx * nx0 + c.ny * ny0 + c.nz * nz0);
+      F depth = vsqrt(vmax(radii * radii - (dist * dist - pn * pn), zero())) - pn;
+      auto use0 = mand(deep, dist0 > 1e-6f);
+      c.nx = select(use0, nx0, c.nx);
+      c.ny = select(use0, ny0, c.ny);
+      c.nz = select(use0, nz0, c.nz);
+      c.s = select(use0, -depth, c.s);
+    }
     F lx = ax - p_.r * c.nx, ly = ay - p_.r * c.ny;
     c.ux = -rod.angv * ly;
     c.uy = rod.angv * lx;
     c.uz = rod.latv;
-    F vn0 = (v0x_ - c.ux) * c.nx + (v0y_ - c.uy) * c.ny + (v0z_ - c.uz) * c.nz;
-    c.target = contact_target(p_, c.s, vn0, p_.figure_e);
+    // Where the ball will meet the figure (time of impact). With w = v - u the velocity
+    // relative to the surface, the separation along the path c + w tau is convex in tau (the
+    // distance to a convex set), so Newton steps from tau = 0 stay before the first root:
+    // tau <- tau + s(tau) / -(w . n(tau)). Two steps place the contact where the ball meets
+    // the capsule, or show that it passes by (the slope turns positive, or tau reaches h).
+    // The contact is then the tangent plane there: normal n(tau), separation of the ball
+    // from that plane s(tau) - tau (w . n(tau)) (<= the true separation; the capsule lies
+    // behind the plane, so no tunnelling). The plane bounds vn as a speculative contact
+    // would, and a ball that passes the figure gets no impulse. Only lanes whose tangent at
+    // tau = 0 meets the surface within the sub-step (s > 0, s + h w . n < 0) are moved.
+    // Skipping stays exact: the plane acts only if s(tau) + (h - tau) w . n(tau) < 0, and
+    // s(tau) >= s - tau |w|, so only if s < h |w| <= h (|v|_1 + |u|_1), the same reach.
+    F wx = b_.vx - c.ux, wy = b_.vy - c.uy, wz = b_.vz - c.uz;
+    F wn = wx * c.nx + wy * c.ny + wz * c.nz;
+    auto probe = mand(c.s > 0.0f, c.s + wn * p_.h < 0.0f);
+    if (any_lane(probe)) {
+      F tau = zero(), sep = c.s, nx = c.nx, ny = c.ny, nz = c.nz;
+      for (int it = 0; it < 2; ++it) {
+        auto closing = wn < 0.0f;
+        F step = select(closing, sep / vmax(-wn, splat<F>(1e-9f)), zero());
+        tau = vmin(tau + step, splat<F>(p_.h));
+        capsule_normal(sin_a, cos_a, ax + wx * tau, ay + wy * tau, dz + wz * tau, nx, ny, nz, sep);
+        sep = sep - radii;
+        wn = wx * nx + wy * ny + wz * nz;
+      }
+      c.nx = select(probe, nx, c.nx);
+      c.ny = select(probe, ny, c.ny);
+      c.nz = select(probe, nz, c.nz);
+      c.s = select(probe, sep - tau * wn, c.s);
+    }
+    c.vn0 = (v0x_ - c.ux) * c.nx + (v0y_ - c.uy) * c.ny + (v0z_ - c.uz) * c.nz;
+    // The figure is already at its pose at the end of the sub-step (motor_substep runs
+    // first), so the ball must also end outside that pose: s + (v . n) h >= 0, i.e.
+    // (v - u) . n >= -s / h - u . n. Where the surface recedes (u . n < 0) this is the
+    // stronger speculative bound (without it a ball chasing a foot that swings away ends
+    // |u . n| h inside it), and in an overlap it pushes the ball all the way out of the
+    // foot's end pose, which the baumgarte fraction alone would not do against a foot that
+    // moves in 20 mm per sub-step. Skipping keeps its reach: for s > 0 it acts only if
+    // s < -h v . n <= h |v|_1. (Not on the planes at the time of impact, whose reach
+    // argument is the relative one.)
+    F un = c.ux * c.nx + c.uy * c.ny + c.uz * c.nz;
+    F target = contact_target(p_, c.s);
+    c.target = select(probe, target, vmax(target, -c.s * p_.inv_h - un));
+    c.e = p_.figure_e;
     c.mu = c.mu_static = p_.figure_mu;
     return c;
   }
@@ -447,9 +675,15 @@ class ContactSolver {
   const StepParams& p_;
   BallLanes<F>& b_;
   RodLanes<F>* rods_;
-  const F v0x_, v0y_, v0z_;  // ball velocity before the solve (the targets use it)
-  const F speed0_;           // |v0|_1
+  const F v0x_, v0y_, v0z_;  // ball velocity before this sub-step's forces (restitution)
   bool touched_[kMaxContacts];
+  F ax_, ay_, az_;  // the approach velocity, as the bounces so far left it (restitute)
+  // the contacts that may bounce (kept_), by slot
+  Bounce<F> bounce_[kMaxContacts];
+  bool kept_[kMaxContacts];
+  bool any_bounce_ = false;
+  bool in_last_word_ = false;  // restitute's pass over the static surfaces
+  F last_word_;                // 1 in the lanes it applies to
   bool have_trig_[kRods];
   F sin_[kRods], cos_[kRods];
   Impulse<F> acc_[kMulti ? kMaxContacts : 1];
@@ -491,20 +725,28 @@ template <class F>
 FOOS_INLINE void substep(const StepParams& p, BallLanes<F>& b, RodLanes<F>* rods) {
   for (int r = 0; r < kRods; ++r)
     if (p.figures[r] > 0) motor_substep(p, r, rods[r]);
+  const F v0x = b.vx, v0y = b.vy, v0z = b.vz;  // before gravity: the approach restitution sees
   apply_ball_forces(p, b);
-  F field_lambda;
+  F field_lambda, dpx, dpy, dpz;
   if (p.iterations == 1) {
-    ContactSolver<F, false> solver(p, b, rods);
+    ContactSolver<F, false> solver(p, b, rods, v0x, v0y, v0z);
     solver.pass();
+    solver.restitute();
     field_lambda = solver.field_lambda;
+    dpx = solver.dpx, dpy = solver.dpy, dpz = solver.dpz;
   } else {
-    ContactSolver<F, true> solver(p, b, rods);
+    ContactSolver<F, true> solver(p, b, rods, v0x, v0y, v0z);
     for (int it = 0; it < p.iterations; ++it) solver.pass();
     solver.finish();
+    solver.restitute();
     field_lambda = solver.field_lambda;
+    dpx = solver.dpx, dpy = solver.dpy, dpz = solver.dpz;
   }
   roll_resist(p, b, field_lambda);
   integrate_ball(p, b);
+  b.px = b.px + dpx;
+  b.py = b.py + dpy;
+  b.pz = b.pz + dpz;
   canonical_zeros(b);
 }
 

@@ -81,6 +81,211 @@ TEST(Physics, WallBounceObeysRestitutionAndReflection) {
   EXPECT_LE(after.ball_pos[2], t.half_width() - r + 1e-3f);
 }
 
+// A ball dropped onto the field bounces with impact speeds v0, e v0, e^2 v0, ... (v0 =
+// sqrt(2 g h0)) until one is below restitution_threshold, and then rests. The flights take
+// sqrt(2 h0 / g) + sum_k 2 e^k v0 / g < sqrt(2 h0 / g) + 2 v0 e / ((1 - e) g), so out of
+// every rod's reach the `stopped` event fires within that plus rest_time (plus a control
+// step for the rest clock to start and one for the events).
+TEST(Physics, DroppedBallComesToRestAndStops) {
+  EnvConfig cfg = physics_config(false);
+  cfg.table.rest_time = EnvConfig{}.table.rest_time;
+  BatchEnv env(cfg, 1, 1);
+  const TableDesc& t = env.table();
+  const float r = t.ball_radius, h0 = 0.0125f, e = t.wall_restitution;
+  ASSERT_GT(std::fabs(0.25f - t.striker.x), t.figure_reach + t.figure_radius + r);
+  place_ball(env, 0, {0.25f, r + h0, 0.25f});
+  const float g = t.gravity, v0 = std::sqrt(2 * g * h0);
+  const float bound =
+      std::sqrt(2 * h0 / g) + 2 * v0 * e / ((1 - e) * g) + t.rest_time + 2 / t.control_hz;
+  uint8_t events = 0;
+  StepOutputs out;
+  out.events = &events;
+  int stopped_at = -1;
+  for (int k = 0; k < 300 && stopped_at < 0; ++k) {
+    EnvSnapshot before = env.snapshot(0);
+    env.step(out);
+    if (events & kEventStopped) {
+      stopped_at = k;
+      EXPECT_LT(speed(before), t.rest_speed);
+      EXPECT_NEAR(before.ball_pos[1], r, 1e-4f);
+    }
+  }
+  ASSERT_GE(stopped_at, 0) << "the ball never came to rest";
+  EXPECT_LE((stopped_at + 1) / t.control_hz, bound);
+}
+
+// Kinetic plus potential energy of the ball.
+float energy(const TableDesc& t, const EnvSnapshot& s) {
+  const float inertia = 0.4f * t.ball_mass * t.ball_radius * t.ball_radius;
+  float w2 = s.ball_spin[0] * s.ball_spin[0] + s.ball_spin[1] * s.ball_spin[1] +
+             s.ball_spin[2] * s.ball_spin[2];
+  return 0.5f * t.ball_mass * speed(s) * speed(s) + 0.5f * inertia * w2 +
+         t.ball_mass * t.gravity * s.ball_pos[1];
+}
+
+// A ball driven into the corner between a goal post and the end wall meets both in one
+// sub-step. Each contact may reflect at most e times its own approach speed, so the bounce
+// never adds energy: the ball's energy never grows, for shots from either side of each post
+// at 30 to 60 degrees and 3 to 9 m/s.
+TEST(Physics, PostAndEndWallTogetherDoNotCreateEnergy) {
+  const int kN = 96;
+  BatchEnv env(physics_config(false), kN, 1);
+  const TableDesc& t = env.table();
+  const float r = t.ball_radius, g = 0.5f * t.goal_width;
+  for (int i = 0; i < kN; ++i) {
+    float side = i % 2 ? 1.0f : -1.0f;       // which post
+    float out = (i / 2) % 2 ? 1.0f : -1.0f;  // aimed just outside or just inside the mouth
+    float a = (30.0f + 30.0f * float((i / 4) % 6) / 5.0f) * kPi / 180.0f;
+    float v = 3.0f + 6.0f * float(i / 24) / 3.0f;
+    // the ball reaches x = r at z = aim, moving towards -x and towards the post
+    float aim = side * (g + out * 0.3f * r), dir = out > 0 ? -side : side;
+    float d = 0.06f;  // distance travelled to the aim point
+    place_ball(env, i,
+               {r + d * std::cos(a), r, aim - dir * d * std::sin(a), -v * std::cos(a), 0,
+                dir * v * std::sin(a)});
+  }
+  std::vector<float> prev(kN);
+  for (int i = 0; i < kN; ++i) prev[i] = energy(t, env.snapshot(i));
+  std::vector<uint8_t> events(kN), ended(kN, 0);
+  StepOutputs o;
+  o.events = events.data();
+  for (int k = 0; k < 8; ++k) {
+    env.step(o);
+    for (int i = 0; i < kN; ++i) {
+      if (events[i]) ended[i] = 1;
+      if (ended[i]) continue;
+      float en = energy(t, env.snapshot(i));
+      EXPECT_LE(en, prev[i] * (1 + 1e-5f) + 1e-7f) << "shot " << i << " step " << k;
+      prev[i] = en;
+    }
+  }
+}
+
+// A ball fired past an upright figure at impact parameter b (its centre's offset from the
+// figure's plane) meets the capsule where |c - q| = R = r + figure_radius, i.e. with the
+// normal n = (sqrt(R^2 - b^2), 0, b) / R, and must bounce there and along that normal: the
+// normal velocity becomes -e times the approach along n, the tangential one changes by no
+// more than the friction cone allows, mu (1 + e) |vn|, and it turns at the surface, not a
+// sub-step's travel before it. Every sub-step is observed (control_hz 480, 1 sub-step).
+TEST(Physics, BallReboundsAtTheSurfaceAlongTheTrueNormal) {
+  EnvConfig cfg = physics_config();
+  cfg.table.control_hz = 480.0f;
+  cfg.table.substeps = 1;
+  const int kOffsets = 13, kSpeeds = 3, kN = kOffsets * kSpeeds;
+  BatchEnv env(cfg, kN, 1);
+  const TableDesc& t = env.table();
+  const float r = t.ball_radius, R = r + t.figure_radius, e = t.figure_restitution;
+  const float h = t.substep_dt(), gx = t.goalkeeper.x;
+  const float speeds[kSpeeds] = {3.0f, 12.0f, 25.0f};
+  float bs[kN], vs[kN];
+  for (int i = 0; i < kN; ++i) {
+    bs[i] = 0.9f * R * (float(i % kOffsets) / (kOffsets - 1) * 2 - 1);
+    vs[i] = speeds[i / kOffsets];
+    place_ball(env, i, {gx + R + 0.06f, r, bs[i], -vs[i], 0, 0});
+    place_rod(env, i, Role::goalkeeper, 0, 0);
+  }
+  command(env, Role::goalkeeper, 0, 0);
+  command(env, Role::striker, 0, 0);
+  std::vector<int> done(kN, 0);
+  for (int k = 0; k < 40; ++k) {
+    std::vector<EnvSnapshot> before(kN);
+    for (int i = 0; i < kN; ++i) before[i] = env.snapshot(i);
+    env.step(StepOutputs{});
+    for (int i = 0; i < kN; ++i) {
+      EnvSnapshot s = env.snapshot(i);
+      const float dvx = s.ball_vel[0] - before[i].ball_vel[0];
+      const float dvz = s.ball_vel[2] - before[i].ball_vel[2];
+      if (done[i] || std::sqrt(dvx * dvx + dvz * dvz) < 0.2f * vs[i]) continue;  // not yet
+      done[i] = 1;
+      const float b = bs[i];
+      const float nx = std::sqrt(R * R - b * b) / R, nz = b / R;  // true normal at contact
+      const float vin_n = before[i].ball_vel[0] * nx + before[i].ball_vel[2] * nz;
+      const float vin_t = before[i].ball_vel[0] * -nz + before[i].ball_vel[2] * nx;
+      const float vout_n = s.ball_vel[0] * nx + s.ball_vel[2] * nz;
+      const float vout_t = s.ball_vel[0] * -nz + s.ball_vel[2] * nx;
+      EXPECT_NEAR(vout_n, -e * vin_n, 0.05f * e * std::fabs(vin_n) + 0.01f * vs[i])
+          << "b " << b << " v " << vs[i];
+      EXPECT_LE(std::fabs(vout_t - vin_t),
+                t.figure_friction * (1 + e) * std::fabs(vin_n) + 0.02f * vs[i])
+          << "b " << b << " v " << vs[i];
+      // it left the surface within this sub-step
+      const float speed_out =
+          std::sqrt(s.ball_vel[0] * s.ball_vel[0] + s.ball_vel[2] * s.ball_vel[2]);
+      EXPECT_LE(figure_distance(t, s, Role::goalkeeper, 0) - R, speed_out * h + 1e-3f)
+          << "b " << b << " v " << vs[i];
+      EXPECT_GE(figure_distance(t, s, Role::goalkeeper, 0) - R, -t.contact_slop - 1e-4f);
+    }
+  }
+  for (int i = 0; i < kN; ++i) EXPECT_TRUE(done[i]) << "shot " << i << " never came back";
+}
+
+// A foot swinging up to 150 rad/s down onto a ball nearly at rest behind the rod (the
+// state of the repro, seed 91, step 193): it turns 0.31 rad per sub-step, 20 mm at
+// the ball, nearly its own thickness, so in one sub-step its axis can pass the ball's
+// centre. The ball must be pushed out in front of it, never through it: after every
+// sub-step it overlaps the foot by no more than the slop plus 2 mm (what the field's last
+// word can leave of a push that points slightly into the field), and it leaves faster than
+// the foot's contact point, omega times the lever.
+TEST(Physics, SwingingFootPushesARestingBallOutOfItsWay) {
+  EnvConfig cfg = physics_config(false);
+  cfg.table.control_hz = 480.0f;
+  cfg.table.substeps = 1;
+  BatchEnv env(cfg, 1, 1);
+  const TableDesc& t = env.table();
+  ASSERT_NEAR(t.striker.figure_offsets[2], 0.183f, 1e-6f);
+  place_ball(env, 0,
+             {0.321071059f, 0.0177072641f, 0.178656459f, 0.0664661229f, 0.0253819078f,
+              -0.126401648f, -7.22310162f, 27.4271545f, -3.79814315f});
+  place_rod(env, 0, Role::striker, -0.00304167205f, -2.43723106f, -0.966666818f, 90.0f);
+  command(env, Role::striker, 0.8f, 1.0f);
+  uint8_t events = 0;
+  StepOutputs o;
+  o.events = &events;
+  float worst = 0, lever = 0, omega = 0, vx = 0;
+  bool hit = false;
+  for (int k = 0; k < 16; ++k) {
+    EnvSnapshot before = env.snapshot(0);
+    env.step(o);
+    if (events & (kEventGoal | kEventBehindStriker)) break;
+    EnvSnapshot s = env.snapshot(0);
+    worst =
+        std::max(worst, t.ball_radius + t.figure_radius - figure_distance(t, s, Role::striker, 2));
+    if (!hit && s.ball_vel[0] > 1.0f) {
+      hit = true;
+      float dx = before.ball_pos[0] - t.striker.x, dy = before.ball_pos[1] - t.rod_height;
+      lever = std::sqrt(dx * dx + dy * dy) - t.ball_radius;
+      omega = s.rod_angular_vel[1];
+    }
+    if (hit) EXPECT_GT(s.ball_vel[0], 0.0f) << "sub-step " << k;
+    vx = s.ball_vel[0];
+  }
+  ASSERT_TRUE(hit) << "the foot never hit the ball";
+  EXPECT_LE(worst, t.contact_slop + 0.002f);
+  EXPECT_GT(vx, omega * lever);
+}
+
+// A goalkeeper foot swinging down at 30-90 rad/s onto a ball that hops just above the
+// field (a state from the 10^7-step stress run) bounces it down at the field. The field
+// carried no load in the solve, so it is the bounce's velocity that must not carry the
+// ball through it: the ball never ends a step more than the stress test's 3 mm tolerance
+// below the field.
+TEST(Physics, FootBounceNeverSendsTheBallThroughTheField) {
+  BatchEnv env(physics_config(), 1, 1);
+  const TableDesc& t = env.table();
+  const float r = t.ball_radius, tol = 0.003f;
+  place_ball(env, 0,
+             {0.141401052f, 0.0205565114f, -0.116724223f, -0.458631754f, 0.312790334f, 1.68221748f,
+              -28.4864559f, 9.23171234f, 41.3945274f});
+  place_rod(env, 0, Role::goalkeeper, -0.0915069804f, 2.2208848f, -0.699999928f, -30.0f);
+  command(env, Role::goalkeeper, 0.6f, -0.6f);
+  command(env, Role::striker, 0.0f, 0.0f);
+  for (int k = 0; k < 4; ++k) {
+    env.step(StepOutputs{});
+    EnvSnapshot s = env.snapshot(0);
+    EXPECT_GE(s.ball_pos[1], r - tol) << "below the field, step " << k;
+  }
+}
+
 // A 15 m/s ball, fired at an upright goalkeeper figure from many angles, never ends up
 // overlapping it and never passes through it; fired at the walls it never leaves the field.
 TEST(Physics, FastBallNeverTunnels) {
