@@ -39,7 +39,7 @@ struct LeagueConfig {
   std::string preset = "quick";
   int ensemble = 4;                  // n strikers and n goalkeepers
   int iterations = 3;                // N
-  int rollouts_per_iteration = 60;   // l, per agent (rollouts of train.rollout_transitions())
+  int rollouts_per_iteration = 150;  // l, per agent (rollouts of train.rollout_transitions())
   int episodes_per_pair = 100;       // m, of the round-robin sweep (rounded up to even)
   int cross_episodes_per_pair = 50;  // of the cross-iteration tournament (0: none)
   uint64_t seed = 1;

@@ -137,8 +137,9 @@ std::string write_league_report(const std::string& dir_s, const LeagueReportOpti
     c.height = 360;
     const Band keepers = role_band(dir, Role::goalkeeper, n, N);
     const Band strikers = role_band(dir, Role::striker, n, N);
-    c.bands = {keepers, strikers};
-    c.band_labels = {"goalkeepers", "strikers"};
+    // the paper's colours: strikers blue, goalkeepers red (the palette's first two)
+    c.bands = {strikers, keepers};
+    c.band_labels = {"strikers", "goalkeepers"};
     double lo = 0, hi = 0;
     for (const Band* b : {&keepers, &strikers})
       for (size_t k = 0; k < b->lo.size(); ++k)
@@ -156,9 +157,9 @@ std::string write_league_report(const std::string& dir_s, const LeagueReportOpti
     report.add_section(
         "Training curves",
         "<p>Mean raw return of the episodes that ended in each rollout, for every agent over "
-        "all its games, with the bootstrapped 95% band across the ensemble (goalkeepers red, "
-        "strikers blue in the paper; here the first two palette colours). The game is zero-sum: "
-        "each curve is measured against that agent's frozen opponent of the game.</p>" +
+        "all its games, with the bootstrapped 95% band across the ensemble (strikers blue, "
+        "goalkeepers red, as in the paper). The game is zero-sum, but each curve is measured "
+        "against that agent's own frozen opponent of the game, so both can rise.</p>" +
             svg_line_chart(c));
   }
 
