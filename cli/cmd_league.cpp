@@ -15,7 +15,6 @@
 #include "cli/progress.h"
 #include "rl/agent_policy.h"
 #include "rl/league.h"
-#include "rl/stats.h"
 #include "rl/tournament.h"
 #ifdef FOOS_HAVE_VIEW
 #include "view/league_report.h"
@@ -140,17 +139,10 @@ void run_tournament_command(const TournamentArgs& a) {
   j["seconds"] = r.seconds;
   for (int i = 0; i < r.strikers; ++i)
     for (int k = 0; k < r.goalkeepers; ++k) {
-      const EpisodeTally& t = r.at(i, k);
-      double lo, hi;
-      wilson_interval(long(t.goals), long(t.episodes), &lo, &hi);
-      j["pairs"].push_back({{"striker", a.strikers[size_t(i)]},
-                            {"goalkeeper", a.goalkeepers[size_t(k)]},
-                            {"mean_return", t.mean_return(Role::striker)},
-                            {"goal_rate", t.goal_rate()},
-                            {"goal_rate_ci95", {lo, hi}},
-                            {"behind_striker_rate", t.behind_striker_rate()},
-                            {"mean_episode_steps", t.mean_episode_steps()},
-                            {"episodes", t.episodes}});
+      nlohmann::json p = pair_summary(r.at(i, k));
+      p["striker"] = a.strikers[size_t(i)];
+      p["goalkeeper"] = a.goalkeepers[size_t(k)];
+      j["pairs"].push_back(p);
     }
   if (a.json) {
     fmt::print("{}\n", j.dump());

@@ -422,16 +422,11 @@ void LeagueRun::write_matrix(const std::string& folder, int iteration, const Tou
     json rr = json::array(), gr = json::array();
     for (int k = 0; k < r.goalkeepers; ++k) {
       const EpisodeTally& t = r.at(i, k);
-      double lo, hi;
-      wilson_interval(long(t.goals), long(t.episodes), &lo, &hi);
-      pairs.push_back({{"striker", i},
-                       {"goalkeeper", k},
-                       {"mean_return", t.mean_return(Role::striker)},
-                       {"goal_rate", t.goal_rate()},
-                       {"goal_rate_ci95", {lo, hi}},
-                       {"behind_striker_rate", t.behind_striker_rate()},
-                       {"mean_episode_steps", t.mean_episode_steps()},
-                       {"episodes", t.episodes}});
+      json p = pair_summary(t);
+      const double lo = p["goal_rate_ci95"][0], hi = p["goal_rate_ci95"][1];
+      p["striker"] = i;
+      p["goalkeeper"] = k;
+      pairs.push_back(p);
       rr.push_back(t.mean_return(Role::striker));
       gr.push_back(t.goal_rate());
       csv += fmt::format("{},{},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{}\n", i, k,

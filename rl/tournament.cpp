@@ -6,6 +6,7 @@
 #include <stdexcept>
 
 #include "rl/episode_runner.h"
+#include "rl/stats.h"
 
 namespace foos {
 
@@ -76,6 +77,17 @@ std::vector<double> TournamentResult::goal_rate() const {
 }
 std::vector<double> TournamentResult::behind_striker_rate() const {
   return per_pair(*this, &EpisodeTally::behind_striker_rate);
+}
+
+nlohmann::json pair_summary(const EpisodeTally& t) {
+  double lo, hi;
+  wilson_interval(long(t.goals), long(t.episodes), &lo, &hi);
+  return {{"mean_return", t.mean_return(Role::striker)},
+          {"goal_rate", t.goal_rate()},
+          {"goal_rate_ci95", {lo, hi}},
+          {"behind_striker_rate", t.behind_striker_rate()},
+          {"mean_episode_steps", t.mean_episode_steps()},
+          {"episodes", t.episodes}};
 }
 
 TournamentResult run_tournament(const EnvConfig& cfg, const std::vector<Policy*>& strikers,

@@ -8,6 +8,7 @@
 #pragma once
 
 #include <cstdint>
+#include <nlohmann/json.hpp>
 #include <vector>
 
 #include "engine/env.h"
@@ -37,6 +38,11 @@ struct TournamentResult {
   std::vector<double> goal_rate() const;
   std::vector<double> behind_striker_rate() const;
 };
+
+// One pair's result as matrix.json and foos tournament --json give it: mean_return (the
+// striker's), goal_rate with goal_rate_ci95 (Wilson), behind_striker_rate,
+// mean_episode_steps, episodes.
+nlohmann::json pair_summary(const EpisodeTally& t);
 
 // The sweep: all pairs in lockstep in one batch. Policies are not owned; null goalkeepers
 // are refused (the game needs both rods). Throws std::invalid_argument for an empty side

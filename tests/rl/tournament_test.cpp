@@ -8,29 +8,13 @@
 
 #include "rl/agent_policy.h"
 #include "rl/tournament.h"
+#include "tests/rl/small_agents.h"
 
 namespace foos {
 namespace {
 
 using ::testing::ElementsAre;
 using ::testing::HasSubstr;
-
-EnvConfig game() {
-  EnvConfig cfg;
-  cfg.task = Task::game;
-  return cfg;
-}
-
-Agent small_agent(Role role, uint64_t seed) {
-  const EnvConfig cfg = game();
-  BatchEnv probe(cfg, 1, 0, 1);
-  AgentSpec spec;
-  spec.role = role_name(role);
-  for (Channel c : cfg.effective_channels()) spec.channels.push_back(channel_name(c));
-  spec.net.obs_dim = probe.obs_dim(role);
-  spec.net.actor_layers = spec.net.critic_layers = {16};
-  return Agent(spec, seed);
-}
 
 TEST(Tournament, SweepEqualsEveryPairOnItsOwn) {
   // three strikers (two agents, random) and two goalkeepers (an agent, the tracker)
