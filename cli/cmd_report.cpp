@@ -4,6 +4,9 @@
 #include <memory>
 
 #include "cli/command.h"
+#include <filesystem>
+
+#include "view/league_report.h"
 #include "view/report.h"
 
 namespace foos::cli {
@@ -17,11 +20,18 @@ Registrar reg("", [](CLI::App& app) {
   CLI::App* c =
       app.add_subcommand("report", "Write a self-contained report.html for a training run folder");
   c->add_option("run_dir", *dir,
-                "Run folder (foos train --out), or a folder of such runs (one per seed)")
+                "Run folder (foos train --out), a folder of such runs (one per seed), or a "
+                "league folder (foos league --out)")
       ->required();
   c->add_flag("--no-render", *no_render, "Do not render replays that have no GIF yet");
   c->callback([dir, opt, no_render] {
     opt->render_replays = !*no_render;
+    if (std::filesystem::exists(std::filesystem::path(*dir) / "league.league")) {
+      LeagueReportOptions lo;
+      if (*no_render) lo.gif_matches = 0;
+      fmt::print("{}\n", write_league_report(*dir, lo));
+      return;
+    }
     fmt::print("{}\n", write_run_report(*dir, *opt));
   });
 });
