@@ -27,8 +27,15 @@ struct Cmd {
   std::string out;
 };
 
+// Files of the running test only: ctest runs the tests of this file in parallel processes.
+fs::path test_file(const std::string& suffix) {
+  const auto* t = ::testing::UnitTest::GetInstance()->current_test_info();
+  return fs::temp_directory_path() /
+         (std::string("foos_") + t->test_suite_name() + "_" + t->name() + suffix);
+}
+
 Cmd run(const std::string& args, const std::string& env = "") {
-  const std::string log = (fs::temp_directory_path() / "foos_league_cli.log").string();
+  const std::string log = test_file(".log").string();
   const int rc =
       std::system((env + " " + std::string(FOOS_BIN) + " " + args + " > " + log + " 2>&1").c_str());
   Cmd c;
@@ -95,7 +102,7 @@ const char* kTiny = R"({"ensemble": 2, "iterations": 2, "rollouts_per_iteration"
             "actor_layers": [16], "critic_layers": [16]}})";
 
 fs::path tiny_config() {
-  const fs::path p = fs::temp_directory_path() / "foos_league_tiny.json";
+  const fs::path p = test_file("_tiny.json");
   std::ofstream(p) << kTiny;
   return p;
 }
@@ -170,7 +177,7 @@ TEST(League, BadConfigsNameTheKey) {
   EXPECT_NE(c.rc, 0);
   c = run("league --config " + tiny_config().string());
   EXPECT_THAT(c.out, HasSubstr("--out DIR is required"));
-  const fs::path empty = fs::temp_directory_path() / "foos_league_not_a_league";
+  const fs::path empty = test_file("_not_a_league");
   fs::create_directories(empty);
   c = run("league --resume " + empty.string());
   EXPECT_NE(c.rc, 0);
