@@ -99,7 +99,7 @@ LeagueConfig league_preset(const std::string& name) {
   } else if (name == "fast" || name == "quick") {
     // The throughput PPO settings (64 environments x 128 steps = 8192 transitions per rollout,
     // minibatch 1024, 5 epochs, lr 1e-3): 300 of its rollouts are the paper's 1200 x 2048
-    // samples per agent and iteration; quick trains half of that (about 4 minutes here).
+    // samples per agent and iteration; quick trains half of that (3.5 minutes here).
     c.train = train_preset("throughput");
     c.rollouts_per_iteration = name == "fast" ? 300 : 150;
   } else {
