@@ -90,39 +90,45 @@ nlohmann::json pair_summary(const EpisodeTally& t) {
           {"episodes", t.episodes}};
 }
 
-TournamentResult run_tournament(const EnvConfig& cfg, const std::vector<Policy*>& strikers,
-                                const std::vector<Policy*>& goalkeepers,
-                                const TournamentOptions& opt) {
+namespace {
+
+// The pairs in one batch (the sweep) or each in its own batch numbered as in the sweep.
+TournamentResult play_pairs(const EnvConfig& cfg, const std::vector<Policy*>& strikers,
+                            const std::vector<Policy*>& goalkeepers, const TournamentOptions& opt,
+                            bool one_batch) {
   check(cfg, strikers, goalkeepers, opt);
   const auto start = std::chrono::steady_clock::now();
   const int S = int(strikers.size()), G = int(goalkeepers.size());
   const int P = envs_per_pair(opt.episodes_per_pair);
-  std::vector<Match> matches;
-  for (int i = 0; i < S; ++i)
-    for (int j = 0; j < G; ++j)
-      matches.push_back({(i * G + j) * P, P, strikers[i], goalkeepers[j]});
   TournamentResult r;
   r.strikers = S, r.goalkeepers = G, r.episodes_per_pair = 2 * P;
-  r.pairs = play(cfg, S * G * P, 0, std::move(matches), opt, &r.env_steps);
+  std::vector<Match> matches;
+  for (int i = 0; i < S; ++i)
+    for (int j = 0; j < G; ++j) {
+      const int first = (i * G + j) * P;
+      if (one_batch)
+        matches.push_back({first, P, strikers[i], goalkeepers[j]});
+      else
+        r.pairs.push_back(
+            play(cfg, P, first, {Match{0, P, strikers[i], goalkeepers[j]}}, opt, &r.env_steps)[0]);
+    }
+  if (one_batch) r.pairs = play(cfg, S * G * P, 0, std::move(matches), opt, &r.env_steps);
   r.seconds = seconds_since(start);
   return r;
+}
+
+}  // namespace
+
+TournamentResult run_tournament(const EnvConfig& cfg, const std::vector<Policy*>& strikers,
+                                const std::vector<Policy*>& goalkeepers,
+                                const TournamentOptions& opt) {
+  return play_pairs(cfg, strikers, goalkeepers, opt, true);
 }
 
 TournamentResult run_tournament_pairwise(const EnvConfig& cfg, const std::vector<Policy*>& strikers,
                                          const std::vector<Policy*>& goalkeepers,
                                          const TournamentOptions& opt) {
-  check(cfg, strikers, goalkeepers, opt);
-  const auto start = std::chrono::steady_clock::now();
-  const int S = int(strikers.size()), G = int(goalkeepers.size());
-  const int P = envs_per_pair(opt.episodes_per_pair);
-  TournamentResult r;
-  r.strikers = S, r.goalkeepers = G, r.episodes_per_pair = 2 * P;
-  for (int i = 0; i < S; ++i)
-    for (int j = 0; j < G; ++j)
-      r.pairs.push_back(play(cfg, P, (i * G + j) * P, {Match{0, P, strikers[i], goalkeepers[j]}},
-                             opt, &r.env_steps)[0]);
-  r.seconds = seconds_since(start);
-  return r;
+  return play_pairs(cfg, strikers, goalkeepers, opt, false);
 }
 
 OpponentChoice strongest_opponents(const std::vector<double>& striker_return, int strikers,
