@@ -238,6 +238,8 @@ class LeagueRun {
         env_cfg_(league_env_config(cfg_)),
         arena_(cfg_.threads) {
     for (Channel c : env_cfg_.effective_channels()) channels_.push_back(channel_name(c));
+    const BatchEnv probe(env_cfg_, 1, 0, 1);  // observation sizes depend on table and channels
+    for (Role r : {Role::goalkeeper, Role::striker}) obs_dim_[int(r)] = probe.obs_dim(r);
     const int n = cfg_.ensemble;
     samples_total_ = int64_t(2) * n * cfg_.iterations * cfg_.rollouts_per_iteration *
                      cfg_.train.rollout_transitions();
@@ -272,6 +274,7 @@ class LeagueRun {
   const std::atomic<bool>* stop_;
   EnvConfig env_cfg_;
   std::vector<std::string> channels_;
+  int obs_dim_[kNumRoles] = {0, 0};
   tbb::task_arena arena_;
   Ensemble ens_;
   LeagueTiming timing_;
@@ -307,8 +310,7 @@ TrainConfig LeagueRun::agent_train_config(Role role, const std::string& opponent
 Agent LeagueRun::fresh_agent(Role role, int index) const {
   TrainConfig t = agent_train_config(role, "");
   const TrainTask task = resolve_task(t);
-  BatchEnv probe(env_cfg_, 1, 0, 1);
-  const AgentSpec spec = make_agent_spec(t, task, probe.obs_dim(role), channels_);
+  const AgentSpec spec = make_agent_spec(t, task, obs_dim_[int(role)], channels_);
   return Agent(spec, mix(cfg_.seed, kSeedAgent, uint64_t(int(role) * 1000 + index)));
 }
 
@@ -369,8 +371,7 @@ void LeagueRun::load_members(const LeagueCheckpoint& l) {
     for (const LeagueMember& m : role == Role::striker ? l.strikers : l.goalkeepers) {
       const AgentCheckpoint ck = load_league_member(league_file(), m);
       const std::string file = league_member_path(league_file(), m);
-      expect_observation_spec(ck, role_name(role), channels_,
-                              BatchEnv(env_cfg_, 1, 0, 1).obs_dim(role), file);
+      expect_observation_spec(ck, role_name(role), channels_, obs_dim_[int(role)], file);
       ens_.agents[r].push_back(from_checkpoint(ck, file));
       ens_.paths[r].push_back(m.path);
     }
