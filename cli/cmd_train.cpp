@@ -25,6 +25,7 @@
 #include "rl/agent_checkpoint.h"
 #include "rl/checkpoint_io.h"
 #include "rl/checkpoint_rotation.h"
+#include "rl/demonstrations.h"
 #include "rl/evaluate.h"
 #include "rl/file_io.h"
 #include "rl/train_progress.h"
@@ -50,6 +51,7 @@ struct TrainArgs {
   bool quiet = false;
   int eval_episodes = 0;
   bool eval_only = false;
+  std::string pretrain;
 };
 
 std::atomic<bool> g_stop{false};
@@ -77,6 +79,7 @@ struct Run {
   std::string out;
   std::optional<AgentCheckpoint> resume;
   std::optional<AgentCheckpoint> opponent;
+  std::optional<Demonstrations> demos;  // cfg.pretrain's, for a fresh run
 };
 
 // The newest checkpoint of the run in `dir`: agent.ckpt or the latest periodic one,
@@ -106,7 +109,7 @@ Run resolve_run(const TrainArgs& a, const CLI::App& cmd) {
   run.out = a.out;
   if (!a.resume.empty()) {
     // The resumed run keeps its own config; only --samples, --threads and --out may change.
-    for (const char* opt : {"--task", "--opponent", "--preset", "--config", "--seed"})
+    for (const char* opt : {"--task", "--opponent", "--preset", "--config", "--seed", "--pretrain"})
       if (cmd.count(opt))
         throw std::runtime_error(
             fmt::format("--resume {}: {} cannot change on resume (the run keeps its config.json); "
@@ -128,7 +131,13 @@ Run resolve_run(const TrainArgs& a, const CLI::App& cmd) {
   if (cmd.count("--seed")) cfg.seed = a.seed;
   if (cmd.count("--threads")) cfg.threads = a.threads;
   if (cmd.count("--checkpoint-every")) cfg.checkpoint_every_rollouts = a.checkpoint_every;
+  if (cmd.count("--pretrain")) cfg.pretrain = a.pretrain;
   validate(cfg, "command line");
+  if (!run.resume && !cfg.pretrain.empty()) {
+    run.demos = load_demonstrations(cfg.pretrain);
+    fmt::print(stderr, "foos train: behaviour cloning on {} ({} episodes, {} steps)\n",
+               cfg.pretrain, run.demos->episodes.size(), run.demos->total_steps());
+  }
   if (run.out.empty()) throw std::runtime_error("--out DIR is required");
 #ifndef FOOS_HAVE_VIEW
   if (a.record_every > 0)
@@ -283,9 +292,27 @@ void run_train(const TrainArgs& a, const CLI::App& cmd) {
   const Run run = resolve_run(a, cmd);
   std::unique_ptr<Trainer> tr = run.resume
                                     ? std::make_unique<Trainer>(run.cfg, run.opponent, *run.resume)
-                                    : std::make_unique<Trainer>(run.cfg, run.opponent);
+                                    : std::make_unique<Trainer>(run.cfg, run.opponent,
+                                                                run.demos ? &*run.demos : nullptr);
   Outputs outputs;
   open_outputs(run, *tr, outputs);
+  if (const auto& p = tr->pretrain_report()) {
+    nlohmann::json j = {{"file", run.cfg.pretrain},
+                        {"sha256", sha256_file_hex(run.cfg.pretrain)},
+                        {"episodes", p->episodes},
+                        {"steps", p->steps},
+                        {"epochs", p->epochs},
+                        {"first_nll", p->first_nll},
+                        {"final_nll", p->final_nll},
+                        {"final_value_loss", p->final_value_loss},
+                        {"accuracy", p->accuracy},
+                        {"wall_s", p->wall_s}};
+    write_text_atomic((fs::path(run.out) / "pretrain.json").string(), j.dump(2) + "\n");
+    fmt::print(stderr,
+               "foos train: behaviour cloning: {} epochs over {} steps in {:.1f} s, negative "
+               "log-likelihood {:.3f} -> {:.3f}, {:.1f} % of the demonstrated actions reproduced\n",
+               p->epochs, p->steps, p->wall_s, p->first_nll, p->final_nll, 100 * p->accuracy);
+  }
   ProgressLine line(a.quiet, tr->agent().samples);
   train_loop(*tr, run, a, outputs, line);
   line.close();
@@ -325,6 +352,9 @@ Registrar reg("", [](CLI::App& app) {
       ->check(CLI::Range(1, 64))
       ->capture_default_str();
   c->add_flag("--quiet", a->quiet, "No progress line");
+  c->add_option("--pretrain", a->pretrain,
+                "Behaviour-clone the fresh agent on these demonstrations (foos plan --demos) "
+                "before PPO");
   c->add_option("--eval-episodes", a->eval_episodes,
                 "After training, evaluate the agent and the scripted tracker over N episodes per "
                 "opponent (DIR/eval.json)")

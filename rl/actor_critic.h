@@ -310,6 +310,79 @@ class ActorCritic {
     return t;
   }
 
+  // Behaviour cloning of one minibatch (rl/pretrain.h): the actor's mean negative
+  // log-likelihood of the demonstrated actions (mb.act_bins or mb.act_values) plus vf_coef
+  // times the critic's mean squared error to mb.returns (vf_coef 0: the critic is left
+  // alone). With grad=true, dL/dparams is WRITTEN to `grads`. Returns {nll, value loss,
+  // squared gradient norm}.
+  struct BcTerms {
+    double nll = 0, value_loss = 0, grad_sq_sum = 0;
+  };
+  BcTerms bc_loss(const MinibatchView<T>& mb, double vf_coef, bool grad, bool parallel) {
+    const int M = mb.M;
+    reserve(M);
+    BcTerms t;
+    CMapM x(mb.obs, spec_.obs_dim, M);
+    std::fill(grads.begin(), grads.end(), T(0));
+    auto sq = [&](std::ptrdiff_t b, std::ptrdiff_t e) {
+      return Eigen::Map<const Eigen::Array<T, Eigen::Dynamic, 1>>(grads.data() + b, e - b)
+          .template cast<double>()
+          .square()
+          .sum();
+    };
+    double sq_actor = 0, sq_critic = 0;
+    auto actor_part = [&] {
+      CMapM z = actor_.forward(params.data(), x);
+      const T* ls = params.data() + log_std_;
+      CMapM av(mb.act_values, spec_.head == HeadKind::continuous ? spec_.action_dim : 0,
+               spec_.head == HeadKind::continuous ? M : 0);
+      if (spec_.head == HeadKind::multi_discrete) {
+        md_.prepare(z);
+        md_.logp_entropy(mb.act_bins, M, logp_.data(), ent_.data());
+      } else {
+        gauss_.logp_entropy(z, ls, av, logp_.data(), ent_.data());
+      }
+      double nll = 0;
+      for (int j = 0; j < M; ++j) {
+        nll -= double(logp_[j]);
+        g_logp_[j] = T(-1.0 / M);
+        g_ent_[j] = T(0);
+      }
+      t.nll = nll / M;
+      if (!grad) return;
+      MapM dz(dhead_.data(), spec_.head_outputs(), M);
+      if (spec_.head == HeadKind::multi_discrete)
+        md_.backward(mb.act_bins, M, g_logp_.data(), g_ent_.data(), dz);
+      else
+        gauss_.backward(z, ls, av, g_logp_.data(), g_ent_.data(), dz, grads.data() + log_std_);
+      actor_.backward(params.data(), grads.data(), x, CMapM(dz.data(), dz.rows(), M));
+      sq_actor =
+          sq(actor_.param_begin(), actor_.param_end()) + sq(log_std_, std::ptrdiff_t(grads.size()));
+    };
+    auto critic_part = [&] {
+      if (vf_coef <= 0) return;
+      CMapM v = critic_.forward(params.data(), x);
+      double vl = 0;
+      for (int j = 0; j < M; ++j) {
+        const double err = double(mb.returns[j]) - double(v(0, j));
+        vl += err * err;
+        dv_[j] = T(vf_coef * -2.0 * err / M);
+      }
+      t.value_loss = vl / M;
+      if (!grad) return;
+      critic_.backward(params.data(), grads.data(), x, CMapM(dv_.data(), 1, M));
+      sq_critic = sq(critic_.param_begin(), critic_.param_end());
+    };
+    if (parallel)
+      tbb::parallel_invoke(actor_part, critic_part);
+    else {
+      actor_part();
+      critic_part();
+    }
+    t.grad_sq_sum = sq_actor + sq_critic;
+    return t;
+  }
+
  private:
   NetSpec spec_;
   Mlp<T> actor_, critic_;

@@ -87,6 +87,16 @@ void visit(TrainConfig& c, F&& f) {
            "DIR/agent.ckpt"},
     c.checkpoint_every_rollouts);
   f(KeyDoc{"checkpoint_keep", "periodic checkpoints kept"}, c.checkpoint_keep);
+  f(KeyDoc{"pretrain",
+           "demonstrations file (`foos plan --demos`) to behaviour-clone the fresh agent on "
+           "before PPO (docs/training.md, \"Imitation warm start\"); empty: none"},
+    c.pretrain);
+  f(KeyDoc{"pretrain_epochs", "behaviour-cloning passes over the demonstrations"},
+    c.pretrain_epochs);
+  f(KeyDoc{"pretrain_learning_rate", "Adam learning rate of the behaviour cloning"},
+    c.pretrain_learning_rate);
+  f(KeyDoc{"pretrain_minibatch_size", "demonstrated steps per behaviour-cloning gradient step"},
+    c.pretrain_minibatch_size);
 }
 
 template <class V>
@@ -289,6 +299,12 @@ void validate(const TrainConfig& c, const std::string& source) {
   need(c.threads >= 1 && c.threads <= 1024, "threads", "must be in [1, 1024]");
   need(c.checkpoint_every_rollouts >= 0, "checkpoint_every_rollouts", "must be >= 0");
   need(c.checkpoint_keep >= 1, "checkpoint_keep", "must be >= 1");
+  need(c.pretrain_epochs >= 1, "pretrain_epochs", "must be >= 1");
+  need(c.pretrain_learning_rate > 0 && std::isfinite(c.pretrain_learning_rate),
+       "pretrain_learning_rate", "must be > 0");
+  need(c.pretrain_minibatch_size >= 1, "pretrain_minibatch_size", "must be >= 1");
+  need(c.pretrain.empty() || c.task == "striker", "pretrain",
+       "demonstrations exist for the striker only (foos plan); remove it for the goalkeeper");
 }
 
 std::string train_config_reference_markdown() {

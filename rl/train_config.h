@@ -64,6 +64,11 @@ struct TrainConfig {
   int threads = 2;
   int checkpoint_every_rollouts = 100;  // 0: only the final checkpoint
   int checkpoint_keep = 3;
+  // imitation warm start (rl/pretrain.h)
+  std::string pretrain;  // demonstrations file; "" = none
+  int pretrain_epochs = 40;
+  double pretrain_learning_rate = 1e-3;
+  int pretrain_minibatch_size = 256;
 
   int64_t rollout_transitions() const { return int64_t(num_envs) * n_steps_per_env; }
 };

@@ -114,9 +114,25 @@ PpoConfig make_ppo_config(const TrainConfig& cfg) {
   return p;
 }
 
-Trainer::Trainer(const TrainConfig& cfg, const std::optional<AgentCheckpoint>& opponent_ckpt)
+Trainer::Trainer(const TrainConfig& cfg, const std::optional<AgentCheckpoint>& opponent_ckpt,
+                 const Demonstrations* demos)
     : cfg_(cfg) {
   init(opponent_ckpt, std::nullopt);
+  if (!cfg_.pretrain.empty() && !demos)
+    throw std::invalid_argument(fmt::format(
+        "pretrain {}: the demonstrations were not loaded (the caller passes them)", cfg_.pretrain));
+  if (demos) {
+    check_demonstrations(*demos, agent(), cfg_.pretrain.empty() ? "demonstrations" : cfg_.pretrain);
+    PretrainConfig pc;
+    pc.epochs = cfg_.pretrain_epochs;
+    pc.learning_rate = cfg_.pretrain_learning_rate;
+    pc.minibatch_size = cfg_.pretrain_minibatch_size;
+    pc.max_grad_norm = cfg_.max_grad_norm;
+    pc.vf_coef = cfg_.vf_coef;
+    pc.gamma = cfg_.gamma;
+    pc.seed = cfg_.seed;
+    arena_->arena.execute([&] { pretrain_ = pretrain_agent(agent(), *demos, pc); });
+  }
   runner_->reset(role() == Role::goalkeeper ? learner_->obs_slot(0) : nullptr,
                  role() == Role::striker ? learner_->obs_slot(0) : nullptr);
   learner_->first_observation(learner_->obs_slot(0));

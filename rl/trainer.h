@@ -29,6 +29,7 @@
 #include "rl/episode_runner.h"
 #include "rl/learner.h"
 #include "rl/ppo.h"
+#include "rl/pretrain.h"
 #include "rl/train_config.h"
 
 namespace foos {
@@ -87,8 +88,11 @@ EnvConfig make_env_config(const TrainConfig& cfg);
 class Trainer {
  public:
   // A fresh run (agent initialised from cfg.seed). A frozen agent opponent is loaded from
-  // its checkpoint file by the caller (opponent_ckpt) so that rl/ does not depend on files.
-  Trainer(const TrainConfig& cfg, const std::optional<AgentCheckpoint>& opponent_ckpt);
+  // its checkpoint file by the caller (opponent_ckpt) so that rl/ does not depend on files;
+  // so are the demonstrations of cfg.pretrain (`demos`): the agent is behaviour-cloned on
+  // them (rl/pretrain.h) before it takes its first observation.
+  Trainer(const TrainConfig& cfg, const std::optional<AgentCheckpoint>& opponent_ckpt,
+          const Demonstrations* demos = nullptr);
   // Continue from a checkpoint() of this trainer (agent plus trainer_state_json); the
   // continuation is bit-identical to the uninterrupted run.
   Trainer(const TrainConfig& cfg, const std::optional<AgentCheckpoint>& opponent_ckpt,
@@ -109,6 +113,8 @@ class Trainer {
   const TrainTask& task() const { return task_; }
   BatchEnv& env() { return *env_; }
   const RolloutBuffer& buffer() const { return learner_->buffer(); }
+  // What the imitation warm start did (a fresh run with demonstrations), else empty.
+  const std::optional<PretrainReport>& pretrain_report() const { return pretrain_; }
 
   // The agent plus trainer_state_json (save_state()), so that it can be resumed.
   AgentCheckpoint checkpoint() const;
@@ -130,7 +136,8 @@ class Trainer {
   std::unique_ptr<Policy> opponent_;
   std::unique_ptr<EpisodeRunner> runner_;
   std::unique_ptr<ArenaHolder> arena_;
-  AlignedVector<float> final_obs_;  // [E][D] final observations of the learner's rod
+  AlignedVector<float> final_obs_;
+  std::optional<PretrainReport> pretrain_;  // [E][D] final observations of the learner's rod
 };
 
 }  // namespace foos

@@ -1,0 +1,306 @@
+// foos plan: the open-loop search over the striker's action sequences (rl/planner.h), from a
+// sample of training spawns or one given ball start, against a scripted or checkpoint
+// goalkeeper. Prints the fraction of spawns solved and the steps to goal per spawn class;
+// writes a JSON summary (--json), demonstrations for foos train --pretrain (--demos) and
+// replays of the solved spawns (--record DIR).
+#include <fmt/core.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "cli/command.h"
+#include "cli/progress.h"
+#include "rl/agent_checkpoint.h"
+#include "rl/checkpoint_io.h"
+#include "rl/demonstrations.h"
+#include "rl/file_io.h"
+#include "rl/planner.h"
+#include "rl/stats.h"
+#include "rl/trainer.h"
+#ifdef FOOS_HAVE_VIEW
+#include "rl/episode_runner.h"
+#include "view/replay.h"
+#endif
+
+namespace foos::cli {
+
+namespace {
+
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+
+struct PlanArgs {
+  std::string preset = "throughput", config, opponent = "none", action_space, ball;
+  int spawns = 300;
+  uint64_t seed = 1;
+  PlanConfig plan;
+  std::string json, demos, record;
+  int record_spawns = 8;
+  bool quiet = false;
+};
+
+std::vector<float> parse_ball(const std::string& text) {
+  std::vector<float> v;
+  std::stringstream ss(text);
+  std::string item;
+  while (std::getline(ss, item, ',')) {
+    try {
+      size_t used = 0;
+      v.push_back(std::stof(item, &used));
+      if (used != item.size()) throw std::invalid_argument(item);
+    } catch (const std::exception&) {
+      throw std::invalid_argument(fmt::format("--ball: '{}' is not a number", item));
+    }
+  }
+  if (v.size() != 6)
+    throw std::invalid_argument(
+        fmt::format("--ball: expected x,y,z,vx,vy,vz (6 numbers), got {}", v.size()));
+  return v;
+}
+
+double percentile(std::vector<int> v, double q) {
+  if (v.empty()) return 0;
+  std::sort(v.begin(), v.end());
+  const size_t k = size_t(std::ceil(q * double(v.size()))) - (q > 0 ? 1 : 0);
+  return v[std::min(k, v.size() - 1)];
+}
+
+std::string command_line(const CLI::App& cmd) {
+  std::string s = "foos plan";
+  for (const std::string& a : cmd.remaining()) s += " " + a;
+  return s;
+}
+
+#ifdef FOOS_HAVE_VIEW
+// One replay per solved spawn: the plan played from its spawn, to the end of the episode.
+void record_plans(const EnvConfig& cfg, const std::vector<SpawnPlan>& plans,
+                  const OpponentFactory& opponent, const std::string& opponent_name,
+                  const std::string& dir, int count) {
+  fs::create_directories(dir);
+  int written = 0;
+  for (size_t i = 0; i < plans.size() && written < count; ++i) {
+    if (!plans[i].solved) continue;
+    BatchEnv env(cfg, 1, 0, 1);
+    env.set_ball_start(plans[i].start);
+    SequencePolicy me(cfg.action_space, cfg.action_bins);
+    std::vector<ActionSequence> seq = {plans[i].best};
+    me.set_sequences(&seq);
+    std::unique_ptr<Policy> them = opponent ? opponent() : nullptr;
+    RunnerOptions opt;
+    opt.final_snapshots = true;
+    opt.episodes_per_env = 1;
+    EpisodeRunner runner(env, {Match{0, 1, &me, them.get()}}, opt);
+    runner.reset();
+    ReplayRecorder rec(env, {0}, 1, "plan", opponent_name, 0);
+    rec.record(env);
+    for (int t = 0; t <= cfg.table.max_episode_steps() && !rec.done(); ++t) {
+      runner.play_step();
+      rec.record(env, runner.final_snapshots());
+    }
+    save_replay((fs::path(dir) / fmt::format("spawn-{:04}.foosreplay", i)).string(), rec.replay());
+    ++written;
+  }
+}
+#endif
+
+int run_plan(const PlanArgs& a, const CLI::App& cmd) {
+  TrainConfig tc = train_preset(a.preset);
+  if (!a.config.empty()) tc = load_train_config(a.config, tc);
+  tc.task = "striker";
+  if (cmd.count("--opponent")) tc.opponent = a.opponent;
+  if (tc.opponent == "default") tc.opponent = "none";
+  if (!a.action_space.empty()) tc.action_space = a.action_space;
+  if (tc.opponent == "random")
+    throw std::invalid_argument(
+        "--opponent random: the random goalkeeper draws new actions in every environment, so a "
+        "sequence found against it would not replay; plan against none, idle, tracker or a "
+        "checkpoint");
+  validate(tc, "foos plan");
+  const EnvConfig cfg = make_env_config(tc);
+  const OpponentSpec os = resolve_opponent(tc);
+  std::optional<AgentCheckpoint> ckpt;
+  if (os.kind == OpponentSpec::kAgent) ckpt = load_agent_checkpoint(os.path);
+  std::vector<std::string> channels;
+  for (Channel c : cfg.effective_channels()) channels.push_back(channel_name(c));
+  int keeper_dim = 0;
+  {
+    BatchEnv probe(cfg, 1, 0, 1);
+    keeper_dim = probe.obs_dim(Role::goalkeeper);
+  }
+  // The goalkeeper plays deterministically: a frozen agent takes its most likely action.
+  const OpponentFactory opponent = [&]() -> std::unique_ptr<Policy> {
+    return make_opponent_policy(os, ckpt, Role::goalkeeper, cfg, keeper_dim, channels, a.seed,
+                                true);
+  };
+  const std::string opponent_name = os.kind == OpponentSpec::kNone ? "none" : tc.opponent;
+
+  std::vector<BallStart> starts;
+  if (!a.ball.empty()) {
+    const std::vector<float> v = parse_ball(a.ball);
+    starts.push_back(BallStart{{v[0], v[1], v[2]}, {v[3], v[4], v[5]}});
+  } else {
+    starts = sample_spawns(cfg, a.spawns, a.seed);
+  }
+  PlanConfig pc = a.plan;
+  pc.seed = a.seed;
+  const bool tty = isatty(fileno(stderr));
+  const auto t0 = Clock::now();
+  auto last_print = t0;
+  int solved = 0;
+  auto progress = [&](int i, const SpawnPlan& p) {
+    solved += p.solved;
+    const auto now = Clock::now();
+    const double el = std::chrono::duration<double>(now - t0).count();
+    const bool last = i + 1 == int(starts.size());
+    if (a.quiet || (!tty && !last && now - last_print < std::chrono::seconds(5))) return;
+    last_print = now;
+    const double eta = el / (i + 1) * (double(starts.size()) - (i + 1));
+    fmt::print(stderr, "{}foos plan: spawn {}/{}  solved {} ({:.1f} %)  {}  ETA {}{}",
+               tty ? "\r" : "", i + 1, starts.size(), solved, 100.0 * solved / (i + 1), hms(el),
+               hms(eta), tty && !last ? "" : "\n");
+    std::fflush(stderr);
+  };
+  const std::vector<SpawnPlan> plans = plan_spawns(cfg, starts, opponent, pc, progress);
+  const double wall = std::chrono::duration<double>(Clock::now() - t0).count();
+
+  // The summary: overall and per spawn class.
+  struct ClassStats {
+    int spawns = 0, solved = 0;
+    std::vector<int> steps;
+    double random = 0;
+  };
+  std::map<int, ClassStats> by_class;
+  ClassStats all;
+  for (const SpawnPlan& p : plans) {
+    for (ClassStats* c : {&all, &by_class[p.spawn_class]}) {
+      c->spawns += 1;
+      c->solved += p.solved;
+      c->random += p.random_goal_fraction;
+      if (p.solved) c->steps.push_back(p.steps_to_goal);
+    }
+  }
+  auto stats_json = [](const ClassStats& c) {
+    nlohmann::json j;
+    j["spawns"] = c.spawns;
+    j["solved"] = c.solved;
+    j["solved_fraction"] = c.spawns ? double(c.solved) / c.spawns : 0.0;
+    double lo = 0, hi = 0;
+    wilson_interval(c.solved, c.spawns, &lo, &hi);
+    j["solved_fraction_95"] = {lo, hi};
+    j["steps_to_goal_median"] = percentile(c.steps, 0.5);
+    j["steps_to_goal_p90"] = percentile(c.steps, 0.9);
+    j["random_sequence_goal_fraction"] = c.spawns ? c.random / c.spawns : 0.0;
+    return j;
+  };
+  nlohmann::json j;
+  j["opponent"] = opponent_name;
+  j["action_space"] = action_space_name(cfg.action_space);
+  j["spawn_seed"] = a.seed;
+  j["population"] = pc.population;
+  j["horizon"] = pc.horizon;
+  j["iterations"] = pc.iterations;
+  j["wall_s"] = wall;
+  j["all"] = stats_json(all);
+  for (const auto& [c, s] : by_class) j["classes"][spawn_class_name(cfg.table, c)] = stats_json(s);
+  for (const SpawnPlan& p : plans)
+    j["spawns"].push_back({{"ball", {p.start.pos[0], p.start.pos[1], p.start.pos[2]}},
+                           {"class", spawn_class_name(cfg.table, p.spawn_class)},
+                           {"solved", p.solved},
+                           {"steps_to_goal", p.steps_to_goal},
+                           {"best_return", p.best_return},
+                           {"iterations", p.iterations}});
+
+  fmt::print("foos plan: {} spawns against {} ({}), population {}, horizon {} steps, {:.1f} s\n",
+             plans.size(), opponent_name, action_space_name(cfg.action_space), pc.population,
+             pc.horizon, wall);
+  fmt::print("{:<14} {:>7} {:>8} {:>9} {:>13} {:>10} {:>12}\n", "class", "spawns", "solved",
+             "fraction", "95 % interval", "steps p50", "steps p90");
+  auto row = [&](const std::string& name, const ClassStats& c) {
+    double lo = 0, hi = 0;
+    wilson_interval(c.solved, c.spawns, &lo, &hi);
+    fmt::print("{:<14} {:>7} {:>8} {:>8.1f}% {:>5.1f}-{:>5.1f}% {:>10} {:>12}\n", name, c.spawns,
+               c.solved, 100.0 * c.solved / std::max(1, c.spawns), 100 * lo, 100 * hi,
+               percentile(c.steps, 0.5), percentile(c.steps, 0.9));
+  };
+  for (const auto& [c, s] : by_class) row(spawn_class_name(cfg.table, c), s);
+  row("all", all);
+
+  if (!a.json.empty()) write_text_atomic(a.json, j.dump(2) + "\n");
+  if (!a.demos.empty()) {
+    int lost = 0;
+    Demonstrations d = record_demonstrations(cfg, plans, opponent, opponent_name, &lost);
+    d.created_by = command_line(cmd);
+    save_demonstrations(a.demos, d);
+    fmt::print("demonstrations: {} episodes, {} steps -> {}{}\n", d.episodes.size(),
+               d.total_steps(), a.demos,
+               lost ? fmt::format(" ({} plans did not replay to their goal and were left out)", lost)
+                    : "");
+  }
+  if (!a.record.empty()) {
+#ifdef FOOS_HAVE_VIEW
+    record_plans(cfg, plans, opponent, opponent_name, a.record, a.record_spawns);
+    fmt::print("replays: {}/spawn-NNNN.foosreplay (foos render)\n", a.record);
+#else
+    throw std::invalid_argument("--record: this build has no replay support (view/)");
+#endif
+  }
+  return 0;
+}
+
+Registrar reg("", [](CLI::App& app) {
+  auto a = std::make_shared<PlanArgs>();
+  CLI::App* c = app.add_subcommand(
+      "plan",
+      "Open-loop search (cross-entropy method) for scoring striker action sequences: the "
+      "ceiling for learned strikers, and demonstrations for foos train --pretrain");
+  c->add_option("--preset", a->preset, "Training preset whose table and action space to use")
+      ->capture_default_str();
+  c->add_option("--config", a->config,
+                "Training config JSON (docs/training.md: table, action_space, channels)");
+  c->add_option("--opponent", a->opponent,
+                "Goalkeeper: none (empty goal), idle, tracker, or an agent checkpoint (played "
+                "deterministically)")
+      ->capture_default_str();
+  c->add_option("--action-space", a->action_space, "multi_discrete or continuous")
+      ->check(CLI::IsMember({"multi_discrete", "continuous"}));
+  c->add_option("--spawns", a->spawns, "Training spawns to search from (environments 0..N-1)")
+      ->check(CLI::Range(1, 1000000))
+      ->capture_default_str();
+  c->add_option("--seed", a->seed, "Seed of the spawns and of the search")->capture_default_str();
+  c->add_option("--ball", a->ball, "Search from this ball state instead: x,y,z,vx,vy,vz");
+  c->add_option("--population", a->plan.population, "Sequences per iteration")
+      ->check(CLI::Range(2, 1 << 20))
+      ->capture_default_str();
+  c->add_option("--horizon", a->plan.horizon, "Control steps per sequence")
+      ->check(CLI::Range(1, 100000))
+      ->capture_default_str();
+  c->add_option("--iterations", a->plan.iterations, "CEM iterations at most")
+      ->check(CLI::Range(1, 1000))
+      ->capture_default_str();
+  c->add_option("--demos-per-spawn", a->plan.goals_kept,
+                "Distinct scoring sequences per spawn --demos writes (the fastest)")
+      ->check(CLI::Range(1, 1 << 20))
+      ->capture_default_str();
+  c->add_option("--threads", a->plan.threads, "Threads (0 = all cores)")
+      ->check(CLI::Range(0, 1024))
+      ->capture_default_str();
+  c->add_option("--json", a->json, "Write the summary (per class and per spawn) as JSON");
+  c->add_option("--demos", a->demos,
+                "Write the solved spawns' (observation, action) steps for foos train --pretrain");
+  c->add_option("--record", a->record, "Write replays of the first solved spawns into this folder");
+  c->add_option("--record-spawns", a->record_spawns, "Solved spawns --record writes")
+      ->check(CLI::Range(1, 100000))
+      ->capture_default_str();
+  c->add_flag("--quiet", a->quiet, "No progress line");
+  c->callback([a, c] { run_plan(*a, *c); });
+});
+
+}  // namespace
+
+}  // namespace foos::cli
