@@ -1,0 +1,298 @@
+// The open-loop search (rl/planner.h), demonstrations (rl/demonstrations.h), behaviour
+// cloning (rl/pretrain.h), and foos plan / foos train --pretrain end to end.
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "rl/demonstrations.h"
+#include "rl/episode_runner.h"
+#include "rl/planner.h"
+#include "rl/pretrain.h"
+#include "rl/trainer.h"
+
+namespace foos {
+namespace {
+
+namespace fs = std::filesystem;
+
+EnvConfig striker_task() {
+  EnvConfig cfg;
+  cfg.task = Task::striker;
+  cfg.goalkeeper_present = false;
+  return cfg;
+}
+
+PlanConfig small_plan() {
+  PlanConfig pc;
+  pc.population = 512;
+  pc.iterations = 4;
+  pc.threads = 1;
+  pc.seed = 3;
+  return pc;
+}
+
+// Plays `seq` from `start` in a batch of one environment; the first episode's events and
+// length.
+EndedEpisode replay(const EnvConfig& cfg, const BallStart& start, const ActionSequence& seq) {
+  BatchEnv env(cfg, 1, 99, 1);
+  env.set_ball_start(start);
+  SequencePolicy me(cfg.action_space, cfg.action_bins);
+  std::vector<ActionSequence> v = {seq};
+  me.set_sequences(&v);
+  RunnerOptions opt;
+  opt.episodes_per_env = 1;
+  EpisodeRunner runner(env, {Match{0, 1, &me, nullptr}}, opt);
+  runner.reset();
+  for (int t = 0; t < 600 && !runner.quota_met(); ++t) {
+    runner.play_step();
+    if (!runner.ended().empty()) return runner.ended().front();
+  }
+  return {};
+}
+
+TEST(Plan, SolvesTrainingSpawnsWithSequencesThatReplayToTheirGoal) {
+  const EnvConfig cfg = striker_task();
+  const std::vector<BallStart> starts = sample_spawns(cfg, 4, 11);
+  PlanConfig pc = small_plan();
+  pc.goals_kept = 4;
+  const std::vector<SpawnPlan> plans = plan_spawns(cfg, starts, nullptr, pc);
+  ASSERT_EQ(plans.size(), 4u);
+  for (const SpawnPlan& p : plans) {
+    ASSERT_TRUE(p.solved) << "spawn z " << p.start.pos[2];
+    EXPECT_EQ(p.best.steps(), p.steps_to_goal);
+    ASSERT_FALSE(p.goals.empty());
+    // every kept sequence, played alone from the spawn, scores at its last step
+    for (const ActionSequence& q : p.goals) {
+      const EndedEpisode e = replay(cfg, p.start, q);
+      EXPECT_TRUE(e.events & kEventGoal);
+      EXPECT_EQ(e.steps, q.steps());
+      EXPECT_GE(q.steps(), p.steps_to_goal);  // the best is the fastest
+    }
+  }
+}
+
+TEST(Plan, ABallBehindTheStrikerRodIsNeverSolved) {
+  const EnvConfig cfg = striker_task();
+  // at rest just behind the striker rod: the episode ends at once (behind the striker)
+  BallStart b{{cfg.table.striker.x + 0.06f, cfg.table.ball_radius, 0.0f}, {0, 0, 0}};
+  const std::vector<SpawnPlan> plans = plan_spawns(cfg, {b}, nullptr, small_plan());
+  ASSERT_EQ(plans.size(), 1u);
+  EXPECT_FALSE(plans[0].solved);
+  EXPECT_EQ(plans[0].random_goal_fraction, 0.0);
+  EXPECT_TRUE(plans[0].best_events & kEventBehindStriker);
+}
+
+TEST(Plan, TheSameSeedFindsTheSameSequences) {
+  const EnvConfig cfg = striker_task();
+  const std::vector<BallStart> starts = sample_spawns(cfg, 2, 5);
+  const auto a = plan_spawns(cfg, starts, nullptr, small_plan());
+  const auto b = plan_spawns(cfg, starts, nullptr, small_plan());
+  for (size_t i = 0; i < a.size(); ++i) EXPECT_EQ(a[i].best.bins, b[i].best.bins);
+}
+
+TEST(Plan, BadConfigsNameTheField) {
+  PlanConfig pc = small_plan();
+  pc.elite_fraction = 0;
+  try {
+    plan_spawns(striker_task(), sample_spawns(striker_task(), 1, 1), nullptr, pc);
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("elite_fraction"), std::string::npos) << e.what();
+  }
+}
+
+// ---- demonstrations -------------------------------------------------------------------
+
+Demonstrations small_demos() {
+  const EnvConfig cfg = striker_task();
+  PlanConfig pc = small_plan();
+  pc.goals_kept = 3;
+  const auto plans = plan_spawns(cfg, sample_spawns(cfg, 3, 2), nullptr, pc);
+  int lost = -1;
+  Demonstrations d = record_demonstrations(cfg, plans, nullptr, "none", &lost);
+  EXPECT_EQ(lost, 0);
+  return d;
+}
+
+TEST(Demonstrations, RecordedStepsAreThePlansAndRoundTrip) {
+  const Demonstrations d = small_demos();
+  ASSERT_GE(d.episodes.size(), 3u);
+  EXPECT_EQ(d.obs_dim, 11);  // own rod 4, player positions 3, ball 4
+  for (const DemoEpisode& e : d.episodes) {
+    EXPECT_EQ(e.obs.size(), size_t(e.steps()) * size_t(d.obs_dim));
+    EXPECT_EQ(e.bins.size(), size_t(e.steps()) * 2);
+    EXPECT_TRUE(e.events & kEventGoal);
+    EXPECT_GT(e.rewards.back(), 0.5f);  // the goal's +1 (plus shaping)
+  }
+  const std::vector<uint8_t> bytes = serialize_demonstrations(d);
+  const Demonstrations r = parse_demonstrations(bytes.data(), bytes.size(), "x.demos");
+  ASSERT_EQ(r.episodes.size(), d.episodes.size());
+  EXPECT_EQ(r.channels, d.channels);
+  for (size_t i = 0; i < d.episodes.size(); ++i) {
+    EXPECT_EQ(r.episodes[i].obs, d.episodes[i].obs);
+    EXPECT_EQ(r.episodes[i].bins, d.episodes[i].bins);
+    EXPECT_EQ(r.episodes[i].rewards, d.episodes[i].rewards);
+  }
+}
+
+void expect_error(const std::vector<uint8_t>& bytes, const std::string& want) {
+  try {
+    parse_demonstrations(bytes.data(), bytes.size(), "bad.demos");
+    FAIL() << "accepted, expected: " << want;
+  } catch (const FileError& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find("bad.demos"), std::string::npos) << m;
+    EXPECT_NE(m.find(want), std::string::npos) << m;
+  }
+}
+
+TEST(Demonstrations, TruncatedForeignAndInconsistentFilesFailNamingTheProblem) {
+  Demonstrations d = small_demos();
+  std::vector<uint8_t> bytes = serialize_demonstrations(d);
+  expect_error(std::vector<uint8_t>(bytes.begin(), bytes.begin() + long(bytes.size() / 2)),
+               "truncated");
+  std::vector<uint8_t> foreign = bytes;
+  foreign[4] = 'X';
+  expect_error(foreign, "not a foos demonstrations file");
+  Demonstrations wrong = d;
+  wrong.episodes[0].obs.pop_back();
+  expect_error(serialize_demonstrations(wrong), "episode 0 field obs");
+  wrong = d;
+  wrong.episodes[1].bins[0] = 11;
+  expect_error(serialize_demonstrations(wrong), "episode 1 field bins");
+  wrong = d;
+  wrong.episodes[0].rewards[0] = std::nanf("");
+  expect_error(serialize_demonstrations(wrong), "non-finite");
+}
+
+// ---- behaviour cloning ----------------------------------------------------------------
+
+TrainConfig tiny_striker() {
+  TrainConfig c = train_preset("throughput");
+  c.num_envs = 8;
+  c.n_steps_per_env = 16;
+  c.minibatch_size = 64;
+  c.samples = 256;
+  c.threads = 1;
+  c.opponent = "none";
+  return c;
+}
+
+TEST(Pretrain, TheCloneLearnsATeacherThatDependsOnTheObservation) {
+  // A consistent teacher: the lateral bin follows the ball's z (observation channel 9 of
+  // 11: ball x, z, vx, vz come last), the angular bin is fixed.
+  Trainer tr(tiny_striker(), std::nullopt);
+  Demonstrations d;
+  d.channels = tr.agent().spec().channels;
+  d.obs_dim = tr.agent().spec().net.obs_dim;
+  Rng rng(4);
+  for (int k = 0; k < 400; ++k) {
+    DemoEpisode e;
+    e.obs.resize(size_t(d.obs_dim));
+    for (float& x : e.obs) x = float(2 * rng.uniform() - 1);
+    const float z = e.obs[8];
+    e.bins = {z < -0.33f ? 1 : z < 0.33f ? 5 : 9, 3};
+    e.rewards = {1.0f};
+    e.events = kEventGoal;
+    d.episodes.push_back(e);
+  }
+  Agent agent = tr.agent();
+  check_demonstrations(d, agent, "teacher");
+  PretrainConfig pc;
+  pc.epochs = 60;
+  pc.minibatch_size = 64;
+  const PretrainReport r = pretrain_agent(agent, d, pc);
+  EXPECT_EQ(r.steps, 400);
+  EXPECT_LT(r.final_nll, 0.5 * r.first_nll);
+  EXPECT_GT(r.accuracy, 0.9);
+  // the agent's own samples are untouched: demonstrations are not learner samples
+  EXPECT_EQ(agent.samples, 0);
+}
+
+TEST(Pretrain, DemonstrationsOfAnotherObservationSpaceFailNamingTheFile) {
+  Trainer tr(tiny_striker(), std::nullopt);
+  Demonstrations d = small_demos();
+  d.obs_dim = 13;
+  try {
+    check_demonstrations(d, tr.agent(), "other.demos");
+    FAIL();
+  } catch (const FileError& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find("other.demos"), std::string::npos) << m;
+    EXPECT_NE(m.find("obs_dim"), std::string::npos) << m;
+  }
+  d = small_demos();
+  d.action_space = ActionSpace::continuous;
+  EXPECT_THROW(check_demonstrations(d, tr.agent(), "other.demos"), FileError);
+}
+
+// ---- foos plan and foos train --pretrain, end to end ----------------------------------
+
+int run(const std::string& args, std::string* output = nullptr) {
+  const std::string log = (fs::temp_directory_path() / "foos_plan_cli.log").string();
+  const int rc = std::system((std::string(FOOS_BIN) + " " + args + " > " + log + " 2>&1").c_str());
+  if (output) {
+    std::ifstream f(log);
+    std::stringstream ss;
+    ss << f.rdbuf();
+    *output = ss.str();
+  }
+  return WEXITSTATUS(rc);
+}
+
+TEST(FoosPlan, PlansWritesDemonstrationsAndTrainPretrainsOnThem) {
+  const fs::path dir = fs::temp_directory_path() / "foos_plan_e2e";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const std::string demos = (dir / "d.demos").string(), json = (dir / "plan.json").string();
+  std::string out;
+  ASSERT_EQ(run("plan --spawns 4 --population 256 --threads 1 --demos-per-spawn 4 --demos " +
+                    demos + " --json " + json + " --record " + (dir / "replays").string() +
+                    " --record-spawns 1",
+                &out),
+            0)
+      << out;
+  EXPECT_NE(out.find("all"), std::string::npos) << out;
+  const nlohmann::json j = nlohmann::json::parse(std::ifstream(json));
+  EXPECT_EQ(j["all"]["spawns"], 4);
+  EXPECT_EQ(j["spawns"].size(), 4u);
+  EXPECT_GE(j["all"]["solved"].get<int>(), 1);
+  EXPECT_TRUE(fs::exists(demos));
+  const Demonstrations d = load_demonstrations(demos);
+  EXPECT_GE(d.episodes.size(), 1u);
+
+  const std::string run_dir = (dir / "run").string();
+  ASSERT_EQ(run("train --task striker --preset throughput --samples 8192 --threads 1 --quiet "
+                "--pretrain " +
+                    demos + " --out " + run_dir,
+                &out),
+            0)
+      << out;
+  EXPECT_NE(out.find("behaviour cloning"), std::string::npos) << out;
+  const nlohmann::json p = nlohmann::json::parse(std::ifstream(fs::path(run_dir) / "pretrain.json"));
+  EXPECT_EQ(p["steps"].get<int64_t>(), d.total_steps());
+  const nlohmann::json c = nlohmann::json::parse(std::ifstream(fs::path(run_dir) / "config.json"));
+  EXPECT_EQ(c["pretrain"], demos);
+
+  // a random goalkeeper is refused (its sequences would not replay), a bad file is named
+  EXPECT_EQ(run("plan --spawns 1 --opponent random", &out), 2) << out;
+  EXPECT_NE(out.find("random"), std::string::npos) << out;
+  std::ofstream(dir / "junk.demos") << "not flatbuffers at all";
+  EXPECT_NE(run("train --task striker --samples 8192 --pretrain " + (dir / "junk.demos").string() +
+                    " --out " + (dir / "run2").string(),
+                &out),
+            0);
+  EXPECT_NE(out.find("junk.demos"), std::string::npos) << out;
+  fs::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace foos
