@@ -77,6 +77,10 @@ void visit(C& c, F&& f) {
   f(Key{"cross_episodes_per_pair",
         "episodes per pair of the cross-iteration tournament after the last iteration (0: none)"},
     c.cross_episodes_per_pair);
+  f(Key{"selection",
+        "what makes an opponent the strongest: `return` (the paper: the striker's mean return "
+        "in the sweep) or `goal_rate` (goals only; the shaping cannot reward a stalled ball)"},
+    c.selection);
   f(Key{"seed", "seed of the agents' initialisation, the sweeps and the training batches"}, c.seed);
   f(Key{"threads", "worker threads (simulation, the agents' updates)"}, c.threads);
 }
@@ -119,6 +123,8 @@ void validate(const LeagueConfig& c, const std::string& source) {
   need(c.ensemble >= 1 && c.ensemble <= 64, "ensemble", "must be in [1, 64] agents per role");
   need(c.iterations >= 1, "iterations", "must be >= 1");
   need(c.rollouts_per_iteration >= 1, "rollouts_per_iteration", "must be >= 1");
+  need(c.selection == "return" || c.selection == "goal_rate", "selection",
+       "use return (the paper) or goal_rate, got '" + c.selection + "'");
   need(c.episodes_per_pair >= 1, "episodes_per_pair", "must be >= 1 (the sweep plays each pair)");
   need(c.cross_episodes_per_pair >= 0, "cross_episodes_per_pair", "must be >= 0 (0: none)");
   need(c.threads >= 1 && c.threads <= 1024, "threads", "must be in [1, 1024]");
@@ -166,11 +172,15 @@ LeagueConfig parse_league_config(const std::string& text, const std::string& sou
     if (!j.contains(k.name)) return;
     using V = std::decay_t<decltype(v)>;
     const json& x = j[k.name];
-    const bool ok = std::is_same_v<V, uint64_t> ? x.is_number_unsigned() : x.is_number_integer();
+    const bool ok = std::is_same_v<V, std::string> ? x.is_string()
+                    : std::is_same_v<V, uint64_t>  ? x.is_number_unsigned()
+                                                   : x.is_number_integer();
     if (!ok)
-      throw LeagueConfigError(fmt::format(
-          "{}: key '{}' must be {}, got {}", source, k.name,
-          std::is_same_v<V, uint64_t> ? "an unsigned integer" : "an integer", x.dump()));
+      throw LeagueConfigError(fmt::format("{}: key '{}' must be {}, got {}", source, k.name,
+                                          std::is_same_v<V, std::string> ? "a string"
+                                          : std::is_same_v<V, uint64_t>  ? "an unsigned integer"
+                                                                         : "an integer",
+                                          x.dump()));
     v = x.get<V>();
   });
   if (j.contains("train")) {
@@ -650,7 +660,8 @@ LeagueTiming LeagueRun::run(bool resume) {
     if (!swept) {
       const TournamentResult r = sweep(k, "sweep", cfg_.episodes_per_pair, frozen(Role::striker),
                                        frozen(Role::goalkeeper));
-      const OpponentChoice c = strongest_opponents(r.striker_return(), n, n);
+      const OpponentChoice c = strongest_opponents(
+          cfg_.selection == "goal_rate" ? r.goal_rate() : r.striker_return(), n, n);
       const std::string folder = fmt::format("iter-{}", k);
       write_matrix(folder, k, r, ens_.paths[int(Role::striker)], ens_.paths[int(Role::goalkeeper)]);
       json o;

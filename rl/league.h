@@ -42,6 +42,11 @@ struct LeagueConfig {
   int rollouts_per_iteration = 150;  // l, per agent (rollouts of train.rollout_transitions())
   int episodes_per_pair = 100;       // m, of the round-robin sweep (rounded up to even)
   int cross_episodes_per_pair = 50;  // of the cross-iteration tournament (0: none)
+  // The strongest opponent is the one with the lowest striker return against it (a
+  // goalkeeper) or the highest (a striker): "return", the paper's. "goal_rate" ranks by
+  // goals alone: the zero-sum shaping pays a striker that keeps the ball in front of its
+  // own rod (docs/league.md, "What the ensembles learned"), which "return" then rewards.
+  std::string selection = "return";
   uint64_t seed = 1;
   int threads = 2;
   // Every agent's PPO settings, networks and table (task, opponent and env_task are the

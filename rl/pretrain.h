@@ -23,7 +23,7 @@
 namespace foos {
 
 struct PretrainConfig {
-  int epochs = 40;
+  int epochs = 30;
   double learning_rate = 1e-3;
   int minibatch_size = 256;
   double max_grad_norm = 0.5;

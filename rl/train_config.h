@@ -66,7 +66,7 @@ struct TrainConfig {
   int checkpoint_keep = 3;
   // imitation warm start (rl/pretrain.h)
   std::string pretrain;  // demonstrations file; "" = none
-  int pretrain_epochs = 40;
+  int pretrain_epochs = 30;
   double pretrain_learning_rate = 1e-3;
   int pretrain_minibatch_size = 256;
 

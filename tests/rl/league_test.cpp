@@ -162,6 +162,12 @@ TEST(League, BadConfigsNameTheKey) {
   EXPECT_THAT(message(R"({"iterations": "3"})"), HasSubstr("key 'iterations' must be an integer"));
   EXPECT_THAT(message(R"({"train": {"learning_rate": -1}})"), HasSubstr("learning_rate"));
   EXPECT_THAT(message(R"({"preset": "huge"})"), HasSubstr("unknown league preset 'huge'"));
+  EXPECT_THAT(message(R"({"selection": "elo"})"), HasSubstr("key 'selection'"));
+  EXPECT_THAT(message(R"({"selection": 1})"), HasSubstr("key 'selection' must be a string"));
+  EXPECT_EQ(parse_league_config(R"({"selection": "goal_rate"})", "my.json", league_preset("quick"))
+                .selection,
+            "goal_rate");
+  EXPECT_EQ(league_preset("paper").selection, "return");  // the paper's rule is the default
   // the presets are what the issue asks for
   const LeagueConfig p = league_preset("paper");
   EXPECT_EQ(p.ensemble, 4);
