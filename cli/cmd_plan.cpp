@@ -15,6 +15,7 @@
 #include <sstream>
 
 #include "cli/command.h"
+#include "cli/parse.h"
 #include "cli/progress.h"
 #include "rl/agent_checkpoint.h"
 #include "rl/checkpoint_io.h"
@@ -44,25 +45,6 @@ struct PlanArgs {
   int record_spawns = 8;
   bool quiet = false;
 };
-
-std::vector<float> parse_ball(const std::string& text) {
-  std::vector<float> v;
-  std::stringstream ss(text);
-  std::string item;
-  while (std::getline(ss, item, ',')) {
-    try {
-      size_t used = 0;
-      v.push_back(std::stof(item, &used));
-      if (used != item.size()) throw std::invalid_argument(item);
-    } catch (const std::exception&) {
-      throw std::invalid_argument(fmt::format("--ball: '{}' is not a number", item));
-    }
-  }
-  if (v.size() != 6)
-    throw std::invalid_argument(
-        fmt::format("--ball: expected x,y,z,vx,vy,vz (6 numbers), got {}", v.size()));
-  return v;
-}
 
 double percentile(std::vector<int> v, double q) {
   if (v.empty()) return 0;
@@ -142,7 +124,7 @@ int run_plan(const PlanArgs& a, const CLI::App& cmd) {
 
   std::vector<BallStart> starts;
   if (!a.ball.empty()) {
-    const std::vector<float> v = parse_ball(a.ball);
+    const std::vector<float> v = parse_floats(a.ball, 6, "--ball");
     starts.push_back(BallStart{{v[0], v[1], v[2]}, {v[3], v[4], v[5]}});
   } else {
     starts = sample_spawns(cfg, a.spawns, a.seed);

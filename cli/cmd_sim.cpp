@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "cli/command.h"
+#include "cli/parse.h"
 #include "engine/env.h"
 #include "rl/episode_runner.h"
 #include "rl/policy.h"
@@ -36,25 +37,6 @@ struct SimArgs {
   int record_envs = 1;
   int record_episodes = 3;
 };
-
-std::vector<float> parse_floats(const std::string& text, size_t n, const std::string& option) {
-  std::vector<float> v;
-  std::stringstream ss(text);
-  std::string item;
-  while (std::getline(ss, item, ',')) {
-    try {
-      size_t used = 0;
-      v.push_back(std::stof(item, &used));
-      if (used != item.size()) throw std::invalid_argument(item);
-    } catch (const std::exception&) {
-      throw std::invalid_argument(fmt::format("{}: '{}' is not a number", option, item));
-    }
-  }
-  if (v.size() != n)
-    throw std::invalid_argument(
-        fmt::format("{}: expected {} comma-separated numbers, got {}", option, n, v.size()));
-  return v;
-}
 
 void trace_header(std::FILE* f) {
   fmt::print(

@@ -218,23 +218,8 @@ class ActorCritic {
     PpoLossTerms t;
     double sq_actor = 0, sq_critic = 0;
     CMapM x(mb.obs, spec_.obs_dim, M);
-    auto sq = [&](std::ptrdiff_t b, std::ptrdiff_t e) {
-      return Eigen::Map<const Eigen::Array<T, Eigen::Dynamic, 1>>(grads.data() + b, e - b)
-          .template cast<double>()
-          .square()
-          .sum();
-    };
     auto actor_part = [&] {
-      CMapM z = actor_.forward(params.data(), x);
-      const T* ls = params.data() + log_std_;
-      CMapM av(mb.act_values, spec_.head == HeadKind::continuous ? spec_.action_dim : 0,
-               spec_.head == HeadKind::continuous ? M : 0);
-      if (spec_.head == HeadKind::multi_discrete) {
-        md_.prepare(z);
-        md_.logp_entropy(mb.act_bins, M, logp_.data(), ent_.data());
-      } else {
-        gauss_.logp_entropy(z, ls, av, logp_.data(), ent_.data());
-      }
+      const CMapM z = actor_logp(mb, x);
       // Advantage normalisation with the unbiased std (torch.std), skipped for M = 1 as SB3.
       double mean = 0, sd = 1, shift = 0, scale = 1;
       for (int j = 0; j < M; ++j) mean += double(mb.advantages[j]);
@@ -267,16 +252,7 @@ class ActorCritic {
       t.approx_kl = kl / M;
       t.clip_fraction = cf / M;
       t.entropy_loss = -ent / M;
-      if (!grad) return;
-      MapM dz(dhead_.data(), spec_.head_outputs(), M);
-      if (spec_.head == HeadKind::multi_discrete) {
-        md_.backward(mb.act_bins, M, g_logp_.data(), g_ent_.data(), dz);
-      } else {
-        gauss_.backward(z, ls, av, g_logp_.data(), g_ent_.data(), dz, grads.data() + log_std_);
-      }
-      actor_.backward(params.data(), grads.data(), x, CMapM(dz.data(), dz.rows(), M));
-      sq_actor =
-          sq(actor_.param_begin(), actor_.param_end()) + sq(log_std_, std::ptrdiff_t(grads.size()));
+      if (grad) sq_actor = actor_backward(mb, x, z);
     };
     auto critic_part = [&] {
       CMapM v = critic_.forward(params.data(), x);
@@ -296,15 +272,9 @@ class ActorCritic {
       }
       t.value_loss = vl / M;
       if (!grad) return;
-      critic_.backward(params.data(), grads.data(), x, CMapM(dv_.data(), 1, M));
-      sq_critic = sq(critic_.param_begin(), critic_.param_end());
+      sq_critic = critic_backward(x, M);
     };
-    if (parallel)
-      tbb::parallel_invoke(actor_part, critic_part);
-    else {
-      actor_part();
-      critic_part();
-    }
+    run_both(parallel, actor_part, critic_part);
     t.loss = t.policy_loss + cfg.ent_coef * t.entropy_loss + cfg.vf_coef * t.value_loss;
     t.grad_sq_sum = sq_actor + sq_critic;
     return t;
@@ -324,24 +294,9 @@ class ActorCritic {
     BcTerms t;
     CMapM x(mb.obs, spec_.obs_dim, M);
     std::fill(grads.begin(), grads.end(), T(0));
-    auto sq = [&](std::ptrdiff_t b, std::ptrdiff_t e) {
-      return Eigen::Map<const Eigen::Array<T, Eigen::Dynamic, 1>>(grads.data() + b, e - b)
-          .template cast<double>()
-          .square()
-          .sum();
-    };
     double sq_actor = 0, sq_critic = 0;
     auto actor_part = [&] {
-      CMapM z = actor_.forward(params.data(), x);
-      const T* ls = params.data() + log_std_;
-      CMapM av(mb.act_values, spec_.head == HeadKind::continuous ? spec_.action_dim : 0,
-               spec_.head == HeadKind::continuous ? M : 0);
-      if (spec_.head == HeadKind::multi_discrete) {
-        md_.prepare(z);
-        md_.logp_entropy(mb.act_bins, M, logp_.data(), ent_.data());
-      } else {
-        gauss_.logp_entropy(z, ls, av, logp_.data(), ent_.data());
-      }
+      const CMapM z = actor_logp(mb, x);
       double nll = 0;
       for (int j = 0; j < M; ++j) {
         nll -= double(logp_[j]);
@@ -349,15 +304,7 @@ class ActorCritic {
         g_ent_[j] = T(0);
       }
       t.nll = nll / M;
-      if (!grad) return;
-      MapM dz(dhead_.data(), spec_.head_outputs(), M);
-      if (spec_.head == HeadKind::multi_discrete)
-        md_.backward(mb.act_bins, M, g_logp_.data(), g_ent_.data(), dz);
-      else
-        gauss_.backward(z, ls, av, g_logp_.data(), g_ent_.data(), dz, grads.data() + log_std_);
-      actor_.backward(params.data(), grads.data(), x, CMapM(dz.data(), dz.rows(), M));
-      sq_actor =
-          sq(actor_.param_begin(), actor_.param_end()) + sq(log_std_, std::ptrdiff_t(grads.size()));
+      if (grad) sq_actor = actor_backward(mb, x, z);
     };
     auto critic_part = [&] {
       if (vf_coef <= 0) return;
@@ -370,20 +317,66 @@ class ActorCritic {
       }
       t.value_loss = vl / M;
       if (!grad) return;
-      critic_.backward(params.data(), grads.data(), x, CMapM(dv_.data(), 1, M));
-      sq_critic = sq(critic_.param_begin(), critic_.param_end());
+      sq_critic = critic_backward(x, M);
     };
-    if (parallel)
-      tbb::parallel_invoke(actor_part, critic_part);
-    else {
-      actor_part();
-      critic_part();
-    }
+    run_both(parallel, actor_part, critic_part);
     t.grad_sq_sum = sq_actor + sq_critic;
     return t;
   }
 
  private:
+  // The actor's forward pass over x (= mb.obs) and the log-probabilities (logp_) and
+  // entropies (ent_) of mb's actions; returns the head's outputs.
+  CMapM actor_logp(const MinibatchView<T>& mb, const CMapM& x) {
+    const int M = mb.M;
+    CMapM z = actor_.forward(params.data(), x);
+    if (spec_.head == HeadKind::multi_discrete) {
+      md_.prepare(z);
+      md_.logp_entropy(mb.act_bins, M, logp_.data(), ent_.data());
+    } else {
+      gauss_.logp_entropy(z, params.data() + log_std_, CMapM(mb.act_values, spec_.action_dim, M),
+                          logp_.data(), ent_.data());
+    }
+    return z;
+  }
+  // Backward from dL/dlogp (g_logp_) and dL/dentropy (g_ent_) through the head and the
+  // actor, WRITING the actor's (and log_std's) gradient; returns its squared norm.
+  double actor_backward(const MinibatchView<T>& mb, const CMapM& x, const CMapM& z) {
+    const int M = mb.M;
+    MapM dz(dhead_.data(), spec_.head_outputs(), M);
+    if (spec_.head == HeadKind::multi_discrete)
+      md_.backward(mb.act_bins, M, g_logp_.data(), g_ent_.data(), dz);
+    else
+      gauss_.backward(z, params.data() + log_std_, CMapM(mb.act_values, spec_.action_dim, M),
+                      g_logp_.data(), g_ent_.data(), dz, grads.data() + log_std_);
+    actor_.backward(params.data(), grads.data(), x, CMapM(dz.data(), dz.rows(), M));
+    return squared_sum(actor_.param_begin(), actor_.param_end()) +
+           squared_sum(log_std_, std::ptrdiff_t(grads.size()));
+  }
+  // Backward of the value head from dL/dV (dv_), WRITING the critic's gradient; returns its
+  // squared norm.
+  double critic_backward(const CMapM& x, int M) {
+    critic_.backward(params.data(), grads.data(), x, CMapM(dv_.data(), 1, M));
+    return squared_sum(critic_.param_begin(), critic_.param_end());
+  }
+  // The actor and critic parts of a loss: two TBB tasks (they write disjoint gradient
+  // ranges), or one after the other.
+  template <class A, class C>
+  static void run_both(bool parallel, A& actor_part, C& critic_part) {
+    if (parallel) {
+      tbb::parallel_invoke(actor_part, critic_part);
+    } else {
+      actor_part();
+      critic_part();
+    }
+  }
+  double squared_sum(std::ptrdiff_t b, std::ptrdiff_t e) const {
+    return Eigen::Map<const Eigen::Array<T, Eigen::Dynamic, 1>>(grads.data() + b, e - b)
+        .template cast<double>()
+        .square()
+        .sum();
+  }
+
   NetSpec spec_;
   Mlp<T> actor_, critic_;
   MultiDiscreteHead<T> md_;

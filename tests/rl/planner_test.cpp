@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "tests/rl/foos_cli.h"
 #include "rl/demonstrations.h"
 #include "rl/episode_runner.h"
 #include "rl/planner.h"
@@ -237,15 +238,7 @@ TEST(Pretrain, DemonstrationsOfAnotherObservationSpaceFailNamingTheFile) {
 // ---- foos plan and foos train --pretrain, end to end ----------------------------------
 
 int run(const std::string& args, std::string* output = nullptr) {
-  const std::string log = (fs::temp_directory_path() / "foos_plan_cli.log").string();
-  const int rc = std::system((std::string(FOOS_BIN) + " " + args + " > " + log + " 2>&1").c_str());
-  if (output) {
-    std::ifstream f(log);
-    std::stringstream ss;
-    ss << f.rdbuf();
-    *output = ss.str();
-  }
-  return WEXITSTATUS(rc);
+  return test::run_foos(args, output, "foos_plan_cli");
 }
 
 TEST(FoosPlan, PlansWritesDemonstrationsAndTrainPretrainsOnThem) {

@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "tests/rl/foos_cli.h"
 #include "rl/agent_checkpoint.h"
 #include "rl/checkpoint_io.h"
 #include "rl/train_config.h"
@@ -234,15 +235,7 @@ TEST(Trainer, GoalkeeperAgainstAFrozenStrikerCheckpoint) {
 // ---- foos train, end to end --------------------------------------------------------------
 
 int run(const std::string& args, std::string* output = nullptr) {
-  const std::string log = (fs::temp_directory_path() / "foos_rl_cli.log").string();
-  const int rc = std::system((std::string(FOOS_BIN) + " " + args + " > " + log + " 2>&1").c_str());
-  if (output) {
-    std::ifstream f(log);
-    std::stringstream ss;
-    ss << f.rdbuf();
-    *output = ss.str();
-  }
-  return WEXITSTATUS(rc);
+  return test::run_foos(args, output, "foos_rl_cli");
 }
 
 std::vector<std::vector<std::string>> read_csv(const std::string& path) {
