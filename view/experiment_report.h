@@ -1,0 +1,16 @@
+// The report of a foos experiment folder (docs/experiments.md): DIR/report.html with the
+// paper's figure (the mean curve of every variant over its seeds with a percentile bootstrap
+// 95 % band, one chart per group of variants and metric) and the summary table.
+#pragma once
+
+#include <string>
+
+#include "rl/experiment.h"
+
+namespace foos {
+
+std::string build_experiment_report(const ExperimentSummary& summary);
+// Writes DIR/report.html atomically and returns its path.
+std::string write_experiment_report(const std::string& dir, const ExperimentSummary& summary);
+
+}  // namespace foos
