@@ -467,6 +467,13 @@ ExperimentSummary summarize_experiment(const std::string& dir, const ExperimentP
   return s;
 }
 
+double ExperimentSummary::max_vs_group_first_pct(size_t variant, size_t m) const {
+  for (const VariantSummary& f : variants)
+    if (f.group == variants[variant].group)
+      return relative_pct(variants[variant].metrics[m].max.value, f.metrics[m].max.value);
+  return NAN;
+}
+
 nlohmann::json ExperimentSummary::to_json() const {
   nlohmann::json j = plan.to_json();
   j["figures"] = figures;
@@ -491,8 +498,8 @@ nlohmann::json ExperimentSummary::to_json() const {
                            {"max", interval(ms.max)},
                            {"max_rollout", ms.max_rollout},
                            {"final", interval(ms.final)}};
-      jm["max"]["vs_first_variant_pct"] = jnum(
-          relative_pct(ms.max.value, variants.empty() ? NAN : variants[0].metrics[m].max.value));
+      jm["max"]["vs_group_first_pct"] =
+          jnum(max_vs_group_first_pct(size_t(&v - variants.data()), m));
       jv["metrics"][ms.metric] = jm;
     }
     jv["goal_rate_deterministic"] = {{"empty_goal", rates(v.goal_rate_empty)},
@@ -505,7 +512,8 @@ nlohmann::json ExperimentSummary::to_json() const {
 std::string ExperimentSummary::to_csv() const {
   std::string out =
       "experiment,budget,samples,variant,label,group,metric,seeds,rollouts,max_mean,max_lo,max_"
-      "hi,max_rollout,max_vs_first_pct,final_mean,final_lo,final_hi,goal_rate_empty_mean,goal_"
+      "hi,max_rollout,max_vs_group_first_pct,final_mean,final_lo,final_hi,goal_rate_empty_mean,"
+      "goal_"
       "rate_empty_min,goal_rate_empty_max,goal_rate_tracker_mean,goal_rate_tracker_min,goal_"
       "rate_tracker_max\n";
   for (const VariantSummary& v : variants)
@@ -515,7 +523,7 @@ std::string ExperimentSummary::to_csv() const {
                          plan.experiment, plan.budget, plan.samples, v.variant, csv_cell(v.label),
                          csv_cell(v.group), ms.metric, v.seeds.size(), ms.rollouts,
                          num(ms.max.value), num(ms.max.lo), num(ms.max.hi), ms.max_rollout,
-                         num(relative_pct(ms.max.value, variants[0].metrics[m].max.value)),
+                         num(max_vs_group_first_pct(size_t(&v - variants.data()), m)),
                          num(ms.final.value), num(ms.final.lo), num(ms.final.hi),
                          num(mean_of(v.goal_rate_empty)), num(min_of(v.goal_rate_empty)),
                          num(max_of(v.goal_rate_empty)), num(mean_of(v.goal_rate_tracker)),

@@ -147,6 +147,9 @@ struct ExperimentSummary {
   std::vector<VariantSummary> variants;
   nlohmann::json to_json() const;
   std::string to_csv() const;
+  // 100 (max / max of the first variant of the same group - 1) of metric m (the paper's
+  // "+5.3 %"); NaN unless that maximum is positive.
+  double max_vs_group_first_pct(size_t variant, size_t m) const;
 };
 
 // Reads every run's progress.csv and eval.json and computes the statistics.

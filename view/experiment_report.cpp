@@ -78,7 +78,8 @@ std::string build_experiment_report(const ExperimentSummary& s) {
 
   std::string t =
       "<table><tr><th>variant</th><th>metric</th><th>seeds</th><th>rollouts</th><th>max of the "
-      "mean curve [95% CI]</th><th>at rollout</th><th>vs first variant</th><th>final "
+      "mean curve [95% CI]</th><th>at rollout</th><th>max vs the group's first "
+      "variant</th><th>final "
       "[95% CI]</th><th>goal rate, empty goal: mean (min-max)</th><th>goal rate vs tracker "
       "keeper: mean (min-max)</th></tr>";
   auto rate_cell = [](const std::vector<double>& v) {
@@ -90,9 +91,7 @@ std::string build_experiment_report(const ExperimentSummary& s) {
   for (const auto& v : s.variants)
     for (size_t m = 0; m < v.metrics.size(); ++m) {
       const auto& ms = v.metrics[m];
-      const double first = s.variants[0].metrics[m].max.value;
-      const double rel =
-          std::isfinite(ms.max.value) && first > 0 ? 100.0 * (ms.max.value / first - 1.0) : NAN;
+      const double rel = s.max_vs_group_first_pct(size_t(&v - s.variants.data()), m);
       t += fmt::format(
           "<tr><td style=\"text-align:left\">{}</td><td style=\"text-align:left\">{}</td><td>{}</"
           "td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
