@@ -239,6 +239,13 @@ TEST(FoosExperiment, RunsEndToEndResumesAndRefusesAnotherExperiment) {
   // A third run with everything done trains nothing.
   ASSERT_EQ(run(cmd, &out), 0) << out;
   EXPECT_NE(out.find("4 done, 0 to resume, 0 to evaluate, 0 fresh"), std::string::npos) << out;
+  // A finished run without its eval.json is only evaluated (deterministically: the same file).
+  const fs::path ev = dir / "players" / "seed-2" / "eval.json";
+  const std::string eval_before = read_text(ev);
+  fs::remove(ev);
+  ASSERT_EQ(run(cmd, &out), 0) << out;
+  EXPECT_NE(out.find("3 done, 0 to resume, 1 to evaluate, 0 fresh"), std::string::npos) << out;
+  EXPECT_EQ(read_text(ev), eval_before);
 
   // Another experiment, seed set or budget in the same folder: refused, naming DIR and key.
   EXPECT_EQ(run("experiment obs-binary --seeds 2 --samples 4096 --out " + dir.string(), &out), 2);
