@@ -39,6 +39,14 @@ std::string read_text(const std::string& path) {
   return ss.str();
 }
 
+// The setup of the paper's section 4.3 (Table 4), which its observation experiments use: a
+// continuous two-dimensional action space, lr 3e-5, [64, 64].
+void section_4_3(ExperimentVariant& v) {
+  v.action_space = "continuous";
+  v.learning_rate = 3e-5;
+  v.layers = {64, 64};
+}
+
 }  // namespace
 
 const std::vector<ExperimentDef>& experiments() {
@@ -61,6 +69,7 @@ const std::vector<ExperimentDef>& experiments() {
       b.label = "players (own_rod, player_positions, ball)";
       b.channels = kPlayers;
       e.variants = {a, b};
+      for (ExperimentVariant& v : e.variants) section_4_3(v);
       d.push_back(e);
     }
     {
@@ -80,6 +89,7 @@ const std::vector<ExperimentDef>& experiments() {
       b.label = "players + contact, in_range";
       b.channels = kBinary;
       e.variants = {a, b};
+      for (ExperimentVariant& v : e.variants) section_4_3(v);
       d.push_back(e);
     }
     {
