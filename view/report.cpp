@@ -8,6 +8,7 @@
 #include <fstream>
 #include <limits>
 #include <map>
+#include <nlohmann/json.hpp>
 #include <random>
 #include <sstream>
 #include <stdexcept>
@@ -340,6 +341,7 @@ namespace {
 struct Run {
   std::string name;
   CsvTable csv;
+  fs::path dir;
 };
 
 Series series_of(const Run& r, const std::string& ycol) {
@@ -362,7 +364,7 @@ std::string build_run_report(const std::string& run_dir, const ReportOptions& op
   std::vector<Run> runs;
   auto try_add = [&](const fs::path& dir, const std::string& name) {
     const fs::path p = dir / "progress.csv";
-    if (fs::is_regular_file(p)) runs.push_back({name, read_csv(p.string())});
+    if (fs::is_regular_file(p)) runs.push_back({name, read_csv(p.string()), dir});
   };
   try_add(run_dir, fs::path(run_dir).filename().string());
   std::vector<fs::path> subdirs;
@@ -392,6 +394,36 @@ std::string build_run_report(const std::string& run_dir, const ReportOptions& op
     }
     s << "</table>";
     rep.add_section("Runs", s.str());
+  }
+  {  // foos train --pretrain: what the behaviour cloning did (pretrain.json)
+    std::ostringstream s;
+    int any = 0;
+    for (const auto& r : runs) {
+      const fs::path p = r.dir / "pretrain.json";
+      if (!fs::is_regular_file(p)) continue;
+      nlohmann::json j;
+      try {
+        j = nlohmann::json::parse(std::ifstream(p));
+      } catch (const std::exception& e) {
+        throw std::runtime_error(fmt::format("{}: not valid JSON: {}", p.string(), e.what()));
+      }
+      if (!any++)
+        s << "<table><tr><th>run</th><th>demonstrations</th><th>episodes</th><th>steps</th>"
+             "<th>epochs</th><th>NLL before</th><th>NLL after</th><th>mode reproduces</th>"
+             "<th>wall s</th></tr>";
+      s << fmt::format(
+          "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{:.3f}</td><td>{:.3f}"
+          "</td><td>{:.1f} %</td><td>{:.1f}</td></tr>",
+          html_escape(r.name), html_escape(j.value("file", "")), j.value("episodes", 0),
+          j.value("steps", int64_t(0)), j.value("epochs", 0), j.value("first_nll", kNaN),
+          j.value("final_nll", kNaN), 100 * j.value("accuracy", kNaN), j.value("wall_s", kNaN));
+    }
+    if (any) {
+      s << "</table><p>Behaviour cloning on <code>foos plan</code> demonstrations before PPO "
+           "(docs/training.md, \"Imitation warm start\"); demonstrated steps are not counted "
+           "in the samples.</p>";
+      rep.add_section("Imitation warm start", s.str());
+    }
   }
   auto curves = [&](const std::string& col, const std::string& title, const std::string& ylabel) {
     ChartSpec c;

@@ -274,6 +274,12 @@ TEST(FoosPlan, PlansWritesDemonstrationsAndTrainPretrainsOnThem) {
   EXPECT_EQ(p["steps"].get<int64_t>(), d.total_steps());
   const nlohmann::json c = nlohmann::json::parse(std::ifstream(fs::path(run_dir) / "config.json"));
   EXPECT_EQ(c["pretrain"], demos);
+  if (fs::exists(fs::path(run_dir) / "report.html")) {  // builds with view/ write the report
+    std::ifstream f(fs::path(run_dir) / "report.html");
+    std::stringstream ss;
+    ss << f.rdbuf();
+    EXPECT_NE(ss.str().find("Imitation warm start"), std::string::npos);
+  }
 
   // a random goalkeeper is refused (its sequences would not replay), a bad file is named
   EXPECT_EQ(run("plan --spawns 1 --opponent random", &out), 2) << out;
