@@ -18,6 +18,7 @@ option(FOOS_NATIVE "Compile for this machine's CPU (-march=native); off gives a 
 option(FOOS_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(FOOS_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(FOOS_BUILD_BENCH "Build the benchmarks (Google Benchmark, MuJoCo peer)" ON)
+option(FOOS_MPI "Build the distributed league (mpirun -np K foos league) when MPI is found" ON)
 option(FOOS_ENGINE_ONLY "Developer switch: build only the simulator, foos sim / bench sim and the engine tests" OFF)
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
@@ -28,6 +29,10 @@ find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(fmt REQUIRED)
 find_path(RANDOM123_INCLUDE_DIR Random123/philox.h REQUIRED)
+# MPI (docs/distributed.md) is optional: without it foos league runs on one process.
+if(FOOS_MPI)
+  find_package(MPI COMPONENTS CXX)
+endif()
 
 # Warnings and floating point. No -ffast-math: the SIMD kernels rely on every lane
 # taking exactly the same instructions, and we want bit-identical trajectories.

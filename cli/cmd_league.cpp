@@ -6,6 +6,7 @@
 #include <atomic>
 #include <cmath>
 #include <csignal>
+#include <cstdlib>
 #include <filesystem>
 #include <memory>
 #include <nlohmann/json.hpp>
@@ -15,6 +16,7 @@
 #include "cli/progress.h"
 #include "rl/agent_policy.h"
 #include "rl/league.h"
+#include "rl/league_comm.h"
 #include "rl/tournament.h"
 #ifdef FOOS_HAVE_VIEW
 #include "view/league_report.h"
@@ -36,10 +38,35 @@ struct LeagueArgs {
   std::string preset = "quick", config, out, resume;
   uint64_t seed = 1;
   int threads = 2;
+  double mpi_timeout = 1800;
   bool quiet = false, no_report = false;
 };
 
+void run_league_ranks(const LeagueArgs& a, const CLI::App& cmd);
+
+// Under mpirun (docs/distributed.md) every rank runs the league; rank 0 alone writes the
+// folder and prints. An error on any rank ends every rank with a message naming it.
 void run_league_command(const LeagueArgs& a, const CLI::App& cmd) {
+  const char* world = std::getenv("OMPI_COMM_WORLD_SIZE");
+  LeagueComm& comm = LeagueComm::world();
+  if (!comm.mpi_built() && world && std::atoi(world) > 1)
+    throw std::invalid_argument(fmt::format(
+        "started by mpirun as one of {} ranks, but this foos was built without MPI "
+        "(install libopenmpi-dev and rebuild; docs/distributed.md)",
+        world));
+  if (cmd.count("--mpi-timeout")) comm.set_timeout(a.mpi_timeout);
+  if (!comm.distributed()) return run_league_ranks(a, cmd);
+  try {
+    run_league_ranks(a, cmd);
+  } catch (const std::exception& e) {
+    comm.abort(e.what(), kExitUserError);
+  }
+  comm.finalize();
+}
+
+void run_league_ranks(const LeagueArgs& a, const CLI::App& cmd) {
+  const LeagueComm& comm = LeagueComm::world();
+  const bool root = comm.rank() == 0;
   const bool resume = !a.resume.empty();
   if (resume && (cmd.count("--preset") || cmd.count("--config") || cmd.count("--seed")))
     throw std::invalid_argument(fmt::format(
@@ -57,7 +84,7 @@ void run_league_command(const LeagueArgs& a, const CLI::App& cmd) {
   double last = -1e9;
   std::string last_phase;
   auto progress = [&](const LeagueProgress& p) {
-    if (a.quiet) return;
+    if (a.quiet || !root) return;
     // a new phase always shows; within training every 0.25 s on a terminal, 5 s elsewhere
     const std::string phase = fmt::format("{} {}", p.iteration, p.phase);
     if (phase == last_phase && p.elapsed_s - last < (tty ? 0.25 : 5.0)) return;
@@ -77,6 +104,7 @@ void run_league_command(const LeagueArgs& a, const CLI::App& cmd) {
   std::signal(SIGINT, on_league_sigint);
   const LeagueTiming t = run_league(cfg, dir, resume, progress, &g_stop);
   std::signal(SIGINT, SIG_DFL);
+  if (!root) return;  // rank 0 reports
   if (tty && !a.quiet) fmt::print(stderr, "\n");
   if (g_stop.load()) {
     fmt::print(stderr,
@@ -86,9 +114,12 @@ void run_league_command(const LeagueArgs& a, const CLI::App& cmd) {
     return;
   }
   fmt::print(stderr,
-             "foos league: done in {:.1f} s (sweeps {:.1f} s, simulation {:.1f} s, inference "
-             "{:.1f} s, updates {:.1f} s; {} learner samples)\n",
-             t.total_s, t.sweep_s, t.sim_s, t.inference_s, t.update_s, t.samples);
+             "foos league: done in {:.1f} s on {} (sweeps {:.1f} s, simulation {:.1f} s, "
+             "inference {:.1f} s, updates {:.1f} s; {} learner samples)\n",
+             t.total_s,
+             comm.distributed() ? fmt::format("{} ranks (rank 0's times)", comm.size())
+                                : std::string("one process"),
+             t.sweep_s, t.sim_s, t.inference_s, t.update_s, t.samples);
 #ifdef FOOS_HAVE_VIEW
   if (!a.no_report) {
     try {
@@ -170,6 +201,10 @@ Registrar reg("", [](CLI::App& app) {
   c->add_option("--threads", a->threads, "Worker threads")->check(CLI::Range(1, 1024));
   c->add_option("--out", a->out, "Output folder (new or empty)");
   c->add_option("--resume", a->resume, "Continue the league in this folder");
+  c->add_option("--mpi-timeout", a->mpi_timeout,
+                 "Under mpirun: seconds a rank waits for another before it aborts the league "
+                 "(default 1800, or FOOS_MPI_TIMEOUT_S)")
+      ->check(CLI::Range(0.1, 1e7));
   c->add_flag("--quiet", a->quiet, "No progress line");
   c->add_flag("--no-report", a->no_report, "Do not write report.html");
   c->callback([a, c] { run_league_command(*a, *c); });

@@ -13,4 +13,10 @@ if(NOT FOOS_ENGINE_ONLY)
   find_package(OpenSSL REQUIRED)
   target_link_libraries(foos_rl PUBLIC foos_schemas Eigen3::Eigen TBB::tbb
                         nlohmann_json::nlohmann_json OpenSSL::Crypto)
+  # the distributed league (rl/league_comm.cpp); FOOS_HAVE_MPI is public so that the tests
+  # know whether mpirun can drive this build
+  if(MPI_CXX_FOUND)
+    target_link_libraries(foos_rl PRIVATE MPI::MPI_CXX)
+    target_compile_definitions(foos_rl PUBLIC FOOS_HAVE_MPI=1)
+  endif()
 endif()

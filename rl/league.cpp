@@ -15,12 +15,14 @@
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <sstream>
+#include <thread>
 
 #include "rl/agent_checkpoint.h"
 #include "rl/agent_policy.h"
 #include "rl/checkpoint_io.h"
 #include "rl/episode_runner.h"
 #include "rl/file_io.h"
+#include "rl/league_comm.h"
 #include "rl/learner.h"
 #include "rl/stats.h"
 #include "rl/train_progress.h"
@@ -50,10 +52,33 @@ enum SeedUse : uint64_t { kSeedAgent = 1, kSeedSweep, kSeedTrain, kSeedCross, kS
 // Fault injection for the tests of resume (docs/league.md): with FOOS_LEAGUE_KILL_AT set to
 // a point's name ("sweep:K" after the sweep of iteration K wrote its matrix, "train:K:R"
 // before rollout R of iteration K's training), the process kills itself there with SIGKILL,
-// as a crash or kill -9 would.
+// as a crash or kill -9 would. FOOS_LEAGUE_HANG_AT makes it stop answering there instead (it
+// sleeps), as a rank cut off from the others would; FOOS_LEAGUE_FAULT_RANK limits both to
+// one rank of a distributed league (docs/distributed.md).
 void fault_point(const std::string& where) {
-  static const char* at = std::getenv("FOOS_LEAGUE_KILL_AT");
-  if (at && where == at) std::raise(SIGKILL);
+  static const char* kill_at = std::getenv("FOOS_LEAGUE_KILL_AT");
+  static const char* hang_at = std::getenv("FOOS_LEAGUE_HANG_AT");
+  static const char* rank = std::getenv("FOOS_LEAGUE_FAULT_RANK");
+  const bool kill = kill_at && where == kill_at, hang = hang_at && where == hang_at;
+  if (!kill && !hang) return;
+  if (rank && std::atoi(rank) != LeagueComm::world().rank()) return;
+  if (kill) std::raise(SIGKILL);
+  for (;;) std::this_thread::sleep_for(std::chrono::seconds(1));
+}
+
+// The fields of a tally in a message.
+void put(ByteWriter& w, const EpisodeTally& t) {
+  for (int64_t v : {t.episodes, t.goals, t.behind_striker, t.stopped, t.timeouts, t.steps_sum})
+    w.u64(uint64_t(v));
+  for (double v : t.return_sum) w.f64(v);
+}
+EpisodeTally get_tally(ByteReader& r) {
+  EpisodeTally t;
+  for (int64_t* v : {&t.episodes, &t.goals, &t.behind_striker, &t.stopped, &t.timeouts,
+                     &t.steps_sum})
+    *v = int64_t(r.u64());
+  for (double& v : t.return_sum) v = r.f64();
+  return t;
 }
 
 // ---- config ------------------------------------------------------------------------------
@@ -244,7 +269,10 @@ class LeagueRun {
       : cfg_(std::move(cfg)),
         dir_(std::move(dir)),
         progress_(progress),
-        stop_(stop),
+        comm_(LeagueComm::world()),
+        // Ctrl-C under mpirun ends every rank; a stop flag seen by one rank only would leave
+        // the others waiting
+        stop_(comm_.distributed() ? nullptr : stop),
         env_cfg_(league_env_config(cfg_)),
         arena_(cfg_.threads) {
     for (Channel c : env_cfg_.effective_channels()) channels_.push_back(channel_name(c));
@@ -259,6 +287,20 @@ class LeagueRun {
 
  private:
   std::string path(const std::string& rel) const { return (fs::path(dir_) / rel).string(); }
+  bool root() const { return comm_.rank() == 0; }
+  std::vector<uint8_t> agent_bytes(const Agent& a, Role role) const {
+    return serialize_agent_checkpoint(checkpoint_of(a, role, ""), "an agent sent to the ranks");
+  }
+  static Agent agent_from(const std::vector<uint8_t>& b, const std::string& name) {
+    return from_checkpoint(parse_agent_checkpoint(b.data(), b.size(), name), name);
+  }
+  struct Resumed {
+    int done = 0;
+    std::optional<OpponentChoice> swept;
+    bool final_done = false, cross_done = false;
+  };
+  Resumed share_state(Resumed s);
+  OpponentChoice share_choice(const OpponentChoice& c);
   std::string league_file() const { return path("league.league"); }
   bool stopped() const { return stop_ && stop_->load(); }
   TrainConfig agent_train_config(Role role, const std::string& opponent) const;
@@ -281,6 +323,7 @@ class LeagueRun {
   LeagueConfig cfg_;
   std::string dir_;
   const std::function<void(const LeagueProgress&)>& progress_;
+  LeagueComm& comm_;
   const std::atomic<bool>* stop_;
   EnvConfig env_cfg_;
   std::vector<std::string> channels_;
@@ -293,7 +336,8 @@ class LeagueRun {
 };
 
 void LeagueRun::report(const std::string& phase, int iteration, int agents) {
-  if (!progress_) return;
+  comm_.set_phase(fmt::format("{} of iteration {}", phase, iteration));
+  if (!progress_ || !root()) return;
   LeagueProgress p;
   p.iteration = iteration;
   p.phase = phase;
@@ -336,10 +380,11 @@ void LeagueRun::save_agents(int iteration, const std::vector<std::string>* oppon
     ens_.paths[r].clear();
     for (int i = 0; i < cfg_.ensemble; ++i) {
       const std::string rel = league_agent_path(iteration, role, i);
+      ens_.paths[r].push_back(rel);
+      if (!root()) continue;  // rank 0 owns the folder
       fs::create_directories(fs::path(path(rel)).parent_path());
       const std::string opp = opponents ? opponents[r][size_t(i)] : "";
       save_agent_checkpoint(checkpoint_of(ens_.agents[r][size_t(i)], role, opp), path(rel));
-      ens_.paths[r].push_back(rel);
     }
   }
 }
@@ -411,9 +456,91 @@ TournamentResult LeagueRun::sweep(int iteration, const std::string& phase, int e
   opt.seed =
       mix(cfg_.seed, phase == "cross-iteration" ? kSeedCross : kSeedSweep, uint64_t(iteration));
   opt.threads = cfg_.threads;
-  TournamentResult r = run_tournament(env_cfg_, raw(strikers), raw(goalkeepers), opt);
+  if (!comm_.distributed()) {
+    TournamentResult r = run_tournament(env_cfg_, raw(strikers), raw(goalkeepers), opt);
+    timing_.sweep_s += r.seconds;
+    return r;
+  }
+  // this rank's contiguous block of pairs, its batch numbered as in the whole sweep; the
+  // tallies go to rank 0 (the others get the result's shape and no pairs)
+  const auto start = Clock::now();
+  const int pairs = int(strikers.size() * goalkeepers.size());
+  const auto [b, e] = rank_block(pairs, comm_.rank(), comm_.size());
+  TournamentResult r =
+      run_tournament_slice(env_cfg_, raw(strikers), raw(goalkeepers), opt, b, e);
+  ByteWriter w;
+  w.u64(uint64_t(r.env_steps));
+  for (const EpisodeTally& t : r.pairs) put(w, t);
+  const auto all = comm_.gather(w.out());
+  r.pairs.clear();
+  r.env_steps = 0;
+  for (size_t k = 0; k < all.size(); ++k) {
+    ByteReader in(all[k], fmt::format("{} tallies from rank {}", phase, k));
+    r.env_steps += int64_t(in.u64());
+    const auto [kb, ke] = rank_block(pairs, int(k), comm_.size());
+    for (int p = kb; p < ke; ++p) r.pairs.push_back(get_tally(in));
+  }
+  r.seconds = seconds_since(start);
   timing_.sweep_s += r.seconds;
   return r;
+}
+
+LeagueRun::Resumed LeagueRun::share_state(Resumed s) {
+  if (!comm_.distributed()) return s;
+  const int n = cfg_.ensemble;
+  ByteWriter w;
+  if (root()) {
+    w.u64(uint64_t(s.done));
+    w.u64(s.swept ? 1 : 0);
+    if (s.swept)
+      for (int i = 0; i < n; ++i)
+        w.u64(uint64_t(s.swept->striker_opponents[size_t(i)])),
+            w.u64(uint64_t(s.swept->goalkeeper_opponents[size_t(i)]));
+    w.u64(s.final_done), w.u64(s.cross_done);
+    for (Role role : {Role::striker, Role::goalkeeper})
+      for (int i = 0; i < n; ++i) {
+        w.str(ens_.paths[int(role)][size_t(i)]);
+        w.bytes(agent_bytes(ens_.agents[int(role)][size_t(i)], role));
+      }
+  }
+  comm_.broadcast(w.out());
+  if (root()) return s;
+  ByteReader in(w.out(), "the league state from rank 0");
+  s.done = int(in.u64());
+  s.swept.reset();
+  if (in.u64()) {
+    s.swept = OpponentChoice{};
+    for (int i = 0; i < n; ++i)
+      s.swept->striker_opponents.push_back(int(in.u64())),
+          s.swept->goalkeeper_opponents.push_back(int(in.u64()));
+  }
+  s.final_done = in.u64() != 0;
+  s.cross_done = in.u64() != 0;
+  for (Role role : {Role::striker, Role::goalkeeper}) {
+    ens_.agents[int(role)].clear();
+    ens_.paths[int(role)].clear();
+    for (int i = 0; i < n; ++i) {
+      ens_.paths[int(role)].push_back(in.str());
+      ens_.agents[int(role)].push_back(agent_from(in.bytes(), ens_.paths[int(role)].back()));
+    }
+  }
+  return s;
+}
+
+OpponentChoice LeagueRun::share_choice(const OpponentChoice& c) {
+  if (!comm_.distributed()) return c;
+  ByteWriter w;
+  if (root())
+    for (int i = 0; i < cfg_.ensemble; ++i)
+      w.u64(uint64_t(c.striker_opponents[size_t(i)])),
+          w.u64(uint64_t(c.goalkeeper_opponents[size_t(i)]));
+  comm_.broadcast(w.out());
+  ByteReader in(w.out(), "the chosen opponents from rank 0");
+  OpponentChoice out;
+  for (int i = 0; i < cfg_.ensemble; ++i)
+    out.striker_opponents.push_back(int(in.u64())),
+        out.goalkeeper_opponents.push_back(int(in.u64()));
+  return out;
 }
 
 void LeagueRun::write_matrix(const std::string& folder, int iteration, const TournamentResult& r,
@@ -455,103 +582,134 @@ void LeagueRun::write_matrix(const std::string& folder, int iteration, const Tou
 }
 
 // All 2n agents of an iteration train at once, each against its opponent frozen: one batch,
-// one match per learner (strikers' matches first), the frozen opponents acting once per step
-// over every match they play in, the updates in parallel.
+// one match per learner (strikers' matches first), the updates in parallel. Each match has
+// its own frozen opponent policy, its sampling stream seeded from (league seed, iteration,
+// match): a match's draws do not depend on which other matches share its batch, so a
+// distributed league (each rank a contiguous block of the matches, its batch numbered as in
+// the whole one) trains the same agents as one process.
 bool LeagueRun::train(int iteration, const OpponentChoice& choice) {
   const int n = cfg_.ensemble, E = cfg_.train.num_envs, T = cfg_.train.n_steps_per_env;
   const int L = 2 * n;
   report("train", iteration, L);
-  // the opponents as they entered the iteration, frozen (sampled unless
-  // opponent_deterministic), one policy per distinct agent
-  std::map<std::pair<int, int>, std::unique_ptr<Policy>> opponents;
-  auto opponent = [&](Role role, int index) -> Policy* {
-    auto& p = opponents[{int(role), index}];
-    if (!p)
-      p = std::make_unique<AgentPolicy>(
-          ens_.agents[int(role)][size_t(index)], ens_.paths[int(role)][size_t(index)],
-          mix(cfg_.seed, kSeedFrozen, uint64_t(iteration * 1000 + int(role) * 100 + index)),
-          cfg_.train.opponent_deterministic);
-    return p.get();
-  };
+  const auto [b, e] = rank_block(L, comm_.rank(), comm_.size());
+  const int M = e - b;  // this rank's learners: matches [b, e) of the whole batch
+  std::vector<std::unique_ptr<Policy>> opponents;
   std::vector<std::unique_ptr<Learner>> learners;
   std::vector<Match> matches;
   const PpoConfig ppo = make_ppo_config(agent_train_config(Role::striker, ""));
-  for (int k = 0; k < L; ++k) {
+  for (int j = 0; j < M; ++j) {
+    const int k = b + j;
     const Role role = k < n ? Role::striker : Role::goalkeeper;
     const int i = k < n ? k : k - n;
-    learners.push_back(std::make_unique<Learner>(ens_.agents[int(role)][size_t(i)], role, k, k * E,
+    learners.push_back(std::make_unique<Learner>(ens_.agents[int(role)][size_t(i)], role, j, j * E,
                                                  E, T, ppo, cfg_.train.gamma,
                                                  cfg_.train.gae_lambda));
-    Match m{k * E, E, nullptr, nullptr};
-    if (role == Role::striker)
-      m.striker = learners.back()->policy(),
-      m.goalkeeper = opponent(Role::goalkeeper, choice.striker_opponents[size_t(i)]);
-    else
-      m.goalkeeper = learners.back()->policy(),
-      m.striker = opponent(Role::striker, choice.goalkeeper_opponents[size_t(i)]);
+    // the opponent as it entered the iteration, frozen (sampled unless
+    // opponent_deterministic)
+    const Role opp_role = role == Role::striker ? Role::goalkeeper : Role::striker;
+    const int o = role == Role::striker ? choice.striker_opponents[size_t(i)]
+                                        : choice.goalkeeper_opponents[size_t(i)];
+    opponents.push_back(std::make_unique<AgentPolicy>(
+        ens_.agents[int(opp_role)][size_t(o)], ens_.paths[int(opp_role)][size_t(o)],
+        mix(cfg_.seed, kSeedFrozen, uint64_t(iteration) * 1000 + uint64_t(k)),
+        cfg_.train.opponent_deterministic));
+    Match m{j * E, E, nullptr, nullptr};
+    (role == Role::striker ? m.striker : m.goalkeeper) = learners.back()->policy();
+    (role == Role::striker ? m.goalkeeper : m.striker) = opponents.back().get();
     matches.push_back(m);
   }
-  BatchEnv env(env_cfg_, L * E, mix(cfg_.seed, kSeedTrain, uint64_t(iteration)), cfg_.threads);
-  EpisodeRunner runner(env, matches);
-  runner.reset();
-  for (auto& l : learners) l->first_observation(runner.obs(l->role()));
-  AlignedVector<float> final_obs[kNumRoles];
-  for (int r = 0; r < kNumRoles; ++r)
-    final_obs[r].assign(size_t(L) * E * env.obs_dim(Role(r)), 0.0f);
-  std::vector<std::string> csv(size_t(L), kProgressCsvHeader);
-  std::vector<PpoMetrics> metrics(static_cast<size_t>(L));
-  const auto phase_start = Clock::now();
-  auto each = [&](auto&& f) {
-    arena_.execute([&] { tbb::parallel_for(0, L, [&](int k) { f(*learners[size_t(k)], k); }); });
-  };
-  for (int rollout = 0; rollout < cfg_.rollouts_per_iteration; ++rollout) {
-    if (stopped()) return false;
-    fault_point(fmt::format("train:{}:{}", iteration, rollout));
-    runner.clear_tallies();
-    double sim_s = 0, inference_s = 0;
-    for (int t = 0; t < T; ++t) {
-      const auto t0 = Clock::now();
-      for (auto& l : learners) l->begin_step(t);
-      runner.act();
-      const auto t1 = Clock::now();
-      StepOutputs out;
-      for (int r = 0; r < kNumRoles; ++r) out.final_obs[r] = final_obs[r].data();
-      runner.step(out);
-      const auto t2 = Clock::now();
-      each([&](Learner& l, int) { l.end_step(t, runner, final_obs[int(l.role())].data()); });
-      sim_s += std::chrono::duration<double>(t2 - t1).count();
-      inference_s += std::chrono::duration<double>(t1 - t0).count() + seconds_since(t2);
+  std::vector<std::string> csv(size_t(M), kProgressCsvHeader);
+  if (M > 0) {
+    BatchEnv env(env_cfg_, M * E, mix(cfg_.seed, kSeedTrain, uint64_t(iteration)), cfg_.threads,
+                 b * E);
+    EpisodeRunner runner(env, matches);
+    runner.reset();
+    for (auto& l : learners) l->first_observation(runner.obs(l->role()));
+    AlignedVector<float> final_obs[kNumRoles];
+    for (int r = 0; r < kNumRoles; ++r)
+      final_obs[r].assign(size_t(M) * E * env.obs_dim(Role(r)), 0.0f);
+    std::vector<PpoMetrics> metrics(static_cast<size_t>(M));
+    const auto phase_start = Clock::now();
+    auto each = [&](auto&& f) {
+      arena_.execute(
+          [&] { tbb::parallel_for(0, M, [&](int j) { f(*learners[size_t(j)], j); }); });
+    };
+    for (int rollout = 0; rollout < cfg_.rollouts_per_iteration; ++rollout) {
+      if (stopped()) return false;
+      fault_point(fmt::format("train:{}:{}", iteration, rollout));
+      runner.clear_tallies();
+      double sim_s = 0, inference_s = 0;
+      for (int t = 0; t < T; ++t) {
+        const auto t0 = Clock::now();
+        for (auto& l : learners) l->begin_step(t);
+        runner.act();
+        const auto t1 = Clock::now();
+        StepOutputs out;
+        for (int r = 0; r < kNumRoles; ++r) out.final_obs[r] = final_obs[r].data();
+        runner.step(out);
+        const auto t2 = Clock::now();
+        each([&](Learner& l, int) { l.end_step(t, runner, final_obs[int(l.role())].data()); });
+        sim_s += std::chrono::duration<double>(t2 - t1).count();
+        inference_s += std::chrono::duration<double>(t1 - t0).count() + seconds_since(t2);
+      }
+      const auto u0 = Clock::now();
+      each([&](Learner& l, int j) {
+        l.finish_collection();
+        metrics[size_t(j)] = l.update();
+      });
+      const double update_s = seconds_since(u0);
+      timing_.sim_s += sim_s, timing_.inference_s += inference_s, timing_.update_s += update_s;
+      for (int j = 0; j < M; ++j) {
+        Learner& l = *learners[size_t(j)];
+        RolloutReport r;
+        r.samples = l.agent().samples;
+        r.rollouts = l.agent().rollouts;
+        r.rollout_samples = int64_t(T) * E;
+        r.wall_s = seconds_since(phase_start);
+        r.episodes = runner.tally(j);
+        r.ep_rew_mean = l.ep_rew_mean();
+        r.ep_len_mean = l.ep_len_mean();
+        r.ppo = metrics[size_t(j)];
+        // the batch's split, shared by its learners
+        r.sim_s = sim_s / M, r.inference_s = inference_s / M, r.update_s = update_s / M;
+        csv[size_t(j)] += progress_csv_row(r, l.role());
+      }
+      // progress counts the whole league's learners (the ranks train in lockstep)
+      samples_done_ += int64_t(L) * T * E;
+      timing_.samples += int64_t(L) * T * E;
+      report("train", iteration, L);
     }
-    const auto u0 = Clock::now();
-    each([&](Learner& l, int k) {
-      l.finish_collection();
-      metrics[size_t(k)] = l.update();
-    });
-    const double update_s = seconds_since(u0);
-    timing_.sim_s += sim_s, timing_.inference_s += inference_s, timing_.update_s += update_s;
-    for (int k = 0; k < L; ++k) {
-      Learner& l = *learners[size_t(k)];
-      RolloutReport r;
-      r.samples = l.agent().samples;
-      r.rollouts = l.agent().rollouts;
-      r.rollout_samples = int64_t(T) * E;
-      r.wall_s = seconds_since(phase_start);
-      r.episodes = runner.tally(k);
-      r.ep_rew_mean = l.ep_rew_mean();
-      r.ep_len_mean = l.ep_len_mean();
-      r.ppo = metrics[size_t(k)];
-      // the batch's split, shared by its learners
-      r.sim_s = sim_s / L, r.inference_s = inference_s / L, r.update_s = update_s / L;
-      csv[size_t(k)] += progress_csv_row(r, l.role());
-    }
-    samples_done_ += int64_t(L) * T * E;
-    timing_.samples += int64_t(L) * T * E;
-    report("train", iteration, L);
   }
-  // the iteration's agents, their files and progress
-  for (int k = 0; k < L; ++k) {
-    const Role role = learners[size_t(k)]->role();
-    ens_.agents[int(role)][size_t(k < n ? k : k - n)] = learners[size_t(k)]->agent();
+  // the iteration's agents and their progress: from every rank to rank 0, and the agents
+  // from rank 0 to every rank
+  std::vector<std::string> csv_all(static_cast<size_t>(L));
+  auto place = [&](int k, Agent a) {
+    ens_.agents[k < n ? int(Role::striker) : int(Role::goalkeeper)][size_t(k < n ? k : k - n)] =
+        std::move(a);
+  };
+  if (!comm_.distributed()) {
+    for (int k = 0; k < L; ++k) place(k, learners[size_t(k)]->agent()), csv_all[size_t(k)] = csv[size_t(k)];
+  } else {
+    report("train results", iteration, L);
+    ByteWriter w;
+    for (int j = 0; j < M; ++j) {
+      w.bytes(agent_bytes(learners[size_t(j)]->agent(), learners[size_t(j)]->role()));
+      w.str(csv[size_t(j)]);
+    }
+    const auto all = comm_.gather(w.out());
+    ByteWriter agents;
+    for (size_t q = 0; q < all.size(); ++q) {  // rank 0 only
+      ByteReader in(all[q], fmt::format("the agents trained by rank {}", q));
+      const auto [qb, qe] = rank_block(L, int(q), comm_.size());
+      for (int k = qb; k < qe; ++k) {
+        agents.bytes(in.bytes());
+        csv_all[size_t(k)] = in.str();
+      }
+    }
+    comm_.broadcast(agents.out());
+    ByteReader in(agents.out(), "the trained agents from rank 0");
+    for (int k = 0; k < L; ++k)
+      place(k, agent_from(in.bytes(), fmt::format("trained agent {} of iteration {}", k, iteration)));
   }
   std::vector<std::string> opp[kNumRoles];
   for (int i = 0; i < n; ++i) {
@@ -561,13 +719,14 @@ bool LeagueRun::train(int iteration, const OpponentChoice& choice) {
         ens_.paths[int(Role::striker)][size_t(choice.goalkeeper_opponents[size_t(i)])]);
   }
   save_agents(iteration, opp);
+  if (!root()) return true;
   const std::string progress_dir = fmt::format("iter-{}/progress", iteration);
   fs::create_directories(path(progress_dir));
   for (int k = 0; k < L; ++k) {
-    const Role role = learners[size_t(k)]->role();
+    const Role role = k < n ? Role::striker : Role::goalkeeper;
     write_text_atomic(
         path(fmt::format("{}/{}-{}.csv", progress_dir, role_name(role), k < n ? k : k - n)),
-        csv[size_t(k)]);
+        csv_all[size_t(k)]);
   }
   return true;
 }
@@ -577,11 +736,29 @@ void LeagueRun::cross_iteration() {
   std::vector<std::unique_ptr<Policy>> s, g;
   std::vector<std::string> sn, gn;
   std::vector<int> si, gi;  // iteration of each entry (-1: scripted)
+  // distributed: rank 0 sends every file's bytes
+  ByteWriter files;
+  if (comm_.distributed() && root())
+    for (int k = 0; k <= cfg_.iterations; ++k)
+      for (Role role : {Role::striker, Role::goalkeeper})
+        for (int i = 0; i < cfg_.ensemble; ++i)
+          files.bytes(read_file_bytes(path(league_agent_path(k, role, i))));
+  comm_.set_phase("cross-iteration agents");
+  comm_.broadcast(files.out());
+  ByteReader in(files.out(), "the agents of every iteration from rank 0");
   for (int k = 0; k <= cfg_.iterations; ++k)
     for (Role role : {Role::striker, Role::goalkeeper})
       for (int i = 0; i < cfg_.ensemble; ++i) {
         const std::string rel = league_agent_path(k, role, i);
-        auto p = make_agent_policy(path(rel), role, env_cfg_, 0, true);
+        std::unique_ptr<Policy> p;
+        if (!comm_.distributed()) {
+          p = make_agent_policy(path(rel), role, env_cfg_, 0, true);
+        } else {
+          const std::vector<uint8_t> b = in.bytes();
+          const AgentCheckpoint ck = parse_agent_checkpoint(b.data(), b.size(), path(rel));
+          expect_observation_spec(ck, role_name(role), channels_, obs_dim_[int(role)], path(rel));
+          p = std::make_unique<AgentPolicy>(from_checkpoint(ck, path(rel)), path(rel), 0, true);
+        }
         (role == Role::striker ? s : g).push_back(std::move(p));
         (role == Role::striker ? sn : gn).push_back(rel);
         (role == Role::striker ? si : gi).push_back(k);
@@ -596,6 +773,7 @@ void LeagueRun::cross_iteration() {
   }
   const TournamentResult r =
       sweep(cfg_.iterations + 1, "cross-iteration", cfg_.cross_episodes_per_pair, s, g);
+  if (!root()) return;
   write_matrix("cross", cfg_.iterations + 1, r, sn, gn);
   std::vector<int64_t> goals, games;
   for (const EpisodeTally& t : r.pairs) goals.push_back(t.goals), games.push_back(t.episodes);
@@ -630,9 +808,9 @@ void LeagueRun::cross_iteration() {
 
 LeagueTiming LeagueRun::run(bool resume) {
   const int n = cfg_.ensemble, N = cfg_.iterations;
-  int done = 0;                         // iterations completed
-  std::optional<OpponentChoice> swept;  // the sweep of iteration done + 1, when completed
-  if (!resume) {
+  // rank 0 reads or starts the folder; the others get its state by message
+  Resumed st;  // st.swept: the sweep of iteration done + 1, when completed
+  if (root() && !resume) {
     if (fs::exists(dir_) && !fs::is_empty(dir_))
       throw LeagueConfigError(fmt::format(
           "{}: the folder is not empty; give a new --out, or --resume {} to continue its league",
@@ -643,60 +821,72 @@ LeagueTiming LeagueRun::run(bool resume) {
       for (int i = 0; i < n; ++i) ens_.agents[int(role)].push_back(fresh_agent(role, i));
     save_agents(0, nullptr);
     save_league(0, nullptr, nullptr);
-  } else {
+  } else if (root()) {
     const LeagueCheckpoint l = load_league_checkpoint(league_file());
     load_members(l);
-    done = l.iteration;
+    st.done = l.iteration;
     if (!l.striker_opponents.empty()) {
-      swept = OpponentChoice{l.striker_opponents, l.goalkeeper_opponents};
-      if (int(swept->striker_opponents.size()) != n || int(swept->goalkeeper_opponents.size()) != n)
+      st.swept = OpponentChoice{l.striker_opponents, l.goalkeeper_opponents};
+      if (int(st.swept->striker_opponents.size()) != n ||
+          int(st.swept->goalkeeper_opponents.size()) != n)
         throw CheckpointError(
             fmt::format("{}: its chosen opponents do not match the ensemble", league_file()));
     }
-    samples_done_ = samples_at_start_ =
-        int64_t(2) * n * done * cfg_.rollouts_per_iteration * cfg_.train.rollout_transitions();
+    st.final_done = fs::exists(path("final/matrix.json"));
+    st.cross_done = fs::exists(path("cross/ratings.json"));
   }
-  for (int k = done + 1; k <= N; ++k) {
+  comm_.set_phase("start (the league state from rank 0)");
+  st = share_state(st);
+  std::optional<OpponentChoice>& swept = st.swept;
+  samples_done_ = samples_at_start_ =
+      int64_t(2) * n * st.done * cfg_.rollouts_per_iteration * cfg_.train.rollout_transitions();
+  for (int k = st.done + 1; k <= N; ++k) {
     if (!swept) {
       const TournamentResult r = sweep(k, "sweep", cfg_.episodes_per_pair, frozen(Role::striker),
                                        frozen(Role::goalkeeper));
-      const OpponentChoice c = strongest_opponents(
-          cfg_.selection == "goal_rate" ? r.goal_rate() : r.striker_return(), n, n);
-      const std::string folder = fmt::format("iter-{}", k);
-      write_matrix(folder, k, r, ens_.paths[int(Role::striker)], ens_.paths[int(Role::goalkeeper)]);
-      json o;
-      o["striker_opponents"] = c.striker_opponents;
-      o["goalkeeper_opponents"] = c.goalkeeper_opponents;
-      for (int i = 0; i < n; ++i) {
-        o["strikers"].push_back(
-            {{"agent", ens_.paths[int(Role::striker)][size_t(i)]},
-             {"opponent",
-              ens_.paths[int(Role::goalkeeper)][size_t(c.striker_opponents[size_t(i)])]}});
-        o["goalkeepers"].push_back(
-            {{"agent", ens_.paths[int(Role::goalkeeper)][size_t(i)]},
-             {"opponent",
-              ens_.paths[int(Role::striker)][size_t(c.goalkeeper_opponents[size_t(i)])]}});
+      OpponentChoice c;
+      if (root()) {
+        c = strongest_opponents(cfg_.selection == "goal_rate" ? r.goal_rate() : r.striker_return(),
+                                n, n);
+        const std::string folder = fmt::format("iter-{}", k);
+        write_matrix(folder, k, r, ens_.paths[int(Role::striker)],
+                     ens_.paths[int(Role::goalkeeper)]);
+        json o;
+        o["striker_opponents"] = c.striker_opponents;
+        o["goalkeeper_opponents"] = c.goalkeeper_opponents;
+        for (int i = 0; i < n; ++i) {
+          o["strikers"].push_back(
+              {{"agent", ens_.paths[int(Role::striker)][size_t(i)]},
+               {"opponent",
+                ens_.paths[int(Role::goalkeeper)][size_t(c.striker_opponents[size_t(i)])]}});
+          o["goalkeepers"].push_back(
+              {{"agent", ens_.paths[int(Role::goalkeeper)][size_t(i)]},
+               {"opponent",
+                ens_.paths[int(Role::striker)][size_t(c.goalkeeper_opponents[size_t(i)])]}});
+        }
+        write_text_atomic(path(folder + "/opponents.json"), o.dump(2) + "\n");
       }
-      write_text_atomic(path(folder + "/opponents.json"), o.dump(2) + "\n");
+      c = share_choice(c);
       fault_point(fmt::format("sweep:{}", k));
-      save_league(k - 1, &r, &c);
+      if (root()) save_league(k - 1, &r, &c);
       swept = c;
       if (stopped()) return timing_;
     }
     if (!train(k, *swept)) return timing_;
-    save_league(k, nullptr, nullptr);
+    if (root()) save_league(k, nullptr, nullptr);
     swept.reset();
     if (stopped()) return timing_;
   }
-  if (!fs::exists(path("final/matrix.json"))) {
+  if (!st.final_done) {
     const TournamentResult r = sweep(N + 1, "final sweep", cfg_.episodes_per_pair,
                                      frozen(Role::striker), frozen(Role::goalkeeper));
-    write_matrix("final", N + 1, r, ens_.paths[int(Role::striker)],
-                 ens_.paths[int(Role::goalkeeper)]);
+    if (root())
+      write_matrix("final", N + 1, r, ens_.paths[int(Role::striker)],
+                   ens_.paths[int(Role::goalkeeper)]);
   }
   if (stopped()) return timing_;
-  if (cfg_.cross_episodes_per_pair > 0 && !fs::exists(path("cross/ratings.json")))
-    cross_iteration();
+  if (cfg_.cross_episodes_per_pair > 0 && !st.cross_done) cross_iteration();
+  comm_.set_phase("done");
   timing_.total_s = seconds_since(start_);
   return timing_;
 }
@@ -706,15 +896,28 @@ LeagueTiming LeagueRun::run(bool resume) {
 LeagueTiming run_league(const LeagueConfig& cfg, const std::string& dir, bool resume,
                         const std::function<void(const LeagueProgress&)>& progress,
                         const std::atomic<bool>* stop) {
+  LeagueComm& comm = LeagueComm::world();
   LeagueConfig c = cfg;
-  if (resume) {
-    const std::string p = (fs::path(dir) / "config.json").string();
-    if (!fs::exists(p))
-      throw LeagueConfigError(
-          fmt::format("--resume {}: no config.json there; is it a league folder?", dir));
-    c = load_league_config(p, league_preset("quick"));
+  if (comm.rank() == 0) {
+    if (resume) {
+      const std::string p = (fs::path(dir) / "config.json").string();
+      if (!fs::exists(p))
+        throw LeagueConfigError(
+            fmt::format("--resume {}: no config.json there; is it a league folder?", dir));
+      c = load_league_config(p, league_preset("quick"));
+    }
+    validate(c, resume ? dir + "/config.json" : "league config");
   }
-  validate(c, resume ? dir + "/config.json" : "league config");
+  if (comm.distributed()) {
+    // rank 0's config (its config.json on a resume) for every rank, threads per rank included
+    comm.set_phase("start (the config from rank 0)");
+    const std::string text = league_config_to_json(c);
+    std::vector<uint8_t> b(text.begin(), text.end());
+    comm.broadcast(b);
+    if (comm.rank() != 0)
+      c = parse_league_config(std::string(b.begin(), b.end()), "the league config from rank 0",
+                              league_preset("quick"));
+  }
   LeagueRun run(c, dir, progress, stop);
   return run.run(resume);
 }

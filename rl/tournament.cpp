@@ -131,6 +131,28 @@ TournamentResult run_tournament_pairwise(const EnvConfig& cfg, const std::vector
   return play_pairs(cfg, strikers, goalkeepers, opt, false);
 }
 
+TournamentResult run_tournament_slice(const EnvConfig& cfg, const std::vector<Policy*>& strikers,
+                                      const std::vector<Policy*>& goalkeepers,
+                                      const TournamentOptions& opt, int pair_begin, int pair_end) {
+  check(cfg, strikers, goalkeepers, opt);
+  const int S = int(strikers.size()), G = int(goalkeepers.size());
+  if (pair_begin < 0 || pair_end > S * G || pair_begin > pair_end)
+    throw std::invalid_argument(fmt::format("tournament: pairs [{}, {}) are not in the {} x {} sweep",
+                                            pair_begin, pair_end, S, G));
+  const auto start = std::chrono::steady_clock::now();
+  const int P = envs_per_pair(opt.episodes_per_pair);
+  TournamentResult r;
+  r.strikers = S, r.goalkeepers = G, r.episodes_per_pair = 2 * P;
+  if (pair_begin == pair_end) return r;
+  std::vector<Match> matches;
+  for (int k = pair_begin; k < pair_end; ++k)
+    matches.push_back({(k - pair_begin) * P, P, strikers[size_t(k / G)], goalkeepers[size_t(k % G)]});
+  r.pairs = play(cfg, (pair_end - pair_begin) * P, pair_begin * P, std::move(matches), opt,
+                 &r.env_steps);
+  r.seconds = seconds_since(start);
+  return r;
+}
+
 OpponentChoice strongest_opponents(const std::vector<double>& striker_return, int strikers,
                                    int goalkeepers) {
   if (strikers < 1 || goalkeepers < 1 ||

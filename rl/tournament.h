@@ -51,6 +51,15 @@ TournamentResult run_tournament(const EnvConfig& cfg, const std::vector<Policy*>
                                 const std::vector<Policy*>& goalkeepers,
                                 const TournamentOptions& opt);
 
+// Pairs [pair_begin, pair_end) of the sweep (row-major: pair i G + j is striker i against
+// goalkeeper j) in one batch numbered as in the whole sweep (BatchEnv's first_env): the
+// tallies the whole sweep gives them, bit for bit, since every policy's actions on a row
+// depend on that row alone (a rank's slice of the distributed league, docs/distributed.md).
+// `pairs` holds the slice's pairs only; strikers and goalkeepers count the whole sweep's.
+TournamentResult run_tournament_slice(const EnvConfig& cfg, const std::vector<Policy*>& strikers,
+                                      const std::vector<Policy*>& goalkeepers,
+                                      const TournamentOptions& opt, int pair_begin, int pair_end);
+
 // The same pairs evaluated one after another, each in its own batch of P environments
 // numbered as in the sweep (BatchEnv's first_env): with deterministic policies it gives
 // the sweep's matrix exactly (the test of the sweep) at a pair's cost each time (the peer

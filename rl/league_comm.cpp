@@ -1,0 +1,188 @@
+#include "rl/league_comm.h"
+
+#include <fmt/format.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <csignal>
+#include <cstdio>
+#include <cstdlib>
+#include <thread>
+
+#ifdef FOOS_HAVE_MPI
+#include <mpi.h>
+#endif
+
+namespace foos {
+
+namespace {
+
+// What a SIGTERM (mpirun ending the world after a rank died) prints: formatted ahead, as a
+// signal handler may only write(2).
+char g_term_message[1024] = "";
+size_t g_term_length = 0;
+
+extern "C" void on_league_sigterm(int) {
+  if (g_term_length) {
+    ssize_t w = ::write(2, g_term_message, g_term_length);
+    (void)w;
+  }
+  _exit(128 + SIGTERM);
+}
+
+bool started_by_mpirun() {
+  for (const char* v : {"OMPI_COMM_WORLD_SIZE", "PMIX_RANK", "PMI_SIZE", "MPI_LOCALNRANKS"})
+    if (std::getenv(v)) return true;
+  return false;
+}
+
+}  // namespace
+
+LeagueComm& LeagueComm::world() {
+  static LeagueComm w;
+  return w;
+}
+
+bool LeagueComm::mpi_built() const {
+#ifdef FOOS_HAVE_MPI
+  return true;
+#else
+  return false;
+#endif
+}
+
+LeagueComm::LeagueComm() {
+  if (const char* t = std::getenv("FOOS_MPI_TIMEOUT_S")) timeout_s_ = std::atof(t);
+#ifdef FOOS_HAVE_MPI
+  if (!started_by_mpirun()) return;
+  int provided = 0;
+  MPI_Init_thread(nullptr, nullptr, MPI_THREAD_FUNNELED, &provided);
+  MPI_Comm_set_errhandler(MPI_COMM_WORLD, MPI_ERRORS_RETURN);
+  MPI_Comm_rank(MPI_COMM_WORLD, &rank_);
+  MPI_Comm_size(MPI_COMM_WORLD, &size_);
+  mpi_ = true;
+  if (size_ > 1) std::signal(SIGTERM, on_league_sigterm);
+  set_phase("start");
+#endif
+}
+
+void LeagueComm::set_phase(const std::string& phase) {
+  phase_ = phase;
+  if (!distributed()) return;
+  const std::string m = fmt::format(
+      "foos league: rank {} of {} stopped in phase {}: another rank died or the world was "
+      "ended (see mpirun's message for which); only completed phases are recorded, foos "
+      "league --resume DIR continues\n",
+      rank_, size_, phase);
+  g_term_length = std::min(m.size(), sizeof g_term_message);
+  std::memcpy(g_term_message, m.data(), g_term_length);
+}
+
+void LeagueComm::abort(const std::string& message, int code) {
+  std::fprintf(stderr, "foos league: rank %d of %d (phase %s): %s\n", rank_, size_,
+               phase_.c_str(), message.c_str());
+  std::fflush(stderr);
+#ifdef FOOS_HAVE_MPI
+  if (mpi_) MPI_Abort(MPI_COMM_WORLD, code);
+#endif
+  std::exit(code);
+}
+
+void LeagueComm::finalize() {
+#ifdef FOOS_HAVE_MPI
+  if (mpi_) {
+    if (size_ > 1) std::signal(SIGTERM, SIG_DFL);
+    MPI_Finalize();
+    mpi_ = false;
+    rank_ = 0, size_ = 1;
+  }
+#endif
+}
+
+void LeagueComm::wait(void* request, int peer, const char* what) {
+#ifdef FOOS_HAVE_MPI
+  auto* req = static_cast<MPI_Request*>(request);
+  const auto deadline =
+      std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s_);
+  auto pause = std::chrono::microseconds(20);
+  for (;;) {
+    int done = 0;
+    if (MPI_Test(req, &done, MPI_STATUS_IGNORE) != MPI_SUCCESS)
+      abort(fmt::format("MPI failed to {} rank {}", what, peer));
+    if (done) return;
+    if (std::chrono::steady_clock::now() > deadline)
+      abort(fmt::format(
+          "no answer from rank {} within {:.0f} s (trying to {} it); is it alive and "
+          "reachable (docs/distributed.md: firewalls, --mca btl_tcp_if_include)? Raise the "
+          "limit with FOOS_MPI_TIMEOUT_S",
+          peer, timeout_s_, what));
+    std::this_thread::sleep_for(pause);
+    if (pause < std::chrono::milliseconds(5)) pause *= 2;  // waiting for a long phase: idle
+  }
+#else
+  (void)request, (void)peer, (void)what;
+#endif
+}
+
+void LeagueComm::broadcast(std::vector<uint8_t>& bytes) {
+  if (!distributed()) return;
+#ifdef FOOS_HAVE_MPI
+  constexpr int kTagSize = 11, kTagData = 12;
+  if (rank_ == 0) {
+    uint64_t n = bytes.size();
+    for (int r = 1; r < size_; ++r) {
+      MPI_Request q;
+      MPI_Isend(&n, 1, MPI_UINT64_T, r, kTagSize, MPI_COMM_WORLD, &q);
+      wait(&q, r, "send to");
+      MPI_Isend(bytes.data(), int(n), MPI_BYTE, r, kTagData, MPI_COMM_WORLD, &q);
+      wait(&q, r, "send to");
+    }
+  } else {
+    uint64_t n = 0;
+    MPI_Request q;
+    MPI_Irecv(&n, 1, MPI_UINT64_T, 0, kTagSize, MPI_COMM_WORLD, &q);
+    wait(&q, 0, "receive from");
+    bytes.assign(static_cast<size_t>(n), 0);
+    MPI_Irecv(bytes.data(), int(n), MPI_BYTE, 0, kTagData, MPI_COMM_WORLD, &q);
+    wait(&q, 0, "receive from");
+  }
+#endif
+}
+
+std::vector<std::vector<uint8_t>> LeagueComm::gather(const std::vector<uint8_t>& mine) {
+  std::vector<std::vector<uint8_t>> out;
+  if (rank_ == 0) out.push_back(mine);
+  if (!distributed()) return out;
+#ifdef FOOS_HAVE_MPI
+  constexpr int kTagSize = 21, kTagData = 22;
+  if (rank_ == 0) {
+    for (int r = 1; r < size_; ++r) {
+      uint64_t n = 0;
+      MPI_Request q;
+      MPI_Irecv(&n, 1, MPI_UINT64_T, r, kTagSize, MPI_COMM_WORLD, &q);
+      wait(&q, r, "receive from");
+      std::vector<uint8_t> b(static_cast<size_t>(n));
+      MPI_Irecv(b.data(), int(n), MPI_BYTE, r, kTagData, MPI_COMM_WORLD, &q);
+      wait(&q, r, "receive from");
+      out.push_back(std::move(b));
+    }
+  } else {
+    uint64_t n = mine.size();
+    MPI_Request q;
+    MPI_Isend(&n, 1, MPI_UINT64_T, 0, kTagSize, MPI_COMM_WORLD, &q);
+    wait(&q, 0, "send to");
+    MPI_Isend(const_cast<uint8_t*>(mine.data()), int(n), MPI_BYTE, 0, kTagData, MPI_COMM_WORLD,
+              &q);
+    wait(&q, 0, "send to");
+  }
+#endif
+  return out;
+}
+
+std::pair<int, int> rank_block(int count, int rank, int ranks) {
+  const int base = count / ranks, extra = count % ranks;
+  const int first = rank * base + std::min(rank, extra);
+  return {first, first + base + (rank < extra ? 1 : 0)};
+}
+
+}  // namespace foos

@@ -1,0 +1,187 @@
+// The distributed league (docs/distributed.md) end to end through mpirun: a tiny league on
+// 2 ranks writes the files of the same league on one process; a rank killed mid-iteration
+// stops the league with a message naming the ranks and the phase, and --resume on one process
+// finishes it with the files of an uninterrupted run; a rank that stops answering makes the
+// others abort within the timeout. Skipped when mpirun or MPI support is missing.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+namespace foos {
+namespace {
+
+namespace fs = std::filesystem;
+using ::testing::HasSubstr;
+
+struct Cmd {
+  int rc = 0;
+  std::string out;
+  double seconds = 0;
+};
+
+fs::path test_dir() {
+  const auto* t = ::testing::UnitTest::GetInstance()->current_test_info();
+  return fs::temp_directory_path() / (std::string("foos_mpi_") + t->name());
+}
+
+// `ranks` 0: the plain process; else mpirun -np ranks, with the env vars passed by -x.
+Cmd run(int ranks, const std::string& args, const std::vector<std::string>& env = {}) {
+  std::string cmd;
+  if (ranks > 0) {
+    cmd = "mpirun --allow-run-as-root --oversubscribe -np " + std::to_string(ranks);
+    for (const auto& e : env) cmd += " -x " + e;
+  } else {
+    for (const auto& e : env) cmd += e + " ";
+  }
+  const fs::path log = test_dir() / "last.log";
+  cmd += std::string(" ") + FOOS_BIN + " " + args + " > " + log.string() + " 2>&1";
+  const auto t0 = std::chrono::steady_clock::now();
+  const int rc = std::system(cmd.c_str());
+  Cmd c;
+  c.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  c.rc = WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
+  std::ifstream f(log);
+  std::stringstream ss;
+  ss << f.rdbuf();
+  c.out = ss.str();
+  return c;
+}
+
+std::string read(const fs::path& p) {
+  std::ifstream f(p, std::ios::binary);
+  std::stringstream ss;
+  ss << f.rdbuf();
+  return ss.str();
+}
+
+// progress.csv without its timing columns (wall_s, time/fps, sim_s, inference_s, update_s)
+std::string without_timings(const std::string& csv) {
+  std::stringstream in(csv);
+  std::string line, out;
+  while (std::getline(in, line)) {
+    std::stringstream ls(line);
+    std::string cell;
+    int col = 0;
+    while (std::getline(ls, cell, ',')) {
+      if (col != 1 && col < 22) out += cell + ",";
+      ++col;
+    }
+    out += "\n";
+  }
+  return out;
+}
+
+std::vector<std::string> league_files(const fs::path& dir) {
+  std::vector<std::string> files;
+  for (const auto& e : fs::recursive_directory_iterator(dir))
+    if (e.is_regular_file()) {
+      const std::string ext = e.path().extension().string();
+      if (ext == ".ckpt" || ext == ".json" || ext == ".csv" || ext == ".league")
+        files.push_back(fs::relative(e.path(), dir).string());
+    }
+  std::sort(files.begin(), files.end());
+  return files;
+}
+
+// Every file byte for byte (progress.csv without its timings): matrices, opponents.json,
+// every agent checkpoint (weights, Adam moments, normaliser, random state), league.league.
+void expect_same_league(const fs::path& a, const fs::path& b) {
+  const auto fa = league_files(a), fb = league_files(b);
+  EXPECT_EQ(fa, fb);
+  EXPECT_GT(fa.size(), 20u);
+  for (const std::string& f : fa) {
+    if (f.find("progress/") != std::string::npos)
+      EXPECT_EQ(without_timings(read(a / f)), without_timings(read(b / f))) << f;
+    else
+      EXPECT_TRUE(read(a / f) == read(b / f)) << f << " differs";
+  }
+}
+
+// ensemble 2: 4 learners (2 per rank) and 4 pairs (2 per rank); opponents sampled
+// (opponent_deterministic false, the default), the case where a split could change draws
+const char* kTiny = R"({"ensemble": 2, "iterations": 2, "rollouts_per_iteration": 3,
+  "episodes_per_pair": 8, "cross_episodes_per_pair": 4, "threads": 1,
+  "train": {"num_envs": 8, "n_steps_per_env": 32, "minibatch_size": 64, "n_epochs": 2,
+            "actor_layers": [16], "critic_layers": [16]}})";
+
+class LeagueMpi : public ::testing::Test {
+ protected:
+  void SetUp() override {
+#ifndef FOOS_HAVE_MPI
+    GTEST_SKIP() << "foos was built without MPI (find_package(MPI) failed): install "
+                    "libopenmpi-dev and reconfigure";
+#endif
+    if (std::system("command -v mpirun > /dev/null 2>&1") != 0)
+      GTEST_SKIP() << "mpirun not found (apt-get install openmpi-bin)";
+    dir_ = test_dir();
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+    cfg_ = (dir_ / "tiny.json").string();
+    std::ofstream(cfg_) << kTiny;
+  }
+  std::string league(const fs::path& out) const {
+    return "league --config " + cfg_ + " --no-report --out " + out.string();
+  }
+  fs::path dir_;
+  std::string cfg_;
+};
+
+TEST_F(LeagueMpi, TwoRanksWriteTheFilesOfOneProcess) {
+  Cmd c = run(0, league(dir_ / "one"));
+  ASSERT_EQ(c.rc, 0) << c.out;
+  c = run(2, league(dir_ / "two"));
+  ASSERT_EQ(c.rc, 0) << c.out;
+  EXPECT_THAT(c.out, HasSubstr("on 2 ranks"));
+  expect_same_league(dir_ / "one", dir_ / "two");
+  // 3 ranks: an uneven split (learners 2 + 1 + 1, pairs 2 + 1 + 1)
+  c = run(3, league(dir_ / "three"));
+  ASSERT_EQ(c.rc, 0) << c.out;
+  expect_same_league(dir_ / "one", dir_ / "three");
+}
+
+TEST_F(LeagueMpi, AKilledRankStopsTheLeagueAndResumeFinishesIt) {
+  Cmd c = run(0, league(dir_ / "whole"));
+  ASSERT_EQ(c.rc, 0) << c.out;
+  // rank 1 is killed (SIGKILL) before rollout 1 of iteration 2's training
+  const fs::path killed = dir_ / "killed";
+  c = run(2, league(killed), {"FOOS_LEAGUE_KILL_AT=train:2:1", "FOOS_LEAGUE_FAULT_RANK=1"});
+  EXPECT_NE(c.rc, 0) << c.out;
+  EXPECT_THAT(c.out, HasSubstr("rank 0 of 2 stopped in phase train"));
+  EXPECT_THAT(c.out, HasSubstr("iteration 2"));
+  EXPECT_FALSE(fs::exists(killed / "iter-2/strikers")) << "an unfinished phase was recorded";
+  EXPECT_FALSE(fs::exists(killed / "final/matrix.json"));
+  // on one process
+  c = run(0, "league --no-report --resume " + killed.string());
+  ASSERT_EQ(c.rc, 0) << c.out;
+  expect_same_league(dir_ / "whole", killed);
+  // killed on one process after iteration 2's sweep, resumed on 2 ranks
+  const fs::path swept = dir_ / "swept";
+  c = run(0, league(swept), {"FOOS_LEAGUE_KILL_AT=sweep:2"});
+  EXPECT_NE(c.rc, 0) << c.out;
+  c = run(2, "league --no-report --resume " + swept.string());
+  ASSERT_EQ(c.rc, 0) << c.out;
+  expect_same_league(dir_ / "whole", swept);
+}
+
+TEST_F(LeagueMpi, ARankThatStopsAnsweringFailsWithinTheTimeout) {
+  const fs::path out = dir_ / "hung";
+  Cmd c = run(2, league(out) + " --mpi-timeout 3",
+              {"FOOS_LEAGUE_HANG_AT=train:1:1", "FOOS_LEAGUE_FAULT_RANK=1"});
+  EXPECT_NE(c.rc, 0) << c.out;
+  EXPECT_THAT(c.out, HasSubstr("rank 0 of 2 (phase train results of iteration 1)"));
+  EXPECT_THAT(c.out, HasSubstr("no answer from rank 1 within 3 s"));
+  EXPECT_LT(c.seconds, 60) << c.out;
+  EXPECT_FALSE(fs::exists(out / "iter-1/strikers"));
+}
+
+}  // namespace
+}  // namespace foos
