@@ -16,6 +16,7 @@
 #include "cli/progress.h"
 #include "rl/agent_policy.h"
 #include "rl/league.h"
+#include "rl/league_comm.h"
 #include "rl/trainer.h"
 
 namespace foos::cli {
@@ -106,8 +107,12 @@ void run_bench_league(const BenchLeagueArgs& a) {
   const fs::path dir =
       a.out.empty() ? fs::temp_directory_path() / fmt::format("foos-bench-league-{}", a.preset)
                     : fs::path(a.out);
-  fs::remove_all(dir);
-  auto progress = [](const LeagueProgress& p) {
+  // under mpirun (docs/distributed.md) rank 0 owns the folder and prints
+  LeagueComm& comm = LeagueComm::world();
+  const bool root = comm.rank() == 0;
+  if (root) fs::remove_all(dir);
+  auto progress = [root](const LeagueProgress& p) {
+    if (!root) return;
     static std::string last;
     const std::string now = fmt::format("iteration {} | {}", p.iteration, p.phase);
     if (now == last) return;
@@ -115,7 +120,17 @@ void run_bench_league(const BenchLeagueArgs& a) {
     fmt::print(stderr, "{} | {:.0f} samples/s | {} elapsed | ETA {}\n", now, p.samples_per_s,
                hms(p.elapsed_s), hms(p.eta_s));
   };
-  const LeagueTiming t = run_league(cfg, dir.string(), false, progress, nullptr);
+  LeagueTiming t;
+  try {
+    t = run_league(cfg, dir.string(), false, progress, nullptr);
+  } catch (const std::exception& e) {
+    if (!comm.distributed()) throw;
+    comm.abort(e.what(), kExitUserError);
+  }
+  const int ranks = comm.size();
+  const int64_t sent = comm.bytes_sent(), received = comm.bytes_received();
+  comm.finalize();
+  if (!root) return;
   nlohmann::json j;
   j["bench"] = "league";
   j["preset"] = a.preset;
@@ -124,6 +139,9 @@ void run_bench_league(const BenchLeagueArgs& a) {
   j["rollouts_per_iteration"] = cfg.rollouts_per_iteration;
   j["rollout_transitions"] = cfg.train.rollout_transitions();
   j["threads"] = a.threads;
+  j["ranks"] = ranks;
+  j["rank0_bytes_sent"] = sent;
+  j["rank0_bytes_received"] = received;
   j["wall_s"] = t.total_s;
   j["sweep_s"] = t.sweep_s;
   j["sim_s"] = t.sim_s;
@@ -137,11 +155,12 @@ void run_bench_league(const BenchLeagueArgs& a) {
     return;
   }
   fmt::print(
-      "league {}: {} + {} agents, {} iterations of {} rollouts of {}: {} ({:.0f} s; sweeps {:.0f} "
-      "s, simulation {:.0f} s, inference {:.0f} s, updates {:.0f} s); {:.0f} learner samples/s "
+      "league {}: {} + {} agents, {} iterations of {} rollouts of {}, {} rank(s) x {} threads "
+      "(rank 0 sent {} and received {} bytes): {} ({:.1f} s; sweeps {:.1f} "
+      "s, simulation {:.1f} s, inference {:.1f} s, updates {:.1f} s); {:.0f} learner samples/s "
       "of all agents together while training; the paper: about 144 h on two laptops\n",
       a.preset, cfg.ensemble, cfg.ensemble, cfg.iterations, cfg.rollouts_per_iteration,
-      cfg.train.rollout_transitions(), hms(t.total_s), t.total_s, t.sweep_s, t.sim_s, t.inference_s,
+      cfg.train.rollout_transitions(), ranks, a.threads, sent, received, hms(t.total_s), t.total_s, t.sweep_s, t.sim_s, t.inference_s,
       t.update_s, double(t.samples) / (t.total_s - t.sweep_s));
 }
 

@@ -4,6 +4,8 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <climits>
+#include <cstdint>
 #include <csignal>
 #include <cstdio>
 #include <cstdlib>
@@ -30,7 +32,7 @@ extern "C" void on_league_sigterm(int) {
   _exit(128 + SIGTERM);
 }
 
-bool started_by_mpirun() {
+[[maybe_unused]] bool started_by_mpirun() {
   for (const char* v : {"OMPI_COMM_WORLD_SIZE", "PMIX_RANK", "PMI_SIZE", "MPI_LOCALNRANKS"})
     if (std::getenv(v)) return true;
   return false;
@@ -126,6 +128,7 @@ void LeagueComm::wait(void* request, int peer, const char* what) {
 
 void LeagueComm::broadcast(std::vector<uint8_t>& bytes) {
   if (!distributed()) return;
+  if (bytes.size() > size_t(INT32_MAX)) abort("a message over 2 GiB (an ensemble too large)");
 #ifdef FOOS_HAVE_MPI
   constexpr int kTagSize = 11, kTagData = 12;
   if (rank_ == 0) {
@@ -136,6 +139,7 @@ void LeagueComm::broadcast(std::vector<uint8_t>& bytes) {
       wait(&q, r, "send to");
       MPI_Isend(bytes.data(), int(n), MPI_BYTE, r, kTagData, MPI_COMM_WORLD, &q);
       wait(&q, r, "send to");
+      sent_ += int64_t(n) + 8;
     }
   } else {
     uint64_t n = 0;
@@ -145,7 +149,10 @@ void LeagueComm::broadcast(std::vector<uint8_t>& bytes) {
     bytes.assign(static_cast<size_t>(n), 0);
     MPI_Irecv(bytes.data(), int(n), MPI_BYTE, 0, kTagData, MPI_COMM_WORLD, &q);
     wait(&q, 0, "receive from");
+    received_ += int64_t(n) + 8;
   }
+#else
+  (void)bytes;
 #endif
 }
 
@@ -153,6 +160,7 @@ std::vector<std::vector<uint8_t>> LeagueComm::gather(const std::vector<uint8_t>&
   std::vector<std::vector<uint8_t>> out;
   if (rank_ == 0) out.push_back(mine);
   if (!distributed()) return out;
+  if (mine.size() > size_t(INT32_MAX)) abort("a message over 2 GiB (an ensemble too large)");
 #ifdef FOOS_HAVE_MPI
   constexpr int kTagSize = 21, kTagData = 22;
   if (rank_ == 0) {
@@ -164,6 +172,7 @@ std::vector<std::vector<uint8_t>> LeagueComm::gather(const std::vector<uint8_t>&
       std::vector<uint8_t> b(static_cast<size_t>(n));
       MPI_Irecv(b.data(), int(n), MPI_BYTE, r, kTagData, MPI_COMM_WORLD, &q);
       wait(&q, r, "receive from");
+      received_ += int64_t(n) + 8;
       out.push_back(std::move(b));
     }
   } else {
@@ -174,6 +183,7 @@ std::vector<std::vector<uint8_t>> LeagueComm::gather(const std::vector<uint8_t>&
     MPI_Isend(const_cast<uint8_t*>(mine.data()), int(n), MPI_BYTE, 0, kTagData, MPI_COMM_WORLD,
               &q);
     wait(&q, 0, "send to");
+    sent_ += int64_t(n) + 8;
   }
 #endif
   return out;

@@ -48,6 +48,9 @@ class LeagueComm {
   // Prints "foos league: rank R (phase P): message" and ends every rank (MPI_Abort with
   // `code`; std::exit in a single process).
   [[noreturn]] void abort(const std::string& message, int code = 2);
+  // Payload bytes this rank sent and received (foos bench league's traffic figures).
+  int64_t bytes_sent() const { return sent_; }
+  int64_t bytes_received() const { return received_; }
   // MPI_Finalize (after which the world is rank 0 of 1 again).
   void finalize();
 
@@ -57,6 +60,7 @@ class LeagueComm {
   int rank_ = 0, size_ = 1;
   bool mpi_ = false;
   double timeout_s_ = 1800;
+  int64_t sent_ = 0, received_ = 0;
   std::string phase_ = "start";
 };
 
