@@ -260,6 +260,14 @@ void finish_run(const Trainer& tr, const Run& run, const TrainArgs& a, double el
   fmt::print(stderr, "foos train: {} after {} samples ({} rollouts) in {:.1f} s; wrote {}\n",
              g_stop.load() ? "stopped by Ctrl-C" : "done", tr.agent().samples, tr.agent().rollouts,
              elapsed, final_path);
+  if (const ObsHistograms* h = tr.obs_histograms()) {  // record_obs_histograms
+    const std::string hp = (fs::path(run.out) / "obs_histograms.json").string();
+    nlohmann::json j = h->to_json();
+    j["channels"] = tr.agent().spec().channels;
+    j["samples"] = tr.agent().samples;
+    write_text_atomic(hp, j.dump() + "\n");
+    fmt::print(stderr, "foos train: wrote {}\n", hp);
+  }
   if (a.eval_episodes > 0) {
     fmt::print(stderr, "foos train: evaluating over {} episodes per opponent\n", a.eval_episodes);
     write_evaluation(run.cfg, tr.agent(), a.eval_episodes, run.out);

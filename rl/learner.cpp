@@ -73,6 +73,7 @@ StepOutputs Learner::slot_outputs(int t) {
 
 void Learner::first_observation(const float* batch_obs) {
   copy_rows(buf_.obs.data(), batch_obs + size_t(begin_) * buf_.D, size_t(buf_.E) * buf_.D);
+  if (obs_hist_) obs_hist_->add(buf_.obs.data(), buf_.E);
   // VecNormalize.reset(): update with the first observations, then normalise them
   agent_.obs_norm.update(buf_.obs.data(), buf_.E);
   agent_.obs_norm.normalize(buf_.obs.data(), buf_.E);
@@ -114,6 +115,7 @@ void Learner::record(int t, const EpisodeRunner& runner) {
     window_.emplace_back(ep.returns[int(role_)], double(ep.steps));
     if (window_.size() > kWindow) window_.pop_front();
   }
+  if (obs_hist_) obs_hist_->add(next_obs, E);
   agent_.obs_norm.update(next_obs, E);
   agent_.obs_norm.normalize(next_obs, E);
   agent_.ret_norm.step(&buf_.rewards[o], &buf_.done[o]);

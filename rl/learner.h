@@ -21,6 +21,7 @@
 #include "rl/agent.h"
 #include "rl/agent_policy.h"
 #include "rl/episode_runner.h"
+#include "rl/obs_histogram.h"
 #include "rl/ppo.h"
 
 namespace foos {
@@ -55,6 +56,9 @@ class Learner {
   int match() const { return match_; }
   int begin() const { return begin_; }
   const RolloutBuffer& buffer() const { return buf_; }
+  // Where to count the raw observations the learner is handed (first_observation, end_step;
+  // before VecNormalize); null (the default): none are counted.
+  void set_obs_histograms(ObsHistograms* h) { obs_hist_ = h; }
 
   // Slot t of the rollout, for a caller that has the batch's step write straight into it
   // (a learner that plays the whole batch).
@@ -101,6 +105,7 @@ class Learner {
   AlignedVector<float> boot_obs_, boot_val_, final_values_;
   std::vector<int32_t> boot_idx_;
   std::deque<std::pair<double, double>> window_;
+  ObsHistograms* obs_hist_ = nullptr;
 };
 
 }  // namespace foos

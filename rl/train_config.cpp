@@ -87,6 +87,11 @@ void visit(TrainConfig& c, F&& f) {
            "DIR/agent.ckpt"},
     c.checkpoint_every_rollouts);
   f(KeyDoc{"checkpoint_keep", "periodic checkpoints kept"}, c.checkpoint_keep);
+  f(KeyDoc{"record_obs_histograms",
+           "record 64-bin histograms over [-1, 1] of every raw observation dimension the learner "
+           "sees (kept across --resume) and write DIR/obs_histograms.json (foos experiment "
+           "obs-importance, docs/experiments.md)"},
+    c.record_obs_histograms);
   f(KeyDoc{"pretrain",
            "demonstrations file (`foos plan --demos`) to behaviour-clone the fresh agent on "
            "before PPO (docs/training.md, \"Imitation warm start\"); empty: none"},

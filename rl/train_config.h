@@ -64,6 +64,10 @@ struct TrainConfig {
   int threads = 2;
   int checkpoint_every_rollouts = 100;  // 0: only the final checkpoint
   int checkpoint_keep = 3;
+  // per-dimension histograms of the raw observations the learner sees, kept in the trainer
+  // state and written to DIR/obs_histograms.json (the dropout permutation test,
+  // docs/experiments.md)
+  bool record_obs_histograms = false;
   // imitation warm start (rl/pretrain.h)
   std::string pretrain;  // demonstrations file; "" = none
   int pretrain_epochs = 30;

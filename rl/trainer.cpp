@@ -171,6 +171,10 @@ void Trainer::init(const std::optional<AgentCheckpoint>& opponent_ckpt,
                                        cfg_.n_steps_per_env, make_ppo_config(cfg_), cfg_.gamma,
                                        cfg_.gae_lambda);
   final_obs_.assign(size_t(E) * spec.net.obs_dim, 0.0f);
+  if (cfg_.record_obs_histograms) {
+    obs_hist_ = std::make_unique<ObsHistograms>(spec.net.obs_dim);
+    learner_->set_obs_histograms(obs_hist_.get());
+  }
   opponent_ =
       make_opponent_policy(task_.opponent, opponent_ckpt, orole, env_cfg_, env_->obs_dim(orole),
                            channels, cfg_.seed ^ kOpponentStream, cfg_.opponent_deterministic);
@@ -283,6 +287,7 @@ std::string Trainer::save_state() const {
   for (const auto& [r, l] : learner_->window()) w.push_back({r, l});
   j["window"] = w;
   if (opponent_ && !opponent_->rng_state().empty()) j["opponent_rng"] = opponent_->rng_state();
+  if (obs_hist_) j["obs_histograms"] = obs_hist_->to_json();
   return j.dump();
 }
 
@@ -328,6 +333,17 @@ void Trainer::restore_state(const std::string& text) {
     learner_->set_window(std::move(window));
     if (opponent_ && !opponent_->rng_state().empty())
       opponent_->set_rng_state(j.at("opponent_rng").get<std::vector<uint64_t>>());
+    if (obs_hist_) {
+      if (!j.contains("obs_histograms"))
+        throw std::invalid_argument(
+            "trainer state: no obs_histograms (the run was started without "
+            "record_obs_histograms); resume it with record_obs_histograms false, or start a new "
+            "run");
+      *obs_hist_ = ObsHistograms::from_json(j.at("obs_histograms"), "trainer state obs_histograms");
+      if (obs_hist_->dims != learner_->buffer().D)
+        throw std::invalid_argument(
+            "trainer state: obs_histograms do not match the observation size");
+    }
   } catch (const json::exception& e) {
     throw std::invalid_argument(std::string("trainer state: ") + e.what());
   }

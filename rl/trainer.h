@@ -28,6 +28,7 @@
 #include "rl/checkpoint.h"
 #include "rl/episode_runner.h"
 #include "rl/learner.h"
+#include "rl/obs_histogram.h"
 #include "rl/ppo.h"
 #include "rl/pretrain.h"
 #include "rl/train_config.h"
@@ -115,6 +116,9 @@ class Trainer {
   const RolloutBuffer& buffer() const { return learner_->buffer(); }
   // What the imitation warm start did (a fresh run with demonstrations), else empty.
   const std::optional<PretrainReport>& pretrain_report() const { return pretrain_; }
+  // The histograms of the raw observations the learner saw (cfg.record_obs_histograms; kept
+  // in the trainer state, so they continue across a resume), else null.
+  const ObsHistograms* obs_histograms() const { return obs_hist_.get(); }
 
   // The agent plus trainer_state_json (save_state()), so that it can be resumed.
   AgentCheckpoint checkpoint() const;
@@ -138,6 +142,7 @@ class Trainer {
   std::unique_ptr<ArenaHolder> arena_;
   AlignedVector<float> final_obs_;
   std::optional<PretrainReport> pretrain_;  // [E][D] final observations of the learner's rod
+  std::unique_ptr<ObsHistograms> obs_hist_;
 };
 
 }  // namespace foos
