@@ -18,6 +18,7 @@
 #include <fstream>
 #include <map>
 #include <memory>
+#include <optional>
 #include <thread>
 
 #include "cli/command.h"
@@ -36,7 +37,7 @@ namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
 
 struct ExperimentArgs {
-  std::string name, budget = "quick", out;
+  std::string name, budget = "quick", out, importance;
   int seeds = 5;
   int64_t samples = 0;
   int threads = 1, jobs = 2;  // the faster schedule on 2 cores (docs/experiments.md)
@@ -199,6 +200,18 @@ void run_experiment(const ExperimentArgs& a) {
   plan.samples = budget_samples(def, a.budget, a.samples);
   for (int s = 1; s <= a.seeds; ++s) plan.seeds.push_back(uint64_t(s));
   plan.eval_episodes = a.eval_episodes;
+  if (def.importance_test && plan.eval_episodes < 1)
+    throw ExperimentError(
+        "obs-importance: --eval-episodes must be >= 1 (the episodes of the permutation test per "
+        "agent and perturbation; the paper's 100)");
+  if (!a.importance.empty() && !def.drop_worst)
+    throw ExperimentError(fmt::format("--importance is only for obs-drop-worst, not {}", def.name));
+  if (def.drop_worst) {
+    plan.drop_channel = worst_channel_of(a.importance, def.variants.at(0).channels);
+    plan.importance = fs::absolute(a.importance).lexically_normal().string();
+    fmt::print(stderr, "foos experiment {}: dropping '{}', the worst channel of {}\n", def.name,
+               plan.drop_channel, (fs::path(a.importance) / "importance.json").string());
+  }
   std::vector<ExperimentRun> runs = prepare_experiment(a.out, plan);
 
   const int64_t rollout = variant_config(def.variants[0], plan.samples, "").rollout_transitions();
@@ -212,8 +225,8 @@ void run_experiment(const ExperimentArgs& a) {
   fmt::print(stderr,
              "foos experiment {} ({}): {} variants x {} seeds, {} samples per run, {} job(s) x {} "
              "thread(s); runs: {} done, {} to resume, {} to evaluate, {} fresh\n",
-             def.name, def.figures, def.variants.size(), plan.seeds.size(), plan.samples, a.jobs,
-             a.threads, counts[int(ExperimentRun::State::done)],
+             def.name, def.figures, plan_variants(def, plan).size(), plan.seeds.size(),
+             plan.samples, a.jobs, a.threads, counts[int(ExperimentRun::State::done)],
              counts[int(ExperimentRun::State::resume)], counts[int(ExperimentRun::State::evaluate)],
              counts[int(ExperimentRun::State::fresh)]);
 
@@ -305,8 +318,33 @@ void run_experiment(const ExperimentArgs& a) {
   write_text_atomic((out / "summary.json").string(), summary.to_json().dump(2) + "\n");
   write_text_atomic((out / "summary.csv").string(), summary.to_csv());
   fmt::print("{}\n{}\n", (out / "summary.json").string(), (out / "summary.csv").string());
+  std::optional<ImportanceSummary> importance;
+  if (def.importance_test) {
+    const auto t0 = Clock::now();
+    importance = run_importance_test(a.out, plan, a.threads);
+    write_text_atomic((out / "importance.json").string(), importance->to_json().dump(2) + "\n");
+    write_text_atomic((out / "importance.csv").string(), importance->to_csv());
+    fmt::print("{}\n{}\n", (out / "importance.json").string(), (out / "importance.csv").string());
+    fmt::print(
+        stderr,
+        "foos experiment {}: permutation test, {} agents x {} episodes per perturbation, in "
+        "{:.1f} s; baseline return {:.4f}\n",
+        def.name, importance->seeds.size(), importance->episodes,
+        std::chrono::duration<double>(Clock::now() - t0).count(),
+        importance->baseline.empty() ? NAN : [&] {
+          double m = 0;
+          for (double b : importance->baseline) m += b;
+          return m / double(importance->baseline.size());
+        }());
+    for (const auto& e : importance->entries)
+      if (e.level == "channel")
+        fmt::print(stderr,
+                   "  importance {:<18} {:8.4f} [{:.4f}, {:.4f}] (agents {:.4f} to {:.4f})\n",
+                   e.name, e.mean, e.ci.lo, e.ci.hi, e.min, e.max);
+    fmt::print(stderr, "  worst channel (highest score): {}\n", importance->worst_channel);
+  }
 #ifdef FOOS_HAVE_VIEW
-  fmt::print("{}\n", write_experiment_report(a.out, summary));
+  fmt::print("{}\n", write_experiment_report(a.out, summary, importance ? &*importance : nullptr));
 #endif
   for (const auto& v : summary.variants) {
     const auto& m = v.metrics[0];
@@ -342,6 +380,9 @@ Registrar reg("", [](CLI::App& app) {
                 "Evaluation episodes per final agent and opponent (eval.json; 0: none)")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
+  c->add_option("--importance", a->importance,
+                "obs-drop-worst: the folder of a finished obs-importance experiment (its "
+                "importance.json names the channel to drop)");
   c->add_option("--out", a->out, "Experiment folder")->required();
   c->callback([a] { run_experiment(*a); });
 });

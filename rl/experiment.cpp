@@ -11,8 +11,12 @@
 #include <random>
 #include <sstream>
 
+#include "rl/agent_checkpoint.h"
 #include "rl/checkpoint_io.h"
 #include "rl/file_io.h"
+#include "rl/importance.h"
+#include "rl/obs_histogram.h"
+#include "rl/trainer.h"
 
 namespace foos {
 
@@ -70,6 +74,42 @@ const std::vector<ExperimentDef>& experiments() {
       b.channels = kPlayers;
       e.variants = {a, b};
       for (ExperimentVariant& v : e.variants) section_4_3(v);
+      d.push_back(e);
+    }
+    {
+      ExperimentDef e;
+      e.name = "obs-importance";
+      e.figures = "Fig. 4";
+      e.description =
+          "Dropout permutation test: the players space trained with its raw observations "
+          "recorded as histograms, then each channel of every final agent replaced by draws "
+          "from them; importance score = perturbed - unperturbed mean return";
+      e.paper_rollouts = 1050;
+      ExperimentVariant b;
+      b.name = "players";
+      b.label = "players (own_rod, player_positions, ball)";
+      b.channels = kPlayers;
+      b.record_obs_histograms = true;
+      section_4_3(b);
+      e.variants = {b};
+      e.importance_test = true;
+      d.push_back(e);
+    }
+    {
+      ExperimentDef e;
+      e.name = "obs-drop-worst";
+      e.figures = "Fig. 5";
+      e.description =
+          "Observation space: the players space against the same without the channel with "
+          "the worst importance score of an obs-importance result (--importance)";
+      e.paper_rollouts = 1050;
+      ExperimentVariant a;
+      a.name = "full";
+      a.label = "full (own_rod, player_positions, ball)";
+      a.channels = kPlayers;
+      section_4_3(a);
+      e.variants = {a};  // plan_variants() adds the space without the worst channel
+      e.drop_worst = true;
       d.push_back(e);
     }
     {
@@ -133,7 +173,7 @@ const std::vector<ExperimentDef>& experiments() {
 }
 
 const std::vector<std::string>& planned_experiments() {
-  static const std::vector<std::string> p = {"obs-importance", "obs-drop-worst"};
+  static const std::vector<std::string> p = {};
   return p;
 }
 
@@ -149,16 +189,40 @@ const ExperimentDef& find_experiment(const std::string& name) {
         fmt::format("experiment '{}' is not implemented yet (docs/experiments.md); available: {}",
                     name, join(names, ", ")));
   throw ExperimentError(
-      fmt::format("unknown experiment '{}'; available: {} (not implemented yet: {})", name,
-                  join(names, ", "), join(p, ", ")));
+      fmt::format("unknown experiment '{}'; available: {}{}", name, join(names, ", "),
+                  p.empty() ? "" : " (not implemented yet: " + join(p, ", ") + ")"));
 }
 
 nlohmann::json ExperimentPlan::to_json() const {
-  return {{"experiment", experiment},
-          {"budget", budget},
-          {"samples", samples},
-          {"seeds", seeds},
-          {"eval_episodes", eval_episodes}};
+  nlohmann::json j = {{"experiment", experiment},
+                      {"budget", budget},
+                      {"samples", samples},
+                      {"seeds", seeds},
+                      {"eval_episodes", eval_episodes}};
+  if (!drop_channel.empty()) {
+    j["drop_channel"] = drop_channel;
+    j["importance"] = importance;
+  }
+  return j;
+}
+
+std::vector<ExperimentVariant> plan_variants(const ExperimentDef& def, const ExperimentPlan& plan) {
+  if (!def.drop_worst) return def.variants;
+  if (plan.drop_channel.empty())
+    throw ExperimentError(fmt::format(
+        "experiment {}: no channel to drop; give --importance DIR (a finished foos experiment "
+        "obs-importance)",
+        def.name));
+  ExperimentVariant full = def.variants.at(0), without = full;
+  without.channels.clear();
+  for (const auto& c : full.channels)
+    if (c != plan.drop_channel) without.channels.push_back(c);
+  if (without.channels.size() + 1 != full.channels.size())
+    throw ExperimentError(fmt::format("experiment {}: channel '{}' is not one of {}", def.name,
+                                      plan.drop_channel, join(full.channels, ", ")));
+  without.name = "without-" + plan.drop_channel;
+  without.label = fmt::format("without {} ({})", plan.drop_channel, join(without.channels, ", "));
+  return {full, without};
 }
 
 int64_t budget_samples(const ExperimentDef& def, const std::string& budget,
@@ -182,6 +246,7 @@ TrainConfig variant_config(const ExperimentVariant& v, int64_t samples,
   c.actor_layers = c.critic_layers = v.layers;
   c.table = table_path;
   c.samples = samples;
+  c.record_obs_histograms = v.record_obs_histograms;
   const int64_t rollouts = (samples + c.rollout_transitions() - 1) / c.rollout_transitions();
   // about ten checkpoints per run, so that a killed run loses little
   c.checkpoint_every_rollouts = int(std::clamp<int64_t>(rollouts / 10, 1, 100));
@@ -238,6 +303,10 @@ ExperimentPlan load_plan(const std::string& dir) {
     p.samples = j.at("samples").get<int64_t>();
     p.seeds = j.at("seeds").get<std::vector<uint64_t>>();
     p.eval_episodes = j.at("eval_episodes").get<int>();
+    if (j.contains("drop_channel")) {
+      p.drop_channel = j.at("drop_channel").get<std::string>();
+      p.importance = j.value("importance", std::string());
+    }
   } catch (const nlohmann::json::exception& e) {
     throw ExperimentError(fmt::format("{}: {}", path, e.what()));
   }
@@ -250,12 +319,14 @@ std::vector<ExperimentRun> prepare_experiment(const std::string& dir, const Expe
   const std::string plan_path = (root / "experiment.json").string();
   if (fs::exists(plan_path)) {
     const nlohmann::json old = load_plan(dir).to_json(), now = plan.to_json();
-    for (const char* key : {"experiment", "budget", "samples", "seeds", "eval_episodes"})
-      if (old.at(key) != now.at(key))
+    for (const char* key :
+         {"experiment", "budget", "samples", "seeds", "eval_episodes", "drop_channel"})
+      if (old.value(key, nlohmann::json()) != now.value(key, nlohmann::json()))
         throw ExperimentError(fmt::format(
             "{} holds another experiment: key '{}' of {} is {}, this command asks for {}; use "
             "another --out DIR, or repeat that experiment's options to resume it",
-            dir, key, plan_path, old.at(key).dump(), now.at(key).dump()));
+            dir, key, plan_path, old.value(key, nlohmann::json()).dump(),
+            now.value(key, nlohmann::json()).dump()));
   } else if (fs::exists(root) && !fs::is_empty(root)) {
     throw ExperimentError(fmt::format(
         "{} is not empty and holds no experiment.json; use an empty or new --out DIR", dir));
@@ -263,7 +334,7 @@ std::vector<ExperimentRun> prepare_experiment(const std::string& dir, const Expe
   fs::create_directories(root);
   write_text_atomic(plan_path, plan.to_json().dump(2) + "\n");
   std::vector<ExperimentRun> runs;
-  for (const ExperimentVariant& v : def.variants) {
+  for (const ExperimentVariant& v : plan_variants(def, plan)) {
     const fs::path vdir = root / v.name;
     fs::create_directories(vdir);
     std::string table;
@@ -429,7 +500,7 @@ ExperimentSummary summarize_experiment(const std::string& dir, const ExperimentP
   s.description = def.description;
   s.figures = def.figures;
   s.metrics = {kPrimaryMetric, kSecondaryMetric};
-  for (const ExperimentVariant& v : def.variants) {
+  for (const ExperimentVariant& v : plan_variants(def, plan)) {
     VariantSummary vs;
     vs.variant = v.name;
     vs.label = v.label;
@@ -540,6 +611,202 @@ std::string ExperimentSummary::to_csv() const {
                          num(min_of(v.goal_rate_tracker)), num(max_of(v.goal_rate_tracker)));
     }
   return out;
+}
+
+// ---- obs-importance -------------------------------------------------------------------------
+
+namespace {
+
+double sd_of(const std::vector<double>& v) {
+  if (v.size() < 2) return NAN;
+  const double m = mean_of(v);
+  double s = 0;
+  for (double x : v) s += (x - m) * (x - m);
+  return std::sqrt(s / double(v.size() - 1));
+}
+
+// The histograms of one run: its obs_histograms.json, or the trainer state of its agent.ckpt.
+ObsHistograms load_run_histograms(const fs::path& run) {
+  const fs::path file = run / "obs_histograms.json", ckpt = run / "agent.ckpt";
+  try {
+    if (fs::exists(file))
+      return ObsHistograms::from_json(nlohmann::json::parse(read_text(file.string())),
+                                      file.string());
+    if (fs::exists(ckpt)) {
+      const AgentCheckpoint k = load_agent_checkpoint(ckpt.string());
+      if (!k.trainer_state_json.empty()) {
+        const auto j = nlohmann::json::parse(k.trainer_state_json);
+        if (j.contains("obs_histograms"))
+          return ObsHistograms::from_json(j.at("obs_histograms"), ckpt.string() + " trainer state");
+      }
+    }
+  } catch (const nlohmann::json::exception& e) {
+    throw ExperimentError(fmt::format("{}: {}", file.string(), e.what()));
+  } catch (const std::invalid_argument& e) {
+    throw ExperimentError(e.what());
+  }
+  throw ExperimentError(fmt::format(
+      "{}: no obs_histograms.json and no histograms in agent.ckpt (the run was trained without "
+      "record_obs_histograms); delete {} and re-run the command to retrain it",
+      run.string(), run.string()));
+}
+
+}  // namespace
+
+ImportanceSummary run_importance_test(const std::string& dir, const ExperimentPlan& plan,
+                                      int threads) {
+  const ExperimentDef& def = find_experiment(plan.experiment);
+  if (!def.importance_test)
+    throw ExperimentError(fmt::format("experiment {} has no permutation test", def.name));
+  if (plan.eval_episodes < 1)
+    throw ExperimentError(
+        "obs-importance: --eval-episodes must be >= 1 (the episodes of the permutation test per "
+        "agent and perturbation; the paper's 100)");
+  const ExperimentVariant& v = def.variants.at(0);
+  ImportanceSummary s;
+  s.plan = plan;
+  s.variant = v.name;
+  s.episodes = plan.eval_episodes;
+  s.seeds = plan.seeds;
+  std::vector<AgentImportance> per;
+  for (uint64_t seed : plan.seeds) {
+    const fs::path run = fs::path(dir) / v.name / fmt::format("seed-{}", seed);
+    const std::string ck = (run / "agent.ckpt").string();
+    if (!fs::exists(ck))
+      throw ExperimentError(
+          fmt::format("{}: missing (the run did not finish); re-run the command", ck));
+    const ObsHistograms hist = load_run_histograms(run);
+    const AgentCheckpoint k = load_agent_checkpoint(ck);
+    TrainConfig cfg;
+    try {
+      cfg = parse_train_config(k.train_config_json, ck + " train config", TrainConfig{});
+    } catch (const TrainConfigError& e) {
+      throw ExperimentError(e.what());
+    }
+    const Agent agent = from_checkpoint(k, ck);
+    ImportanceOptions o;
+    o.episodes = plan.eval_episodes;
+    o.seed = seed + 2000;  // not the training's nor eval.json's environments (seed + 1000)
+    o.threads = threads;
+    try {
+      per.push_back(
+          permutation_importance(make_env_config(cfg), resolve_task(cfg).role, agent, hist, o));
+    } catch (const std::invalid_argument& e) {
+      throw ExperimentError(fmt::format("{}: {}", run.string(), e.what()));
+    }
+    s.baseline.push_back(per.back().baseline);
+  }
+  auto collect = [&](const std::vector<PerturbationScore>& (*pick)(const AgentImportance&),
+                     const char* level) {
+    if (per.empty()) return;
+    for (size_t c = 0; c < pick(per[0]).size(); ++c) {
+      ImportanceEntry e;
+      e.name = pick(per[0])[c].name;
+      e.level = level;
+      for (const auto& a : per) {
+        e.per_agent.push_back(pick(a)[c].score);
+        e.perturbed.push_back(pick(a)[c].perturbed);
+      }
+      e.mean = mean_of(e.per_agent);
+      e.min = min_of(e.per_agent);
+      e.max = max_of(e.per_agent);
+      e.sd = sd_of(e.per_agent);
+      e.ci = bootstrap_mean(e.per_agent);
+      s.entries.push_back(e);
+    }
+  };
+  collect(
+      [](const AgentImportance& a) -> const std::vector<PerturbationScore>& { return a.channels; },
+      "channel");
+  collect(
+      [](const AgentImportance& a) -> const std::vector<PerturbationScore>& {
+        return a.dimensions;
+      },
+      "dimension");
+  double worst = -INFINITY;
+  for (const auto& e : s.entries)
+    if (e.level == "channel" && e.mean > worst) worst = e.mean, s.worst_channel = e.name;
+  return s;
+}
+
+nlohmann::json ImportanceSummary::to_json() const {
+  nlohmann::json j = plan.to_json();
+  j["format"] = "foos-importance-1";
+  j["variant"] = variant;
+  j["score"] =
+      "perturbed mean return - unperturbed mean return (per agent; negative: the agent "
+      "uses the channel)";
+  j["episodes_per_perturbation"] = episodes;
+  j["bootstrap"] = {{"resamples", 1000}, {"seed", 1}, {"level", 0.95}, {"over", "agents"}};
+  j["baseline"] = {{"mean", jnum(mean_of(baseline))}, {"per_agent", baseline}};
+  j["worst_channel"] = worst_channel;
+  for (const char* level : {"channel", "dimension"}) {
+    nlohmann::json a = nlohmann::json::array();
+    for (const auto& e : entries)
+      if (e.level == level)
+        a.push_back({{"name", e.name},
+                     {"mean", jnum(e.mean)},
+                     {"lo", jnum(e.ci.lo)},
+                     {"hi", jnum(e.ci.hi)},
+                     {"sd", jnum(e.sd)},
+                     {"min", jnum(e.min)},
+                     {"max", jnum(e.max)},
+                     {"per_agent", e.per_agent},
+                     {"perturbed_return", e.perturbed}});
+    j[std::string(level) + "s"] = a;
+  }
+  return j;
+}
+
+std::string ImportanceSummary::to_csv() const {
+  std::string out =
+      "experiment,budget,samples,episodes,level,name,agents,score_mean,score_lo,score_hi,score_sd,"
+      "score_min,score_max,baseline_mean,perturbed_mean,per_agent\n";
+  for (const auto& e : entries) {
+    std::string pa;
+    for (size_t i = 0; i < e.per_agent.size(); ++i) pa += (i ? " " : "") + num(e.per_agent[i]);
+    out += fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n", plan.experiment,
+                       plan.budget, plan.samples, episodes, e.level, e.name, e.per_agent.size(),
+                       num(e.mean), num(e.ci.lo), num(e.ci.hi), num(e.sd), num(e.min), num(e.max),
+                       num(mean_of(baseline)), num(mean_of(e.perturbed)), pa);
+  }
+  return out;
+}
+
+std::string worst_channel_of(const std::string& importance_dir,
+                             const std::vector<std::string>& expected_channels) {
+  if (importance_dir.empty())
+    throw ExperimentError(
+        "obs-drop-worst needs --importance DIR: the folder of a finished foos experiment "
+        "obs-importance (its importance.json names the channel to drop)");
+  const std::string path = (fs::path(importance_dir) / "importance.json").string();
+  if (!fs::exists(path))
+    throw ExperimentError(fmt::format(
+        "--importance {}: no {} (run foos experiment obs-importance --out {} to the end first)",
+        importance_dir, path, importance_dir));
+  std::string worst;
+  try {
+    const auto j = nlohmann::json::parse(read_text(path));
+    if (j.value("format", "") != "foos-importance-1" ||
+        j.value("experiment", "") != "obs-importance")
+      throw ExperimentError(fmt::format(
+          "--importance {}: {} is not an obs-importance result (format foos-importance-1)",
+          importance_dir, path));
+    worst = j.at("worst_channel").get<std::string>();
+    std::vector<std::string> names;
+    for (const auto& c : j.at("channels")) names.push_back(c.at("name").get<std::string>());
+    if (names != expected_channels)
+      throw ExperimentError(
+          fmt::format("--importance {}: {} scores the channels {}, obs-drop-worst needs {}",
+                      importance_dir, path, join(names, ", "), join(expected_channels, ", ")));
+  } catch (const nlohmann::json::exception& e) {
+    throw ExperimentError(fmt::format("--importance {}: {}: {}", importance_dir, path, e.what()));
+  }
+  if (std::find(expected_channels.begin(), expected_channels.end(), worst) ==
+      expected_channels.end())
+    throw ExperimentError(fmt::format("--importance {}: {}: worst_channel '{}' is not one of {}",
+                                      importance_dir, path, worst, join(expected_channels, ", ")));
+  return worst;
 }
 
 }  // namespace foos

@@ -12,6 +12,7 @@
 //                                       agent.ckpt, eval.json, train.log ...)
 //   DIR/summary.json, DIR/summary.csv   per variant and metric: maxima, finals, goal rates
 //   DIR/report.html                     the figures and the summary table
+//   DIR/importance.json, .csv           obs-importance: the dropout permutation test (Fig. 4)
 #pragma once
 
 #include <cstdint>
@@ -39,19 +40,23 @@ struct ExperimentVariant {
   std::string action_space = "multi_discrete";
   double learning_rate = 3e-4;
   std::vector<int> layers = {128, 128};  // actor and critic
+  bool record_obs_histograms = false;    // the training config's record_obs_histograms
 };
 
 struct ExperimentDef {
   std::string name, figures, description;
   int64_t paper_rollouts = 0;  // the paper's training length, rollouts of 2048
+  // the variants; obs-drop-worst: a template, plan_variants() builds them from the plan
   std::vector<ExperimentVariant> variants;
+  bool importance_test = false;  // obs-importance: the permutation test after training
+  bool drop_worst = false;       // obs-drop-worst: needs --importance (a finished obs-importance)
 };
 
 inline constexpr int64_t kQuickRollouts = 20;
 
 // The implemented experiments, in documentation order.
 const std::vector<ExperimentDef>& experiments();
-// Names of the paper's experiments that are not implemented yet (Figs. 4 and 5).
+// Names of the paper's experiments that are not implemented yet (none now).
 const std::vector<std::string>& planned_experiments();
 // Throws ExperimentError listing the available experiments ("not implemented yet" for the
 // planned ones).
@@ -63,8 +68,15 @@ struct ExperimentPlan {
   int64_t samples = 0;             // per run
   std::vector<uint64_t> seeds;
   int eval_episodes = 0;
+  // obs-drop-worst: the channel removed (the worst of the obs-importance result) and where
+  // that result came from (--importance); both in experiment.json only for obs-drop-worst
+  std::string drop_channel, importance;
   nlohmann::json to_json() const;
 };
+
+// The variants of an experiment for a plan: def.variants, except for obs-drop-worst: the
+// full space (`full`) and the space without plan.drop_channel (`without-<channel>`).
+std::vector<ExperimentVariant> plan_variants(const ExperimentDef& def, const ExperimentPlan& plan);
 
 // Samples per run of `budget` (quick | paper), or `samples_override` when > 0.
 int64_t budget_samples(const ExperimentDef& def, const std::string& budget,
@@ -160,5 +172,39 @@ std::vector<std::vector<double>> read_csv_columns(const std::string& path,
                                                   const std::vector<std::string>& columns);
 // Loads DIR/experiment.json (throws ExperimentError naming the file when absent or bad).
 ExperimentPlan load_plan(const std::string& dir);
+
+// ---- obs-importance: the dropout permutation test (rl/importance.h) ----------------------
+
+struct ImportanceEntry {
+  std::string name;                           // channel, or channel[i] for one dimension
+  std::string level;                          // "channel" or "dimension"
+  std::vector<double> per_agent;              // score per seed (perturbed - baseline)
+  std::vector<double> perturbed;              // perturbed mean return per seed
+  double mean = 0, min = 0, max = 0, sd = 0;  // over agents (sd: sample standard deviation)
+  Interval ci;                                // bootstrap 95 % of the mean over agents
+};
+
+struct ImportanceSummary {
+  ExperimentPlan plan;
+  std::string variant;  // the trained variant the agents come from
+  int episodes = 0;     // per agent and perturbation
+  std::vector<uint64_t> seeds;
+  std::vector<double> baseline;          // per seed
+  std::vector<ImportanceEntry> entries;  // the channels, then the dimensions
+  std::string worst_channel;             // highest mean channel score: the least important
+  nlohmann::json to_json() const;
+  std::string to_csv() const;
+};
+
+// The permutation test over every seed's final agent of obs-importance in DIR: the
+// histograms from DIR/<variant>/seed-<s>/obs_histograms.json (or, when that file is gone,
+// the trainer state in agent.ckpt), `plan.eval_episodes` episodes per agent and perturbation.
+// Throws ExperimentError naming the missing or bad file.
+ImportanceSummary run_importance_test(const std::string& dir, const ExperimentPlan& plan,
+                                      int threads);
+// The worst channel of the obs-importance result in `importance_dir` (its importance.json);
+// throws ExperimentError naming --importance, the file and the fix.
+std::string worst_channel_of(const std::string& importance_dir,
+                             const std::vector<std::string>& expected_channels);
 
 }  // namespace foos

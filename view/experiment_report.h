@@ -9,8 +9,12 @@
 
 namespace foos {
 
-std::string build_experiment_report(const ExperimentSummary& summary);
+// `importance` (obs-importance): adds Fig. 4, the bar chart of the channels' importance
+// scores with every agent's score, and its table.
+std::string build_experiment_report(const ExperimentSummary& summary,
+                                    const ImportanceSummary* importance = nullptr);
 // Writes DIR/report.html atomically and returns its path.
-std::string write_experiment_report(const std::string& dir, const ExperimentSummary& summary);
+std::string write_experiment_report(const std::string& dir, const ExperimentSummary& summary,
+                                    const ImportanceSummary* importance = nullptr);
 
 }  // namespace foos

@@ -105,11 +105,33 @@ TEST(ExperimentDefs, VariantsBudgetsAndNames) {
     }
     return std::string("no error");
   };
-  const std::string planned = message("obs-importance");
-  EXPECT_NE(planned.find("not implemented yet"), std::string::npos) << planned;
-  EXPECT_NE(planned.find("obs-players, obs-binary, action-space"), std::string::npos) << planned;
-  EXPECT_NE(message("obs-everything").find("unknown experiment 'obs-everything'"),
-            std::string::npos);
+  EXPECT_TRUE(planned_experiments().empty());
+  const ExperimentDef& imp = find_experiment("obs-importance");
+  EXPECT_TRUE(imp.importance_test);
+  ASSERT_EQ(imp.variants.size(), 1u);
+  EXPECT_TRUE(imp.variants[0].record_obs_histograms);
+  EXPECT_TRUE(variant_config(imp.variants[0], 4096, "").record_obs_histograms);
+  EXPECT_FALSE(variant_config(p.variants[1], 4096, "").record_obs_histograms);
+  EXPECT_EQ(imp.variants[0].channels, p.variants[1].channels);
+  EXPECT_EQ(imp.variants[0].learning_rate, 3e-5);
+  // obs-drop-worst: its variants come from the plan's dropped channel
+  const ExperimentDef& dw = find_experiment("obs-drop-worst");
+  ExperimentPlan plan;
+  plan.experiment = dw.name;
+  EXPECT_THROW(plan_variants(dw, plan), ExperimentError);
+  plan.drop_channel = "player_positions";
+  const auto vs = plan_variants(dw, plan);
+  ASSERT_EQ(vs.size(), 2u);
+  EXPECT_EQ(vs[0].name, "full");
+  EXPECT_EQ(vs[1].name, "without-player_positions");
+  EXPECT_EQ(vs[1].channels, (std::vector<std::string>{"own_rod", "ball"}));
+  plan.drop_channel = "contact";
+  EXPECT_THROW(plan_variants(dw, plan), ExperimentError);
+  const std::string unknown = message("obs-everything");
+  EXPECT_NE(unknown.find("unknown experiment 'obs-everything'"), std::string::npos) << unknown;
+  EXPECT_NE(unknown.find("obs-players, obs-importance, obs-drop-worst, obs-binary, action-space"),
+            std::string::npos)
+      << unknown;
 }
 
 // ---- foos experiment, end to end ------------------------------------------------------------
@@ -262,13 +284,12 @@ TEST(FoosExperiment, RunsEndToEndResumesAndRefusesAnotherExperiment) {
   fs::remove_all(dir);
 }
 
-TEST(FoosExperiment, UnknownAndPlannedNamesFailClearly) {
+TEST(FoosExperiment, UnknownNamesAndBadOptionsFailClearly) {
   const fs::path dir = fs::temp_directory_path() / "foos_rl_experiment_never";
   fs::remove_all(dir);
   std::string out;
-  EXPECT_EQ(run("experiment obs-importance --out " + dir.string(), &out), 2);
-  EXPECT_NE(out.find("'obs-importance' is not implemented yet"), std::string::npos) << out;
-  EXPECT_NE(out.find("available: obs-players, obs-binary, action-space"), std::string::npos) << out;
+  EXPECT_EQ(run("experiment obs-importance --eval-episodes 0 --out " + dir.string(), &out), 2);
+  EXPECT_NE(out.find("obs-importance: --eval-episodes must be >= 1"), std::string::npos) << out;
   EXPECT_EQ(run("experiment obs-nothing --out " + dir.string(), &out), 2);
   EXPECT_NE(out.find("unknown experiment 'obs-nothing'"), std::string::npos) << out;
   EXPECT_FALSE(fs::exists(dir));
