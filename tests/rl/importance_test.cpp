@@ -202,6 +202,18 @@ TEST(FoosExperiment, ObsImportanceRunsEndToEndAndResumesThenDropWorstRetrains) {
   EXPECT_NE(out.find("--importance " + (dir / "players").string() + ": no "), std::string::npos)
       << out;
   EXPECT_NE(out.find("importance.json"), std::string::npos) << out;
+  const fs::path bogus = fs::temp_directory_path() / "foos_rl_importance_bogus";
+  fs::remove_all(bogus);
+  fs::create_directories(bogus);
+  std::ofstream(bogus / "importance.json")
+      << R"({"format": "foos-importance-1", "experiment": "obs-players"})";
+  EXPECT_EQ(run(dcmd + " --importance " + bogus.string(), &out), 2);
+  EXPECT_NE(out.find("is not an obs-importance result"), std::string::npos) << out;
+  std::ofstream(bogus / "importance.json", std::ios::trunc) << "{ not json";
+  EXPECT_EQ(run(dcmd + " --importance " + bogus.string(), &out), 2);
+  EXPECT_NE(out.find((bogus / "importance.json").string()), std::string::npos) << out;
+  EXPECT_NE(out.find("parse error"), std::string::npos) << out;
+  fs::remove_all(bogus);
   EXPECT_FALSE(fs::exists(drop));
   EXPECT_EQ(run("experiment obs-players --seeds 1 --samples 2048 --importance " + dir.string() +
                     " --out " + drop.string(),
