@@ -376,8 +376,10 @@ Registrar reg("", [](CLI::App& app) {
   c->add_option("--jobs", a->jobs, "Runs at the same time (child processes)")
       ->check(CLI::Range(1, 256))
       ->capture_default_str();
-  c->add_option("--eval-episodes", a->eval_episodes,
-                "Evaluation episodes per final agent and opponent (eval.json; 0: none)")
+  c->add_option(
+       "--eval-episodes", a->eval_episodes,
+       "Evaluation episodes per final agent and opponent (eval.json; 0: none); obs-importance: "
+       "also the permutation test's episodes per agent and perturbation (>= 1)")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
   c->add_option("--importance", a->importance,
