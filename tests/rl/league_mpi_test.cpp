@@ -37,7 +37,12 @@ fs::path test_dir() {
 Cmd run(int ranks, const std::string& args, const std::vector<std::string>& env = {}) {
   std::string cmd;
   if (ranks > 0) {
-    cmd = "mpirun --allow-run-as-root --oversubscribe -np " + std::to_string(ranks);
+    // Under the sanitizers, leak detection is off for the ranks: Open MPI's components are
+    // dlclose'd at MPI_Finalize, leaving allocations that LeakSanitizer can neither attribute
+    // nor suppress by library. AddressSanitizer's checks of memory errors stay on.
+    cmd = "ASAN_OPTIONS=detect_leaks=0 mpirun --allow-run-as-root --oversubscribe -x "
+          "ASAN_OPTIONS -np " +
+          std::to_string(ranks);
     for (const auto& e : env) cmd += " -x " + e;
   } else {
     for (const auto& e : env) cmd += e + " ";
