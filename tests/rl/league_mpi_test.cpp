@@ -16,6 +16,8 @@
 #include <string>
 #include <vector>
 
+#include "tests/rl/league_files.h"
+
 namespace foos {
 namespace {
 
@@ -40,9 +42,10 @@ Cmd run(int ranks, const std::string& args, const std::vector<std::string>& env 
     // Under the sanitizers, leak detection is off for the ranks: Open MPI's components are
     // dlclose'd at MPI_Finalize, leaving allocations that LeakSanitizer can neither attribute
     // nor suppress by library. AddressSanitizer's checks of memory errors stay on.
-    cmd = "ASAN_OPTIONS=detect_leaks=0 mpirun --allow-run-as-root --oversubscribe -x "
-          "ASAN_OPTIONS -np " +
-          std::to_string(ranks);
+    cmd =
+        "ASAN_OPTIONS=detect_leaks=0 mpirun --allow-run-as-root --oversubscribe -x "
+        "ASAN_OPTIONS -np " +
+        std::to_string(ranks);
     for (const auto& e : env) cmd += " -x " + e;
   } else {
     for (const auto& e : env) cmd += e + " ";
@@ -61,55 +64,14 @@ Cmd run(int ranks, const std::string& args, const std::vector<std::string>& env 
   return c;
 }
 
-std::string read(const fs::path& p) {
-  std::ifstream f(p, std::ios::binary);
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return ss.str();
-}
-
-// progress.csv without its timing columns (wall_s, time/fps, sim_s, inference_s, update_s)
-std::string without_timings(const std::string& csv) {
-  std::stringstream in(csv);
-  std::string line, out;
-  while (std::getline(in, line)) {
-    std::stringstream ls(line);
-    std::string cell;
-    int col = 0;
-    while (std::getline(ls, cell, ',')) {
-      if (col != 1 && col < 22) out += cell + ",";
-      ++col;
-    }
-    out += "\n";
-  }
-  return out;
-}
-
-std::vector<std::string> league_files(const fs::path& dir) {
-  std::vector<std::string> files;
-  for (const auto& e : fs::recursive_directory_iterator(dir))
-    if (e.is_regular_file()) {
-      const std::string ext = e.path().extension().string();
-      if (ext == ".ckpt" || ext == ".json" || ext == ".csv" || ext == ".league")
-        files.push_back(fs::relative(e.path(), dir).string());
-    }
-  std::sort(files.begin(), files.end());
-  return files;
-}
-
-// Every file byte for byte (progress.csv without its timings): matrices, opponents.json,
-// every agent checkpoint (weights, Adam moments, normaliser, random state), league.league.
+// The shared comparison, plus a floor on the number of files (a league that wrote nothing
+// would otherwise compare equal).
 void expect_same_league(const fs::path& a, const fs::path& b) {
-  const auto fa = league_files(a), fb = league_files(b);
-  EXPECT_EQ(fa, fb);
-  EXPECT_GT(fa.size(), 20u);
-  for (const std::string& f : fa) {
-    if (f.find("progress/") != std::string::npos)
-      EXPECT_EQ(without_timings(read(a / f)), without_timings(read(b / f))) << f;
-    else
-      EXPECT_TRUE(read(a / f) == read(b / f)) << f << " differs";
-  }
+  EXPECT_GT(test::league_files(a).size(), 20u);
+  test::expect_same_league(a, b);
 }
+using test::league_files;
+using test::without_timings;
 
 // ensemble 2: 4 learners (2 per rank) and 4 pairs (2 per rank); opponents sampled
 // (opponent_deterministic false, the default), the case where a split could change draws

@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "rl/league.h"
+#include "tests/rl/league_files.h"
 
 namespace foos {
 namespace {
@@ -48,52 +49,11 @@ Cmd run(const std::string& args, const std::string& env = "") {
   return c;
 }
 
+using test::expect_same_league;
+using test::league_files;
+using test::without_timings;
 std::string read(const fs::path& p) {
-  std::ifstream f(p, std::ios::binary);
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return ss.str();
-}
-
-// progress.csv without its timing columns (wall_s, time/fps, sim_s, inference_s, update_s)
-std::string without_timings(const std::string& csv) {
-  std::stringstream in(csv);
-  std::string line, out;
-  while (std::getline(in, line)) {
-    std::stringstream ls(line);
-    std::string cell;
-    int col = 0;
-    while (std::getline(ls, cell, ',')) {
-      if (col != 1 && col < 22) out += cell + ",";
-      ++col;
-    }
-    out += "\n";
-  }
-  return out;
-}
-
-// Every file a league writes that must not depend on interruptions (report and GIFs aside).
-std::vector<std::string> league_files(const fs::path& dir) {
-  std::vector<std::string> files;
-  for (const auto& e : fs::recursive_directory_iterator(dir))
-    if (e.is_regular_file()) {
-      const std::string ext = e.path().extension().string();
-      if (ext == ".ckpt" || ext == ".json" || ext == ".csv" || ext == ".league")
-        files.push_back(fs::relative(e.path(), dir).string());
-    }
-  std::sort(files.begin(), files.end());
-  return files;
-}
-
-void expect_same_league(const fs::path& a, const fs::path& b) {
-  const auto fa = league_files(a), fb = league_files(b);
-  EXPECT_EQ(fa, fb);
-  for (const std::string& f : fa) {
-    if (f.find("progress/") != std::string::npos)
-      EXPECT_EQ(without_timings(read(a / f)), without_timings(read(b / f))) << f;
-    else
-      EXPECT_TRUE(read(a / f) == read(b / f)) << f << " differs";
-  }
+  return test::read_file_text(p);
 }
 
 const char* kTiny = R"({"ensemble": 2, "iterations": 2, "rollouts_per_iteration": 3,
