@@ -16,7 +16,7 @@
 #include "cli/progress.h"
 #include "rl/agent_policy.h"
 #include "rl/league.h"
-#include "rl/league_comm.h"
+#include "rl/mpi_world.h"
 #include "rl/trainer.h"
 
 namespace foos::cli {
@@ -95,7 +95,7 @@ void run_bench_tournament(const BenchTournamentArgs& a) {
 }
 
 struct BenchLeagueArgs {
-  std::string preset = "fast", config, out;
+  std::string preset = "fast", config, out, mpi_split = "speed";
   int threads = 2;
   bool json = false;
 };
@@ -108,7 +108,8 @@ void run_bench_league(const BenchLeagueArgs& a) {
       a.out.empty() ? fs::temp_directory_path() / fmt::format("foos-bench-league-{}", a.preset)
                     : fs::path(a.out);
   // under mpirun (docs/distributed.md) rank 0 owns the folder and prints
-  LeagueComm& comm = LeagueComm::world();
+  MpiWorld& comm = MpiWorld::world();
+  comm.set_split_by_speed(a.mpi_split == "speed");
   const bool root = comm.rank() == 0;
   if (root) fs::remove_all(dir);
   auto progress = [root](const LeagueProgress& p) {
@@ -140,6 +141,7 @@ void run_bench_league(const BenchLeagueArgs& a) {
   j["rollout_transitions"] = cfg.train.rollout_transitions();
   j["threads"] = a.threads;
   j["ranks"] = ranks;
+  j["mpi_split"] = a.mpi_split;
   j["rank0_bytes_sent"] = sent;
   j["rank0_bytes_received"] = received;
   j["wall_s"] = t.total_s;
@@ -160,8 +162,8 @@ void run_bench_league(const BenchLeagueArgs& a) {
       "s, simulation {:.1f} s, inference {:.1f} s, updates {:.1f} s); {:.0f} learner samples/s "
       "of all agents together while training; the paper: about 144 h on two laptops\n",
       a.preset, cfg.ensemble, cfg.ensemble, cfg.iterations, cfg.rollouts_per_iteration,
-      cfg.train.rollout_transitions(), ranks, a.threads, sent, received, hms(t.total_s), t.total_s, t.sweep_s, t.sim_s, t.inference_s,
-      t.update_s, double(t.samples) / (t.total_s - t.sweep_s));
+      cfg.train.rollout_transitions(), ranks, a.threads, sent, received, hms(t.total_s), t.total_s,
+      t.sweep_s, t.sim_s, t.inference_s, t.update_s, double(t.samples) / (t.total_s - t.sweep_s));
 }
 
 Registrar reg("bench", [](CLI::App& bench) {
@@ -193,6 +195,10 @@ Registrar reg("bench", [](CLI::App& bench) {
       ->check(CLI::Range(1, 1024))
       ->capture_default_str();
   lc->add_option("--out", l->out, "League folder (default: a temporary one)");
+  lc->add_option("--mpi-split", l->mpi_split,
+                 "Under mpirun: learners and pairs per rank by measured speed, or equal")
+      ->check(CLI::IsMember({"speed", "equal"}))
+      ->capture_default_str();
   lc->add_flag("--json", l->json, "One JSON line");
   lc->callback([l] { run_bench_league(*l); });
 });

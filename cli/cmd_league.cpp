@@ -16,7 +16,7 @@
 #include "cli/progress.h"
 #include "rl/agent_policy.h"
 #include "rl/league.h"
-#include "rl/league_comm.h"
+#include "rl/mpi_world.h"
 #include "rl/tournament.h"
 #ifdef FOOS_HAVE_VIEW
 #include "view/league_report.h"
@@ -39,6 +39,7 @@ struct LeagueArgs {
   uint64_t seed = 1;
   int threads = 2;
   double mpi_timeout = 1800;
+  std::string mpi_split = "speed";
   bool quiet = false, no_report = false;
 };
 
@@ -48,13 +49,14 @@ void run_league_ranks(const LeagueArgs& a, const CLI::App& cmd);
 // folder and prints. An error on any rank ends every rank with a message naming it.
 void run_league_command(const LeagueArgs& a, const CLI::App& cmd) {
   const char* world = std::getenv("OMPI_COMM_WORLD_SIZE");
-  LeagueComm& comm = LeagueComm::world();
+  MpiWorld& comm = MpiWorld::world();
   if (!comm.mpi_built() && world && std::atoi(world) > 1)
-    throw std::invalid_argument(fmt::format(
-        "started by mpirun as one of {} ranks, but this foos was built without MPI "
-        "(install libopenmpi-dev and rebuild; docs/distributed.md)",
-        world));
+    throw std::invalid_argument(
+        fmt::format("started by mpirun as one of {} ranks, but this foos was built without MPI "
+                    "(install libopenmpi-dev and rebuild; docs/distributed.md)",
+                    world));
   if (cmd.count("--mpi-timeout")) comm.set_timeout(a.mpi_timeout);
+  comm.set_split_by_speed(a.mpi_split == "speed");
   if (!comm.distributed()) return run_league_ranks(a, cmd);
   try {
     run_league_ranks(a, cmd);
@@ -65,7 +67,7 @@ void run_league_command(const LeagueArgs& a, const CLI::App& cmd) {
 }
 
 void run_league_ranks(const LeagueArgs& a, const CLI::App& cmd) {
-  const LeagueComm& comm = LeagueComm::world();
+  const MpiWorld& comm = MpiWorld::world();
   const bool root = comm.rank() == 0;
   const bool resume = !a.resume.empty();
   if (resume && (cmd.count("--preset") || cmd.count("--config") || cmd.count("--seed")))
@@ -202,9 +204,15 @@ Registrar reg("", [](CLI::App& app) {
   c->add_option("--out", a->out, "Output folder (new or empty)");
   c->add_option("--resume", a->resume, "Continue the league in this folder");
   c->add_option("--mpi-timeout", a->mpi_timeout,
-                 "Under mpirun: seconds a rank waits for another before it aborts the league "
-                 "(default 1800, or FOOS_MPI_TIMEOUT_S)")
+                "Under mpirun: seconds a rank waits for another before it aborts the league "
+                "(default 1800, or FOOS_MPI_TIMEOUT_S)")
       ->check(CLI::Range(0.1, 1e7));
+  c->add_option("--mpi-split", a->mpi_split,
+                "Under mpirun: split the learners and sweep pairs in proportion to each rank's "
+                "speed measured in the last training phase (speed), or equally (equal); the "
+                "league's files are the same either way")
+      ->check(CLI::IsMember({"speed", "equal"}))
+      ->capture_default_str();
   c->add_flag("--quiet", a->quiet, "No progress line");
   c->add_flag("--no-report", a->no_report, "Do not write report.html");
   c->callback([a, c] { run_league_command(*a, *c); });

@@ -13,7 +13,7 @@ if(NOT FOOS_ENGINE_ONLY)
   find_package(OpenSSL REQUIRED)
   target_link_libraries(foos_rl PUBLIC foos_schemas Eigen3::Eigen TBB::tbb
                         nlohmann_json::nlohmann_json OpenSSL::Crypto)
-  # the distributed league (rl/league_comm.cpp); FOOS_HAVE_MPI is public so that the tests
+  # the distributed league (rl/mpi_world.cpp); FOOS_HAVE_MPI is public so that the tests
   # know whether mpirun can drive this build
   if(MPI_CXX_FOUND)
     target_link_libraries(foos_rl PRIVATE MPI::MPI_CXX)

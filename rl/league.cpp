@@ -8,6 +8,7 @@
 #include <cmath>
 #include <csignal>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -22,8 +23,8 @@
 #include "rl/checkpoint_io.h"
 #include "rl/episode_runner.h"
 #include "rl/file_io.h"
-#include "rl/league_comm.h"
 #include "rl/learner.h"
+#include "rl/mpi_world.h"
 #include "rl/stats.h"
 #include "rl/train_progress.h"
 #include "rl/trainer.h"
@@ -61,9 +62,20 @@ void fault_point(const std::string& where) {
   static const char* rank = std::getenv("FOOS_LEAGUE_FAULT_RANK");
   const bool kill = kill_at && where == kill_at, hang = hang_at && where == hang_at;
   if (!kill && !hang) return;
-  if (rank && std::atoi(rank) != LeagueComm::world().rank()) return;
+  if (rank && std::atoi(rank) != MpiWorld::world().rank()) return;
   if (kill) std::raise(SIGKILL);
   for (;;) std::this_thread::sleep_for(std::chrono::seconds(1));
+}
+
+// A slower machine, for the tests of the speed-proportional split: FOOS_LEAGUE_SLOW_RANK=R:S
+// makes rank R sleep S seconds before each of its training rollouts (its measured speed
+// drops accordingly).
+void slow_point() {
+  static const char* slow = std::getenv("FOOS_LEAGUE_SLOW_RANK");
+  if (!slow) return;
+  const char* colon = std::strchr(slow, ':');
+  if (!colon || std::atoi(slow) != MpiWorld::world().rank()) return;
+  std::this_thread::sleep_for(std::chrono::duration<double>(std::atof(colon + 1)));
 }
 
 // The fields of a tally in a message.
@@ -74,8 +86,8 @@ void put(ByteWriter& w, const EpisodeTally& t) {
 }
 EpisodeTally get_tally(ByteReader& r) {
   EpisodeTally t;
-  for (int64_t* v : {&t.episodes, &t.goals, &t.behind_striker, &t.stopped, &t.timeouts,
-                     &t.steps_sum})
+  for (int64_t* v :
+       {&t.episodes, &t.goals, &t.behind_striker, &t.stopped, &t.timeouts, &t.steps_sum})
     *v = int64_t(r.u64());
   for (double& v : t.return_sum) v = r.f64();
   return t;
@@ -269,12 +281,13 @@ class LeagueRun {
       : cfg_(std::move(cfg)),
         dir_(std::move(dir)),
         progress_(progress),
-        comm_(LeagueComm::world()),
+        comm_(MpiWorld::world()),
         // Ctrl-C under mpirun ends every rank; a stop flag seen by one rank only would leave
         // the others waiting
         stop_(comm_.distributed() ? nullptr : stop),
         env_cfg_(league_env_config(cfg_)),
-        arena_(cfg_.threads) {
+        arena_(cfg_.threads),
+        speeds_(size_t(comm_.size()), 1.0) {
     for (Channel c : env_cfg_.effective_channels()) channels_.push_back(channel_name(c));
     const BatchEnv probe(env_cfg_, 1, 0, 1);  // observation sizes depend on table and channels
     for (Role r : {Role::goalkeeper, Role::striker}) obs_dim_[int(r)] = probe.obs_dim(r);
@@ -286,6 +299,13 @@ class LeagueRun {
   LeagueTiming run(bool resume);
 
  private:
+  // This phase's split of `count` items (learners, sweep pairs) over the ranks: in proportion
+  // to the learner samples per second each rank reached in the last training phase (equal
+  // before the first); rank 0 measures and broadcasts, so every rank cuts the same blocks.
+  std::vector<std::pair<int, int>> blocks(int count) const {
+    return speed_blocks(
+        count, comm_.split_by_speed() ? speeds_ : std::vector<double>(speeds_.size(), 1.0));
+  }
   std::string path(const std::string& rel) const { return (fs::path(dir_) / rel).string(); }
   bool root() const { return comm_.rank() == 0; }
   std::vector<uint8_t> agent_bytes(const Agent& a, Role role) const {
@@ -323,13 +343,15 @@ class LeagueRun {
   LeagueConfig cfg_;
   std::string dir_;
   const std::function<void(const LeagueProgress&)>& progress_;
-  LeagueComm& comm_;
+  MpiWorld& comm_;
   const std::atomic<bool>* stop_;
   EnvConfig env_cfg_;
   std::vector<std::string> channels_;
   int obs_dim_[kNumRoles] = {0, 0};
   tbb::task_arena arena_;
   Ensemble ens_;
+  std::vector<double> speeds_;  // per rank, learner samples per second (all 1: not measured)
+  bool speeds_measured_ = false;
   LeagueTiming timing_;
   int64_t samples_total_ = 0, samples_done_ = 0, samples_at_start_ = 0;
   Clock::time_point start_ = Clock::now();
@@ -465,9 +487,9 @@ TournamentResult LeagueRun::sweep(int iteration, const std::string& phase, int e
   // tallies go to rank 0 (the others get the result's shape and no pairs)
   const auto start = Clock::now();
   const int pairs = int(strikers.size() * goalkeepers.size());
-  const auto [b, e] = rank_block(pairs, comm_.rank(), comm_.size());
-  TournamentResult r =
-      run_tournament_slice(env_cfg_, raw(strikers), raw(goalkeepers), opt, b, e);
+  const auto split = blocks(pairs);
+  const auto [b, e] = split[size_t(comm_.rank())];
+  TournamentResult r = run_tournament_slice(env_cfg_, raw(strikers), raw(goalkeepers), opt, b, e);
   ByteWriter w;
   w.u64(uint64_t(r.env_steps));
   for (const EpisodeTally& t : r.pairs) put(w, t);
@@ -477,7 +499,7 @@ TournamentResult LeagueRun::sweep(int iteration, const std::string& phase, int e
   for (size_t k = 0; k < all.size(); ++k) {
     ByteReader in(all[k], fmt::format("{} tallies from rank {}", phase, k));
     r.env_steps += int64_t(in.u64());
-    const auto [kb, ke] = rank_block(pairs, int(k), comm_.size());
+    const auto [kb, ke] = split[k];
     for (int p = kb; p < ke; ++p) r.pairs.push_back(get_tally(in));
   }
   r.seconds = seconds_since(start);
@@ -591,7 +613,18 @@ bool LeagueRun::train(int iteration, const OpponentChoice& choice) {
   const int n = cfg_.ensemble, E = cfg_.train.num_envs, T = cfg_.train.n_steps_per_env;
   const int L = 2 * n;
   report("train", iteration, L);
-  const auto [b, e] = rank_block(L, comm_.rank(), comm_.size());
+  const auto split = blocks(L);
+  const auto [b, e] = split[size_t(comm_.rank())];
+  if (comm_.distributed() && comm_.split_by_speed() && root() && progress_) {
+    std::string s;
+    for (size_t q = 0; q < split.size(); ++q)
+      s += fmt::format("{}rank {}: {} ({})", q ? ", " : "", q, split[q].second - split[q].first,
+                       !speeds_measured_ ? std::string("not measured yet")
+                                         : fmt::format("{:.0f} samples/s", speeds_[q]));
+    fmt::print(stderr, "foos league: iteration {}, learners per rank by measured speed: {}\n",
+               iteration, s);
+  }
+  const auto train_start = Clock::now();
   const int M = e - b;  // this rank's learners: matches [b, e) of the whole batch
   std::vector<std::unique_ptr<Policy>> opponents;
   std::vector<std::unique_ptr<Learner>> learners;
@@ -631,12 +664,12 @@ bool LeagueRun::train(int iteration, const OpponentChoice& choice) {
     std::vector<PpoMetrics> metrics(static_cast<size_t>(M));
     const auto phase_start = Clock::now();
     auto each = [&](auto&& f) {
-      arena_.execute(
-          [&] { tbb::parallel_for(0, M, [&](int j) { f(*learners[size_t(j)], j); }); });
+      arena_.execute([&] { tbb::parallel_for(0, M, [&](int j) { f(*learners[size_t(j)], j); }); });
     };
     for (int rollout = 0; rollout < cfg_.rollouts_per_iteration; ++rollout) {
       if (stopped()) return false;
       fault_point(fmt::format("train:{}:{}", iteration, rollout));
+      slow_point();
       runner.clear_tallies();
       double sim_s = 0, inference_s = 0;
       for (int t = 0; t < T; ++t) {
@@ -688,28 +721,37 @@ bool LeagueRun::train(int iteration, const OpponentChoice& choice) {
         std::move(a);
   };
   if (!comm_.distributed()) {
-    for (int k = 0; k < L; ++k) place(k, learners[size_t(k)]->agent()), csv_all[size_t(k)] = csv[size_t(k)];
+    for (int k = 0; k < L; ++k)
+      place(k, learners[size_t(k)]->agent()), csv_all[size_t(k)] = csv[size_t(k)];
   } else {
     report("train results", iteration, L);
+    const double train_s = seconds_since(train_start);
     ByteWriter w;
+    w.f64(M > 0 ? double(M) * cfg_.rollouts_per_iteration * T * E / std::max(train_s, 1e-9) : 0.0);
     for (int j = 0; j < M; ++j) {
       w.bytes(agent_bytes(learners[size_t(j)]->agent(), learners[size_t(j)]->role()));
       w.str(csv[size_t(j)]);
     }
     const auto all = comm_.gather(w.out());
     ByteWriter agents;
+    std::vector<double> speeds = speeds_;
     for (size_t q = 0; q < all.size(); ++q) {  // rank 0 only
       ByteReader in(all[q], fmt::format("the agents trained by rank {}", q));
-      const auto [qb, qe] = rank_block(L, int(q), comm_.size());
+      if (const double v = in.f64(); v > 0) speeds[q] = v;  // a rank without learners keeps its
+      const auto [qb, qe] = split[q];
       for (int k = qb; k < qe; ++k) {
         agents.bytes(in.bytes());
         csv_all[size_t(k)] = in.str();
       }
     }
+    for (double v : speeds) agents.f64(v);
     comm_.broadcast(agents.out());
     ByteReader in(agents.out(), "the trained agents from rank 0");
     for (int k = 0; k < L; ++k)
-      place(k, agent_from(in.bytes(), fmt::format("trained agent {} of iteration {}", k, iteration)));
+      place(k,
+            agent_from(in.bytes(), fmt::format("trained agent {} of iteration {}", k, iteration)));
+    for (double& v : speeds_) v = in.f64();
+    speeds_measured_ = true;
   }
   std::vector<std::string> opp[kNumRoles];
   for (int i = 0; i < n; ++i) {
@@ -896,7 +938,7 @@ LeagueTiming LeagueRun::run(bool resume) {
 LeagueTiming run_league(const LeagueConfig& cfg, const std::string& dir, bool resume,
                         const std::function<void(const LeagueProgress&)>& progress,
                         const std::atomic<bool>* stop) {
-  LeagueComm& comm = LeagueComm::world();
+  MpiWorld& comm = MpiWorld::world();
   LeagueConfig c = cfg;
   if (comm.rank() == 0) {
     if (resume) {

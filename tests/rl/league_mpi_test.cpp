@@ -115,12 +115,31 @@ TEST_F(LeagueMpi, TwoRanksWriteTheFilesOfOneProcess) {
   expect_same_league(dir_ / "one", dir_ / "three");
 }
 
+// Rank 1 made slow (it sleeps 0.4 s before each of its rollouts): after iteration 1's equal
+// split it measures as the slower rank and gets fewer learners in iteration 2; the files stay
+// those of one process.
+TEST_F(LeagueMpi, ASlowerRankGetsFewerLearnersAndTheFilesStayTheSame) {
+  Cmd c = run(0, league(dir_ / "one"));
+  ASSERT_EQ(c.rc, 0) << c.out;
+  c = run(2, league(dir_ / "slow"), {"FOOS_LEAGUE_SLOW_RANK=1:0.4"});
+  ASSERT_EQ(c.rc, 0) << c.out;
+  EXPECT_THAT(c.out, HasSubstr("iteration 1, learners per rank by measured speed: rank 0: 2 "
+                               "(not measured yet), rank 1: 2 (not measured yet)"));
+  // 4 learners: rank 1 measured at least 1.5 times slower gets at most 1
+  EXPECT_THAT(c.out, ::testing::ContainsRegex("iteration 2, learners per rank by measured "
+                                              "speed: rank 0: [34] \\([0-9]+ samples/s\\), "
+                                              "rank 1: [01] "));
+  expect_same_league(dir_ / "one", dir_ / "slow");
+}
+
 TEST_F(LeagueMpi, AKilledRankStopsTheLeagueAndResumeFinishesIt) {
   Cmd c = run(0, league(dir_ / "whole"));
   ASSERT_EQ(c.rc, 0) << c.out;
   // rank 1 is killed (SIGKILL) before rollout 1 of iteration 2's training
   const fs::path killed = dir_ / "killed";
-  c = run(2, league(killed), {"FOOS_LEAGUE_KILL_AT=train:2:1", "FOOS_LEAGUE_FAULT_RANK=1"});
+  // (an equal split, so that rank 1 certainly trains in iteration 2)
+  c = run(2, league(killed) + " --mpi-split equal",
+          {"FOOS_LEAGUE_KILL_AT=train:2:1", "FOOS_LEAGUE_FAULT_RANK=1"});
   EXPECT_NE(c.rc, 0) << c.out;
   EXPECT_THAT(c.out, HasSubstr("rank 0 of 2 stopped in phase train"));
   EXPECT_THAT(c.out, HasSubstr("iteration 2"));
@@ -141,7 +160,7 @@ TEST_F(LeagueMpi, AKilledRankStopsTheLeagueAndResumeFinishesIt) {
 
 TEST_F(LeagueMpi, ARankThatStopsAnsweringFailsWithinTheTimeout) {
   const fs::path out = dir_ / "hung";
-  Cmd c = run(2, league(out) + " --mpi-timeout 3",
+  Cmd c = run(2, league(out) + " --mpi-timeout 3 --mpi-split equal",
               {"FOOS_LEAGUE_HANG_AT=train:1:1", "FOOS_LEAGUE_FAULT_RANK=1"});
   EXPECT_NE(c.rc, 0) << c.out;
   EXPECT_THAT(c.out, HasSubstr("rank 0 of 2 (phase train results of iteration 1)"));

@@ -1,12 +1,14 @@
-#include "rl/league_comm.h"
+#include "rl/mpi_world.h"
 
 #include <fmt/format.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <climits>
-#include <cstdint>
+#include <cmath>
 #include <csignal>
+#include <cstdint>
 #include <cstdio>
 #include <cstdlib>
 #include <thread>
@@ -40,12 +42,12 @@ extern "C" void on_league_sigterm(int) {
 
 }  // namespace
 
-LeagueComm& LeagueComm::world() {
-  static LeagueComm w;
+MpiWorld& MpiWorld::world() {
+  static MpiWorld w;
   return w;
 }
 
-bool LeagueComm::mpi_built() const {
+bool MpiWorld::mpi_built() const {
 #ifdef FOOS_HAVE_MPI
   return true;
 #else
@@ -53,7 +55,7 @@ bool LeagueComm::mpi_built() const {
 #endif
 }
 
-LeagueComm::LeagueComm() {
+MpiWorld::MpiWorld() {
   if (const char* t = std::getenv("FOOS_MPI_TIMEOUT_S")) timeout_s_ = std::atof(t);
 #ifdef FOOS_HAVE_MPI
   if (!started_by_mpirun()) return;
@@ -68,20 +70,25 @@ LeagueComm::LeagueComm() {
 #endif
 }
 
-void LeagueComm::set_phase(const std::string& phase) {
+void MpiWorld::set_command(const std::string& command, const std::string& resume_hint) {
+  command_ = command;
+  resume_hint_ = resume_hint;
+  set_phase(phase_);
+}
+
+void MpiWorld::set_phase(const std::string& phase) {
   phase_ = phase;
   if (!distributed()) return;
   const std::string m = fmt::format(
-      "foos league: rank {} of {} stopped in phase {}: another rank died or the world was "
-      "ended (see mpirun's message for which); only completed phases are recorded, foos "
-      "league --resume DIR continues\n",
-      rank_, size_, phase);
+      "{}: rank {} of {} stopped in phase {}: another rank died or the world was ended (see "
+      "mpirun's message for which); only completed work is recorded, {}\n",
+      command_, rank_, size_, phase, resume_hint_);
   g_term_length = std::min(m.size(), sizeof g_term_message);
   std::memcpy(g_term_message, m.data(), g_term_length);
 }
 
-void LeagueComm::abort(const std::string& message, int code) {
-  std::fprintf(stderr, "foos league: rank %d of %d (phase %s): %s\n", rank_, size_,
+void MpiWorld::abort(const std::string& message, int code) {
+  std::fprintf(stderr, "%s: rank %d of %d (phase %s): %s\n", command_.c_str(), rank_, size_,
                phase_.c_str(), message.c_str());
   std::fflush(stderr);
 #ifdef FOOS_HAVE_MPI
@@ -90,7 +97,7 @@ void LeagueComm::abort(const std::string& message, int code) {
   std::exit(code);
 }
 
-void LeagueComm::finalize() {
+void MpiWorld::finalize() {
 #ifdef FOOS_HAVE_MPI
   if (mpi_) {
     if (size_ > 1) std::signal(SIGTERM, SIG_DFL);
@@ -101,7 +108,7 @@ void LeagueComm::finalize() {
 #endif
 }
 
-void LeagueComm::wait(void* request, int peer, const char* what) {
+void MpiWorld::wait(void* request, int peer, const char* what) {
 #ifdef FOOS_HAVE_MPI
   auto* req = static_cast<MPI_Request*>(request);
   const auto deadline =
@@ -126,7 +133,7 @@ void LeagueComm::wait(void* request, int peer, const char* what) {
 #endif
 }
 
-void LeagueComm::broadcast(std::vector<uint8_t>& bytes) {
+void MpiWorld::broadcast(std::vector<uint8_t>& bytes) {
   if (!distributed()) return;
   if (bytes.size() > size_t(INT32_MAX)) abort("a message over 2 GiB (an ensemble too large)");
 #ifdef FOOS_HAVE_MPI
@@ -156,7 +163,7 @@ void LeagueComm::broadcast(std::vector<uint8_t>& bytes) {
 #endif
 }
 
-std::vector<std::vector<uint8_t>> LeagueComm::gather(const std::vector<uint8_t>& mine) {
+std::vector<std::vector<uint8_t>> MpiWorld::gather(const std::vector<uint8_t>& mine) {
   std::vector<std::vector<uint8_t>> out;
   if (rank_ == 0) out.push_back(mine);
   if (!distributed()) return out;
@@ -180,12 +187,87 @@ std::vector<std::vector<uint8_t>> LeagueComm::gather(const std::vector<uint8_t>&
     MPI_Request q;
     MPI_Isend(&n, 1, MPI_UINT64_T, 0, kTagSize, MPI_COMM_WORLD, &q);
     wait(&q, 0, "send to");
-    MPI_Isend(const_cast<uint8_t*>(mine.data()), int(n), MPI_BYTE, 0, kTagData, MPI_COMM_WORLD,
-              &q);
+    MPI_Isend(const_cast<uint8_t*>(mine.data()), int(n), MPI_BYTE, 0, kTagData, MPI_COMM_WORLD, &q);
     wait(&q, 0, "send to");
     sent_ += int64_t(n) + 8;
   }
 #endif
+  return out;
+}
+
+void MpiWorld::send(int peer, int tag, const std::vector<uint8_t>& bytes) {
+  if (!distributed()) return;
+  if (bytes.size() > size_t(INT32_MAX)) abort("a message over 2 GiB");
+#ifdef FOOS_HAVE_MPI
+  MPI_Request q;
+  MPI_Isend(const_cast<uint8_t*>(bytes.data()), int(bytes.size()), MPI_BYTE, peer, tag,
+            MPI_COMM_WORLD, &q);
+  wait(&q, peer, "send to");
+  sent_ += int64_t(bytes.size());
+#else
+  (void)peer, (void)tag;
+#endif
+}
+
+bool MpiWorld::try_receive(int source, int tag, int* from, std::vector<uint8_t>* bytes) {
+  if (!distributed()) return false;
+#ifdef FOOS_HAVE_MPI
+  int flag = 0;
+  MPI_Status st;
+  if (MPI_Iprobe(source < 0 ? MPI_ANY_SOURCE : source, tag, MPI_COMM_WORLD, &flag, &st) !=
+      MPI_SUCCESS)
+    abort("MPI failed to probe for a message");
+  if (!flag) return false;
+  int n = 0;
+  MPI_Get_count(&st, MPI_BYTE, &n);
+  bytes->assign(static_cast<size_t>(n), 0);
+  if (MPI_Recv(bytes->data(), n, MPI_BYTE, st.MPI_SOURCE, tag, MPI_COMM_WORLD, MPI_STATUS_IGNORE) !=
+      MPI_SUCCESS)
+    abort(fmt::format("MPI failed to receive from rank {}", st.MPI_SOURCE));
+  received_ += n;
+  if (from) *from = st.MPI_SOURCE;
+  return true;
+#else
+  (void)source, (void)tag, (void)from, (void)bytes;
+  return false;
+#endif
+}
+
+std::vector<uint8_t> MpiWorld::receive(int source, int tag, const char* what) {
+  const auto deadline =
+      std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s_);
+  std::vector<uint8_t> b;
+  auto pause = std::chrono::microseconds(20);
+  while (!try_receive(source, tag, nullptr, &b)) {
+    if (!distributed()) abort(fmt::format("{}: a single process has nobody to hear from", what));
+    if (std::chrono::steady_clock::now() > deadline)
+      abort(fmt::format(
+          "no {} from rank {} within {:.0f} s; is it alive and reachable "
+          "(docs/distributed.md: firewalls, --mca btl_tcp_if_include)? Raise the limit with "
+          "--mpi-timeout or FOOS_MPI_TIMEOUT_S",
+          what, source, timeout_s_));
+    std::this_thread::sleep_for(pause);
+    if (pause < std::chrono::milliseconds(5)) pause *= 2;
+  }
+  return b;
+}
+
+std::vector<std::pair<int, int>> speed_blocks(int count, const std::vector<double>& speeds) {
+  const size_t K = speeds.size();
+  std::vector<int> c(K, 0);
+  for (int item = 0; item < count; ++item) {
+    size_t best = 0;
+    double best_t = INFINITY;
+    for (size_t r = 0; r < K; ++r) {
+      const double t = double(c[r] + 1) / std::max(speeds[r], 1e-300);
+      // ties (equal speeds) to the rank with fewer items, then the lower rank: rank_block
+      if (t < best_t * (1 - 1e-12)) best = r, best_t = t;
+    }
+    ++c[best];
+  }
+  std::vector<std::pair<int, int>> out;
+  int first = 0;
+  for (size_t r = 0; r < K; ++r) out.emplace_back(first, first + c[r]), first += c[r];
   return out;
 }
 

@@ -1,8 +1,9 @@
-// The ranks of a league run (docs/distributed.md): one process, or the processes of an MPI
-// world started by `mpirun -np K foos league ...`. Rank 0 owns the league's folder; the other
-// ranks receive what they need (the config, the agents as checkpoint bytes, the chosen
-// opponents) by message and send back what they computed (their slice of a sweep's tallies,
-// their trained agents and progress rows).
+// The ranks of a distributed command (docs/distributed.md): one process, or the processes of
+// an MPI world started by `mpirun -np K foos league|experiment ...`. Rank 0 owns the output
+// folder; the other ranks receive what they need by message (the league: the config, the
+// agents as checkpoint bytes, the chosen opponents; an experiment: runs to train with their
+// files) and send back what they computed (sweep tallies, trained agents and progress rows;
+// finished run folders).
 //
 // Every wait is bounded: a rank polls its point-to-point messages (MPI_Test) until a
 // deadline (set_timeout, default 1800 s, FOOS_MPI_TIMEOUT_S) and then aborts the whole world
@@ -23,18 +24,26 @@
 
 namespace foos {
 
-class LeagueComm {
+class MpiWorld {
  public:
+  // Tags of the point-to-point messages (send / try_receive / receive).
+  enum Tag : int { kTagExperimentToRoot = 31, kTagExperimentToWorker = 32 };
+
   // This process's world: MPI when foos was built with it (FOOS_HAVE_MPI) and started by
   // mpirun (MPI is initialised on the first call), else a single process.
-  static LeagueComm& world();
+  static MpiWorld& world();
 
   int rank() const { return rank_; }
   int size() const { return size_; }
   bool distributed() const { return size_ > 1; }
   bool mpi_built() const;
 
+  // The command the messages name ("foos league") and how it resumes after a fault.
+  void set_command(const std::string& command, const std::string& resume_hint);
   void set_timeout(double seconds) { timeout_s_ = seconds; }
+  // The league's work split: by each rank's measured speed (the default) or equal.
+  void set_split_by_speed(bool on) { split_by_speed_ = on; }
+  bool split_by_speed() const { return split_by_speed_; }
   double timeout() const { return timeout_s_; }
   // What this rank is doing, for the messages of a timeout, an abort or a SIGTERM.
   void set_phase(const std::string& phase);
@@ -45,6 +54,13 @@ class LeagueComm {
   // Every rank's bytes to rank 0: on rank 0 one entry per rank (its own first), elsewhere
   // empty.
   std::vector<std::vector<uint8_t>> gather(const std::vector<uint8_t>& mine);
+  // `bytes` to rank `peer` as one message with `tag` (bounded wait for its completion).
+  void send(int peer, int tag, const std::vector<uint8_t>& bytes);
+  // A message with `tag` from `source` (-1: any rank) if one has arrived: true, with its
+  // sender and bytes; false at once otherwise.
+  bool try_receive(int source, int tag, int* from, std::vector<uint8_t>* bytes);
+  // Waits (bounded) for a message with `tag` from `source`.
+  std::vector<uint8_t> receive(int source, int tag, const char* what);
   // Prints "foos league: rank R (phase P): message" and ends every rank (MPI_Abort with
   // `code`; std::exit in a single process).
   [[noreturn]] void abort(const std::string& message, int code = 2);
@@ -55,18 +71,26 @@ class LeagueComm {
   void finalize();
 
  private:
-  LeagueComm();
+  MpiWorld();
   void wait(void* request, int peer, const char* what);
   int rank_ = 0, size_ = 1;
-  bool mpi_ = false;
+  bool mpi_ = false, split_by_speed_ = true;
   double timeout_s_ = 1800;
   int64_t sent_ = 0, received_ = 0;
   std::string phase_ = "start";
+  std::string command_ = "foos league", resume_hint_ = "foos league --resume DIR continues";
 };
 
 // The contiguous block [first, second) of `count` items that rank `rank` of `ranks` gets:
 // an equal split, the first count % ranks ranks one item more.
 std::pair<int, int> rank_block(int count, int rank, int ranks);
+
+// The contiguous blocks of `count` equal items over ranks of the given speeds (items per
+// second, > 0): block r has c_r items, chosen to minimise the slowest rank's time
+// max_r c_r / speed_r (items are handed out one at a time to the rank that would finish it
+// first; ties to the lower rank). Equal speeds give rank_block's split. Entry r is rank r's
+// [first, end).
+std::vector<std::pair<int, int>> speed_blocks(int count, const std::vector<double>& speeds);
 
 // Length-prefixed little-endian fields of a message.
 class ByteWriter {
