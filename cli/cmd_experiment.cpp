@@ -19,12 +19,14 @@
 #include <map>
 #include <memory>
 #include <optional>
+#include <set>
 #include <thread>
 
 #include "cli/command.h"
 #include "cli/progress.h"
 #include "rl/experiment.h"
 #include "rl/file_io.h"
+#include "rl/mpi_world.h"
 #ifdef FOOS_HAVE_VIEW
 #include "view/experiment_report.h"
 #endif
@@ -42,6 +44,7 @@ struct ExperimentArgs {
   int64_t samples = 0;
   int threads = 1, jobs = 2;  // the faster schedule on 2 cores (docs/experiments.md)
   int eval_episodes = 100;
+  double mpi_timeout = 120;  // a worker's heartbeat comes every 2 s
 };
 
 std::atomic<int> g_interrupts{0};
@@ -69,14 +72,30 @@ int64_t progress_samples(const std::string& run_dir) {
   }
 }
 
-// Starts `args` (argv[0] is this binary) with stdout and stderr appended to `log`, in its
-// own process group (a terminal's Ctrl-C reaches the experiment, which forwards it once),
-// and SIGINT when the experiment dies, so that an orphaned run stops after its rollout and
-// saves its agent.ckpt.
-pid_t spawn(const std::string& exe, const std::vector<std::string>& args, const std::string& log) {
-  std::vector<char*> argv;
+// This process's environment without MPI's variables: a foos train child of a rank is a
+// plain process, not a member of the MPI world.
+std::vector<std::string> child_environment() {
+  std::vector<std::string> env;
+  for (char** e = environ; *e; ++e) {
+    const std::string v = *e;
+    if (v.rfind("OMPI_", 0) == 0 || v.rfind("PMIX_", 0) == 0 || v.rfind("PMI_", 0) == 0) continue;
+    env.push_back(v);
+  }
+  return env;
+}
+
+// Starts `args` (argv[0] is this binary) in the folder `cwd` with stdout and stderr appended
+// to `log`, in its own process group (a terminal's Ctrl-C reaches the experiment, which
+// forwards it once), and SIGINT when the experiment dies, so that an orphaned run stops after
+// its rollout and saves its agent.ckpt.
+pid_t spawn(const std::string& exe, const std::vector<std::string>& args, const std::string& log,
+            const std::string& cwd) {
+  std::vector<char*> argv, envp;
   for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
   argv.push_back(nullptr);
+  static const std::vector<std::string> env = child_environment();
+  for (const auto& e : env) envp.push_back(const_cast<char*>(e.c_str()));
+  envp.push_back(nullptr);
   const pid_t parent = getpid();
   const pid_t pid = fork();
   if (pid < 0) throw std::runtime_error(fmt::format("fork failed: {}", std::strerror(errno)));
@@ -88,7 +107,8 @@ pid_t spawn(const std::string& exe, const std::vector<std::string>& args, const 
     if (fd >= 0) dup2(fd, 1), dup2(fd, 2), close(fd);
     const int in = open("/dev/null", O_RDONLY);
     if (in >= 0) dup2(in, 0), close(in);
-    execv(exe.c_str(), argv.data());
+    if (chdir(cwd.c_str()) != 0) _exit(126);
+    execve(exe.c_str(), argv.data(), envp.data());
     _exit(127);
   }
   return pid;
@@ -119,6 +139,8 @@ const char* state_name(ExperimentRun::State s) {
   return "?";
 }
 
+// The arguments of a run's foos train, its paths relative to the experiment folder (the
+// child's working folder on every rank).
 std::vector<std::string> train_args(const std::string& exe, const ExperimentRun& r,
                                     const ExperimentPlan& plan, int threads) {
   const std::string t = std::to_string(threads), e = std::to_string(plan.eval_episodes);
@@ -127,7 +149,7 @@ std::vector<std::string> train_args(const std::string& exe, const ExperimentRun&
       return {exe,
               "train",
               "--resume",
-              r.dir,
+              r.rel_dir,
               "--samples",
               std::to_string(plan.samples),
               "--threads",
@@ -136,22 +158,202 @@ std::vector<std::string> train_args(const std::string& exe, const ExperimentRun&
               "--eval-episodes",
               e};
     case ExperimentRun::State::evaluate:
-      return {exe, "train", "--resume", r.dir, "--eval-only", "--eval-episodes", e};
+      return {exe, "train", "--resume", r.rel_dir, "--eval-only", "--eval-episodes", e};
     default:
       return {exe,
               "train",
               "--config",
-              r.config,
+              r.rel_config,
               "--seed",
               std::to_string(r.seed),
               "--threads",
               t,
               "--out",
-              r.dir,
+              r.rel_dir,
               "--quiet",
               "--eval-episodes",
               e};
   }
+}
+
+// ---- under mpirun (docs/distributed.md) ----------------------------------------------------
+// Rank 0 owns DIR and hands out the runs one at a time to whichever rank has a free job slot
+// (so faster machines take more runs): a run travels with the files it needs (its variant's
+// configs and, to resume or evaluate, its folder), trains on the worker in a scratch folder
+// laid out like DIR, and its whole folder comes back to rank 0, which writes it into DIR.
+// Workers send a heartbeat every kHeartbeatS seconds with their runs' progress.
+enum : uint64_t { kMsgRequest = 1, kMsgHeartbeat = 2, kMsgResult = 3 };
+constexpr double kHeartbeatS = 2.0;
+
+// A path inside the experiment folder, as sent by another rank: relative, without "..".
+fs::path checked_relative(const std::string& rel, int from) {
+  const fs::path p(rel);
+  bool ok = !rel.empty() && p.is_relative();
+  for (const auto& part : p) ok = ok && part != "..";
+  if (!ok)
+    MpiWorld::world().abort(fmt::format(
+        "rank {} sent a file named '{}', not a path inside the experiment folder", from, rel));
+  return p;
+}
+
+// Every regular file under root/rel, as (path relative to root, bytes).
+void collect_tree(const fs::path& root, const std::string& rel,
+                  std::vector<std::pair<std::string, std::vector<uint8_t>>>* list) {
+  if (!fs::exists(root / rel)) return;
+  for (const auto& e : fs::recursive_directory_iterator(root / rel))
+    if (e.is_regular_file())
+      list->emplace_back(fs::relative(e.path(), root).generic_string(),
+                         read_file_bytes(e.path().string()));
+}
+
+void put_list(ByteWriter& w,
+              const std::vector<std::pair<std::string, std::vector<uint8_t>>>& list) {
+  w.u64(list.size());
+  for (const auto& [name, bytes] : list) w.str(name), w.bytes(bytes);
+}
+
+// What a worker needs to run `r`: its variant's configs and its folder so far.
+void put_run_files(ByteWriter& w, const std::string& dir, const ExperimentRun& r) {
+  std::vector<std::pair<std::string, std::vector<uint8_t>>> list;
+  const fs::path root(dir);
+  for (const char* f : {"train-config.json", "table-config.json"})
+    if (const fs::path p = root / r.variant / f; fs::exists(p))
+      list.emplace_back(r.variant + "/" + f, read_file_bytes(p.string()));
+  if (r.state != ExperimentRun::State::fresh) collect_tree(root, r.rel_dir, &list);
+  put_list(w, list);
+}
+
+// Rank 0: a finished run's folder from rank `from` into DIR. Every file is written atomically,
+// agent.ckpt and then eval.json last (they mark a run done); files the run removed (rotated
+// checkpoints) are removed after.
+void take_run_files(ByteReader& in, const std::string& dir, const ExperimentRun& r, int from) {
+  std::vector<std::pair<fs::path, std::vector<uint8_t>>> files;
+  for (uint64_t n = in.u64(); n > 0; --n) {
+    const fs::path rel = checked_relative(in.str(), from);
+    if (rel.begin()->string() != r.variant)
+      MpiWorld::world().abort(fmt::format("rank {} sent {} with the run {}/seed-{}", from,
+                                          rel.string(), r.variant, r.seed));
+    files.emplace_back(rel, in.bytes());
+  }
+  auto rank = [](const fs::path& p) {
+    return p.filename() == "eval.json" ? 2 : p.filename() == "agent.ckpt" ? 1 : 0;
+  };
+  std::stable_sort(files.begin(), files.end(),
+                   [&](const auto& x, const auto& y) { return rank(x.first) < rank(y.first); });
+  std::set<fs::path> kept;
+  for (const auto& [rel, bytes] : files) {
+    const fs::path p = fs::path(dir) / rel;
+    fs::create_directories(p.parent_path());
+    write_file_atomic(p.string(), bytes.data(), bytes.size());
+    kept.insert(p.lexically_normal());
+  }
+  const fs::path run = fs::path(dir) / r.rel_dir;
+  std::vector<fs::path> stale;
+  if (fs::exists(run))
+    for (const auto& e : fs::recursive_directory_iterator(run))
+      if (e.is_regular_file() && !kept.count(e.path().lexically_normal()))
+        stale.push_back(e.path());
+  for (const auto& p : stale) fs::remove(p);
+}
+
+// Fault injection for the tests (docs/distributed.md): FOOS_EXPERIMENT_FAULT=kill makes a
+// worker rank kill itself (SIGKILL) once it has started its first run, =hang makes it stop
+// answering there (no heartbeats, no results), as a machine cut off from the others would.
+void worker_fault_point() {
+  const char* f = std::getenv("FOOS_EXPERIMENT_FAULT");
+  if (!f) return;
+  if (std::string(f) == "kill") std::raise(SIGKILL);
+  if (std::string(f) == "hang")
+    for (;;) std::this_thread::sleep_for(std::chrono::seconds(1));
+}
+
+// A rank other than 0: asks rank 0 for runs while it has free job slots, trains them in its
+// scratch folder, sends each finished run's folder back, and a heartbeat every kHeartbeatS.
+void experiment_worker(const ExperimentArgs& a) {
+  MpiWorld& world = MpiWorld::world();
+  // scratch folders of workers that died (killed, or their world aborted) go first
+  const std::string prefix = fmt::format("foos-experiment-rank{}-", world.rank());
+  std::error_code ec;
+  for (const auto& e : fs::directory_iterator(fs::temp_directory_path(), ec)) {
+    const std::string name = e.path().filename().string();
+    if (name.rfind(prefix, 0) != 0) continue;
+    const long pid = std::atol(name.c_str() + prefix.size());
+    if (pid > 0 && kill(pid_t(pid), 0) != 0 && errno == ESRCH) fs::remove_all(e.path(), ec);
+  }
+  const fs::path scratch = fs::temp_directory_path() / (prefix + std::to_string(getpid()));
+  fs::create_directories(scratch);
+  const std::string exe = fs::read_symlink("/proc/self/exe").string();
+  struct Job {
+    size_t run;
+    std::string rel_dir;
+  };
+  std::map<pid_t, Job> running;
+  bool no_more = false;
+  auto last_beat = Clock::now();
+  world.set_phase("the runs");
+  while (!no_more || !running.empty()) {
+    if (!no_more && int(running.size()) < a.jobs) {
+      ByteWriter w;
+      w.u64(kMsgRequest);
+      w.u64(uint64_t(a.jobs - int(running.size())));
+      world.send(0, MpiWorld::kTagExperimentToRoot, w.out());
+      const std::vector<uint8_t> reply =
+          world.receive(0, MpiWorld::kTagExperimentToWorker, "runs to train");
+      ByteReader in(reply, "runs from rank 0");
+      const uint64_t n = in.u64();
+      no_more = in.u64() != 0;
+      for (uint64_t k = 0; k < n; ++k) {
+        Job job;
+        job.run = size_t(in.u64());
+        std::string run_dir;
+        for (uint64_t f = in.u64(); f > 0; --f) {
+          const fs::path rel = checked_relative(in.str(), 0);
+          const fs::path p = scratch / rel;
+          fs::create_directories(p.parent_path());
+          const std::vector<uint8_t> b = in.bytes();
+          write_file_atomic(p.string(), b.data(), b.size());
+        }
+        std::vector<std::string> args = {exe};
+        for (uint64_t m = in.u64(); m > 0; --m) args.push_back(in.str());
+        for (size_t m = 0; m + 1 < args.size(); ++m) {
+          if (args[m] == "--threads") args[m + 1] = std::to_string(a.threads);  // this rank's
+          if (args[m] == "--out" || args[m] == "--resume") job.rel_dir = args[m + 1];
+        }
+        checked_relative(job.rel_dir, 0);
+        fs::create_directories(scratch / job.rel_dir);
+        running[spawn(exe, args, (scratch / job.rel_dir / "train.log").string(),
+                      scratch.string())] = job;
+        worker_fault_point();
+      }
+    }
+    int status = 0;
+    const pid_t pid = waitpid(-1, &status, WNOHANG);
+    if (pid > 0 && running.count(pid)) {
+      const Job job = running[pid];
+      running.erase(pid);
+      std::vector<std::pair<std::string, std::vector<uint8_t>>> list;
+      ByteWriter w;
+      w.u64(kMsgResult);
+      w.u64(job.run);
+      w.u64(uint64_t(status));
+      collect_tree(scratch, job.rel_dir, &list);
+      put_list(w, list);
+      world.send(0, MpiWorld::kTagExperimentToRoot, w.out());
+      fs::remove_all(scratch / job.rel_dir);
+      continue;
+    }
+    if (std::chrono::duration<double>(Clock::now() - last_beat).count() >= kHeartbeatS) {
+      ByteWriter w;
+      w.u64(kMsgHeartbeat);
+      w.u64(running.size());
+      for (const auto& [p, job] : running)
+        w.u64(job.run), w.u64(uint64_t(progress_samples((scratch / job.rel_dir).string())));
+      world.send(0, MpiWorld::kTagExperimentToRoot, w.out());
+      last_beat = Clock::now();
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  fs::remove_all(scratch, ec);
 }
 
 // The live progress line over all runs: every 0.25 s on a terminal (rewritten in place),
@@ -231,7 +433,15 @@ void run_experiment(const ExperimentArgs& a) {
              counts[int(ExperimentRun::State::fresh)]);
 
   const std::string exe = fs::read_symlink("/proc/self/exe").string();
-  std::map<pid_t, size_t> running;
+  MpiWorld& world = MpiWorld::world();
+  const int K = world.size();
+  std::map<pid_t, size_t> running;               // this rank's children
+  std::map<size_t, int> remote;                  // run -> the rank training it
+  std::map<size_t, int64_t> remote_done;         // run -> samples in its last heartbeat
+  std::vector<bool> released(size_t(K), false);  // told that no runs are left
+  released[0] = true;
+  std::vector<Clock::time_point> heard(size_t(K), Clock::now());
+  std::vector<int> runs_on(size_t(K), 0);
   std::vector<bool> finished(runs.size(), false);
   for (size_t i = 0; i < runs.size(); ++i)
     finished[i] = runs[i].state == ExperimentRun::State::done;
@@ -242,19 +452,49 @@ void run_experiment(const ExperimentArgs& a) {
   auto samples_of = [&] {
     int64_t s = 0;
     for (size_t i = 0; i < runs.size(); ++i)
-      s += finished[i]  ? per_run
-           : started[i] ? std::min(per_run, progress_samples(runs[i].dir))
-                        : runs[i].samples_done;
+      s += finished[i]       ? per_run
+           : remote.count(i) ? std::min(per_run, std::max(remote_done[i], runs[i].samples_done))
+           : started[i]      ? std::min(per_run, progress_samples(runs[i].dir))
+                             : runs[i].samples_done;
     return s;
   };
   const int64_t start_samples = samples_of();
   ExperimentLine line(def.name);
   g_interrupts.store(0);
-  std::signal(SIGINT, on_experiment_sigint);
-  std::signal(SIGTERM, on_experiment_sigint);
+  if (!world.distributed()) {  // under mpirun, Ctrl-C ends every rank (docs/distributed.md)
+    std::signal(SIGINT, on_experiment_sigint);
+    std::signal(SIGTERM, on_experiment_sigint);
+  }
   int forwarded = 0;
   auto count_done = [&] { return int(std::count(finished.begin(), finished.end(), true)); };
-  while (!queue.empty() || !running.empty()) {
+  auto in_flight = [&] { return int(running.size() + remote.size()); };
+  auto update_line = [&](bool force) {
+    line.update(count_done(), int(runs.size()), in_flight(), samples_of(),
+                per_run * int64_t(runs.size()), start_samples, force);
+  };
+  // a run's foos train ended (here or on rank `where`) with wait status `status`
+  auto ended = [&](size_t i, int status, int where) {
+    started[i] = false;
+    int64_t done_samples = 0;
+    const auto st = run_state(runs[i].dir, plan.samples, plan.eval_episodes > 0, &done_samples);
+    runs[i].samples_done = done_samples;
+    if (WIFEXITED(status) && WEXITSTATUS(status) == 0 && st == ExperimentRun::State::done) {
+      finished[i] = true;
+    } else if (forwarded == 0) {
+      const std::string log = (fs::path(runs[i].dir) / "train.log").string();
+      failures.push_back(fmt::format("{}/seed-{} ({} run{}) {} (state now: {}); the end of {}:\n{}",
+                                     runs[i].variant, runs[i].seed, state_name(runs[i].state),
+                                     where ? fmt::format(" on rank {}", where) : std::string(),
+                                     WIFEXITED(status)
+                                         ? fmt::format("exited with status {}", WEXITSTATUS(status))
+                                         : fmt::format("was killed by signal {}", WTERMSIG(status)),
+                                     state_name(st), log, last_lines(log, 8)));
+    }
+    update_line(true);
+  };
+  world.set_phase("the runs");
+  while (!queue.empty() || !running.empty() || !remote.empty() ||
+         std::count(released.begin(), released.end(), false) > 0) {
     const int interrupts = g_interrupts.load();
     if (interrupts > forwarded) {  // first: the runs stop after their rollout; second: now
       for (const auto& [pid, i] : running) kill(pid, forwarded == 0 ? SIGINT : SIGKILL);
@@ -266,36 +506,78 @@ void run_experiment(const ExperimentArgs& a) {
       queue.pop_front();
       fs::create_directories(runs[i].dir);
       running[spawn(exe, train_args(exe, runs[i], plan, a.threads),
-                    (fs::path(runs[i].dir) / "train.log").string())] = i;
+                    fs::absolute(fs::path(runs[i].dir) / "train.log").string(), a.out)] = i;
       started[i] = true;
+      ++runs_on[0];
     }
+    // the other ranks: requests for runs, heartbeats, finished runs
+    int from = 0;
+    std::vector<uint8_t> msg;
+    while (world.try_receive(-1, MpiWorld::kTagExperimentToRoot, &from, &msg)) {
+      heard[size_t(from)] = Clock::now();
+      ByteReader in(msg, fmt::format("a message from rank {}", from));
+      const uint64_t type = in.u64();
+      if (type == kMsgRequest) {
+        const int slots = int(in.u64());
+        ByteWriter w;
+        std::vector<size_t> give;
+        while (forwarded == 0 && int(give.size()) < slots && !queue.empty())
+          give.push_back(queue.front()), queue.pop_front();
+        w.u64(give.size());
+        w.u64(queue.empty() ? 1 : 0);  // nothing left after these
+        for (size_t i : give) {
+          w.u64(i);
+          put_run_files(w, a.out, runs[i]);
+          std::vector<std::string> args = train_args(exe, runs[i], plan, a.threads);
+          w.u64(args.size() - 1);
+          for (size_t k = 1; k < args.size(); ++k) w.str(args[k]);
+          remote[i] = from;
+          remote_done[i] = runs[i].samples_done;
+          ++runs_on[size_t(from)];
+        }
+        if (queue.empty()) released[size_t(from)] = true;
+        world.send(from, MpiWorld::kTagExperimentToWorker, w.out());
+      } else if (type == kMsgHeartbeat) {
+        for (uint64_t n = in.u64(); n > 0; --n) {
+          const size_t i = size_t(in.u64());
+          const int64_t done = int64_t(in.u64());
+          if (remote.count(i)) remote_done[i] = done;
+        }
+      } else if (type == kMsgResult) {
+        const size_t i = size_t(in.u64());
+        const int status = int(in.u64());
+        if (i >= runs.size() || !remote.count(i) || remote[i] != from)
+          world.abort(
+              fmt::format("rank {} sent the result of run {}, which it was not given", from, i));
+        take_run_files(in, a.out, runs[i], from);
+        remote.erase(i);
+        ended(i, status, from);
+      } else {
+        world.abort(
+            fmt::format("rank {} sent a message of unknown type {} (ranks of different "
+                        "foos builds?)",
+                        from, type));
+      }
+    }
+    for (int r = 1; r < K; ++r)  // a rank with runs, or one still to be released, must be heard
+      if ((!released[size_t(r)] || std::any_of(remote.begin(), remote.end(),
+                                               [&](const auto& x) { return x.second == r; })) &&
+          std::chrono::duration<double>(Clock::now() - heard[size_t(r)]).count() > world.timeout())
+        world.abort(fmt::format(
+            "no word from rank {} within {:.0f} s (it sends a heartbeat every {:.0f} s); is it "
+            "alive and reachable (docs/distributed.md)? Its runs are lost: the same command "
+            "resumes them",
+            r, world.timeout(), kHeartbeatS));
     int status = 0;
     const pid_t pid = waitpid(-1, &status, WNOHANG);
     if (pid > 0 && running.count(pid)) {
       const size_t i = running[pid];
       running.erase(pid);
-      int64_t done_samples = 0;
-      const auto st = run_state(runs[i].dir, plan.samples, plan.eval_episodes > 0, &done_samples);
-      runs[i].samples_done = done_samples;
-      started[i] = false;
-      if (WIFEXITED(status) && WEXITSTATUS(status) == 0 && st == ExperimentRun::State::done) {
-        finished[i] = true;
-      } else if (forwarded == 0) {
-        const std::string log = (fs::path(runs[i].dir) / "train.log").string();
-        failures.push_back(fmt::format(
-            "{}/seed-{} ({} run) {} (state now: {}); the end of {}:\n{}", runs[i].variant,
-            runs[i].seed, state_name(runs[i].state),
-            WIFEXITED(status) ? fmt::format("exited with status {}", WEXITSTATUS(status))
-                              : fmt::format("was killed by signal {}", WTERMSIG(status)),
-            state_name(st), log, last_lines(log, 8)));
-      }
-      line.update(count_done(), int(runs.size()), int(running.size()), samples_of(),
-                  per_run * int64_t(runs.size()), start_samples, true);
+      ended(i, status, 0);
       continue;
     }
-    line.update(count_done(), int(runs.size()), int(running.size()), samples_of(),
-                per_run * int64_t(runs.size()), start_samples, false);
-    std::this_thread::sleep_for(std::chrono::milliseconds(200));
+    update_line(false);
+    std::this_thread::sleep_for(std::chrono::milliseconds(world.distributed() ? 20 : 200));
   }
   std::signal(SIGINT, SIG_DFL);
   std::signal(SIGTERM, SIG_DFL);
@@ -309,6 +591,15 @@ void run_experiment(const ExperimentArgs& a) {
     std::string m = fmt::format("{} of {} runs failed:\n", failures.size(), runs.size());
     for (const auto& f : failures) m += "  " + f;
     throw std::runtime_error(m + "  fix the cause and re-run the same command to resume");
+  }
+  if (world.distributed()) {
+    std::string split;
+    for (int r = 0; r < K; ++r)
+      split += fmt::format("{}rank {}: {}", r ? ", " : "", r, runs_on[size_t(r)]);
+    fmt::print(stderr,
+               "foos experiment {}: runs per rank ({} ranks): {}; rank 0 sent {} and received {} "
+               "bytes\n",
+               def.name, K, split, world.bytes_sent(), world.bytes_received());
   }
   fmt::print(stderr, "foos experiment {}: {} runs done in {:.1f} s\n", def.name, runs.size(),
              line.elapsed());
@@ -353,6 +644,30 @@ void run_experiment(const ExperimentArgs& a) {
   }
 }
 
+// Under mpirun every rank runs this: rank 0 the experiment, the others its runs. An error on
+// any rank ends every rank with a message naming it.
+void experiment_command(const ExperimentArgs& a) {
+  MpiWorld& world = MpiWorld::world();
+  const char* ranks = std::getenv("OMPI_COMM_WORLD_SIZE");
+  if (!world.mpi_built() && ranks && std::atoi(ranks) > 1)
+    throw std::invalid_argument(fmt::format(
+        "started by mpirun as one of {} ranks, but this foos was built without MPI (install "
+        "libopenmpi-dev and rebuild; docs/distributed.md)",
+        ranks));
+  if (!world.distributed()) return run_experiment(a);
+  world.set_command("foos experiment", "the same foos experiment command resumes");
+  world.set_timeout(a.mpi_timeout);
+  try {
+    if (world.rank() == 0)
+      run_experiment(a);
+    else
+      experiment_worker(a);
+  } catch (const std::exception& e) {
+    world.abort(e.what(), kExitUserError);
+  }
+  world.finalize();
+}
+
 Registrar reg("", [](CLI::App& app) {
   auto a = std::make_shared<ExperimentArgs>();
   std::string names;
@@ -373,7 +688,7 @@ Registrar reg("", [](CLI::App& app) {
   c->add_option("--threads", a->threads, "Worker threads per run")
       ->check(CLI::Range(1, 1024))
       ->capture_default_str();
-  c->add_option("--jobs", a->jobs, "Runs at the same time (child processes)")
+  c->add_option("--jobs", a->jobs, "Runs at the same time (child processes; per rank under mpirun)")
       ->check(CLI::Range(1, 256))
       ->capture_default_str();
   c->add_option(
@@ -386,7 +701,12 @@ Registrar reg("", [](CLI::App& app) {
                 "obs-drop-worst: the folder of a finished obs-importance experiment (its "
                 "importance.json names the channel to drop)");
   c->add_option("--out", a->out, "Experiment folder")->required();
-  c->callback([a] { run_experiment(*a); });
+  c->add_option("--mpi-timeout", a->mpi_timeout,
+                "Under mpirun: seconds without a word (a heartbeat comes every 2 s) after which "
+                "a rank is taken for lost and the experiment stops")
+      ->check(CLI::Range(1.0, 1e7))
+      ->capture_default_str();
+  c->callback([a] { experiment_command(*a); });
 });
 
 }  // namespace

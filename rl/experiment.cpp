@@ -337,10 +337,12 @@ std::vector<ExperimentRun> prepare_experiment(const std::string& dir, const Expe
   for (const ExperimentVariant& v : plan_variants(def, plan)) {
     const fs::path vdir = root / v.name;
     fs::create_directories(vdir);
+    // the table by its path relative to DIR, the working folder of every run (on any rank),
+    // so that a run's files do not depend on the folder or the machine it ran in
     std::string table;
     if (const std::string t = variant_table_json(v); !t.empty()) {
-      table = fs::absolute(vdir / "table-config.json").lexically_normal().string();
-      write_text_atomic(table, t);
+      table = v.name + "/table-config.json";
+      write_text_atomic((root / table).string(), t);
     }
     const std::string config = (vdir / "train-config.json").string();
     write_text_atomic(config, train_config_to_json(variant_config(v, plan.samples, table)) + "\n");
@@ -350,6 +352,8 @@ std::vector<ExperimentRun> prepare_experiment(const std::string& dir, const Expe
       r.seed = s;
       r.dir = (vdir / fmt::format("seed-{}", s)).string();
       r.config = config;
+      r.rel_dir = v.name + fmt::format("/seed-{}", s);
+      r.rel_config = v.name + "/train-config.json";
       r.state = run_state(r.dir, plan.samples, plan.eval_episodes > 0, &r.samples_done);
       runs.push_back(r);
     }
@@ -683,6 +687,9 @@ ImportanceSummary run_importance_test(const std::string& dir, const ExperimentPl
     } catch (const TrainConfigError& e) {
       throw ExperimentError(e.what());
     }
+    // a relative table path is relative to DIR, the runs' working folder
+    if (!cfg.table.empty() && fs::path(cfg.table).is_relative())
+      cfg.table = (fs::path(dir) / cfg.table).string();
     const Agent agent = from_checkpoint(k, ck);
     ImportanceOptions o;
     o.episodes = plan.eval_episodes;

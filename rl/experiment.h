@@ -95,6 +95,8 @@ struct ExperimentRun {
   uint64_t seed = 0;
   std::string dir;     // DIR/<variant>/seed-<s>
   std::string config;  // DIR/<variant>/train-config.json
+  // the same relative to DIR, the working folder of the run's foos train on every rank
+  std::string rel_dir, rel_config;
   enum class State { fresh, resume, evaluate, done } state = State::fresh;
   int64_t samples_done = 0;  // in its newest checkpoint
 };

@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "tests/rl/league_files.h"
+#include "tests/rl/mpirun.h"
 
 namespace foos {
 namespace {
@@ -24,45 +25,8 @@ namespace {
 namespace fs = std::filesystem;
 using ::testing::HasSubstr;
 
-struct Cmd {
-  int rc = 0;
-  std::string out;
-  double seconds = 0;
-};
-
-fs::path test_dir() {
-  const auto* t = ::testing::UnitTest::GetInstance()->current_test_info();
-  return fs::temp_directory_path() / (std::string("foos_mpi_") + t->name());
-}
-
-// `ranks` 0: the plain process; else mpirun -np ranks, with the env vars passed by -x.
-Cmd run(int ranks, const std::string& args, const std::vector<std::string>& env = {}) {
-  std::string cmd;
-  if (ranks > 0) {
-    // Under the sanitizers, leak detection is off for the ranks: Open MPI's components are
-    // dlclose'd at MPI_Finalize, leaving allocations that LeakSanitizer can neither attribute
-    // nor suppress by library. AddressSanitizer's checks of memory errors stay on.
-    cmd =
-        "ASAN_OPTIONS=detect_leaks=0 mpirun --allow-run-as-root --oversubscribe -x "
-        "ASAN_OPTIONS -np " +
-        std::to_string(ranks);
-    for (const auto& e : env) cmd += " -x " + e;
-  } else {
-    for (const auto& e : env) cmd += e + " ";
-  }
-  const fs::path log = test_dir() / "last.log";
-  cmd += std::string(" ") + FOOS_BIN + " " + args + " > " + log.string() + " 2>&1";
-  const auto t0 = std::chrono::steady_clock::now();
-  const int rc = std::system(cmd.c_str());
-  Cmd c;
-  c.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  c.rc = WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
-  std::ifstream f(log);
-  std::stringstream ss;
-  ss << f.rdbuf();
-  c.out = ss.str();
-  return c;
-}
+using test::Cmd;
+using test::run;
 
 // The shared comparison, plus a floor on the number of files (a league that wrote nothing
 // would otherwise compare equal).
@@ -83,13 +47,8 @@ const char* kTiny = R"({"ensemble": 2, "iterations": 2, "rollouts_per_iteration"
 class LeagueMpi : public ::testing::Test {
  protected:
   void SetUp() override {
-#ifndef FOOS_HAVE_MPI
-    GTEST_SKIP() << "foos was built without MPI (find_package(MPI) failed): install "
-                    "libopenmpi-dev and reconfigure";
-#endif
-    if (std::system("command -v mpirun > /dev/null 2>&1") != 0)
-      GTEST_SKIP() << "mpirun not found (apt-get install openmpi-bin)";
-    dir_ = test_dir();
+    if (const std::string why = test::mpirun_missing(); !why.empty()) GTEST_SKIP() << why;
+    dir_ = test::test_dir();
     fs::remove_all(dir_);
     fs::create_directories(dir_);
     cfg_ = (dir_ / "tiny.json").string();

@@ -1,0 +1,71 @@
+// Running foos as a plain process or under mpirun from a test (the distributed league and
+// experiment tests): the output goes to <the test's folder>/last.log and is returned.
+#pragma once
+
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <chrono>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+namespace foos::test {
+
+struct Cmd {
+  int rc = 0;
+  std::string out;
+  double seconds = 0;
+};
+
+// The folder of the running test: <tmp>/foos_mpi_<test name>.
+inline std::filesystem::path test_dir() {
+  const auto* t = ::testing::UnitTest::GetInstance()->current_test_info();
+  return std::filesystem::temp_directory_path() / (std::string("foos_mpi_") + t->name());
+}
+
+// Empty when this build and machine can run the mpirun tests, else the reason why not.
+inline std::string mpirun_missing() {
+#ifndef FOOS_HAVE_MPI
+  return "foos was built without MPI (find_package(MPI) failed): install libopenmpi-dev and "
+         "reconfigure";
+#else
+  if (std::system("command -v mpirun > /dev/null 2>&1") != 0)
+    return "mpirun not found (apt-get install openmpi-bin)";
+  return "";
+#endif
+}
+
+// `ranks` 0: the plain process; else mpirun -np ranks, with the env vars passed by -x.
+inline Cmd run(int ranks, const std::string& args, const std::vector<std::string>& env = {}) {
+  std::string cmd;
+  if (ranks > 0) {
+    // Under the sanitizers, leak detection is off for the ranks: Open MPI's components are
+    // dlclose'd at MPI_Finalize, leaving allocations that LeakSanitizer can neither attribute
+    // nor suppress by library. AddressSanitizer's checks of memory errors stay on.
+    cmd =
+        "ASAN_OPTIONS=detect_leaks=0 mpirun --allow-run-as-root --oversubscribe -x "
+        "ASAN_OPTIONS -np " +
+        std::to_string(ranks);
+    for (const auto& e : env) cmd += " -x " + e;
+  } else {
+    for (const auto& e : env) cmd += e + " ";
+  }
+  const std::filesystem::path log = test_dir() / "last.log";
+  cmd += std::string(" ") + FOOS_BIN + " " + args + " > " + log.string() + " 2>&1";
+  const auto t0 = std::chrono::steady_clock::now();
+  const int rc = std::system(cmd.c_str());
+  Cmd c;
+  c.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  c.rc = WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
+  std::ifstream f(log);
+  std::stringstream ss;
+  ss << f.rdbuf();
+  c.out = ss.str();
+  return c;
+}
+
+}  // namespace foos::test
