@@ -324,6 +324,47 @@ class ActorCritic {
     return t;
   }
 
+  // Self-imitation (Oh et al. 2018, "Self-Imitation Learning", eqs. 2-3) of one minibatch of
+  // stored steps with their discounted returns R (mb.returns): the policy loss
+  // -mean(log pi(a|s) (R - V(s))+) and value_coef times the value loss mean(((R - V(s))+)^2)
+  // / 2, the weight (R - V(s))+ held constant in the policy term. Only steps that did better
+  // than the critic expects pull. With grad=true, dL/dparams is WRITTEN to `grads`.
+  struct SilTerms {
+    double policy_loss = 0, value_loss = 0, positive_fraction = 0, grad_sq_sum = 0;
+  };
+  SilTerms sil_loss(const MinibatchView<T>& mb, double value_coef, bool grad) {
+    const int M = mb.M;
+    reserve(M);
+    SilTerms t;
+    CMapM x(mb.obs, spec_.obs_dim, M);
+    std::fill(grads.begin(), grads.end(), T(0));
+    // the critic first: its values set the weights of both parts
+    CMapM v = critic_.forward(params.data(), x);
+    std::vector<double> w(static_cast<size_t>(M));
+    double vl = 0, pos = 0;
+    for (int j = 0; j < M; ++j) {
+      w[size_t(j)] = std::max(0.0, double(mb.returns[j]) - double(v(0, j)));
+      vl += 0.5 * w[size_t(j)] * w[size_t(j)];
+      pos += w[size_t(j)] > 0 ? 1.0 : 0.0;
+      dv_[j] = T(-value_coef * w[size_t(j)] / M);  // d/dV of value_coef (R - V)+^2 / 2 / M
+    }
+    t.value_loss = vl / M;
+    t.positive_fraction = pos / M;
+    double sq_critic = 0, sq_actor = 0;
+    if (grad) sq_critic = critic_backward(x, M);
+    const CMapM z = actor_logp(mb, x);
+    double pl = 0;
+    for (int j = 0; j < M; ++j) {
+      pl -= double(logp_[j]) * w[size_t(j)];
+      g_logp_[j] = T(-w[size_t(j)] / M);
+      g_ent_[j] = T(0);
+    }
+    t.policy_loss = pl / M;
+    if (grad) sq_actor = actor_backward(mb, x, z);
+    t.grad_sq_sum = sq_actor + sq_critic;
+    return t;
+  }
+
  private:
   // The actor's forward pass over x (= mb.obs) and the log-probabilities (logp_) and
   // entropies (ent_) of mb's actions; returns the head's outputs.

@@ -1,5 +1,6 @@
 #include "rl/learner.h"
 
+#include <algorithm>
 #include <cstring>
 #include <limits>
 
@@ -58,6 +59,11 @@ Learner::Learner(Agent agent, Role role, int match, int begin, int num_envs, int
   boot_val_.assign(E, 0.0f);
   final_values_.assign(E, 0.0f);
   boot_idx_.assign(E, 0);
+  if (ppo_.sil.updates > 0) {
+    sil_ = SelfImitation(ppo_.sil, E, D, K, buf_.discrete, gamma);
+    raw_obs_.assign(size_t(E) * D, 0.0f);
+    raw_next_.assign(size_t(E) * D, 0.0f);
+  }
 }
 
 StepOutputs Learner::slot_outputs(int t) {
@@ -73,6 +79,8 @@ StepOutputs Learner::slot_outputs(int t) {
 
 void Learner::first_observation(const float* batch_obs) {
   copy_rows(buf_.obs.data(), batch_obs + size_t(begin_) * buf_.D, size_t(buf_.E) * buf_.D);
+  if (sil_.enabled())
+    std::copy(buf_.obs.begin(), buf_.obs.begin() + long(raw_obs_.size()), raw_obs_.begin());
   if (obs_hist_) obs_hist_->add(buf_.obs.data(), buf_.E);
   // VecNormalize.reset(): update with the first observations, then normalise them
   agent_.obs_norm.update(buf_.obs.data(), buf_.E);
@@ -81,6 +89,8 @@ void Learner::first_observation(const float* batch_obs) {
 
 void Learner::restore_observation(const float* batch_obs) {
   copy_rows(buf_.obs.data(), batch_obs + size_t(begin_) * buf_.D, size_t(buf_.E) * buf_.D);
+  if (sil_.enabled())
+    std::copy(buf_.obs.begin(), buf_.obs.begin() + long(raw_obs_.size()), raw_obs_.begin());
   agent_.obs_norm.normalize(buf_.obs.data(), buf_.E);
 }
 
@@ -116,9 +126,17 @@ void Learner::record(int t, const EpisodeRunner& runner) {
     if (window_.size() > kWindow) window_.pop_front();
   }
   if (obs_hist_) obs_hist_->add(next_obs, E);
+  if (sil_.enabled()) std::memcpy(raw_next_.data(), next_obs, sizeof(float) * raw_next_.size());
   agent_.obs_norm.update(next_obs, E);
   agent_.obs_norm.normalize(next_obs, E);
   agent_.ret_norm.step(&buf_.rewards[o], &buf_.done[o]);
+  if (sil_.enabled()) {
+    const size_t a = o * size_t(buf_.K);
+    sil_.record(raw_obs_.data(), buf_.discrete ? &buf_.bins[a] : nullptr,
+                buf_.discrete ? nullptr : &buf_.actions[a], &buf_.rewards[o],
+                runner.reward(role_) + b, &buf_.terminated[o], &buf_.truncated[o]);
+    std::swap(raw_obs_, raw_next_);
+  }
 }
 
 // The truncation bootstrap (add_truncation_bootstrap): the final observations of episodes
@@ -156,6 +174,8 @@ void Learner::finish_collection() {
 PpoMetrics Learner::update() {
   const PpoMetrics m =
       ppo_update(agent_.net, agent_.adam, agent_.rng, buf_.data(), ppo_, scratch_, agent_.updates);
+  if (sil_.enabled())
+    sil_metrics_ = sil_.update(agent_.net, agent_.adam, agent_.rng, agent_.obs_norm);
   // the observation after the rollout starts the next one
   std::memcpy(buf_.obs.data(), obs_slot(buf_.T), sizeof(float) * size_t(buf_.E) * buf_.D);
   agent_.rollouts += 1;

@@ -23,6 +23,7 @@
 #include "rl/episode_runner.h"
 #include "rl/obs_histogram.h"
 #include "rl/ppo.h"
+#include "rl/self_imitation.h"
 
 namespace foos {
 
@@ -88,6 +89,12 @@ class Learner {
   double ep_rew_mean() const;  // NaN while empty
   double ep_len_mean() const;
 
+  // Self-imitation (PpoConfig::sil; off unless sil.updates > 0): its store, for the trainer
+  // state, and the metrics of the last update.
+  SelfImitation& self_imitation() { return sil_; }
+  const SelfImitation& self_imitation() const { return sil_; }
+  const SilMetrics& sil_metrics() const { return sil_metrics_; }
+
  private:
   void record(int t, const EpisodeRunner& runner);
   void bootstrap(int t, const EpisodeRunner& runner, const float* final_obs);
@@ -106,6 +113,9 @@ class Learner {
   std::vector<int32_t> boot_idx_;
   std::deque<std::pair<double, double>> window_;
   ObsHistograms* obs_hist_ = nullptr;
+  SelfImitation sil_;
+  SilMetrics sil_metrics_;
+  std::vector<float> raw_obs_, raw_next_;  // raw observations of slots t and t + 1 (self-imitation)
 };
 
 }  // namespace foos

@@ -9,6 +9,7 @@
 #include "rl/actor_critic.h"
 #include "rl/adam.h"
 #include "rl/rng.h"
+#include "rl/self_imitation.h"
 
 namespace foos {
 
@@ -20,6 +21,7 @@ struct PpoConfig {
   double max_grad_norm = 0.5;
   double target_kl = 0.0;  // <= 0: no early stop (SB3's target_kl=None)
   bool parallel = true;    // actor and critic as two TBB tasks
+  SilConfig sil;           // self-imitation after each update (rl/self_imitation.h); off
 };
 
 // A full rollout, flattened in [n_steps][num_envs] order: N = n_steps * num_envs samples.

@@ -102,6 +102,19 @@ void visit(TrainConfig& c, F&& f) {
     c.pretrain_learning_rate);
   f(KeyDoc{"pretrain_minibatch_size", "demonstrated steps per behaviour-cloning gradient step"},
     c.pretrain_minibatch_size);
+  f(KeyDoc{"sil_updates",
+           "self-imitation (Oh et al. 2018; docs/training.md, \"Self-imitation\"): gradient steps "
+           "of minibatch_size stored steps after each PPO update, pulling towards the learner's "
+           "own episodes that paid off where they beat the critic; 0: off (the paper)"},
+    c.sil_updates);
+  f(KeyDoc{"sil_buffer_steps",
+           "self-imitation: steps of paying episodes kept (first in, first out)"},
+    c.sil_buffer_steps);
+  f(KeyDoc{"sil_value_coef", "self-imitation: weight of the critic's term (the paper's 0.01)"},
+    c.sil_value_coef);
+  f(KeyDoc{"sil_min_return",
+           "self-imitation: episodes kept have a raw return above this (0.5: the striker's goals)"},
+    c.sil_min_return);
 }
 
 template <class V>
@@ -308,6 +321,11 @@ void validate(const TrainConfig& c, const std::string& source) {
   need(c.pretrain_learning_rate > 0 && std::isfinite(c.pretrain_learning_rate),
        "pretrain_learning_rate", "must be > 0");
   need(c.pretrain_minibatch_size >= 1, "pretrain_minibatch_size", "must be >= 1");
+  need(c.sil_updates >= 0 && c.sil_updates <= 10000, "sil_updates",
+       "must be in [0, 10000] (0 disables self-imitation)");
+  need(c.sil_buffer_steps >= 1, "sil_buffer_steps", "must be >= 1");
+  need(c.sil_value_coef >= 0 && std::isfinite(c.sil_value_coef), "sil_value_coef", "must be >= 0");
+  need(std::isfinite(c.sil_min_return), "sil_min_return", "must be finite");
   need(c.pretrain.empty() || c.task == "striker", "pretrain",
        "demonstrations exist for the striker only (foos plan); remove it for the goalkeeper");
 }

@@ -73,6 +73,12 @@ struct TrainConfig {
   int pretrain_epochs = 30;
   double pretrain_learning_rate = 1e-3;
   int pretrain_minibatch_size = 256;
+  // self-imitation (rl/self_imitation.h): gradient steps on the learner's own episodes that
+  // paid off, after each PPO update; 0 = off (the paper)
+  int sil_updates = 0;
+  int sil_buffer_steps = 50000;
+  double sil_value_coef = 0.01;
+  double sil_min_return = 0.5;
 
   int64_t rollout_transitions() const { return int64_t(num_envs) * n_steps_per_env; }
 };

@@ -111,6 +111,13 @@ PpoConfig make_ppo_config(const TrainConfig& cfg) {
   p.max_grad_norm = cfg.max_grad_norm;
   p.target_kl = cfg.target_kl;
   p.parallel = cfg.threads > 1;
+  p.sil.updates = cfg.sil_updates;
+  p.sil.buffer_steps = cfg.sil_buffer_steps;
+  p.sil.value_coef = cfg.sil_value_coef;
+  p.sil.min_return = cfg.sil_min_return;
+  p.sil.minibatch_size = cfg.minibatch_size;
+  p.sil.learning_rate = cfg.learning_rate;
+  p.sil.max_grad_norm = cfg.max_grad_norm;
   return p;
 }
 
@@ -288,6 +295,8 @@ std::string Trainer::save_state() const {
   j["window"] = w;
   if (opponent_ && !opponent_->rng_state().empty()) j["opponent_rng"] = opponent_->rng_state();
   if (obs_hist_) j["obs_histograms"] = obs_hist_->to_json();
+  if (learner_->self_imitation().enabled())
+    j["self_imitation"] = learner_->self_imitation().state();
   return j.dump();
 }
 
@@ -343,6 +352,13 @@ void Trainer::restore_state(const std::string& text) {
       if (obs_hist_->dims != learner_->buffer().D)
         throw std::invalid_argument(
             "trainer state: obs_histograms do not match the observation size");
+    }
+    if (learner_->self_imitation().enabled()) {
+      if (!j.contains("self_imitation"))
+        throw std::invalid_argument(
+            "trainer state: no self_imitation store (the run was started with sil_updates 0); "
+            "resume it with sil_updates 0, or start a new run");
+      learner_->self_imitation().restore(j.at("self_imitation"));
     }
   } catch (const json::exception& e) {
     throw std::invalid_argument(std::string("trainer state: ") + e.what());

@@ -114,6 +114,7 @@ class Trainer {
   const TrainTask& task() const { return task_; }
   BatchEnv& env() { return *env_; }
   const RolloutBuffer& buffer() const { return learner_->buffer(); }
+  const Learner& learner() const { return *learner_; }
   // What the imitation warm start did (a fresh run with demonstrations), else empty.
   const std::optional<PretrainReport>& pretrain_report() const { return pretrain_; }
   // The histograms of the raw observations the learner saw (cfg.record_obs_histograms; kept

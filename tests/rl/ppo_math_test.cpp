@@ -114,6 +114,64 @@ TEST(PpoGradient, GaussianMatchesFiniteDifferences) {
   gradient_check(HeadKind::continuous);
 }
 
+// Self-imitation (ActorCritic::sil_loss): the weight (R - V)+ is held constant in the policy
+// term, so the actor's gradient is that of the policy term and the critic's that of
+// value_coef times the value term; both against central differences, for both heads.
+void sil_gradient_check(HeadKind head) {
+  NetSpec spec;
+  spec.obs_dim = 3;
+  spec.head = head;
+  spec.nvec = {3, 4};
+  spec.action_dim = 2;
+  spec.actor_layers = {5, 4};
+  spec.critic_layers = {4};
+  spec.log_std_init = -0.3;
+  ActorCritic<double> net(spec);
+  Rng rng(11);
+  net.init(rng, true);
+  const auto& head_layer = net.actor().layers().back();
+  for (std::ptrdiff_t i = head_layer.w; i < head_layer.b; ++i) net.params[i] *= 100.0;
+  Batch b = make_batch(net, 12, rng);  // returns = values + N(0, 1): about half pull
+  const double value_coef = 0.3;
+  const auto t0 = net.sil_loss(b.view(), value_coef, true);
+  ASSERT_GT(t0.positive_fraction, 0.0);
+  ASSERT_LT(t0.positive_fraction, 1.0);
+  const auto analytic = net.grads;
+  const std::ptrdiff_t c0 = net.critic().param_begin(), c1 = net.critic().param_end();
+  const double h = 1e-6;
+  int nonzero = 0;
+  for (std::ptrdiff_t i = 0; i < std::ptrdiff_t(net.params.size()); ++i) {
+    const bool critic = i >= c0 && i < c1;
+    auto loss = [&] {
+      const auto t = net.sil_loss(b.view(), value_coef, false);
+      return critic ? value_coef * t.value_loss : t.policy_loss;
+    };
+    const double p = net.params[size_t(i)];
+    net.params[size_t(i)] = p + h;
+    const double lp = loss();
+    net.params[size_t(i)] = p - h;
+    const double lm = loss();
+    net.params[size_t(i)] = p;
+    const double fd = (lp - lm) / (2 * h);
+    EXPECT_NEAR(analytic[size_t(i)], fd, 1e-7 + 1e-5 * std::abs(fd)) << "parameter " << i;
+    if (std::abs(analytic[size_t(i)]) > 1e-6) ++nonzero;
+  }
+  EXPECT_GT(nonzero, 10);
+  // steps whose return is below the critic's value do not pull: all returns far below
+  for (auto& r : b.ret) r -= 100;
+  const auto none = net.sil_loss(b.view(), value_coef, true);
+  EXPECT_EQ(none.positive_fraction, 0.0);
+  EXPECT_EQ(none.policy_loss, 0.0);
+  for (double g : net.grads) EXPECT_EQ(g, 0.0);
+}
+
+TEST(SilGradient, MultiDiscreteMatchesFiniteDifferences) {
+  sil_gradient_check(HeadKind::multi_discrete);
+}
+TEST(SilGradient, GaussianMatchesFiniteDifferences) {
+  sil_gradient_check(HeadKind::continuous);
+}
+
 TEST(PpoGradient, FloatAndParallelAgreeWithDouble) {
   NetSpec spec;
   spec.obs_dim = 4;

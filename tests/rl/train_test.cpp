@@ -13,11 +13,11 @@
 #include <string>
 #include <vector>
 
-#include "tests/rl/foos_cli.h"
 #include "rl/agent_checkpoint.h"
 #include "rl/checkpoint_io.h"
 #include "rl/train_config.h"
 #include "rl/trainer.h"
+#include "tests/rl/foos_cli.h"
 
 namespace foos {
 namespace {
@@ -202,6 +202,41 @@ TEST(Trainer, SameSeedIsBitIdenticalAndResumeContinuesExactly) {
   Trainer one(c1, std::nullopt);
   for (int i = 0; i < 4; ++i) one.train_rollout();
   EXPECT_EQ(one.agent().net.params, a.agent().net.params);
+}
+
+// Self-imitation (sil_updates > 0) keeps its store in the trainer state: a resumed run goes on
+// bit-identically, and the store changes what the agent learns.
+TEST(Trainer, SelfImitationResumesExactlyAndChangesTheUpdate) {
+  TrainConfig c = tiny_config(12);
+  c.sil_updates = 3;
+  c.sil_min_return = -1e9;  // every terminated episode (a tiny run scores rarely)
+  Trainer a(c, std::nullopt);
+  for (int i = 0; i < 3; ++i) a.train_rollout();
+  ASSERT_GT(a.learner().self_imitation().size(), 0);
+  const auto state = nlohmann::json::parse(a.checkpoint().trainer_state_json);
+  ASSERT_TRUE(state.contains("self_imitation"));
+  Trainer r(c, std::nullopt, a.checkpoint());
+  EXPECT_EQ(r.learner().self_imitation().state(), a.learner().self_imitation().state());
+  for (int i = 0; i < 2; ++i) {
+    const RolloutReport x = a.train_rollout(), y = r.train_rollout();
+    EXPECT_EQ(x.ppo.loss, y.ppo.loss);
+  }
+  EXPECT_EQ(a.agent().net.params, r.agent().net.params);
+  // the same run without self-imitation learns other weights
+  TrainConfig off = c;
+  off.sil_updates = 0;
+  Trainer o(off, std::nullopt);
+  for (int i = 0; i < 5; ++i) o.train_rollout();
+  EXPECT_NE(o.agent().net.params, a.agent().net.params);
+  // a state without the store cannot resume a self-imitating run
+  Trainer plain(off, std::nullopt);
+  plain.train_rollout();
+  try {
+    Trainer bad(c, std::nullopt, plain.checkpoint());
+    FAIL() << "resumed without the self-imitation store";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("no self_imitation store"), std::string::npos) << e.what();
+  }
 }
 
 TEST(Trainer, GoalkeeperAgainstAFrozenStrikerCheckpoint) {
