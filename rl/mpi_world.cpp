@@ -40,6 +40,23 @@ extern "C" void on_league_sigterm(int) {
   return false;
 }
 
+// Calls done() until it returns true, pausing from 20 us up to 5 ms between calls (a long
+// phase idles); calls late() once `timeout_s` has passed (it does not return).
+template <class Done, class Late>
+void poll_until(double timeout_s, Done&& done, Late&& late) {
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+  auto pause = std::chrono::microseconds(20);
+  while (!done()) {
+    if (std::chrono::steady_clock::now() > deadline) late();
+    std::this_thread::sleep_for(pause);
+    if (pause < std::chrono::milliseconds(5)) pause *= 2;
+  }
+}
+
+const char* const kReachHint =
+    "is it alive and reachable (docs/distributed.md: firewalls, --mca btl_tcp_if_include)? "
+    "Raise the limit with --mpi-timeout or FOOS_MPI_TIMEOUT_S";
+
 }  // namespace
 
 MpiWorld& MpiWorld::world() {
@@ -111,23 +128,18 @@ void MpiWorld::finalize() {
 void MpiWorld::wait(void* request, int peer, const char* what) {
 #ifdef FOOS_HAVE_MPI
   auto* req = static_cast<MPI_Request*>(request);
-  const auto deadline =
-      std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s_);
-  auto pause = std::chrono::microseconds(20);
-  for (;;) {
-    int done = 0;
-    if (MPI_Test(req, &done, MPI_STATUS_IGNORE) != MPI_SUCCESS)
-      abort(fmt::format("MPI failed to {} rank {}", what, peer));
-    if (done) return;
-    if (std::chrono::steady_clock::now() > deadline)
-      abort(fmt::format(
-          "no answer from rank {} within {:.0f} s (trying to {} it); is it alive and "
-          "reachable (docs/distributed.md: firewalls, --mca btl_tcp_if_include)? Raise the "
-          "limit with FOOS_MPI_TIMEOUT_S",
-          peer, timeout_s_, what));
-    std::this_thread::sleep_for(pause);
-    if (pause < std::chrono::milliseconds(5)) pause *= 2;  // waiting for a long phase: idle
-  }
+  poll_until(
+      timeout_s_,
+      [&] {
+        int done = 0;
+        if (MPI_Test(req, &done, MPI_STATUS_IGNORE) != MPI_SUCCESS)
+          abort(fmt::format("MPI failed to {} rank {}", what, peer));
+        return done != 0;
+      },
+      [&] {
+        abort(fmt::format("no answer from rank {} within {:.0f} s (trying to {} it); {}", peer,
+                          timeout_s_, what, kReachHint));
+      });
 #else
   (void)request, (void)peer, (void)what;
 #endif
@@ -234,21 +246,14 @@ bool MpiWorld::try_receive(int source, int tag, int* from, std::vector<uint8_t>*
 }
 
 std::vector<uint8_t> MpiWorld::receive(int source, int tag, const char* what) {
-  const auto deadline =
-      std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s_);
+  if (!distributed()) abort(fmt::format("{}: a single process has nobody to hear from", what));
   std::vector<uint8_t> b;
-  auto pause = std::chrono::microseconds(20);
-  while (!try_receive(source, tag, nullptr, &b)) {
-    if (!distributed()) abort(fmt::format("{}: a single process has nobody to hear from", what));
-    if (std::chrono::steady_clock::now() > deadline)
-      abort(fmt::format(
-          "no {} from rank {} within {:.0f} s; is it alive and reachable "
-          "(docs/distributed.md: firewalls, --mca btl_tcp_if_include)? Raise the limit with "
-          "--mpi-timeout or FOOS_MPI_TIMEOUT_S",
-          what, source, timeout_s_));
-    std::this_thread::sleep_for(pause);
-    if (pause < std::chrono::milliseconds(5)) pause *= 2;
-  }
+  poll_until(
+      timeout_s_, [&] { return try_receive(source, tag, nullptr, &b); },
+      [&] {
+        abort(fmt::format("no {} from rank {} within {:.0f} s; {}", what, source, timeout_s_,
+                          kReachHint));
+      });
   return b;
 }
 

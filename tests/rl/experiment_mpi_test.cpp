@@ -76,16 +76,7 @@ void expect_same_experiment(const fs::path& a, const fs::path& b) {
   EXPECT_GE(checkpoints, 4);
 }
 
-class ExperimentMpi : public ::testing::Test {
- protected:
-  void SetUp() override {
-    if (const std::string why = test::mpirun_missing(); !why.empty()) GTEST_SKIP() << why;
-    dir_ = test::test_dir();
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  fs::path dir_;
-};
+using ExperimentMpi = test::MpirunTest;
 
 TEST_F(ExperimentMpi, TwoRanksWriteTheRunsOfOneProcess) {
   Cmd c = run(0, experiment(dir_ / "one", 2));

@@ -44,20 +44,17 @@ const char* kTiny = R"({"ensemble": 2, "iterations": 2, "rollouts_per_iteration"
   "train": {"num_envs": 8, "n_steps_per_env": 32, "minibatch_size": 64, "n_epochs": 2,
             "actor_layers": [16], "critic_layers": [16]}})";
 
-class LeagueMpi : public ::testing::Test {
+class LeagueMpi : public test::MpirunTest {
  protected:
   void SetUp() override {
-    if (const std::string why = test::mpirun_missing(); !why.empty()) GTEST_SKIP() << why;
-    dir_ = test::test_dir();
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
+    test::MpirunTest::SetUp();
+    if (IsSkipped()) return;
     cfg_ = (dir_ / "tiny.json").string();
     std::ofstream(cfg_) << kTiny;
   }
   std::string league(const fs::path& out) const {
     return "league --config " + cfg_ + " --no-report --out " + out.string();
   }
-  fs::path dir_;
   std::string cfg_;
 };
 

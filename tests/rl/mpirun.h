@@ -13,6 +13,8 @@
 #include <string>
 #include <vector>
 
+#include "tests/rl/league_files.h"
+
 namespace foos::test {
 
 struct Cmd {
@@ -61,11 +63,21 @@ inline Cmd run(int ranks, const std::string& args, const std::vector<std::string
   Cmd c;
   c.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   c.rc = WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
-  std::ifstream f(log);
-  std::stringstream ss;
-  ss << f.rdbuf();
-  c.out = ss.str();
+  c.out = read_file_text(log);
   return c;
 }
+
+// A test that drives foos under mpirun in its own empty folder dir_; skipped where mpirun or
+// MPI support is missing.
+class MpirunTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    if (const std::string why = mpirun_missing(); !why.empty()) GTEST_SKIP() << why;
+    dir_ = test_dir();
+    std::filesystem::remove_all(dir_);
+    std::filesystem::create_directories(dir_);
+  }
+  std::filesystem::path dir_;
+};
 
 }  // namespace foos::test

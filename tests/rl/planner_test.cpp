@@ -12,12 +12,12 @@
 #include <string>
 #include <vector>
 
-#include "tests/rl/foos_cli.h"
 #include "rl/demonstrations.h"
 #include "rl/episode_runner.h"
 #include "rl/planner.h"
 #include "rl/pretrain.h"
 #include "rl/trainer.h"
+#include "tests/rl/foos_cli.h"
 
 namespace foos {
 namespace {
@@ -247,11 +247,11 @@ TEST(FoosPlan, PlansWritesDemonstrationsAndTrainPretrainsOnThem) {
   fs::create_directories(dir);
   const std::string demos = (dir / "d.demos").string(), json = (dir / "plan.json").string();
   std::string out;
-  ASSERT_EQ(run("plan --spawns 4 --population 256 --threads 1 --demos-per-spawn 4 --demos " +
-                    demos + " --json " + json + " --record " + (dir / "replays").string() +
-                    " --record-spawns 1",
-                &out),
-            0)
+  ASSERT_EQ(
+      run("plan --spawns 4 --population 256 --threads 1 --demos-per-spawn 4 --demos " + demos +
+              " --json " + json + " --record " + (dir / "replays").string() + " --record-spawns 1",
+          &out),
+      0)
       << out;
   EXPECT_NE(out.find("all"), std::string::npos) << out;
   const nlohmann::json j = nlohmann::json::parse(std::ifstream(json));
@@ -270,7 +270,8 @@ TEST(FoosPlan, PlansWritesDemonstrationsAndTrainPretrainsOnThem) {
             0)
       << out;
   EXPECT_NE(out.find("behaviour cloning"), std::string::npos) << out;
-  const nlohmann::json p = nlohmann::json::parse(std::ifstream(fs::path(run_dir) / "pretrain.json"));
+  const nlohmann::json p =
+      nlohmann::json::parse(std::ifstream(fs::path(run_dir) / "pretrain.json"));
   EXPECT_EQ(p["steps"].get<int64_t>(), d.total_steps());
   const nlohmann::json c = nlohmann::json::parse(std::ifstream(fs::path(run_dir) / "config.json"));
   EXPECT_EQ(c["pretrain"], demos);

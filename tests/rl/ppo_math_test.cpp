@@ -61,7 +61,10 @@ Batch make_batch(ActorCritic<double>& net, int M, Rng& rng) {
   return b;
 }
 
-void gradient_check(HeadKind head) {
+// A tiny network for the gradient checks. Orthogonal init makes the action head tiny (gain
+// 0.01): it is scaled up so that the logits/means vary and every term of a loss has a
+// non-trivial gradient.
+ActorCritic<double> check_net(HeadKind head, Rng& rng) {
   NetSpec spec;
   spec.obs_dim = 3;
   spec.head = head;
@@ -71,12 +74,15 @@ void gradient_check(HeadKind head) {
   spec.critic_layers = {4};
   spec.log_std_init = -0.3;
   ActorCritic<double> net(spec);
-  Rng rng(7);
   net.init(rng, true);
-  // Orthogonal init makes the action head tiny (gain 0.01): scale it up so that the
-  // logits/means vary and every term of the loss has a non-trivial gradient.
   const auto& head_layer = net.actor().layers().back();
   for (std::ptrdiff_t i = head_layer.w; i < head_layer.b; ++i) net.params[i] *= 100.0;
+  return net;
+}
+
+void gradient_check(HeadKind head) {
+  Rng rng(7);
+  ActorCritic<double> net = check_net(head, rng);
   Batch b = make_batch(net, 9, rng);
   PpoLossConfig cfg;
   cfg.ent_coef = 0.05;
@@ -118,19 +124,8 @@ TEST(PpoGradient, GaussianMatchesFiniteDifferences) {
 // term, so the actor's gradient is that of the policy term and the critic's that of
 // value_coef times the value term; both against central differences, for both heads.
 void sil_gradient_check(HeadKind head) {
-  NetSpec spec;
-  spec.obs_dim = 3;
-  spec.head = head;
-  spec.nvec = {3, 4};
-  spec.action_dim = 2;
-  spec.actor_layers = {5, 4};
-  spec.critic_layers = {4};
-  spec.log_std_init = -0.3;
-  ActorCritic<double> net(spec);
   Rng rng(11);
-  net.init(rng, true);
-  const auto& head_layer = net.actor().layers().back();
-  for (std::ptrdiff_t i = head_layer.w; i < head_layer.b; ++i) net.params[i] *= 100.0;
+  ActorCritic<double> net = check_net(head, rng);
   Batch b = make_batch(net, 12, rng);  // returns = values + N(0, 1): about half pull
   const double value_coef = 0.3;
   const auto t0 = net.sil_loss(b.view(), value_coef, true);
