@@ -174,8 +174,7 @@ void Learner::finish_collection() {
 PpoMetrics Learner::update() {
   const PpoMetrics m =
       ppo_update(agent_.net, agent_.adam, agent_.rng, buf_.data(), ppo_, scratch_, agent_.updates);
-  if (sil_.enabled())
-    sil_metrics_ = sil_.update(agent_.net, agent_.adam, agent_.rng, agent_.obs_norm);
+  if (sil_.enabled()) sil_.update(agent_.net, agent_.adam, agent_.rng, agent_.obs_norm);
   // the observation after the rollout starts the next one
   std::memcpy(buf_.obs.data(), obs_slot(buf_.T), sizeof(float) * size_t(buf_.E) * buf_.D);
   agent_.rollouts += 1;

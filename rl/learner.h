@@ -90,10 +90,9 @@ class Learner {
   double ep_len_mean() const;
 
   // Self-imitation (PpoConfig::sil; off unless sil.updates > 0): its store, for the trainer
-  // state, and the metrics of the last update.
+  // state.
   SelfImitation& self_imitation() { return sil_; }
   const SelfImitation& self_imitation() const { return sil_; }
-  const SilMetrics& sil_metrics() const { return sil_metrics_; }
 
  private:
   void record(int t, const EpisodeRunner& runner);
@@ -114,7 +113,6 @@ class Learner {
   std::deque<std::pair<double, double>> window_;
   ObsHistograms* obs_hist_ = nullptr;
   SelfImitation sil_;
-  SilMetrics sil_metrics_;
   std::vector<float> raw_obs_, raw_next_;  // raw observations of slots t and t + 1 (self-imitation)
 };
 
