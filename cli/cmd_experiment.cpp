@@ -86,10 +86,13 @@ std::vector<std::string> child_environment() {
 
 // Starts `args` (argv[0] is this binary) in the folder `cwd` with stdout and stderr appended
 // to `log`, in its own process group (a terminal's Ctrl-C reaches the experiment, which
-// forwards it once), and SIGINT when the experiment dies, so that an orphaned run stops after
-// its rollout and saves its agent.ckpt.
+// forwards it once). When the experiment dies the run gets SIGINT, so that an orphaned run
+// stops after its rollout and saves its agent.ckpt; under mpirun it gets SIGKILL instead: a
+// world that ended leaves nothing writing into DIR while the same command resumes (the run
+// continues from its last checkpoint).
 pid_t spawn(const std::string& exe, const std::vector<std::string>& args, const std::string& log,
             const std::string& cwd) {
+  const int death_signal = MpiWorld::world().distributed() ? SIGKILL : SIGINT;
   std::vector<char*> argv, envp;
   for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
   argv.push_back(nullptr);
@@ -101,7 +104,7 @@ pid_t spawn(const std::string& exe, const std::vector<std::string>& args, const 
   if (pid < 0) throw std::runtime_error(fmt::format("fork failed: {}", std::strerror(errno)));
   if (pid == 0) {  // only async-signal-safe calls until exec
     setpgid(0, 0);
-    prctl(PR_SET_PDEATHSIG, SIGINT);
+    prctl(PR_SET_PDEATHSIG, death_signal);
     if (getppid() != parent) _exit(127);
     const int fd = open(log.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
     if (fd >= 0) dup2(fd, 1), dup2(fd, 2), close(fd);
