@@ -25,7 +25,7 @@ void SelfImitation::record(const float* raw_obs, const int32_t* bins, const floa
     if (terminated[e]) {
       close(ep);
     } else if (truncated[e]) {
-      ep = Open{};
+      ep.clear();
     }
   }
 }
@@ -47,7 +47,7 @@ void SelfImitation::close(Open& ep) {
       ret_.pop_front();
     }
   }
-  ep = Open{};
+  ep.clear();
 }
 
 SilMetrics SelfImitation::update(ActorCritic<float>& net, Adam& adam, Rng& rng,

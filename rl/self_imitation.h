@@ -66,6 +66,11 @@ class SelfImitation {
   struct Open {  // an episode still running, per environment
     std::vector<float> obs, act, rew;
     double raw_return = 0;
+    // empties it and keeps the capacity: no allocation per episode in the step loop
+    void clear() {
+      obs.clear(), act.clear(), rew.clear();
+      raw_return = 0;
+    }
   };
   void close(Open& ep);
   SilConfig cfg_;
