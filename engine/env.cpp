@@ -68,6 +68,7 @@ StepParams make_step_params(const EnvConfig& cfg) {
   p.slop = t.contact_slop;
   p.baumgarte = t.contact_baumgarte;
   p.rest_speed = t.rest_speed;
+  p.nip_cos = std::cos(2.0f * std::atan(std::min(t.field_static_friction, t.figure_friction)));
   p.iterations = t.solver_iterations;
   p.lever_pad = 1.41421357f * t.ball_radius;
   p.cull_contacts = true;

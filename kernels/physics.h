@@ -6,7 +6,8 @@
 //   apply_ball_forces   gravity and air drag
 //   ContactSolver       figures, then field, corner ramps, walls, goal mouth (posts,
 //                       crossbar): normal, separation, surface velocity and target normal
-//                       velocity of each contact, then its sequential impulses: normal
+//                       velocity of each contact (a foot that pins the ball against the
+//                       field stops on it), then its sequential impulses: normal
 //                       (non-penetration, speculative) and Coulomb friction with spin;
 //                       contacts that cannot act are skipped (exactly); then restitution
 //                       on the contacts that carried load
@@ -52,6 +53,7 @@ struct StepParams {
   float wall_e, wall_mu, field_mu, field_mu_static, figure_e, figure_mu;
   float restitution_threshold, slop, baumgarte;
   float rest_speed;
+  float nip_cos;  // cos(2 atan(min(field static friction, figure friction))) (pin_rod)
   int iterations;
   float lever_pad;     // m, sqrt(2) r: |lever|_1 <= |a_x| + |a_y| + lever_pad (ContactSolver)
   bool cull_contacts;  // skip contacts that cannot act (exact; off only to test that it is)
@@ -119,6 +121,62 @@ FOOS_INLINE void motor_substep(const StepParams& p, int rod, RodLanes<F>& r) {
   F dw = vclamp(r.cmd_ang * p.ang_speed - r.angv, -p.ang_dv, p.ang_dv);
   r.angv = r.angv + dw;
   r.ang = wrap_angle(r.ang + r.angv * p.h);
+}
+
+// Closest point of a figure's capsule axis to the ball centre at (ax, ay, dz) from the rod
+// axis point A, the foot along d = (sin a, -cos a, 0): q = A + t d, t = clamp(a . d, 0,
+// reach); n = (c - q) / |c - q| (from the figure towards the ball), dist = |c - q|.
+template <class F>
+FOOS_INLINE void capsule_closest(float reach, F sin_a, F cos_a, F ax, F ay, F dz, F& nx, F& ny,
+                                 F& nz, F& dist) {
+  F t = vclamp(ax * sin_a - ay * cos_a, 0.0f, reach);
+  F dx = ax - t * sin_a, dy = ay + t * cos_a;
+  dist = vsqrt(dx * dx + dy * dy + dz * dz);
+  F inv = 1.0f / vmax(dist, splat<F>(1e-9f));
+  nx = dx * inv;
+  ny = dy * inv;
+  nz = dz * inv;
+}
+
+// Where a foot turning from angle a0 to a1 (its lateral offset fixed, the ball centre at
+// (ax, ay, dz) from the rod axis point) meets the ball: an angle from a0 whose separation
+// is still >= 0, next to the first one below it (s0 = s(a0) >= 0 > s1 = s(a1); a0 itself
+// if s0 < 0), with the
+// capsule normal n and the separation there. n, sin_lo and cos_lo come in for a0 (its sin
+// and cos) and go out for the angle returned. Regula falsi with the Illinois modification
+// on s, which is smooth along the sweep: each step replaces the end of the bracket with
+// the same sign as the secant's root, and halves the kept end's value when the same end
+// is kept twice in a row, so both ends close in; 4 steps from a bracket of at most
+// 0.31 rad. The angle returned is the bracket's outer end, never inside the ball.
+template <class F>
+FOOS_INLINE F meeting_angle(const StepParams& p, F a0, F s0, F a1, F s1, F ax, F ay, F dz, F& nx,
+                            F& ny, F& nz, F& sin_lo, F& cos_lo, F& s_lo) {
+  const float radii = p.r + p.figure_radius;
+  F lo = a0, hi = a1, flo = s0, fhi = s1;
+  F side = splat<F>(0.0f);  // +1 after the outer end moved, -1 after the inner end moved
+  for (int it = 0; it < 4; ++it) {
+    F x = hi - fhi * (hi - lo) / vmin(fhi - flo, splat<F>(-1e-12f));
+    F sn, cs, mx, my, mz, dist;
+    vsincos(wrap_angle(x), sn, cs);
+    capsule_closest(p.reach, sn, cs, ax, ay, dz, mx, my, mz, dist);
+    F fx = dist - radii;
+    auto outer = fx >= 0.0f;
+    // Illinois: the end kept for the second time in a row has its value halved
+    fhi = select(mand(outer, side > 0.0f), 0.5f * fhi, fhi);
+    flo = select(mand(mnot(outer), side < 0.0f), 0.5f * flo, flo);
+    lo = select(outer, x, lo);
+    flo = select(outer, fx, flo);
+    s_lo = select(outer, fx, s_lo);
+    hi = select(outer, hi, x);
+    fhi = select(outer, fhi, fx);
+    nx = select(outer, mx, nx);
+    ny = select(outer, my, ny);
+    nz = select(outer, mz, nz);
+    sin_lo = select(outer, sn, sin_lo);
+    cos_lo = select(outer, cs, cos_lo);
+    side = select(outer, splat<F>(1.0f), splat<F>(-1.0f));
+  }
+  return lo;
 }
 
 template <class F>
@@ -500,13 +558,7 @@ class ContactSolver {
   // point: q = A + t d, t = clamp(a . d, 0, reach); n = (c - q) / |c - q|, dist = |c - q|.
   FOOS_INLINE void capsule_normal(F sin_a, F cos_a, F ax, F ay, F dz, F& nx, F& ny, F& nz,
                                   F& dist) const {
-    F t = vclamp(ax * sin_a - ay * cos_a, 0.0f, p_.reach);
-    F dx = ax - t * sin_a, dy = ay + t * cos_a;
-    dist = vsqrt(dx * dx + dy * dy + dz * dz);
-    F inv = 1.0f / vmax(dist, splat<F>(1e-9f));
-    nx = dx * inv;
-    ny = dy * inv;
-    nz = dz * inv;
+    capsule_closest(p_.reach, sin_a, cos_a, ax, ay, dz, nx, ny, nz, dist);
   }
 
   // The capsule contact of a figure of rod r at lateral offset dz = c_z - z_figure from the
@@ -517,7 +569,7 @@ class ContactSolver {
       vsincos(rod.ang, sin_[r], cos_[r]);
       have_trig_[r] = true;
     }
-    const F sin_a = sin_[r], cos_a = cos_[r];
+    F sin_a = sin_[r], cos_a = cos_[r];  // a pinned rod's below
     const float radii = p_.r + p_.figure_radius;
     Contact<F> c;
     capsule_normal(sin_a, cos_a, ax, ay, dz, c.nx, c.ny, c.nz, c.s);
@@ -539,6 +591,40 @@ class ContactSolver {
       F dz0 = dz + rod.latv * p_.h;
       F nx0, ny0, nz0, dist0;
       capsule_normal(sin0, cos0, ax, ay, dz0, nx0, ny0, nz0, dist0);
+      // A foot that turned into a ball lying on the field from outside it (the start
+      // angle, at the end pose's lateral offset, clear of it but for the slop: a rod the
+      // ball stopped in the sub-step before starts there), deep enough to push it onto
+      // the field: where they met (meeting_angle). Inside the nip angle the ball stops the
+      // rod there (pin_rod; docs/engine.md, "Figures: a foot the ball stops"), and the
+      // contact is the one at that pose. Outside it the ball squirts out: the normal is
+      // the one where they met, not the start pose's, which for a fast tip sweeping over
+      // the ball's top points nearly straight down. (A foot that moved in sideways, was in
+      // the ball at the start, or hits it in the air keeps the start pose's normal.)
+      F nxm, nym, nzm, dist0m;
+      capsule_normal(sin0, cos0, ax, ay, dz, nxm, nym, nzm, dist0m);
+      auto meet = mand(mand(deep, b_.py - p_.r <= p_.slop - c.s),
+                       mand(dist0m - radii >= -p_.slop, c.s + radii < dist0m));
+      meet = mand(meet, vabs(rod.angv) > 0.0f);
+      if (any_lane(meet)) {
+        F sin_m = sin0, cos_m = cos0, s_m = dist0m - radii;
+        F am = meeting_angle(p_, rod.ang - rod.angv * p_.h, s_m, rod.ang, c.s, ax, ay, dz, nxm, nym,
+                             nzm, sin_m, cos_m, s_m);
+        auto pin = mand(meet, -nym >= p_.nip_cos);
+        if (any_lane(pin)) {
+          pin_rod(r, pin, am, sin_m, cos_m);
+          sin_a = sin_[r], cos_a = cos_[r];
+          c.nx = select(pin, nxm, c.nx);
+          c.ny = select(pin, nym, c.ny);
+          c.nz = select(pin, nzm, c.nz);
+          c.s = select(pin, s_m, c.s);
+          deep = mand(deep, mnot(pin));
+        }
+        auto met = mand(meet, mnot(pin));
+        nx0 = select(met, nxm, nx0);
+        ny0 = select(met, nym, ny0);
+        nz0 = select(met, nzm, nz0);
+        dist0 = select(met, splat<F>(1.0f), dist0);
+      }
       F dist = c.s + radii;
       F pn = dist * (c.nx * nx0 + c.ny * ny0 + c.nz * nz0);
       F depth = vsqrt(vmax(radii * radii - (dist * dist - pn * pn), zero())) - pn;
@@ -564,7 +650,7 @@ class ContactSolver {
     // tau = 0 meets the surface within the sub-step (s > 0, s + h w . n < 0) are moved.
     // Skipping stays exact: the plane acts only if s(tau) + (h - tau) w . n(tau) < 0, and
     // s(tau) >= s - tau |w|, so only if s < h |w| <= h (|v|_1 + |u|_1), the same reach.
-    F wx = b_.vx - c.ux, wy = b_.vy - c.uy, wz = b_.vz - c.uz;
+    F wx = b_.vx, wy = b_.vy, wz = b_.vz;
     F wn = wx * c.nx + wy * c.ny + wz * c.nz;
     auto probe = mand(c.s > 0.0f, c.s + wn * p_.h < 0.0f);
     if (any_lane(probe)) {
@@ -582,7 +668,6 @@ class ContactSolver {
       c.nz = select(probe, nz, c.nz);
       c.s = select(probe, sep - tau * wn, c.s);
     }
-    c.vn0 = (v0x_ - c.ux) * c.nx + (v0y_ - c.uy) * c.ny + (v0z_ - c.uz) * c.nz;
     // The figure is already at its pose at the end of the sub-step (motor_substep runs
     // first), so the ball must also end outside that pose: s + (v . n) h >= 0, i.e.
     // (v - u) . n >= -s / h - u . n. Where the surface recedes (u . n < 0) this is the
@@ -593,11 +678,61 @@ class ContactSolver {
     // s < -h v . n <= h |v|_1. (Not on the planes at the time of impact, whose reach
     // argument is the relative one.)
     F un = c.ux * c.nx + c.uy * c.ny + c.uz * c.nz;
-    F target = contact_target(p_, c.s);
-    c.target = select(probe, target, vmax(target, -c.s * p_.inv_h - un));
+    F end_pose = -c.s * p_.inv_h - un;
+    c.target = select(c.s > 0.0f, end_pose, vmax(contact_target(p_, c.s), end_pose));
+    // A foot that presses the ball into the field (n_y < 0: solved along n, the ball's
+    // vertical velocity would fall below the field's target), outside the nip angle
+    // (pin_rod stops the rod inside): the field holds the vertical part, so the ball
+    // can only leave sideways. Solved along n, the field's
+    // solve after it would take the vertical part back and leave the ball inside the
+    // foot (7.9 mm after a 150 rad/s kick from 10 mm outside the tip's reach). So the
+    // contact is solved in the field's plane: with the ball's vertical velocity as it
+    // is, (v - u) . n >= T is (v - u) . n_h / |n_h| >= (T - (v_y - u_y) n_y) / |n_h|, a
+    // contact with the horizontal normal n_h / |n_h|, that target, and separation
+    // s / |n_h| (the distance along it to the foot's tangent plane). It acts where the
+    // contact along n would (the two conditions are the same inequality times |n_h|),
+    // so the skipping stays exact; |n_h| >= sin(2 atan(mu)) = 0.38 bounds the push. This
+    // is the two-contact (foot and field) solve with both contacts active.
+    F vn = (b_.vx - c.ux) * c.nx + (b_.vy - c.uy) * c.ny + (b_.vz - c.uz) * c.nz;
+    F vy_along_n = b_.vy + vmax(c.target - vn, zero()) * c.ny;
+    auto held =
+        mand(mand(vy_along_n < contact_target(p_, b_.py - p_.r), c.ny < 0.0f), -c.ny < p_.nip_cos);
+    if (any_lane(held)) {
+      F inv = 1.0f / vmax(vsqrt(c.nx * c.nx + c.nz * c.nz), splat<F>(1e-6f));
+      c.target = select(held, (c.target - (b_.vy - c.uy) * c.ny) * inv, c.target);
+      c.s = select(held, c.s * inv, c.s);
+      c.nx = select(held, c.nx * inv, c.nx);
+      c.nz = select(held, c.nz * inv, c.nz);
+      c.ny = select(held, zero(), c.ny);
+    }
+    c.vn0 = (v0x_ - c.ux) * c.nx + (v0y_ - c.uy) * c.ny + (v0z_ - c.uz) * c.nz;
     c.e = p_.figure_e;
     c.mu = c.mu_static = p_.figure_mu;
     return c;
+  }
+
+  // The ball stops a rod that pins it against the field (docs/engine.md, "Figures: a foot
+  // the ball stops"). Rods are kinematic, but a foot coming down on top of a ball that
+  // lies on the field squeezes it between two surfaces. With the figure's push along n
+  // (from the foot towards the ball centre) and the field's along +y, the ball is held
+  // (nipped) when the two forces can balance inside both friction cones: a body under two
+  // contact forces is in equilibrium only if both act along the chord between the contact
+  // points, which on a sphere makes the same angle, half the angle phi between +y and -n,
+  // with both normals. So the ball is nipped when phi / 2 <= atan(mu) for the smaller
+  // (static) coefficient of the field and the figure, phi <= 2 atan(mu) (22.6 degrees for
+  // 0.2): it cannot squirt out, and the rod cannot turn further; a real foot stops on the
+  // ball (how players pin it). figure_contact finds where the foot met the ball in this
+  // sub-step (meeting_angle) and, if the normal there is inside the nip angle, pins rod r
+  // in those lanes: at that angle (sin and cos given), at rest, its figure touching the
+  // ball; later contacts of this rod see that pose. The lateral motion is left alone.
+  template <class M>
+  FOOS_INLINE void pin_rod(int r, M pin, F a, F sin_a, F cos_a) {
+    RodLanes<F>& rod = rods_[r];
+    rod.ang = select(pin, wrap_angle(a), rod.ang);
+    rod.angv = select(pin, zero(), rod.angv);
+    rod.contact = select(pin, splat<F>(1.0f), rod.contact);
+    sin_[r] = select(pin, sin_a, sin_[r]);
+    cos_[r] = select(pin, cos_a, cos_[r]);
   }
 
   // Index layout: 0 field, 1-2 corner ramps, 3-4 side walls, 5 goal end wall, 6 far end

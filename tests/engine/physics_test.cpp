@@ -222,11 +222,11 @@ TEST(Physics, BallReboundsAtTheSurfaceAlongTheTrueNormal) {
 // A foot swinging up to 150 rad/s down onto a ball nearly at rest behind the rod (the
 // state of the repro, seed 91, step 193): it turns 0.31 rad per sub-step, 20 mm at
 // the ball, nearly its own thickness, so in one sub-step its axis can pass the ball's
-// centre. The ball must be pushed out in front of it, never through it: after every
-// sub-step it overlaps the foot by no more than the slop plus 2 mm (what the field's last
-// word can leave of a push that points slightly into the field), and it leaves faster than
-// the foot's contact point, omega times the lever.
-TEST(Physics, SwingingFootPushesARestingBallOutOfItsWay) {
+// centre. Its tip meets the ball from above, the normal there within a few degrees of the
+// vertical, inside the nip angle 2 atan(0.2) = 22.6 degrees: the ball, squeezed against the
+// field, stops the foot (the rod's angular velocity drops to 0 at full command), and the
+// foot never sinks into it: after every sub-step the overlap is within the slop.
+TEST(Physics, FootComingDownOnARestingBallStopsOnIt) {
   EnvConfig cfg = physics_config(false);
   cfg.table.control_hz = 480.0f;
   cfg.table.substeps = 1;
@@ -241,27 +241,100 @@ TEST(Physics, SwingingFootPushesARestingBallOutOfItsWay) {
   uint8_t events = 0;
   StepOutputs o;
   o.events = &events;
-  float worst = 0, lever = 0, omega = 0, vx = 0;
-  bool hit = false;
+  float worst = 0, fastest = 0;
+  bool stopped = false;
   for (int k = 0; k < 16; ++k) {
-    EnvSnapshot before = env.snapshot(0);
     env.step(o);
-    if (events & (kEventGoal | kEventBehindStriker)) break;
     EnvSnapshot s = env.snapshot(0);
     worst =
         std::max(worst, t.ball_radius + t.figure_radius - figure_distance(t, s, Role::striker, 2));
-    if (!hit && s.ball_vel[0] > 1.0f) {
-      hit = true;
-      float dx = before.ball_pos[0] - t.striker.x, dy = before.ball_pos[1] - t.rod_height;
-      lever = std::sqrt(dx * dx + dy * dy) - t.ball_radius;
-      omega = s.rod_angular_vel[1];
-    }
-    if (hit) EXPECT_GT(s.ball_vel[0], 0.0f) << "sub-step " << k;
-    vx = s.ball_vel[0];
+    fastest = std::max(fastest, std::fabs(s.rod_angular_vel[1]));
+    stopped = stopped || (fastest > 100.0f && s.rod_angular_vel[1] == 0.0f);
   }
-  ASSERT_TRUE(hit) << "the foot never hit the ball";
-  EXPECT_LE(worst, t.contact_slop + 0.002f);
-  EXPECT_GT(vx, omega * lever);
+  EXPECT_TRUE(stopped) << "the ball should stop the foot that pins it";
+  EXPECT_LE(worst, t.contact_slop);
+}
+
+// Physics of a foot coming down on a ball that lies on the field: the tip of a figure
+// swinging at 50, 100 or 150 rad/s from either side, from 0.2 to 1 rad before the ball,
+// onto a ball whose centre lies 0 to 28 mm radially outside the tip's circle (28.5 mm, the
+// two radii, is where the tip just clears it). In every case the foot never sinks into
+// the ball by more than the slop over the first 10 sub-steps (20 ms). Where the tip meets
+// the ball (found here by turning the foot in steps of 1e-4 rad, from geometry alone) with
+// its normal inside the nip angle 2 atan(mu) (mu = 0.2, the smaller static friction of the
+// field and the figure), the ball is held: a body under two contact forces is in
+// equilibrium only if both act along the chord between the contact points, which on a
+// sphere makes half the angle between the normals with each of them, and both must lie in
+// their friction cones. There the rod stops on the ball and the ball stays slow; outside
+// it (by a degree's margin) the ball squirts out and the rod keeps turning.
+TEST(Physics, FootNeverSinksIntoABallOnTheFieldAndStopsWhereItNipsIt) {
+  EnvConfig cfg = physics_config(true);
+  cfg.table.control_hz = 480.0f;
+  cfg.table.substeps = 1;
+  const float nip =
+      2.0f * std::atan(std::min(cfg.table.field_static_friction, cfg.table.figure_friction));
+  const float margin = 1.0f * kPi / 180.0f;
+  int cases = 0, nipped = 0, squirted = 0;
+  for (int side = -1; side <= 1; side += 2)
+    for (float omega : {50.0f, 100.0f, 150.0f})
+      for (float before : {0.2f, 0.35f, 0.5f, 0.7f, 1.0f})
+        for (float gap_mm = 0; gap_mm <= 28; gap_mm += 0.5f) {
+          BatchEnv env(cfg, 1, 1);
+          const TableDesc& t = env.table();
+          const float r = t.ball_radius, radii = r + t.figure_radius, dy = t.rod_height - r;
+          const float radial = t.figure_reach + gap_mm * 1e-3f;
+          const float dx = std::sqrt(radial * radial - dy * dy), beta = std::atan2(dx, dy);
+          const float x0 = t.goalkeeper.x + side * dx;
+          const float a_start = side * (beta + before);
+          place_ball(env, 0, {x0, r, 0.0f});
+          place_rod(env, 0, Role::goalkeeper, 0, a_start, 0, -side * omega);
+          command(env, Role::goalkeeper, 0, -side * omega / t.angular_speed);
+          command(env, Role::striker, 0, 0);
+          if (figure_distance(t, env.snapshot(0), Role::goalkeeper, 0) < radii) continue;
+          // where the foot's capsule first touches the ball, and the normal there
+          float phi = -1;
+          for (float a = a_start; side * a > side * (a_start - side * 1.5f); a -= side * 1e-4f) {
+            float ex = x0 - t.goalkeeper.x, ey = r - t.rod_height;
+            float d0 = std::sin(a), d1 = -std::cos(a);
+            float tt = std::fmin(std::fmax(ex * d0 + ey * d1, 0.0f), t.figure_reach);
+            float nx = ex - tt * d0, ny = ey - tt * d1, dist = std::sqrt(nx * nx + ny * ny);
+            if (dist <= radii) {
+              phi = std::acos(std::fmin(-ny / dist, 1.0f));
+              break;
+            }
+          }
+          if (phi < 0) continue;  // the foot passes over the ball
+          ++cases;
+          float worst = 0, vmax = 0;
+          bool stopped = false;
+          for (int k = 0; k < 10; ++k) {
+            uint8_t ev = 0;
+            StepOutputs o;
+            o.events = &ev;
+            env.step(o);
+            if (ev & kEventGoal) break;
+            EnvSnapshot s = env.snapshot(0);
+            worst = std::max(worst, radii - figure_distance(t, s, Role::goalkeeper, 0));
+            vmax = std::max(vmax, speed(s));
+            stopped = stopped || s.rod_angular_vel[0] == 0.0f;
+          }
+          SCOPED_TRACE(::testing::Message()
+                       << "side " << side << " omega " << omega << " start " << before
+                       << " rad before, gap " << gap_mm << " mm, normal " << phi * 180 / kPi
+                       << " degrees from the vertical");
+          EXPECT_LE(worst, t.contact_slop);
+          if (phi < nip - margin) {
+            ++nipped;
+            EXPECT_TRUE(stopped) << "the nipped ball should stop the foot";
+            EXPECT_LT(vmax, 0.5f) << "a nipped ball is held";
+          } else if (phi > nip + margin) {
+            ++squirted;
+            EXPECT_FALSE(stopped) << "outside the nip angle the ball squirts out";
+          }
+        }
+  EXPECT_GT(cases, 1000);
+  EXPECT_GT(nipped, 300);
+  EXPECT_GT(squirted, 300);
 }
 
 // A goalkeeper foot swinging down at 30-90 rad/s onto a ball that hops just above the
