@@ -638,8 +638,10 @@ class ContactSolver {
     c.ux = -rod.angv * ly;
     c.uy = rod.angv * lx;
     c.uz = rod.latv;
-    // Where the ball will meet the figure (time of impact). With w = v - u the velocity
-    // relative to the surface, the separation along the path c + w tau is convex in tau (the
+    // Where the ball will meet the figure (time of impact). The figure is already at its pose
+    // at the end of the sub-step and moves no further in it, so the ball meets it along its
+    // own path c + w tau, w = v (a foot that has not reached the ball does not push it). The
+    // separation along that path is convex in tau (the
     // distance to a convex set), so Newton steps from tau = 0 stay before the first root:
     // tau <- tau + s(tau) / -(w . n(tau)). Two steps place the contact where the ball meets
     // the capsule, or show that it passes by (the slope turns positive, or tau reaches h).
@@ -649,7 +651,9 @@ class ContactSolver {
     // would, and a ball that passes the figure gets no impulse. Only lanes whose tangent at
     // tau = 0 meets the surface within the sub-step (s > 0, s + h w . n < 0) are moved.
     // Skipping stays exact: the plane acts only if s(tau) + (h - tau) w . n(tau) < 0, and
-    // s(tau) >= s - tau |w|, so only if s < h |w| <= h (|v|_1 + |u|_1), the same reach.
+    // s(tau) >= s - tau |w|, so only if s < h |w| <= h |v|_1, inside the same reach. (The
+    // plane's target is the end-pose bound below, -s / h - u . n, which acts exactly where
+    // s + h v . n < 0.)
     F wx = b_.vx, wy = b_.vy, wz = b_.vz;
     F wn = wx * c.nx + wy * c.ny + wz * c.nz;
     auto probe = mand(c.s > 0.0f, c.s + wn * p_.h < 0.0f);
@@ -670,13 +674,13 @@ class ContactSolver {
     }
     // The figure is already at its pose at the end of the sub-step (motor_substep runs
     // first), so the ball must also end outside that pose: s + (v . n) h >= 0, i.e.
-    // (v - u) . n >= -s / h - u . n. Where the surface recedes (u . n < 0) this is the
-    // stronger speculative bound (without it a ball chasing a foot that swings away ends
-    // |u . n| h inside it), and in an overlap it pushes the ball all the way out of the
-    // foot's end pose, which the baumgarte fraction alone would not do against a foot that
-    // moves in 20 mm per sub-step. Skipping keeps its reach: for s > 0 it acts only if
-    // s < -h v . n <= h |v|_1. (Not on the planes at the time of impact, whose reach
-    // argument is the relative one.)
+    // (v - u) . n >= -s / h - u . n. For s > 0 it is the only bound: the relative one,
+    // (v - u) . n >= -s / h, would push a ball that a foot approaching at u . n > s / h has
+    // not reached, at the foot's speed (a bounce at a distance). In an overlap it is taken
+    // with the push-out target and pushes the ball all the way out of the foot's end pose,
+    // which the baumgarte fraction alone would not do against a foot that moves in 20 mm
+    // per sub-step. Skipping keeps its reach: for s > 0 it acts only if
+    // s < -h v . n <= h |v|_1.
     F un = c.ux * c.nx + c.uy * c.ny + c.uz * c.nz;
     F end_pose = -c.s * p_.inv_h - un;
     c.target = select(c.s > 0.0f, end_pose, vmax(contact_target(p_, c.s), end_pose));
