@@ -141,13 +141,13 @@ FOOS_INLINE void capsule_closest(float reach, F sin_a, F cos_a, F ax, F ay, F dz
 // Where a foot turning from angle a0 to a1 (its lateral offset fixed, the ball centre at
 // (ax, ay, dz) from the rod axis point) meets the ball: an angle from a0 whose separation
 // is still >= 0, next to the first one below it (s0 = s(a0) >= 0 > s1 = s(a1); a0 itself
-// if s0 < 0), with the
-// capsule normal n and the separation there. n, sin_lo and cos_lo come in for a0 (its sin
-// and cos) and go out for the angle returned. Regula falsi with the Illinois modification
-// on s, which is smooth along the sweep: each step replaces the end of the bracket with
-// the same sign as the secant's root, and halves the kept end's value when the same end
-// is kept twice in a row, so both ends close in; 4 steps from a bracket of at most
-// 0.31 rad. The angle returned is the bracket's outer end, never inside the ball.
+// if s0 < 0), with the capsule normal n and the separation s_lo there. n, sin_lo and
+// cos_lo come in for a0 (its sin and cos) and go out for the angle returned.
+// Regula falsi with the Illinois modification on s, which is smooth along the sweep: each
+// step replaces the end of the bracket with the same sign as the secant's root, and halves
+// the kept end's value when the same end is kept twice in a row, so both ends close in;
+// 4 steps from a bracket of at most 0.31 rad. The angle returned is the bracket's outer
+// end, never inside the ball.
 template <class F>
 FOOS_INLINE F meeting_angle(const StepParams& p, F a0, F s0, F a1, F s1, F ax, F ay, F dz, F& nx,
                             F& ny, F& nz, F& sin_lo, F& cos_lo, F& s_lo) {
