@@ -298,23 +298,18 @@ void evaluate_only(const TrainArgs& a) {
 void run_train(const TrainArgs& a, const CLI::App& cmd) {
   if (a.eval_only) return evaluate_only(a);
   const Run run = resolve_run(a, cmd);
-  std::unique_ptr<Trainer> tr = run.resume
-                                    ? std::make_unique<Trainer>(run.cfg, run.opponent, *run.resume)
-                                    : std::make_unique<Trainer>(run.cfg, run.opponent,
-                                                                run.demos ? &*run.demos : nullptr);
+  std::unique_ptr<Trainer> tr =
+      run.resume
+          ? std::make_unique<Trainer>(run.cfg, run.opponent, *run.resume)
+          : std::make_unique<Trainer>(run.cfg, run.opponent, run.demos ? &*run.demos : nullptr);
   Outputs outputs;
   open_outputs(run, *tr, outputs);
   if (const auto& p = tr->pretrain_report()) {
-    nlohmann::json j = {{"file", run.cfg.pretrain},
-                        {"sha256", sha256_file_hex(run.cfg.pretrain)},
-                        {"episodes", p->episodes},
-                        {"steps", p->steps},
-                        {"epochs", p->epochs},
-                        {"first_nll", p->first_nll},
-                        {"final_nll", p->final_nll},
-                        {"final_value_loss", p->final_value_loss},
-                        {"accuracy", p->accuracy},
-                        {"wall_s", p->wall_s}};
+    nlohmann::json j = {{"file", run.cfg.pretrain},  {"sha256", sha256_file_hex(run.cfg.pretrain)},
+                        {"episodes", p->episodes},   {"steps", p->steps},
+                        {"epochs", p->epochs},       {"first_nll", p->first_nll},
+                        {"final_nll", p->final_nll}, {"final_value_loss", p->final_value_loss},
+                        {"accuracy", p->accuracy},   {"wall_s", p->wall_s}};
     write_text_atomic((fs::path(run.out) / "pretrain.json").string(), j.dump(2) + "\n");
     fmt::print(stderr,
                "foos train: behaviour cloning: {} epochs over {} steps in {:.1f} s, negative "
@@ -333,9 +328,11 @@ Registrar reg("", [](CLI::App& app) {
       app.add_subcommand("train", "Train a striker or goalkeeper with PPO (docs/training.md)");
   c->add_option("--task", a->task, "striker (section 4, single agent) or goalkeeper (game task)")
       ->check(CLI::IsMember({"striker", "goalkeeper"}));
-  c->add_option("--opponent", a->opponent,
-                "none (empty goal), idle, random, tracker, or an agent checkpoint played frozen; "
-                "default: none for the striker, tracker for the goalkeeper");
+  c->add_option(
+      "--opponent", a->opponent,
+      "none (empty goal), idle, random, tracker, a mixture such as tracker+random (one per "
+      "environment in turn), or an agent checkpoint played frozen; default: none for "
+      "the striker, tracker for the goalkeeper");
   c->add_option("--preset", a->preset, "paper or throughput")
       ->check(CLI::IsMember({"paper", "throughput"}))
       ->capture_default_str();

@@ -75,6 +75,28 @@ class ScriptedPolicy : public Policy {
   uint64_t seed_;
 };
 
+// A mixture of scripted policies over the environments: environment i of the batch
+// (numbered from the batch's first_env, like the random streams) plays kinds[i % k]. A
+// training opponent that is neither only the tracker nor only the empty goal's absence,
+// e.g. "tracker+random" (foos train --opponent): each environment keeps its opponent for
+// the whole run, and the mixture does not depend on how the environments are grouped.
+class MixedScriptedPolicy : public Policy {
+ public:
+  MixedScriptedPolicy(std::vector<ScriptedKind> kinds, uint64_t seed);
+  std::string name() const override;
+  bool needs_observations() const override { return false; }
+  ActionKind action_kind() const override { return ActionKind::commands; }
+  void act(const ActRequest& req, int32_t* bins, float* actions) override;
+
+ private:
+  std::vector<ScriptedKind> kinds_;
+  uint64_t seed_;
+};
+
+// The kinds of a mixture name "a+b[+c...]" (each idle, random or tracker); empty when the
+// name has no '+'. Throws std::invalid_argument naming the part that is not scripted.
+std::vector<ScriptedKind> scripted_mix_from_name(const std::string& name);
+
 // True for the names a rod may be given on the command line besides a checkpoint path:
 // idle, random, tracker, and none (no goalkeeper: an empty goal).
 bool is_scripted_spec(const std::string& spec);

@@ -29,8 +29,9 @@ void visit(TrainConfig& c, F&& f) {
     c.task);
   f(KeyDoc{"opponent",
            "`default` (striker task: `none`; goalkeeper task: `tracker`), `none` (empty goal, "
-           "striker task only), `idle`, `random`, `tracker`, or the path of an agent checkpoint "
-           "played frozen"},
+           "striker task only), `idle`, `random`, `tracker`, a mixture of those joined by `+` "
+           "(`tracker+random`: environment i plays the (i mod k)-th), or the path of an agent "
+           "checkpoint played frozen"},
     c.opponent);
   f(KeyDoc{"opponent_deterministic",
            "frozen agent opponents take the most likely action instead of sampling"},

@@ -49,6 +49,14 @@ TrainTask resolve_task(const TrainConfig& cfg) {
   } else if (is_scripted_policy_name(name)) {
     t.opponent.kind = OpponentSpec::kScripted;
     t.opponent.scripted = scripted_kind_from_name(name);
+  } else if (name.find('+') != std::string::npos) {
+    try {
+      t.opponent.mix = scripted_mix_from_name(name);
+    } catch (const std::invalid_argument& e) {
+      throw TrainConfigError(std::string("opponent ") + e.what());
+    }
+    t.opponent.kind = OpponentSpec::kScripted;
+    t.opponent.scripted = t.opponent.mix.front();
   } else {
     t.opponent.kind = OpponentSpec::kAgent;
     t.opponent.path = name;
@@ -197,6 +205,8 @@ std::unique_ptr<Policy> make_opponent_policy(const OpponentSpec& spec,
                                              const std::vector<std::string>& channels,
                                              uint64_t seed, bool deterministic) {
   if (spec.kind == OpponentSpec::kNone) return nullptr;
+  if (spec.kind == OpponentSpec::kScripted && !spec.mix.empty())
+    return std::make_unique<MixedScriptedPolicy>(spec.mix, seed);
   if (spec.kind == OpponentSpec::kScripted)
     return std::make_unique<ScriptedPolicy>(spec.scripted, seed);
   if (!ckpt)

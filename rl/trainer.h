@@ -52,7 +52,8 @@ struct RolloutReport {
 struct OpponentSpec {
   enum Kind { kNone, kScripted, kAgent } kind = kNone;
   ScriptedKind scripted = ScriptedKind::tracker;
-  std::string path;  // agent checkpoint
+  std::vector<ScriptedKind> mix;  // a scripted mixture, one kind per environment in turn
+  std::string path;               // agent checkpoint
 };
 
 // The training config's choices as the types the code works with, parsed once here (the

@@ -94,6 +94,50 @@ TEST(TrainConfig, EveryKeyIsDocumentedInTrainingMd) {
     EXPECT_NE(doc.find("| `" + it.key() + "` |"), std::string::npos) << it.key();
 }
 
+// A mixture of scripted opponents: environment i (numbered from the batch's first_env)
+// plays the (i mod k)-th kind, with exactly the commands that kind gives it on its own, so
+// the mixture does not depend on how the environments are grouped into slices or batches.
+TEST(MixedScriptedPolicy, EachEnvironmentPlaysItsKindsCommands) {
+  EnvConfig cfg;
+  cfg.task = Task::game;
+  for (int first_env : {0, 3}) {
+    BatchEnv env(cfg, 7, 11, 1, first_env);
+    for (int k = 0; k < 5; ++k) env.step(StepOutputs{});  // move the balls off their spawns
+    const std::vector<ScriptedKind> kinds = {ScriptedKind::tracker, ScriptedKind::random};
+    MixedScriptedPolicy mix(kinds, 5);
+    EXPECT_EQ(mix.name(), "tracker+random");
+    const std::vector<EnvSlice> slices = {{0, 2}, {2, 5}};
+    ActRequest req{env, Role::goalkeeper, slices, 7};
+    std::vector<float> got(14);
+    mix.act(req, nullptr, got.data());
+    for (int i = 0; i < 7; ++i) {
+      float want[2];
+      scripted_commands(kinds[size_t((first_env + i) % 2)], Role::goalkeeper, env, i, 1, 5, want);
+      EXPECT_EQ(got[2 * i], want[0]) << "env " << i << ", first_env " << first_env;
+      EXPECT_EQ(got[2 * i + 1], want[1]) << "env " << i << ", first_env " << first_env;
+    }
+  }
+}
+
+TEST(TrainConfig, AnOpponentMixtureIsParsedAndABadPartIsNamed) {
+  TrainConfig c;
+  c.opponent = "tracker+random";
+  const OpponentSpec s = resolve_opponent(c);
+  EXPECT_EQ(s.kind, OpponentSpec::kScripted);
+  ASSERT_EQ(s.mix.size(), 2u);
+  EXPECT_EQ(s.mix[0], ScriptedKind::tracker);
+  EXPECT_EQ(s.mix[1], ScriptedKind::random);
+  EXPECT_TRUE(make_env_config(c).goalkeeper_present);
+  c.opponent = "tracker+foo.ckpt";
+  try {
+    resolve_opponent(c);
+    ADD_FAILURE() << "a mixture with a checkpoint part was accepted";
+  } catch (const TrainConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("'foo.ckpt' is not a scripted policy"), std::string::npos)
+        << e.what();
+  }
+}
+
 TEST(TrainConfig, EnvConfigUsesThePpoGammaForShaping) {
   TrainConfig c;
   c.gamma = 0.97;
