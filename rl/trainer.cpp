@@ -56,7 +56,6 @@ TrainTask resolve_task(const TrainConfig& cfg) {
       throw TrainConfigError(std::string("opponent ") + e.what());
     }
     t.opponent.kind = OpponentSpec::kScripted;
-    t.opponent.scripted = t.opponent.mix.front();
   } else {
     t.opponent.kind = OpponentSpec::kAgent;
     t.opponent.path = name;

@@ -51,7 +51,7 @@ struct RolloutReport {
 // The opponent rod: none (absent), scripted or a frozen agent.
 struct OpponentSpec {
   enum Kind { kNone, kScripted, kAgent } kind = kNone;
-  ScriptedKind scripted = ScriptedKind::tracker;
+  ScriptedKind scripted = ScriptedKind::tracker;  // kScripted with an empty mix
   std::vector<ScriptedKind> mix;  // a scripted mixture, one kind per environment in turn
   std::string path;               // agent checkpoint
 };
