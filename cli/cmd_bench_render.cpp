@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include "cli/command.h"
+#include "view/embree_device.h"
 #include "view/render.h"
 
 namespace foos::cli {
@@ -78,12 +79,14 @@ Registrar reg("bench", [](CLI::App& bench) {
       j["shadows"] = ro.shadows;
       j["frames"] = a->frames;
       j["fps"] = fps;
+      j["embree_isa"] = resolved_embree_isa(ro.isa);
       j["ms_per_frame"] = 1e3 / fps;
       fmt::print("{}\n", j.dump());
     } else {
-      fmt::print("render {}x{} {} camera{}, {} threads: {:.1f} frames/s ({:.2f} ms/frame)\n",
-                 ro.width, ro.height, a->camera, ro.shadows ? "" : " (no shadows)", a->threads, fps,
-                 1e3 / fps);
+      fmt::print(
+          "render {}x{} {} camera{}, {} threads, Embree {}: {:.1f} frames/s ({:.2f} ms/frame)\n",
+          ro.width, ro.height, a->camera, ro.shadows ? "" : " (no shadows)", a->threads,
+          resolved_embree_isa(ro.isa), fps, 1e3 / fps);
     }
   });
 });

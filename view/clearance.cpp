@@ -5,6 +5,7 @@
 #include <limits>
 #include <stdexcept>
 
+#include "view/embree_device.h"
 #include "view/render.h"
 
 namespace foos {
@@ -91,8 +92,7 @@ float closest_distance(RTCScene sc, const Mesh& m, const Vector3f& p) {
 
 ClearanceChecker::ClearanceChecker(const EnvConfig& cfg)
     : cfg_(cfg), figure_local_(figure_mesh(cfg.table)) {
-  device_ = rtcNewDevice(nullptr);
-  if (!device_) throw std::runtime_error("Embree: cannot create a device (rtcNewDevice failed)");
+  device_ = new_embree_device("");
   table_mesh_ = contact_surfaces(cfg.table);
   table_ = make_scene(device_, table_mesh_);
   embree_check(device_, "building the contact surfaces");

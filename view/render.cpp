@@ -10,6 +10,8 @@
 #include <cstring>
 #include <stdexcept>
 
+#include "view/embree_device.h"
+
 namespace foos {
 
 using Eigen::Vector3f;
@@ -174,9 +176,9 @@ RTCGeometry make_triangle_geometry(RTCDevice device, const Mesh& m) {
 
 Renderer::Renderer(const EnvConfig& cfg, const RenderOptions& opt)
     : cfg_(cfg), opt_(opt), camera_(make_camera(opt.camera, cfg.table, opt.width, opt.height)) {
-  device_ = rtcNewDevice(nullptr);
-  if (!device_) throw std::runtime_error("Embree: cannot create a device (rtcNewDevice failed)");
+  device_ = new_embree_device(opt.isa);
   static_scene_ = rtcNewScene(device_);
+  rtcSetSceneFlags(static_scene_, RTC_SCENE_FLAG_ROBUST);
   const TableMeshes tm = build_table_meshes(cfg.table);
   for (const Mesh* m : {&tm.field, &tm.walls, &tm.goal, &tm.ramps, &tm.rods}) {
     if (m->triangles.empty()) continue;
@@ -264,6 +266,16 @@ void init_ray16(RTCRay16& r, int k, const Vector3f& o, const Vector3f& d, float 
   r.mask[k] = 0xFFFFFFFFu;
   r.id[k] = unsigned(k);
   r.flags[k] = 0;
+}
+
+// A lane that a packet call must leave alone. The valid mask alone is not enough: where
+// Embree has no native 16-wide kernels (every set below AVX-512), rtcIntersect16 and
+// rtcOccluded16 run as a ray stream, which ignores the mask, treats a ray with
+// tfar < tnear as inactive, and checks every other lane for finite values and tnear >= 0.
+// So an inactive lane is a well-formed ray with an empty segment, and it hits nothing.
+void clear_ray16(RTCRay16& r, int k) {
+  init_ray16(r, k, Vector3f::Zero(), Vector3f::UnitY(), -std::numeric_limits<float>::infinity());
+  r.mask[k] = 0;
 }
 
 // Gamma 2 (sqrt) instead of sRGB's 2.2: close, and far cheaper per pixel.
@@ -411,8 +423,12 @@ void Renderer::render(const EnvSnapshot& s, Image& out, const std::vector<std::s
                 const int u = px + (k & 3), v = py + (k >> 2);
                 valid[k] = (u < W && v < H) ? -1 : 0;
                 pix[k] = valid[k] ? size_t(v) * size_t(W) + size_t(u) : 0;
-                const Vector3f d = camera_.ray_direction(float(u) + 0.5f, float(v) + 0.5f);
-                init_ray16(rh.ray, k, camera_.position, d, valid[k] ? cache_t_[pix[k]] : 0.0f);
+                if (valid[k])
+                  init_ray16(rh.ray, k, camera_.position,
+                             camera_.ray_direction(float(u) + 0.5f, float(v) + 0.5f),
+                             cache_t_[pix[k]]);
+                else
+                  clear_ray16(rh.ray, k);
                 rh.hit.geomID[k] = RTC_INVALID_GEOMETRY_ID;
                 rh.hit.instID[0][k] = RTC_INVALID_GEOMETRY_ID;
               }
@@ -428,6 +444,7 @@ void Renderer::render(const EnvSnapshot& s, Image& out, const std::vector<std::s
               for (int k = 0; k < 16; ++k) {
                 dyn[k] = valid[k] && rh.hit.geomID[k] != RTC_INVALID_GEOMETRY_ID;
                 svalid[k] = svalid_static[k] = 0;
+                clear_ray16(sh, k);
                 if (!valid[k]) continue;
                 if (!dyn[k]) {
                   // A table pixel lit by the sun may fall into a figure's or the ball's shadow.
@@ -463,10 +480,18 @@ void Renderer::render(const EnvSnapshot& s, Image& out, const std::vector<std::s
               if (opt_.shadows) {
                 rtcInitIntersectContext(&ctx);
                 rtcOccluded16(svalid, scene_, &ctx, &sh);
-                for (int k = 0; k < 16; ++k)
+                // The moving parts' own shadow rays also meet the table; the table pixels'
+                // rays keep their first answer (clear_ray16: a masked-off lane can still be
+                // traced), so the second call gets a packet of its own.
+                alignas(64) RTCRay16 sh_static = sh;
+                for (int k = 0; k < 16; ++k) {
                   if (svalid_static[k] && sh.tfar[k] < 0) svalid_static[k] = 0;  // already dark
+                  if (!svalid_static[k]) clear_ray16(sh_static, k);
+                }
                 rtcInitIntersectContext(&ctx);
-                rtcOccluded16(svalid_static, static_scene_, &ctx, &sh);
+                rtcOccluded16(svalid_static, static_scene_, &ctx, &sh_static);
+                for (int k = 0; k < 16; ++k)
+                  if (svalid_static[k]) sh.tfar[k] = sh_static.tfar[k];
               }
               for (int k = 0; k < 16; ++k) {
                 if (!valid[k]) continue;

@@ -55,6 +55,9 @@ struct RenderOptions {
   CameraKind camera = CameraKind::top;
   bool shadows = true;
   bool overlay = true;
+  // Embree's kernel set (view/embree_device.h): "" = $FOOS_EMBREE_ISA or auto; "sse4.2",
+  // "avx", "avx2" or "avx512" force one. The pictures are the same with every set.
+  std::string isa;
 };
 
 // Text drawn over a frame: one string per line, upper-cased, 5x7 font at `scale`.

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstring>
 
+#include "view/embree_device.h"
 #include "view/render.h"
 
 namespace foos {
@@ -122,6 +123,99 @@ TEST(Render, BadOptionsFailClearly) {
   RenderOptions ro;
   ro.width = 4;
   EXPECT_THROW(Renderer(EnvConfig{}, ro), std::invalid_argument);
+}
+
+// Frames that exercise every packet path: figures turning (instances), the ball moving
+// across the field and in the air (the sphere), their shadows on the table and on each
+// other, tiles partly outside the image (160 x 90 is not a multiple of 16).
+std::vector<Image> frames_on(const std::string& isa) {
+  EnvConfig cfg;
+  RenderOptions ro;
+  ro.width = 160, ro.height = 90;
+  ro.isa = isa;
+  Renderer r(cfg, ro);
+  std::vector<Image> frames;
+  for (int f = 0; f < 30; ++f) {
+    EnvSnapshot s{};
+    s.ball_pos[0] = 0.05f + 0.09f * float(f);
+    s.ball_pos[1] = cfg.table.ball_radius + 0.01f * float(f % 4);
+    s.ball_pos[2] = -0.2f + 0.035f * float(f);
+    s.rod_angle[0] = -1.5f + 0.27f * float(f), s.rod_angle[1] = 1.2f - 0.21f * float(f);
+    s.rod_lateral[0] = 0.01f * float(f % 5) - 0.02f,
+    s.rod_lateral[1] = 0.02f - 0.01f * float(f % 3);
+    Image img;
+    r.render(s, img, overlay_lines(s, f == 29 ? kEventGoal : 0, "tracker", "idle", 0, 1));
+    frames.push_back(img);
+  }
+  return frames;
+}
+
+// Every kernel set Embree has for this CPU draws the same pictures. Below AVX-512 the
+// 16-ray packets run as ray streams that read every lane, the unused ones included; the
+// renderer once aborted there ("Assertion all(valid, ray.valid())", AVX2 laptops).
+class EmbreeKernels : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(EmbreeKernels, DrawTheSamePicturesAsTheNarrowestSet) {
+  const std::vector<Image> ref = frames_on(embree_isas_supported().front());
+  const std::vector<Image> got = frames_on(GetParam());
+  ASSERT_EQ(got.size(), ref.size());
+  for (size_t f = 0; f < ref.size(); ++f) {
+    const Image &a = ref[f], &b = got[f];
+    ASSERT_EQ(b.rgb.size(), a.rgb.size());
+    // A ray through an edge of the geometry (a box's rim, the seam where two boxes of the
+    // walls meet) may land on either side of it with another kernel's rounding. Such a
+    // pixel differs from a neighbour in one of the two pictures; no other pixel may differ.
+    auto same = [](const uint8_t* p, const uint8_t* q) { return std::memcmp(p, q, 3) == 0; };
+    auto on_edge = [&](const Image& img, int u, int v) {
+      bool edge = false;
+      for (auto [du, dv] : {std::pair{-1, 0}, {1, 0}, {0, -1}, {0, 1}}) {
+        const int nu = u + du, nv = v + dv;
+        edge |= nu >= 0 && nv >= 0 && nu < img.width && nv < img.height &&
+                !same(img.at(u, v), img.at(nu, nv));
+      }
+      return edge;
+    };
+    int on_edges = 0;
+    for (int v = 0; v < a.height; ++v) {
+      for (int u = 0; u < a.width; ++u) {
+        if (same(a.at(u, v), b.at(u, v))) continue;
+        const bool edge = on_edge(a, u, v) || on_edge(b, u, v);
+        EXPECT_TRUE(edge) << GetParam() << " frame " << f << ": pixel (" << u << ", " << v
+                          << ") differs inside a surface";
+        on_edges += edge;
+      }
+    }
+    EXPECT_LE(on_edges, a.width / 4) << GetParam() << " frame " << f;  // a few, not an outline
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(ThisCpu, EmbreeKernels, ::testing::ValuesIn(embree_isas_supported()),
+                         [](const ::testing::TestParamInfo<std::string>& i) {
+                           std::string n = i.param;
+                           for (char& c : n)
+                             if (c == '.') c = '_';
+                           return n;
+                         });
+
+TEST(EmbreeDevice, AnUnknownOrMissingSetIsNamed) {
+  try {
+    new_embree_device("avx9");
+    FAIL() << "avx9 accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find(
+                  "'avx9' is unknown: use auto or one of sse4.2, avx, avx2, avx512"),
+              std::string::npos)
+        << e.what();
+  }
+  EXPECT_FALSE(embree_isas_supported().empty());  // x86-64-v2 and up all have SSE4.2
+  if (embree_isas_supported().back() != "avx512") {
+    try {
+      new_embree_device("avx512");
+      FAIL() << "avx512 accepted on a CPU without it";
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find("needs instructions this CPU lacks"), std::string::npos);
+    }
+  }
 }
 
 }  // namespace
