@@ -2,6 +2,9 @@
 # foos command find it through FOOS_BIN; data files through FOOS_SOURCE_DIR.
 find_package(GTest REQUIRED)
 include(GoogleTest)
+# tests/test_main.cpp: the exit status says failed (1), skipped on purpose (77) or passed.
+add_library(foos_test_main STATIC test_main.cpp)
+target_link_libraries(foos_test_main PUBLIC GTest::gtest)
 file(GLOB FOOS_TEST_DIRS LIST_DIRECTORIES true ${CMAKE_CURRENT_SOURCE_DIR}/*)
 foreach(dir ${FOOS_TEST_DIRS})
   get_filename_component(area ${dir} NAME)
@@ -15,7 +18,7 @@ foreach(dir ${FOOS_TEST_DIRS})
       add_executable(${exe} ${srcs})
       target_include_directories(${exe} PRIVATE ${PROJECT_SOURCE_DIR})
       target_link_libraries(${exe} PRIVATE foos_engine foos_rl foos_schemas foos_options
-                            GTest::gtest_main GTest::gmock nlohmann_json::nlohmann_json fmt::fmt TBB::tbb)
+                            foos_test_main GTest::gmock nlohmann_json::nlohmann_json fmt::fmt TBB::tbb)
       target_compile_definitions(${exe} PRIVATE FOOS_BIN="$<TARGET_FILE:foos>"
                                  FOOS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
       add_dependencies(${exe} foos)
@@ -28,7 +31,12 @@ foreach(dir ${FOOS_TEST_DIRS})
       if(area MATCHES "_heavy$")
         list(APPEND labels heavy)
       endif()
-      gtest_discover_tests(${exe} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "${labels}")
+      # A test is skipped only when its process says so (exit 77, test_main.cpp), never
+      # because "[  SKIPPED ]" shows in its output: GoogleTest prints that for the tests of
+      # a suite whose set-up failed, and the discovery's default rule counted those skipped.
+      gtest_discover_tests(${exe} DISCOVERY_TIMEOUT 60
+                           PROPERTIES LABELS "${labels}" SKIP_RETURN_CODE 77
+                                      SKIP_REGULAR_EXPRESSION "foos-tests: SKIPPED")
     endif()
   endif()
 endforeach()

@@ -99,6 +99,29 @@ TEST(Cli, BadInputFailsWithAClearMessage) {
   EXPECT_NE(r.out.find("ball start: position component z is nan"), std::string::npos) << r.out;
 }
 
+// An unknown command is named with the list of commands, also with --help after it
+// (CLI11 alone said "A subcommand is required", and printed the main help for --help).
+TEST(Cli, AnUnknownCommandIsNamedWithTheCommands) {
+  for (const std::string args : {"nosuch", "nosuch --help"}) {
+    const Result r = run(args);
+    EXPECT_EQ(r.code, 2) << args;
+    EXPECT_NE(r.out.find("'nosuch' is not a foos command; the commands are: bench, config,"),
+              std::string::npos)
+        << r.out;
+  }
+  Result r = run("bench nosuch");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.out.find("'nosuch' is not a foos bench command; the commands are: "),
+            std::string::npos)
+      << r.out;
+  EXPECT_NE(r.out.find(" sim"), std::string::npos) << r.out;
+  r = run("");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.out.find("foos needs a command; the commands are:"), std::string::npos) << r.out;
+  r = run("sim --help");
+  EXPECT_EQ(r.code, 0) << r.out;
+}
+
 TEST(Cli, BenchSimJsonLine) {
   auto r = run("bench sim --envs 64 --threads 1 --seconds 0.2 --repeats 3 --json");
   ASSERT_EQ(r.code, 0) << r.out;

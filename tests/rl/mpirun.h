@@ -29,14 +29,13 @@ inline std::filesystem::path test_dir() {
   return std::filesystem::temp_directory_path() / (std::string("foos_mpi_") + t->name());
 }
 
-// Empty when this build and machine can run the mpirun tests, else the reason why not.
-inline std::string mpirun_missing() {
+// Empty when this build can run the mpirun tests, else the reason why not: a build
+// without MPI (FOOS_MPI off, or no MPI found) skips them.
+inline std::string mpi_not_built() {
 #ifndef FOOS_HAVE_MPI
   return "foos was built without MPI (find_package(MPI) failed): install libopenmpi-dev and "
          "reconfigure";
 #else
-  if (std::system("command -v mpirun > /dev/null 2>&1") != 0)
-    return "mpirun not found (apt-get install openmpi-bin)";
   return "";
 #endif
 }
@@ -67,12 +66,14 @@ inline Cmd run(int ranks, const std::string& args, const std::vector<std::string
   return c;
 }
 
-// A test that drives foos under mpirun in its own empty folder dir_; skipped where mpirun or
-// MPI support is missing.
+// A test that drives foos under mpirun in its own empty folder dir_; skipped where foos was
+// built without MPI. A build with MPI and no mpirun is a broken set-up: the test fails.
 class MpirunTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    if (const std::string why = mpirun_missing(); !why.empty()) GTEST_SKIP() << why;
+    if (const std::string why = mpi_not_built(); !why.empty()) GTEST_SKIP() << why;
+    ASSERT_EQ(std::system("command -v mpirun > /dev/null 2>&1"), 0)
+        << "foos was built with MPI but mpirun is not on PATH (apt-get install openmpi-bin)";
     dir_ = test_dir();
     std::filesystem::remove_all(dir_);
     std::filesystem::create_directories(dir_);

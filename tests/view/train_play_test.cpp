@@ -85,20 +85,28 @@ class TrainPlay : public ::testing::Test {
                         fmt::format("foos_train_play_test_{}", getpid()));
     fs::remove_all(*dir_);
     fs::create_directories(*dir_);
-    const CmdResult r = run_foos(fmt::format(
+    set_up_ = new CmdResult(run_foos(fmt::format(
         "train --task striker --samples 6144 --seed 5 --threads 2 --quiet --record-every 1 "
         "--out {}",
-        (*dir_ / "striker").string()));
-    ASSERT_EQ(r.rc, 0) << r.out;
+        (*dir_ / "striker").string())));
+  }
+  // Each test fails, with the run's output, when the shared run failed (an ASSERT in
+  // SetUpTestSuite would make GoogleTest skip them instead).
+  void SetUp() override {
+    ASSERT_EQ(set_up_->rc, 0) << "the suite's foos train --record-every run failed:\n"
+                              << set_up_->out;
   }
   static void TearDownTestSuite() {
     fs::remove_all(*dir_);
     delete dir_;
+    delete set_up_;
   }
   static fs::path run_dir() { return *dir_ / "striker"; }
   static fs::path* dir_;
+  static CmdResult* set_up_;
 };
 fs::path* TrainPlay::dir_ = nullptr;
+CmdResult* TrainPlay::set_up_ = nullptr;
 
 TEST_F(TrainPlay, RecordsReplaysOfEveryKthRolloutThatReplayExactly) {
   // paper preset: 2048 samples per rollout, so 3 rollouts, each recorded
