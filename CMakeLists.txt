@@ -14,7 +14,15 @@ if(NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
 
-option(FOOS_NATIVE "Compile for this machine's CPU (-march=native); off gives a portable x86-64-v2 build" ON)
+# The instruction set: "native" (this machine's CPU, the default), or any -march value, e.g.
+# x86-64-v3 (AVX2 and FMA, most laptops), x86-64-v4 (AVX-512), x86-64-v2 (SSE4.2).
+# scripts/build --isa NAME sets it. FOOS_NATIVE=OFF is the older spelling of x86-64-v2.
+set(FOOS_ARCH "native" CACHE STRING "Target CPU: native, or a -march value such as x86-64-v3")
+option(FOOS_NATIVE "Older switch: OFF builds for x86-64-v2 (use FOOS_ARCH)" ON)
+if(NOT FOOS_NATIVE)
+  set(FOOS_ARCH "x86-64-v2")
+endif()
+option(FOOS_WERROR "Warnings are errors (scripts/test builds this way)" OFF)
 option(FOOS_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(FOOS_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(FOOS_BUILD_BENCH "Build the benchmarks (Google Benchmark, MuJoCo peer)" ON)
@@ -38,16 +46,23 @@ endif()
 # taking exactly the same instructions, and we want bit-identical trajectories.
 add_library(foos_options INTERFACE)
 target_compile_options(foos_options INTERFACE -Wall -Wextra -fno-math-errno -fno-trapping-math)
-if(FOOS_NATIVE)
-  include(CheckCXXCompilerFlag)
-  check_cxx_compiler_flag(-march=native FOOS_HAS_MARCH_NATIVE)
-  if(FOOS_HAS_MARCH_NATIVE)
-    target_compile_options(foos_options INTERFACE -march=native)
-  endif()
-else()
-  # -Wno-psabi: the lane types are wider than an SSE register, so passing one by value
-  # between (always inlined) kernels "changes the ABI"; nothing crosses a library boundary.
-  target_compile_options(foos_options INTERFACE -march=x86-64-v2 -Wno-psabi)
+if(FOOS_WERROR)
+  target_compile_options(foos_options INTERFACE -Werror)
+endif()
+include(CheckCXXCompilerFlag)
+string(MAKE_C_IDENTIFIER "FOOS_HAS_MARCH_${FOOS_ARCH}" foos_arch_check)
+check_cxx_compiler_flag(-march=${FOOS_ARCH} ${foos_arch_check})
+if(NOT ${foos_arch_check})
+  message(FATAL_ERROR "FOOS_ARCH=${FOOS_ARCH}: ${CMAKE_CXX_COMPILER} does not take -march=${FOOS_ARCH} "
+                      "(use native, x86-64-v2, x86-64-v3 or x86-64-v4)")
+endif()
+target_compile_options(foos_options INTERFACE -march=${FOOS_ARCH})
+message(STATUS "foos: instruction set -march=${FOOS_ARCH}")
+# Lanes per SIMD chunk of the simulator (kernels/lanes.h picks them per instruction set);
+# set only to measure another choice (8, 16 or 32).
+set(FOOS_LANES "" CACHE STRING "Lanes per simulator chunk (empty: chosen per instruction set)")
+if(FOOS_LANES)
+  target_compile_definitions(foos_options INTERFACE FOOS_LANES=${FOOS_LANES})
 endif()
 if(FOOS_SANITIZE)
   target_compile_options(foos_options INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer

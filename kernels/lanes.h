@@ -22,7 +22,9 @@ namespace foos::lanes {
 // (two AVX2 or four SSE registers) keep the values in registers; so does g++, which
 // spills the 32-lane values. No result depends on
 // kLanes: every lane's trajectory is independent of the other lanes of its chunk.
-#if defined(__AVX512F__) && defined(__clang__)
+#if defined(FOOS_LANES)
+inline constexpr int kLanes = FOOS_LANES;  // cmake -DFOOS_LANES=N, for measuring the choice
+#elif defined(__AVX512F__) && defined(__clang__)
 inline constexpr int kLanes = 32;
 #else
 inline constexpr int kLanes = 16;
@@ -59,13 +61,19 @@ using IntW = Vec<kLanes>::I;
 template <class V>
 inline constexpr int lanes_of = 0;
 template <>
-inline constexpr int lanes_of<Vec<kNarrowLanes>::F> = kNarrowLanes;
+inline constexpr int lanes_of<Vec<8>::F> = 8;
 template <>
-inline constexpr int lanes_of<Vec<kNarrowLanes>::I> = kNarrowLanes;
+inline constexpr int lanes_of<Vec<8>::I> = 8;
 template <>
-inline constexpr int lanes_of<FloatW> = kLanes;
+inline constexpr int lanes_of<Vec<16>::F> = 16;
 template <>
-inline constexpr int lanes_of<IntW> = kLanes;
+inline constexpr int lanes_of<Vec<16>::I> = 16;
+template <>
+inline constexpr int lanes_of<Vec<32>::F> = 32;
+template <>
+inline constexpr int lanes_of<Vec<32>::I> = 32;
+static_assert(lanes_of<FloatW> == kLanes && lanes_of<Vec<kNarrowLanes>::F> == kNarrowLanes,
+              "kLanes and kNarrowLanes are 8, 16 or 32");
 
 template <class V>
 concept FloatLanes = lanes_of<V> >

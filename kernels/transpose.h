@@ -6,14 +6,15 @@
 //
 // With AVX-512, blocks of 16 features x 16 lanes are transposed in registers (the usual
 // four rounds of unpack and 128-bit lane shuffles) and each row is written with one masked
-// store; elsewhere, and as the reference the tests compare it with, element by element.
+// store; with AVX2 the same in blocks of 8 x 8 (three rounds, plain stores); elsewhere, and as the
+// reference the tests compare them with, element by element.
 #pragma once
 
 #include <cstdint>
 
 #include "kernels/lanes.h"
 
-#if defined(__AVX512F__)
+#if defined(__AVX2__)
 #include <immintrin.h>
 #endif
 
@@ -66,10 +67,58 @@ inline void transpose16x16(__m512 r[16]) {
 }
 #endif
 
+#if defined(__AVX2__) && !defined(__AVX512F__)
+// In place: r[i] element j becomes r[j] element i.
+inline void transpose8x8(__m256 r[8]) {
+  // lane q (of 2) of t[2i], t[2i+1]: rows 2i, 2i+1 interleaved
+  __m256 t[8];
+  for (int i = 0; i < 4; ++i) {
+    t[2 * i] = _mm256_unpacklo_ps(r[2 * i], r[2 * i + 1]);
+    t[2 * i + 1] = _mm256_unpackhi_ps(r[2 * i], r[2 * i + 1]);
+  }
+  // u[4i + j], 128-bit lane q: rows 4i..4i+3 of column 4q + j
+  __m256 u[8];
+  for (int i = 0; i < 2; ++i) {
+    __m256d a = _mm256_castps_pd(t[4 * i]), b = _mm256_castps_pd(t[4 * i + 1]);
+    __m256d c = _mm256_castps_pd(t[4 * i + 2]), d = _mm256_castps_pd(t[4 * i + 3]);
+    u[4 * i + 0] = _mm256_castpd_ps(_mm256_unpacklo_pd(a, c));
+    u[4 * i + 1] = _mm256_castpd_ps(_mm256_unpackhi_pd(a, c));
+    u[4 * i + 2] = _mm256_castpd_ps(_mm256_unpacklo_pd(b, d));
+    u[4 * i + 3] = _mm256_castpd_ps(_mm256_unpackhi_pd(b, d));
+  }
+  // column 4q + j = (u[j] lane q, u[4 + j] lane q)
+  for (int j = 0; j < 4; ++j) {
+    r[j] = _mm256_permute2f128_ps(u[j], u[4 + j], 0x20);
+    r[4 + j] = _mm256_permute2f128_ps(u[j], u[4 + j], 0x31);
+  }
+}
+#endif
+
 // dst[l * dim + k] = tile[k * N + l] for l < rows <= N, k < dim.
 template <int N>
 inline void tile_to_rows(const float* tile, int dim, int rows, float* dst) {
-#if defined(__AVX512F__)
+#if defined(__AVX2__) && !defined(__AVX512F__)
+  if constexpr (N % 8 != 0) {
+    tile_to_rows_reference<N>(tile, dim, rows, dst);
+    return;
+  }
+  if (dim < 8) {
+    tile_to_rows_reference<N>(tile, dim, rows, dst);
+    return;
+  }
+  // Blocks of 8 features; the last one ends at dim and overlaps the one before it, which
+  // writes the same values again (AVX2's masked store is slow on AMD's cores).
+  for (int b = 0; b < dim; b += 8) {
+    const int k0 = b + 8 <= dim ? b : dim - 8;
+    for (int l0 = 0; l0 < rows; l0 += 8) {
+      __m256 r[8];
+      for (int k = 0; k < 8; ++k) r[k] = _mm256_loadu_ps(tile + (k0 + k) * N + l0);
+      transpose8x8(r);
+      const int n = rows - l0 < 8 ? rows - l0 : 8;
+      for (int l = 0; l < n; ++l) _mm256_storeu_ps(dst + (l0 + l) * dim + k0, r[l]);
+    }
+  }
+#elif defined(__AVX512F__)
   if constexpr (N % 16 != 0) {
     tile_to_rows_reference<N>(tile, dim, rows, dst);
     return;
