@@ -56,7 +56,13 @@ if(NOT ${foos_arch_check})
   message(FATAL_ERROR "FOOS_ARCH=${FOOS_ARCH}: ${CMAKE_CXX_COMPILER} does not take -march=${FOOS_ARCH} "
                       "(use native, x86-64-v2, x86-64-v3 or x86-64-v4)")
 endif()
-target_compile_options(foos_options INTERFACE -march=${FOOS_ARCH})
+# -Wno-psabi: below AVX-512 a 16-lane value is wider than a register, and clang warns at
+# every call that passes one by value that "the ABI changes" with avx512f. The call sites
+# it names are all inlined (FOOS_INLINE); the only out-of-line kernels (ContactSolver's
+# figures and statics) take no lane values, and every file is compiled for the same
+# instruction set, so no lane value crosses a boundary where the ABI could differ. The test
+# Build.NoLaneValueCrossesAFunctionBoundary (tests/engine/build_test.cpp) checks the binary.
+target_compile_options(foos_options INTERFACE -march=${FOOS_ARCH} -Wno-psabi)
 message(STATUS "foos: instruction set -march=${FOOS_ARCH}")
 # Lanes per SIMD chunk of the simulator (kernels/lanes.h picks them per instruction set);
 # set only to measure another choice (8, 16 or 32).

@@ -227,10 +227,13 @@ FOOS_INLINE void solve_contact(const StepParams& p, BallLanes<F>& b, const Conta
   F cz = rvz - p.r * (b.wx * c.ny - b.wy * c.nx);
   F cn = cx * c.nx + cy * c.ny + cz * c.nz;
   F tx = cx - cn * c.nx, ty = cy - cn * c.ny, tz = cz - cn * c.nz;
-  F slip = vsqrt(tx * tx + ty * ty + tz * tz);
-  // static friction holds a contact that barely slips
-  F mu = select(slip < p.rest_speed, splat<F>(c.mu_static), splat<F>(c.mu));
-  F limit = mu * acc.lambda;
+  // static friction holds a contact that barely slips (only the field's two coefficients
+  // differ; figures and walls skip the slip speed)
+  F limit = c.mu * acc.lambda;
+  if (c.mu_static != c.mu) {
+    F slip = vsqrt(tx * tx + ty * ty + tz * tz);
+    limit = select(slip < p.rest_speed, splat<F>(c.mu_static), splat<F>(c.mu)) * acc.lambda;
+  }
   F ax = acc.ptx - p.mass_t * tx, ay = acc.pty - p.mass_t * ty, az = acc.ptz - p.mass_t * tz;
   F mag = vsqrt(ax * ax + ay * ay + az * az);
   F scale = select(mag > limit, limit / vmax(mag, splat<F>(1e-12f)), splat<F>(1.0f));
