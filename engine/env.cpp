@@ -54,6 +54,7 @@ StepParams make_step_params(const EnvConfig& cfg) {
   p.goal_height = t.goal_height;
   p.ramp_height = t.ramp_height;
   p.ramp_slope = t.ramp_height / t.ramp_length;
+  p.ramp_length = t.ramp_length;
   p.ramp_inv_norm = 1.0f / std::sqrt(1.0f + p.ramp_slope * p.ramp_slope);
   p.rod_height = t.rod_height;
   p.reach = t.figure_reach;
@@ -69,6 +70,8 @@ StepParams make_step_params(const EnvConfig& cfg) {
   p.baumgarte = t.contact_baumgarte;
   p.rest_speed = t.rest_speed;
   p.nip_cos = std::cos(2.0f * std::atan(std::min(t.field_static_friction, t.figure_friction)));
+  p.nip_cos_wall = std::cos(2.0f * std::atan(std::min(t.wall_friction, t.figure_friction)));
+  p.pinch_mu = std::min({t.field_static_friction, t.wall_friction, t.figure_friction});
   p.iterations = t.solver_iterations;
   p.lever_pad = 1.41421357f * t.ball_radius;
   p.cull_contacts = true;

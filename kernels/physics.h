@@ -48,12 +48,15 @@ struct StepParams {
   float half_width, field_length, ceiling;
   float goal_half_width, goal_height;
   float ramp_height, ramp_slope;  // ramp plane y = H - slope d, d along the corner diagonal
+  float ramp_length;              // m, d of the ramp's foot line, where it meets the field
   float ramp_inv_norm;            // 1 / sqrt(1 + slope^2)
   float rod_height, reach, figure_radius;
   float wall_e, wall_mu, field_mu, field_mu_static, figure_e, figure_mu;
   float restitution_threshold, slop, baumgarte;
   float rest_speed;
-  float nip_cos;  // cos(2 atan(min(field static friction, figure friction))) (pin_rod)
+  float nip_cos;       // cos(2 atan(min(field static friction, figure friction))) (pin_rod)
+  float nip_cos_wall;  // cos(2 atan(min(wall friction, figure friction))): the same at a wall
+  float pinch_mu;      // min(field static, wall and figure friction): a ball jammed in a corner
   int iterations;
   float lever_pad;     // m, sqrt(2) r: |lever|_1 <= |a_x| + |a_y| + lever_pad (ContactSolver)
   bool cull_contacts;  // skip contacts that cannot act (exact; off only to test that it is)
@@ -107,6 +110,21 @@ struct Impulse {
   F ptx, pty, ptz;  // friction impulse (N s)
 };
 
+// A static plane a foot can squeeze the ball against (ContactSolver::opposing_plane), per
+// lane: unit normal m (into the table), the ball's separation from it, n . m for the foot's
+// normal n, and the cosine of the plane's nip angle.
+template <class F>
+struct Plane {
+  F mx, my, mz, s, cm, nip_cos;
+};
+
+// The two static planes a foot squeezes the ball against most (a corner: the field and a
+// wall), per lane; cm = 2 where there is none.
+template <class F>
+struct Pinch {
+  Plane<F> first, second;
+};
+
 // Rod servo (domain.md, "Motor model"): v <- v + clamp(cmd vmax - v, -a h, a h);
 // x <- x + v h with the travel stops zeroing the velocity; the angle wraps to [-pi, pi).
 template <class F>
@@ -155,7 +173,10 @@ FOOS_INLINE F meeting_angle(const StepParams& p, F a0, F s0, F a1, F s1, F ax, F
   F lo = a0, hi = a1, flo = s0, fhi = s1;
   F side = splat<F>(0.0f);  // +1 after the outer end moved, -1 after the inner end moved
   for (int it = 0; it < 4; ++it) {
+    // the secant's root, kept inside the bracket (s0 may be a hair below 0, within the
+    // slop, and then both ends are negative)
     F x = hi - fhi * (hi - lo) / vmin(fhi - flo, splat<F>(-1e-12f));
+    x = vclamp(x, vmin(lo, hi), vmax(lo, hi));
     F sn, cs, mx, my, mz, dist;
     vsincos(wrap_angle(x), sn, cs);
     capsule_closest(p.reach, sn, cs, ax, ay, dz, mx, my, mz, dist);
@@ -318,13 +339,14 @@ class ContactSolver {
       if (kept_[i]) bounced = vmax(bounced, bounce(i));
     for (int i = 0; i < kStaticContacts; ++i)
       if (kept_[i]) bounced = vmax(bounced, bounce(i));
-    // The last word. A bounce can drive the ball into another contact that carried load: a
-    // foot stamping on the ball bounces it into the field, and the field's bounce sends it
-    // back up into the foot. In the lanes that bounced, every loaded contact's solve target
-    // is imposed again, figures first and the static surfaces last, as in the solve, so
-    // the ball squirts out past a squeezing foot and never into the table.
+    // The last word. A bounce can drive the ball into another contact: a foot stamping on
+    // the ball bounces it into the field, and the field's bounce sends it back up into the
+    // foot. In the lanes that bounced, every figure's solve target is imposed again, then
+    // every static surface's, as in the solve, so the ball never ends in the table.
     auto again = bounced > 0.0f;
     if (!any_lane(again)) return;
+    // every figure that was solved, loaded or not: a bounce off the wall behind the ball
+    // must not send it into a foot that is still coming (its end-pose bound)
     for (int i = kStaticContacts; i < kMaxContacts; ++i)
       if (kept_[i]) impose(i, again);
     // every static surface, loaded in the solve or not: a bounce may have sent the ball
@@ -333,16 +355,29 @@ class ContactSolver {
     in_last_word_ = true;
     statics();
     in_last_word_ = false;
-    // the planes of the table's box and the figures (not the ramps, whose planes run on
-    // below the field, nor the posts and the crossbar)
+    // The planes of the table's box and the figures, and the ramps where their plane is the
+    // table's surface: its point nearest the ball, c - (s + r) n, lies above the field (the
+    // plane runs on below it); not the posts and the crossbar. Only the contact the ball
+    // met first turns it (the earliest time of impact): after that impact it moves with
+    // its new velocity, and two turns in one sub-step would carry it through a surface
+    // (the lid and a foot both turning it moved it 20 mm up through the lid).
+    auto turns = [&](int i) {
+      if (!kept_[i] || i == 8 || i == 9 || i == 10) return splat<F>(0.0f) != 0.0f;
+      const Bounce<F>& c = bounce_[i];
+      if (i == 1 || i == 2) return mand(b_.py - (c.s + p_.r) * c.ny >= 0.0f, c.t_hit >= 0.0f);
+      return c.t_hit >= 0.0f;
+    };
+    F first = splat<F>(kFar);
     for (int i = 0; i < kMaxContacts; ++i)
-      if (kept_[i] && (i == 0 || (i >= 3 && i <= 7) || i >= 11)) turn_back(i);
+      if (kept_[i]) first = select(turns(i), vmin(first, bounce_[i].t_hit), first);
+    for (int i = 0; i < kMaxContacts; ++i)
+      if (kept_[i]) turn_back(i, mand(turns(i), bounce_[i].t_hit == first));
   }
 
   template <class M>
   FOOS_INLINE void impose(int i, M lanes) {
     const Bounce<F>& c = bounce_[i];
-    auto on = mand(lanes, loaded(i));
+    auto on = lanes;
     F vn = (b_.vx - c.ux) * c.nx + (b_.vy - c.uy) * c.ny + (b_.vz - c.uz) * c.nz;
     F dl = select(on, vmax(c.target - vn, zero()), zero());
     b_.vx = b_.vx + dl * c.nx;
@@ -388,12 +423,13 @@ class ContactSolver {
   // A figure is already at its pose at the end of the sub-step (motor_substep runs first),
   // where the ball ends s + (vn' + u . n) h - back from it: back is capped so that stays
   // >= 0 (and a ball the last word stopped against the surface is not moved into it).
-  FOOS_INLINE void turn_back(int i) {
+  template <class M>
+  FOOS_INLINE void turn_back(int i, M lanes) {
     const Bounce<F>& c = bounce_[i];
     F vn = (b_.vx - c.ux) * c.nx + (b_.vy - c.uy) * c.ny + (b_.vz - c.uz) * c.nz;
     F un = c.ux * c.nx + c.uy * c.ny + c.uz * c.nz;
     F back = vmin(c.s + vn * c.t_hit, c.s + (vn + un) * p_.h);
-    back = select(c.t_hit >= 0.0f, vmax(back, zero()), zero());
+    back = select(mand(lanes, c.t_hit >= 0.0f), vmax(back, zero()), zero());
     dpx = dpx - back * c.nx;
     dpy = dpy - back * c.ny;
     dpz = dpz - back * c.nz;
@@ -438,9 +474,10 @@ class ContactSolver {
       record(i, a);
       auto loaded = a.lambda > 0.0f;
       // restitute needs a static surface only where it may bounce (its last word runs over
-      // all of them anyway), a figure wherever it carried load
+      // all of them anyway), a figure wherever it was solved: a bounce off a wall or the
+      // field may send the ball back at a foot that carried no load in the solve
       auto may = mand(fast, loaded);
-      if (any_lane(i < kStaticContacts ? may : loaded))
+      if (i >= kStaticContacts || any_lane(may))
         keep(i, c, mask_to_float(loaded), mask_to_float(may));
     }
     touched_[i] = true;
@@ -605,14 +642,43 @@ class ContactSolver {
       // the ball at the start, or hits it in the air keeps the start pose's normal.)
       F nxm, nym, nzm, dist0m;
       capsule_normal(sin0, cos0, ax, ay, dz, nxm, nym, nzm, dist0m);
-      auto meet = mand(mand(deep, b_.py - p_.r <= p_.slop - c.s),
-                       mand(dist0m - radii >= -p_.slop, c.s + radii < dist0m));
-      meet = mand(meet, vabs(rod.angv) > 0.0f);
-      if (any_lane(meet)) {
+      // The static plane the ball lies against (within the overlap's depth) that the start
+      // pose's normal opposes most: the field, or a wall (opposing_plane).
+      const F touch = p_.slop - c.s;
+      const Pinch<F> pl = opposing_plane(
+          nxm, nym, nzm, [&](F s_k, F cm_k, F) { return mand(s_k <= touch, cm_k < 0.0f); });
+      auto turning_in =
+          mand(mand(deep, pl.first.cm < 0.0f), mand(c.s + radii<dist0m, vabs(rod.angv)> 0.0f));
+      auto meet = mand(turning_in, dist0m - radii >= -p_.slop);
+      // A foot that moves deeper into a ball it presses against a plane inside the nip
+      // angle (or into a corner, nipped), and was not stopped where it turned into it
+      // (meet): it was already in the ball at its start pose (it sank in while the ball was
+      // in the air), or slid in sideways. The rod stops where it started the sub-step,
+      // angle and lateral offset.
+      const Pinch<F> pl0 = opposing_plane(
+          nx0, ny0, nz0, [&](F s_k, F cm_k, F) { return mand(s_k <= touch, cm_k < 0.0f); });
+      auto stuck = mand(mand(deep, mnot(meet)), nipped(pl0, nx0, ny0, nz0));
+      stuck =
+          mand(stuck, mand(c.s + radii < dist0, mor(vabs(rod.angv) > 0.0f, vabs(rod.latv) > 0.0f)));
+      if (any_lane(mor(meet, stuck))) {
         F sin_m = sin0, cos_m = cos0, s_m = dist0m - radii;
-        F am = meeting_angle(p_, rod.ang - rod.angv * p_.h, s_m, rod.ang, c.s, ax, ay, dz, nxm, nym,
-                             nzm, sin_m, cos_m, s_m);
-        auto pin = mand(meet, -nym >= p_.nip_cos);
+        const F a0 = rod.ang - rod.angv * p_.h;
+        F am =
+            meeting_angle(p_, a0, s_m, rod.ang, c.s, ax, ay, dz, nxm, nym, nzm, sin_m, cos_m, s_m);
+        // the planes the normal where they met opposes
+        const Pinch<F> plm = opposing_plane(
+            nxm, nym, nzm, [&](F s_k, F cm_k, F) { return mand(s_k <= touch, cm_k < 0.0f); });
+        auto pin = mand(meet, nipped(plm, nxm, nym, nzm));
+        if (any_lane(stuck)) {
+          am = select(stuck, a0, am);
+          nxm = select(stuck, nx0, nxm), nym = select(stuck, ny0, nym),
+          nzm = select(stuck, nz0, nzm);
+          sin_m = select(stuck, sin0, sin_m), cos_m = select(stuck, cos0, cos_m);
+          s_m = select(stuck, dist0 - radii, s_m);
+          dz = select(stuck, dz0, dz);
+          pin_lateral(r, stuck);
+          pin = mor(pin, stuck);
+        }
         if (any_lane(pin)) {
           pin_rod(r, pin, am, sin_m, cos_m);
           sin_a = sin_[r], cos_a = cos_[r];
@@ -687,35 +753,156 @@ class ContactSolver {
     F un = c.ux * c.nx + c.uy * c.ny + c.uz * c.nz;
     F end_pose = -c.s * p_.inv_h - un;
     c.target = select(c.s > 0.0f, end_pose, vmax(contact_target(p_, c.s), end_pose));
-    // A foot that presses the ball into the field (n_y < 0: solved along n, the ball's
-    // vertical velocity would fall below the field's target), outside the nip angle
-    // (pin_rod stops the rod inside): the field holds the vertical part, so the ball
-    // can only leave sideways. Solved along n, the field's
-    // solve after it would take the vertical part back and leave the ball inside the
-    // foot (7.9 mm after a 150 rad/s kick from 10 mm outside the tip's reach). So the
-    // contact is solved in the field's plane: with the ball's vertical velocity as it
-    // is, (v - u) . n >= T is (v - u) . n_h / |n_h| >= (T - (v_y - u_y) n_y) / |n_h|, a
-    // contact with the horizontal normal n_h / |n_h|, that target, and separation
-    // s / |n_h| (the distance along it to the foot's tangent plane). It acts where the
-    // contact along n would (the two conditions are the same inequality times |n_h|),
-    // so the skipping stays exact; |n_h| >= sin(2 atan(mu)) = 0.38 bounds the push. This
-    // is the two-contact (foot and field) solve with both contacts active.
+    // A foot that squeezes the ball against a static plane (the field or a wall, normal m,
+    // n . m < 0), outside the plane's nip angle (pin_rod stops the rod inside it), so that
+    // the foot's impulse alone would drive the ball through the plane: both contacts act
+    // at once (docs/engine.md, "Figures: a foot that squeezes the ball"). With the foot's
+    // demand a = T - (v - u) . n, the plane's b = T_m - v . m (T_m its speculative target)
+    // and c = n . m, the impulses (per unit mass) that meet both targets exactly,
+    //   l_n + c l_m = a,  c l_n + l_m = b,
+    //   l_n = (a - c b) / (1 - c^2),  l_m = (b - c a) / (1 - c^2),
+    // are both positive there (the plane binds: b > c a). Their sum J = l_n n + l_m m is
+    // solved as one contact along J / |J| with the target that gives exactly J, so the ball
+    // leaves along the plane, out of the foot's way, whether it lay on the plane or flew
+    // at it (the plane's own solve after it then has nothing left to do). Outside the nip
+    // angle 1 - c^2 >= sin^2(2 atan(mu)) bounds the squirt (docs/engine.md).
     F vn = (b_.vx - c.ux) * c.nx + (b_.vy - c.uy) * c.ny + (b_.vz - c.uz) * c.nz;
-    F vy_along_n = b_.vy + vmax(c.target - vn, zero()) * c.ny;
-    auto held =
-        mand(mand(vy_along_n < contact_target(p_, b_.py - p_.r), c.ny < 0.0f), -c.ny < p_.nip_cos);
+    const F demand = c.target - vn;
+    const F push = vmax(demand, zero());
+    // the planes the ball could reach in this sub-step; the first must bind
+    const F reach = (speed_l1(b_) + push) * p_.h + p_.slop;
+    const Pinch<F> pl = opposing_plane(c.nx, c.ny, c.nz, [&](F s_k, F cm_k, F) {
+      return mand(mand(cm_k < 0.0f, s_k < reach), demand > 0.0f);
+    });
+    const Plane<F>& p1 = pl.first;
+    const F v1 = b_.vx * p1.mx + b_.vy * p1.my + b_.vz * p1.mz;
+    auto held = mand(mand(p1.cm < 0.0f, v1 + push * p1.cm < contact_target(p_, p1.s)),
+                     mnot(nipped(pl, c.nx, c.ny, c.nz)));
     if (any_lane(held)) {
-      F inv = 1.0f / vmax(vsqrt(c.nx * c.nx + c.nz * c.nz), splat<F>(1e-6f));
-      c.target = select(held, (c.target - (b_.vy - c.uy) * c.ny) * inv, c.target);
-      c.s = select(held, c.s * inv, c.s);
-      c.nx = select(held, c.nx * inv, c.nx);
-      c.nz = select(held, c.nz * inv, c.nz);
-      c.ny = select(held, zero(), c.ny);
+      const F cm = select(held, p1.cm, zero());
+      const F bm = contact_target(p_, p1.s) - v1;
+      const F inv_den = 1.0f / (1.0f - cm * cm);
+      F ln = (demand - cm * bm) * inv_den, lm = (bm - cm * demand) * inv_den;
+      F jx = ln * c.nx + lm * p1.mx, jy = ln * c.ny + lm * p1.my, jz = ln * c.nz + lm * p1.mz;
+      // In a corner the second plane may bind too: then all three targets are met exactly,
+      // l_n n + l_1 m1 + l_2 m2 with the Gram system [1 c1 c2; c1 1 c12; c2 c12 1] l =
+      // (a, b1, b2) (Cramer's rule; the ball leaves along the corner's edge, which
+      // nipped() found to be open).
+      const Plane<F>& p2 = pl.second;
+      const F v2 = b_.vx * p2.mx + b_.vy * p2.my + b_.vz * p2.mz;
+      const F b2 = contact_target(p_, p2.s) - v2;
+      auto three = mand(mand(held, p2.cm < 0.0f), jx * p2.mx + jy * p2.my + jz * p2.mz < b2);
+      if (any_lane(three)) {
+        const F c1 = cm, c2 = select(three, p2.cm, zero());
+        const F c12 = select(three, p1.mx * p2.mx + p1.my * p2.my + p1.mz * p2.mz, zero());
+        const F det = 1.0f + 2.0f * c1 * c2 * c12 - c1 * c1 - c2 * c2 - c12 * c12;
+        three = mand(three, det > 1e-3f);
+        const F id = 1.0f / vmax(det, splat<F>(1e-3f));
+        const F a = demand;
+        const F l0 = ((1.0f - c12 * c12) * a + (c2 * c12 - c1) * bm + (c1 * c12 - c2) * b2) * id;
+        const F l1 = ((c2 * c12 - c1) * a + (1.0f - c2 * c2) * bm + (c1 * c2 - c12) * b2) * id;
+        const F l2 = ((c1 * c12 - c2) * a + (c1 * c2 - c12) * bm + (1.0f - c1 * c1) * b2) * id;
+        jx = select(three, l0 * c.nx + l1 * p1.mx + l2 * p2.mx, jx);
+        jy = select(three, l0 * c.ny + l1 * p1.my + l2 * p2.my, jy);
+        jz = select(three, l0 * c.nz + l1 * p1.mz + l2 * p2.mz, jz);
+      }
+      const F jn = vsqrt(jx * jx + jy * jy + jz * jz);
+      const F inv = 1.0f / vmax(jn, splat<F>(1e-12f));
+      const F dx = jx * inv, dy = jy * inv, dz_ = jz * inv;
+      // the foot's tangent plane lies s / (n . d) away along d, n . d = demand / |J| > 0
+      const F nd = vmax(c.nx * dx + c.ny * dy + c.nz * dz_, splat<F>(0.1f));
+      const F vd = (b_.vx - c.ux) * dx + (b_.vy - c.uy) * dy + (b_.vz - c.uz) * dz_;
+      c.target = select(held, vd + jn, c.target);
+      c.s = select(held, c.s / nd, c.s);
+      c.nx = select(held, dx, c.nx);
+      c.ny = select(held, dy, c.ny);
+      c.nz = select(held, dz_, c.nz);
     }
-    c.vn0 = (v0x_ - c.ux) * c.nx + (v0y_ - c.uy) * c.ny + (v0z_ - c.uz) * c.nz;
+    // a squeezed ball does not bounce off J / |J|, which is no surface's normal
+    c.vn0 =
+        select(held, zero(), (v0x_ - c.ux) * c.nx + (v0y_ - c.uy) * c.ny + (v0z_ - c.uz) * c.nz);
     c.e = p_.figure_e;
     c.mu = c.mu_static = p_.figure_mu;
     return c;
+  }
+
+  // Among the static planes a foot can squeeze the ball against, the two, per lane, whose
+  // normals m the foot's normal n opposes most (least n . m) among those `in_range(s, n . m,
+  // v . m)` accepts; cm = 2 (no plane) where there are fewer. The planes: the field y = 0
+  // (where no corner ramp covers it), the goal end wall x = 0 beside the mouth, the side
+  // walls z = +-w/2, the lid at wall height and the crossbar's tangent plane at the ball,
+  // with their nip angles' cosines. The far wall, the ramps and the posts (behind the end
+  // wall's plane from every foot) lie out of every figure's reach.
+  template <class InRange>
+  FOOS_INLINE Pinch<F> opposing_plane(F nx, F ny, F nz, InRange in_range) const {
+    const F far = splat<F>(kFar);
+    const Plane<F> none{zero(), zero(), zero(), far, splat<F>(2.0f), splat<F>(p_.nip_cos)};
+    Pinch<F> best{none, none};
+    auto consider = [&](F mx, F my, F mz, F s_k, F cm_k, F vm_k, float nip_cos) {
+      const auto in = in_range(s_k, cm_k, vm_k);
+      const auto first = mand(in, cm_k < best.first.cm);
+      const auto second = mand(mand(in, mnot(first)), cm_k < best.second.cm);
+      const Plane<F> k{mx, my, mz, s_k, cm_k, splat<F>(nip_cos)};
+      best.second = pick(first, best.first, pick(second, k, best.second));
+      best.first = pick(first, k, best.first);
+    };
+    const BallLanes<F>& b = b_;
+    const F o = zero(), one = splat<F>(1.0f);
+    consider(o, one, o, field_separation(), ny, b.vy, p_.nip_cos);
+    auto in_mouth_z = vabs(b.pz) < p_.goal_half_width;
+    auto in_mouth = mand(in_mouth_z, b.py < p_.goal_height);
+    consider(one, o, o, select(in_mouth, far, b.px - p_.r), nx, b.vx, p_.nip_cos_wall);
+    consider(o, o, -one, (p_.half_width - b.pz) - p_.r, -nz, -b.vz, p_.nip_cos_wall);
+    consider(o, o, one, (b.pz + p_.half_width) - p_.r, nz, b.vz, p_.nip_cos_wall);
+    // the lid at wall height that closes the table's volume (a foot turning up reaches
+    // above it)
+    consider(o, -one, o, (p_.ceiling - b.py) - p_.r, -ny, -b.vy, p_.nip_cos_wall);
+    // the crossbar (the edge x = 0, y = goal_height across the mouth): its tangent plane
+    // at the ball, normal from the edge towards the ball centre
+    if (any_lane(mand(in_mouth_z, b.px < p_.reach + p_.figure_radius + 2.0f * p_.r))) {
+      F ex = b.px, ey = b.py - p_.goal_height;
+      F dist = vsqrt(ex * ex + ey * ey);
+      F inv = 1.0f / vmax(dist, splat<F>(1e-9f));
+      F mx = ex * inv, my = ey * inv;
+      consider(mx, my, o, select(in_mouth_z, dist - p_.r, far), nx * mx + ny * my,
+               b.vx * mx + b.vy * my, p_.nip_cos_wall);
+    }
+    return best;
+  }
+
+  template <class M>
+  static Plane<F> pick(M m, const Plane<F>& a, const Plane<F>& b) {
+    return {select(m, a.mx, b.mx), select(m, a.my, b.my), select(m, a.mz, b.mz),
+            select(m, a.s, b.s),   select(m, a.cm, b.cm), select(m, a.nip_cos, b.nip_cos)};
+  }
+
+  // Whether a foot pushing along -n is stopped by the static surfaces it squeezes the ball
+  // against (the nip, pin_rod): one plane whose normal m lies within its nip angle of -n
+  // (-n . m >= cos(2 atan(mu))), or the corner of two planes (the field and a wall, two
+  // walls) that -n points into: the ball could leave only along the corner's edge
+  // e = m1 x m2 / |m1 x m2|, and friction holds it when the push's part along e is within
+  // the friction angle of the rest, |n . e| <= mu |n - (n . e) e| (mu the smallest friction
+  // of the two surfaces and the figure).
+  FOOS_INLINE auto nipped(const Pinch<F>& p, F nx, F ny, F nz) const {
+    const Plane<F>& a = p.first;
+    const Plane<F>& b = p.second;
+    const F ca = nx * a.mx + ny * a.my + nz * a.mz, cb = nx * b.mx + ny * b.my + nz * b.mz;
+    F ex = a.my * b.mz - a.mz * b.my, ey = a.mz * b.mx - a.mx * b.mz,
+      ez = a.mx * b.my - a.my * b.mx;
+    const F el = vsqrt(ex * ex + ey * ey + ez * ez);
+    const F ne = (nx * ex + ny * ey + nz * ez) / vmax(el, splat<F>(1e-6f));
+    const F rest = vsqrt(vmax(1.0f - ne * ne, zero()));
+    auto corner = mand(mand(ca < 0.0f, cb < 0.0f), mand(el > 0.1f, vabs(ne) <= p_.pinch_mu * rest));
+    return mor(mand(ca < 0.0f, -ca >= a.nip_cos), corner);
+  }
+
+  // Rod r back at its lateral offset of the start of the sub-step, at rest sideways, in the
+  // lanes of `pin` (a ball it slid into against a plane stops it).
+  template <class M>
+  FOOS_INLINE void pin_lateral(int r, M pin) {
+    RodLanes<F>& rod = rods_[r];
+    rod.lat = select(pin, rod.lat - rod.latv * p_.h, rod.lat);
+    rod.latv = select(pin, zero(), rod.latv);
   }
 
   // The ball stops a rod that pins it against the field (docs/engine.md, "Figures: a foot
@@ -731,7 +918,8 @@ class ContactSolver {
   // ball (how players pin it). figure_contact finds where the foot met the ball in this
   // sub-step (meeting_angle) and, if the normal there is inside the nip angle, pins rod r
   // in those lanes: at that angle (sin and cos given), at rest, its figure touching the
-  // ball; later contacts of this rod see that pose. The lateral motion is left alone.
+  // ball; later contacts of this rod see that pose. The same holds against a wall, and in
+  // a corner (nipped). The lateral motion is pinned apart (pin_lateral).
   template <class M>
   FOOS_INLINE void pin_rod(int r, M pin, F a, F sin_a, F cos_a) {
     RodLanes<F>& rod = rods_[r];
@@ -742,14 +930,25 @@ class ContactSolver {
     cos_[r] = select(pin, cos_a, cos_[r]);
   }
 
+  // The ball's separation from the field y = 0 where the field is the table's surface: its
+  // contact point, straight below the centre, lies beyond the corner ramps' foot lines
+  // (d >= ramp_length along a corner's diagonal); closer to a corner the ramp covers it (a
+  // ball falling there meets the ramp, and must not bounce off the field plane underneath,
+  // as it did when the field was solved first). kFar where a ramp covers it.
+  FOOS_INLINE F field_separation() const {
+    F s = b_.py - p_.r;
+    if (p_.ramp_height <= 0.0f) return s;
+    const float k = 0.70710678f;
+    F d = vmin(b_.px + (p_.half_width - b_.pz), b_.px + (p_.half_width + b_.pz)) * k;
+    return select(d < p_.ramp_length, splat<F>(kFar), s);
+  }
+
   // Index layout: 0 field, 1-2 corner ramps, 3-4 side walls, 5 goal end wall, 6 far end
   // wall, 7 ceiling, 8-9 posts, 10 crossbar, 11-13 inside of the goal.
   void statics() {
     const BallLanes<F>& b = b_;
     const F far = splat<F>(kFar);
     const float wmu = p_.wall_mu;
-    // field y = 0
-    plane(0, 0, 1, 0, b.py - p_.r, p_.field_mu, p_.field_mu_static);
     // corner ramps at (0, +-w/2): plane y = H - slope d, d = (x + w/2 -+ z) / sqrt 2 the
     // distance from the corner along the diagonal into the field. Its normal is
     // (slope ux, 1, slope uz) / sqrt(1 + slope^2) with u the diagonal direction.
@@ -757,6 +956,7 @@ class ContactSolver {
     const float k = 0.70710678f;
     F d_pos = (b.px + (p_.half_width - b.pz)) * k;  // corner z = +w/2, u = (k, 0, -k)
     F d_neg = (b.px + (p_.half_width + b.pz)) * k;  // corner z = -w/2, u = (k, 0, +k)
+    plane(0, 0, 1, 0, field_separation(), p_.field_mu, p_.field_mu_static);
     F s_pos = (b.py - p_.ramp_height + p_.ramp_slope * d_pos) * p_.ramp_inv_norm - p_.r;
     F s_neg = (b.py - p_.ramp_height + p_.ramp_slope * d_neg) * p_.ramp_inv_norm - p_.r;
     // Most sub-steps the ball is clear of everything but the field in every lane: one

@@ -2,6 +2,8 @@
 // let the ball pass under, shoot and pin it, goals only through the mouth, corner ramps.
 #include <gtest/gtest.h>
 
+#include <array>
+
 #include <cmath>
 
 #include "engine/env.h"
@@ -535,6 +537,221 @@ TEST(Physics, CornerRampRollsTheBallOut) {
   float moved = ((s.ball_pos[0] - x) - (s.ball_pos[2] - z)) * 0.70710678f;  // along the diagonal
   EXPECT_GT(moved, 0.02f) << "the ball should roll out of the corner";
   EXPECT_LT(s.ball_pos[1], r + 0.002f) << "and end on the field";
+}
+
+// Separation of the ball from the corner ramp at z = side * w/2 (engine/env.cpp's plane:
+// y = H - slope d, d = (x + w/2 - side z) / sqrt 2 along the corner's diagonal), and the
+// height of the ramp plane's point nearest to the ball centre: the ramp is the table's
+// surface there only where that point lies above the field (y >= 0).
+struct RampContact {
+  float s, foot_y;
+};
+RampContact ramp_contact(const TableDesc& t, const EnvSnapshot& b, float side) {
+  const float k = 0.70710678f, slope = t.ramp_height / t.ramp_length;
+  const float inv = 1.0f / std::sqrt(1.0f + slope * slope);
+  const float d = (b.ball_pos[0] + (t.half_width() - side * b.ball_pos[2])) * k;
+  const float dist = (b.ball_pos[1] - t.ramp_height + slope * d) * inv;  // centre to plane
+  return {dist - t.ball_radius, b.ball_pos[1] - dist * inv};
+}
+
+// A ball falling onto a corner ramp (the paper's raised corners) from 0.5 to 8 m/s, where
+// the ramp's foot meets the field and higher up, straight down and moving down the slope. The ramp
+// is a static plane: the ball bounces off it at its surface, so no sub-step ends with the ball more
+// than the slop inside the ramp where the ramp is the surface (its nearest point above the field),
+// and the bounce adds no energy (e <= 1, a static surface does no work). Every sub-step is observed
+// (control_hz 480, 1 sub-step). Before the ramps turned the bounce back to their surface the ball
+// ended up to 2.6 mm inside (the seed 115).
+TEST(Physics, BallBouncesOffACornerRampAtItsSurface) {
+  EnvConfig cfg = physics_config(false);
+  cfg.table.control_hz = 480.0f;
+  cfg.table.substeps = 1;
+  const float ds[] = {0.026f, 0.032f, 0.038f, 0.042f, 0.046f};
+  const float speeds[] = {0.5f, 1.0f, 2.0f, 4.0f, 8.0f};
+  const float slants[] = {0.0f, 0.5f, 1.0f};  // speed down the slope per unit of falling speed
+  struct Start {
+    Ball b;
+    float v;
+  };
+  std::vector<Start> starts;
+  const TableDesc t0 = cfg.table;
+  const float k = 0.70710678f, r = t0.ball_radius, h = t0.substep_dt();
+  const float slope = t0.ramp_height / t0.ramp_length, inv = 1.0f / std::sqrt(1 + slope * slope);
+  for (float side : {1.0f, -1.0f})
+    for (float d : ds)
+      for (float v : speeds)
+        for (float slant : slants) {
+          // meets the ramp with its centre above the ramp point at distance d along the
+          // diagonal (the normal's tilt moves it r slope / sqrt(1 + slope^2) = 3.4 mm
+          // further out), up to 4 sub-steps and 8 mm of fall after the start
+          const float dc = d + r * slope * inv, yc = t0.ramp_height - slope * d + r * inv;
+          const float fall = std::min(4 * h, 0.008f / v);
+          const float x = (dc - slant * v * fall) * k, z = side * (t0.half_width() - x);
+          if (x < r + 1e-3f) continue;  // would start in the end wall
+          starts.push_back({{x, yc + v * fall, z, slant * v * k, -v, -side * slant * v * k},
+                            v * std::sqrt(1 + slant * slant)});
+        }
+  const int n = int(starts.size());
+  ASSERT_GT(n, 100);
+  BatchEnv env(cfg, n, 1);
+  const TableDesc& t = env.table();
+  for (int i = 0; i < n; ++i) place_ball(env, i, starts[size_t(i)].b);
+  command(env, Role::striker, 0, 0);
+  float worst = 0;
+  std::vector<int> met(n, 0);
+  std::vector<EnvSnapshot> before(n);
+  for (int step = 0; step < 24; ++step) {
+    for (int j = 0; j < n; ++j) before[size_t(j)] = env.snapshot(j);
+    env.step(StepOutputs{});
+    for (int j = 0; j < n; ++j) {
+      const EnvSnapshot s = env.snapshot(j);
+      const float side = s.ball_pos[2] > 0 ? 1.0f : -1.0f;
+      const RampContact c = ramp_contact(t, s, side);
+      if (c.foot_y >= 0) {
+        worst = std::max(worst, -c.s);
+        EXPECT_GE(c.s, -t.contact_slop) << "ball " << j << " sub-step " << step;
+      }
+      // it met the ramp: within a sub-step's travel of it, where the ramp is the surface,
+      // before the sub-step in which its velocity along the ramp's normal turned
+      const RampContact c0 = ramp_contact(t, before[size_t(j)], side);
+      auto vn = [&](const EnvSnapshot& x) {
+        return (slope * k * x.ball_vel[0] + x.ball_vel[1] - side * slope * k * x.ball_vel[2]) * inv;
+      };
+      met[size_t(j)] |= c0.foot_y >= 0 && c0.s < speed(before[size_t(j)]) * h + 1e-3f &&
+                        vn(before[size_t(j)]) < 0 && vn(s) > 0;
+      EXPECT_LE(speed(s), starts[size_t(j)].v + 9.81f * h * float(step + 1) + 1e-3f)
+          << "ball " << j << " gained energy at sub-step " << step;
+    }
+  }
+  for (int j = 0; j < n; ++j)
+    EXPECT_TRUE(met[size_t(j)]) << "ball " << j << " missed the ramp: start "
+                                << starts[size_t(j)].b.x << " " << starts[size_t(j)].b.y << " "
+                                << starts[size_t(j)].b.z << " v " << starts[size_t(j)].b.vx << " "
+                                << starts[size_t(j)].b.vy;
+  std::printf("deepest into a ramp: %.3f mm\n", worst * 1e3f);
+}
+
+// A goalkeeper foot swinging at 60 to 150 rad/s towards the goal end wall, beside the
+// mouth, through a ball that lies or rolls slowly in front of the wall (the seed
+// 163: the foot drove the ball into the wall, the wall's bounce sent it back into the foot
+// still coming, and the step ended 14.2 mm inside it). A kinematic foot and a static wall
+// leave the ball two ways out: it squirts out along the wall (outside the nip angle
+// 2 atan(mu) between the normals, mu = 0.1 the smaller of the wall's and the figure's
+// friction), or it jams and stops the rod. Either way no sub-step ends with the ball more
+// than the slop inside the foot (plus 0.1 mm: a rod the ball stopped accelerates again by
+// angular_accel h = 19.6 rad/s in the next sub-step, and the meeting angle is found to a
+// tenth of a millimetre at the ball), nor more than the slop inside the wall.
+TEST(Physics, FootDrivingTheBallIntoTheEndWallNeverEndsInsideEither) {
+  EnvConfig cfg = physics_config(true);
+  cfg.table.control_hz = 480.0f;
+  cfg.table.substeps = 1;
+  // the lid that closes the table's volume at wall height lies within the keeper's reach;
+  // raised out of it, the foot meets only the field and the wall
+  cfg.table.wall_height = 0.3f;
+  std::vector<std::array<float, 5>> cases;  // omega, x, z, vx, start angle
+  for (float omega : {60.0f, 90.0f, 120.0f, 150.0f})
+    for (float x : {0.020f, 0.030f, 0.040f, 0.050f})
+      for (float z : {0.100f, 0.112f, 0.124f})
+        for (float vx : {0.0f, -0.4f})
+          for (float a0 : {0.6f, 1.0f, 1.4f}) cases.push_back({omega, x, z, vx, a0});
+  const int n = int(cases.size());
+  BatchEnv env(cfg, n, 1);
+  const TableDesc& t = env.table();
+  const float r = t.ball_radius, radii = r + t.figure_radius;
+  for (int i = 0; i < n; ++i) {
+    const auto& c = cases[size_t(i)];
+    place_ball(env, i, {c[1], r, c[2], c[3], 0, 0});
+    // the foot at the ball's z, turning from a0 (tip towards +x, away from the goal)
+    // through the vertical towards the wall at full speed
+    place_rod(env, i, Role::goalkeeper, c[2], c[4], 0, -c[0]);
+  }
+  std::vector<float> cmd(size_t(n) * 2);
+  for (int i = 0; i < n; ++i)
+    cmd[2 * size_t(i)] = 0, cmd[2 * size_t(i) + 1] = -cases[size_t(i)][0] / t.angular_speed;
+  env.set_commands(Role::goalkeeper, 0, n, cmd.data());
+  command(env, Role::striker, 0, 0);
+  float worst_foot = 0, worst_wall = 0;
+  int touched = 0;
+  std::vector<int> hit(n, 0);
+  for (int k = 0; k < 40; ++k) {
+    env.step(StepOutputs{});
+    for (int i = 0; i < n; ++i) {
+      const EnvSnapshot s = env.snapshot(i);
+      const float foot = radii - figure_distance(t, s, Role::goalkeeper, 0);
+      const float wall = std::fabs(s.ball_pos[2]) > 0.5f * t.goal_width ? r - s.ball_pos[0] : 0;
+      worst_foot = std::max(worst_foot, foot), worst_wall = std::max(worst_wall, wall);
+      hit[size_t(i)] |= foot > -1e-3f;
+      EXPECT_LE(foot, t.contact_slop + 1e-4f) << "case " << i << " sub-step " << k;
+      EXPECT_LE(wall, t.contact_slop) << "case " << i << " sub-step " << k;
+    }
+  }
+  for (int i = 0; i < n; ++i) touched += hit[size_t(i)];
+  EXPECT_GT(touched, n * 3 / 4) << "most feet should reach their ball";
+  std::printf("deepest into the foot %.3f mm, into the wall %.3f mm; %d of %d feet met the ball\n",
+              worst_foot * 1e3f, worst_wall * 1e3f, touched, n);
+}
+
+// A striker foot swinging down at 128 or 150 rad/s onto a ball that has just bounced up off
+// the field, 5 to 18 mm above it (the seed 27, where the ball left at 41.2 m/s). The
+// foot's contact point moves at most |u| = omega (reach + figure_radius) (the rod slides not
+// at all here). Hitting the ball in the air, it can at most reflect the ball's velocity in
+// its own frame: |v' - u| <= |v - u| (restitution e <= 1, friction dissipates), so
+// |v'| <= |v| + 2 |u|. Driving it into the field, the ball squeezes out along the field:
+// with the foot's normal at an angle theta > 2 atan(mu) from the vertical (inside it the
+// ball stops the rod), the kinematic solution that keeps it out of both moves it at
+// |u| / sin(theta) < |u| / sin(2 atan(mu)) = 2.6 |u| (mu = 0.2), plus its own speed
+// (the solution is a projection, which does not lengthen velocities). So the ball never
+// leaves faster than |v| + 2.6 |u|, and never ends a sub-step more than the slop inside
+// the foot.
+TEST(Physics, FootComingDownOnABallBouncingOffTheFieldThrowsItNoFasterThanPhysicsAllows) {
+  EnvConfig cfg = physics_config(false);
+  cfg.table.control_hz = 480.0f;
+  cfg.table.substeps = 1;
+  std::vector<std::array<float, 6>> cases;  // omega, height, vy, vx, dz, start angle
+  for (float omega : {128.0f, 150.0f})
+    for (float height : {0.005f, 0.011f, 0.018f})
+      for (float vy : {3.0f, 7.8f})
+        for (float vx : {0.0f, 2.1f})
+          for (float dz : {0.0f, 0.008f, 0.014f})
+            for (float a0 : {-2.0f, -1.8f, -1.6f, -1.4f})
+              cases.push_back({omega, height, vy, vx, dz, a0});
+  const int n = int(cases.size());
+  BatchEnv env(cfg, n, 1);
+  const TableDesc& t = env.table();
+  const float r = t.ball_radius, radii = r + t.figure_radius;
+  const float nip = 2.0f * std::atan(std::min(t.field_static_friction, t.figure_friction));
+  std::vector<float> bound(n);
+  for (int i = 0; i < n; ++i) {
+    const auto& c = cases[size_t(i)];
+    // the ball 60 mm in front of the rod, below the middle figure's sweep
+    place_ball(env, i, {t.striker.x - 0.06f, r + c[1], c[4], c[3], c[2], 0});
+    place_rod(env, i, Role::striker, 0, c[5], 0, c[0]);
+    const float u = c[0] * (t.figure_reach + t.figure_radius);
+    bound[size_t(i)] = std::sqrt(c[2] * c[2] + c[3] * c[3]) + u / std::sin(nip);
+  }
+  std::vector<float> cmd(size_t(n) * 2);
+  for (int i = 0; i < n; ++i) cmd[2 * size_t(i) + 1] = cases[size_t(i)][0] / t.angular_speed;
+  env.set_commands(Role::striker, 0, n, cmd.data());
+  float fastest = 0, worst = 0;
+  std::vector<int> hit(n, 0);
+  std::vector<uint8_t> events(n);
+  StepOutputs o;
+  o.events = events.data();
+  for (int k = 0; k < 12; ++k) {
+    env.step(o);
+    for (int i = 0; i < n; ++i) {
+      const EnvSnapshot s = env.snapshot(i);
+      const float v = speed(s), over = radii - figure_distance(t, s, Role::striker, 1);
+      fastest = std::max(fastest, v), worst = std::max(worst, over);
+      hit[size_t(i)] |= (events[size_t(i)] & kEventContactStriker) != 0;
+      EXPECT_LE(v, bound[size_t(i)]) << "case " << i << " sub-step " << k;
+      EXPECT_LE(over, t.contact_slop) << "case " << i << " sub-step " << k;
+    }
+  }
+  int touched = 0;
+  for (int i = 0; i < n; ++i) touched += hit[size_t(i)];
+  EXPECT_GT(touched, n / 2) << "the feet should reach most balls";
+  std::printf("fastest ball %.1f m/s; deepest into the foot %.2f mm; %d of %d feet met the ball\n",
+              fastest, worst * 1e3f, touched, n);
 }
 
 TEST(Physics, RodMotorRespectsLimits) {

@@ -108,7 +108,7 @@ TEST(State, GoldenHashOfAFixedScenario) {
   const uint64_t hash = env.state_hash();
   std::printf("state hash after the golden scenario: 0x%016" PRIx64 "\n", hash);
 #if defined(__clang__) && defined(__FMA__)
-  constexpr uint64_t kGolden = 0x8a527446db6bfeccull;
+  constexpr uint64_t kGolden = 0xb5e6598f8f46eb9full;
   EXPECT_EQ(hash, kGolden) << "the simulation's numbers changed; if that is intended, pin the "
                               "new hash in tests/engine/state_test.cpp and say why in the commit";
 #else
