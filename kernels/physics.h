@@ -19,7 +19,8 @@
 
 // The small kernels are inlined into their callers, so a chunk's lanes stay in registers.
 // ContactSolver's two passes (figures, statics) stay separate functions: inlined into the
-// chunk loop they spilled registers and measured slower.
+// chunk loop they spilled registers and measured slower. So does the rare squeeze solve
+// (squeeze_solve, 0.5 % of the figure contacts). None takes a lane value by value.
 #define FOOS_INLINE inline __attribute__((always_inline))
 
 namespace foos::kernels {
@@ -753,19 +754,42 @@ class ContactSolver {
     F un = c.ux * c.nx + c.uy * c.ny + c.uz * c.nz;
     F end_pose = -c.s * p_.inv_h - un;
     c.target = select(c.s > 0.0f, end_pose, vmax(contact_target(p_, c.s), end_pose));
-    // A foot that squeezes the ball against a static plane (the field or a wall, normal m,
-    // n . m < 0), outside the plane's nip angle (pin_rod stops the rod inside it), so that
-    // the foot's impulse alone would drive the ball through the plane: both contacts act
-    // at once (docs/engine.md, "Figures: a foot that squeezes the ball"). With the foot's
-    // demand a = T - (v - u) . n, the plane's b = T_m - v . m (T_m its speculative target)
-    // and c = n . m, the impulses (per unit mass) that meet both targets exactly,
-    //   l_n + c l_m = a,  c l_n + l_m = b,
-    //   l_n = (a - c b) / (1 - c^2),  l_m = (b - c a) / (1 - c^2),
-    // are both positive there (the plane binds: b > c a). Their sum J = l_n n + l_m m is
-    // solved as one contact along J / |J| with the target that gives exactly J, so the ball
-    // leaves along the plane, out of the foot's way, whether it lay on the plane or flew
-    // at it (the plane's own solve after it then has nothing left to do). Outside the nip
-    // angle 1 - c^2 >= sin^2(2 atan(mu)) bounds the squirt (docs/engine.md).
+    // a foot that squeezes the ball against a static plane (squeeze)
+    auto held = squeeze(c);
+    // a squeezed ball does not bounce off J / |J|, which is no surface's normal
+    c.vn0 =
+        select(held, zero(), (v0x_ - c.ux) * c.nx + (v0y_ - c.uy) * c.ny + (v0z_ - c.uz) * c.nz);
+    c.e = p_.figure_e;
+    c.mu = c.mu_static = p_.figure_mu;
+    return c;
+  }
+
+  // A foot that squeezes the ball against a static plane (the field or a wall, normal m,
+  // n . m < 0), outside the plane's nip angle (pin_rod stops the rod inside it), so that
+  // the foot's impulse alone would drive the ball through the plane: both contacts act
+  // at once (docs/engine.md, "Figures: a foot that squeezes the ball"). With the foot's
+  // demand a = T - (v - u) . n, the plane's b = T_m - v . m (T_m its speculative target)
+  // and c = n . m, the impulses (per unit mass) that meet both targets exactly,
+  //   l_n + c l_m = a,  c l_n + l_m = b,
+  //   l_n = (a - c b) / (1 - c^2),  l_m = (b - c a) / (1 - c^2),
+  // are both positive there (the plane binds: b > c a). Their sum J = l_n n + l_m m is
+  // solved as one contact along J / |J| with the target that gives exactly J, so the ball
+  // leaves along the plane, out of the foot's way, whether it lay on the plane or flew
+  // at it (the plane's own solve after it then has nothing left to do). Outside the nip
+  // angle 1 - c^2 >= sin^2(2 atan(mu)) bounds the squirt (docs/engine.md). Contact c
+  // becomes that solve in the lanes returned.
+  FOOS_INLINE auto squeeze(Contact<F>& c) const {
+    F vn = (b_.vx - c.ux) * c.nx + (b_.vy - c.uy) * c.ny + (b_.vz - c.uz) * c.nz;
+    const F push = vmax(c.target - vn, zero());
+    // Most of the time the foot's push alone violates no plane in any lane: a cheap test
+    // of the axis-aligned planes (and the crossbar's neighbourhood) skips the rest, which
+    // stays out of line so that its registers do not weigh on every figure contact.
+    Mask<F> held = splat<F>(0.0f) != 0.0f;
+    if (any_lane(push > 0.0f) && any_lane(squeezes(c.nx, c.ny, c.nz, push))) squeeze_solve(c, held);
+    return held;
+  }
+
+  __attribute__((noinline)) void squeeze_solve(Contact<F>& c, Mask<F>& out) const {
     F vn = (b_.vx - c.ux) * c.nx + (b_.vy - c.uy) * c.ny + (b_.vz - c.uz) * c.nz;
     const F demand = c.target - vn;
     const F push = vmax(demand, zero());
@@ -818,12 +842,7 @@ class ContactSolver {
       c.ny = select(held, dy, c.ny);
       c.nz = select(held, dz_, c.nz);
     }
-    // a squeezed ball does not bounce off J / |J|, which is no surface's normal
-    c.vn0 =
-        select(held, zero(), (v0x_ - c.ux) * c.nx + (v0y_ - c.uy) * c.ny + (v0z_ - c.uz) * c.nz);
-    c.e = p_.figure_e;
-    c.mu = c.mu_static = p_.figure_mu;
-    return c;
+    out = held;
   }
 
   // Among the static planes a foot can squeeze the ball against, the two, per lane, whose
@@ -840,6 +859,7 @@ class ContactSolver {
     Pinch<F> best{none, none};
     auto consider = [&](F mx, F my, F mz, F s_k, F cm_k, F vm_k, float nip_cos) {
       const auto in = in_range(s_k, cm_k, vm_k);
+      if (!any_lane(in)) return;  // most planes are out of range in every lane
       const auto first = mand(in, cm_k < best.first.cm);
       const auto second = mand(mand(in, mnot(first)), cm_k < best.second.cm);
       const Plane<F> k{mx, my, mz, s_k, cm_k, splat<F>(nip_cos)};
@@ -868,6 +888,24 @@ class ContactSolver {
                b.vx * mx + b.vy * my, p_.nip_cos_wall);
     }
     return best;
+  }
+
+  // Whether the foot's push `push` along n alone would drive the ball through a static
+  // plane in some lane (a superset of the lanes opposing_plane's squeeze test accepts):
+  // v + push n against the field, the end wall, the side walls and the lid, and any lane
+  // near the crossbar.
+  FOOS_INLINE auto squeezes(F nx, F ny, F nz, F push) const {
+    const BallLanes<F>& b = b_;
+    const F wx = b.vx + push * nx, wy = b.vy + push * ny, wz = b.vz + push * nz;
+    auto in_mouth_z = vabs(b.pz) < p_.goal_half_width;
+    auto in_mouth = mand(in_mouth_z, b.py < p_.goal_height);
+    auto any = mand(ny < 0.0f, wy < contact_target(p_, field_separation()));
+    any = mor(any, mand(mand(nx < 0.0f, mnot(in_mouth)), wx < contact_target(p_, b.px - p_.r)));
+    any = mor(any, mand(nz > 0.0f, -wz < contact_target(p_, (p_.half_width - b.pz) - p_.r)));
+    any = mor(any, mand(nz < 0.0f, wz < contact_target(p_, (b.pz + p_.half_width) - p_.r)));
+    any = mor(any, mand(ny > 0.0f, -wy < contact_target(p_, (p_.ceiling - b.py) - p_.r)));
+    any = mor(any, mand(in_mouth_z, b.px < p_.reach + p_.figure_radius + 2.0f * p_.r));
+    return mand(push > 0.0f, any);  // the foot pushes in the first place
   }
 
   template <class M>

@@ -20,10 +20,33 @@ std::string params_of(const std::string& name) {
   return "";
 }
 
+// The parameters of a parameter list "(a, b<c, d>, e)" at its top level, trimmed.
+std::vector<std::string> split_params(const std::string& list) {
+  std::vector<std::string> out;
+  if (list.size() < 2) return out;
+  int depth = 0;
+  std::string cur;
+  for (size_t i = 1; i + 1 < list.size(); ++i) {
+    const char ch = list[i];
+    depth += (ch == '<' || ch == '(') ? 1 : (ch == '>' || ch == ')') ? -1 : 0;
+    if (ch == ',' && depth == 0) {
+      out.push_back(cur);
+      cur.clear();
+    } else if (!(cur.empty() && ch == ' ')) {
+      cur += ch;
+    }
+  }
+  if (!cur.empty()) out.push_back(cur);
+  for (std::string& p : out)
+    while (!p.empty() && p.back() == ' ') p.pop_back();
+  return out;
+}
+
 // -Wno-psabi (CMakeLists.txt) silences clang's note that passing a 16- or 32-lane value by
 // value changes the ABI without avx512f. That matters only where such a value crosses a
 // function boundary that is really called: here none may, the lane kernels are inlined.
-// nm lists every function emitted out of line; none of ours may take a lane vector.
+// nm lists every function emitted out of line; none of ours may take a lane vector (or a
+// struct of them) by value. References and pointers pass an address, whatever it holds.
 TEST(Build, NoLaneValueCrossesAFunctionBoundary) {
   const std::string cmd = std::string("nm -C --defined-only ") + FOOS_BIN + " 2>&1";
   FILE* p = popen(cmd.c_str(), "r");
@@ -40,7 +63,10 @@ TEST(Build, NoLaneValueCrossesAFunctionBoundary) {
     ++functions;
     const std::string name = line.substr(sp + 3);
     if (name.compare(0, 7, "Eigen::") == 0) continue;  // Eigen's kernels: scalar arguments
-    if (params_of(name).find("__vector(") != std::string::npos) offenders.push_back(line);
+    for (const std::string& param : split_params(params_of(name)))
+      if (param.find("__vector(") != std::string::npos && param.back() != '&' &&
+          param.back() != '*')
+        offenders.push_back(line);
   }
   ASSERT_EQ(pclose(p), 0) << "nm failed on " << FOOS_BIN;
   EXPECT_GT(functions, 1000u) << "nm listed too few functions to be the foos binary";
