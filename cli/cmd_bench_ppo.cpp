@@ -40,6 +40,19 @@ struct Case {
   int minibatch, buffer, epochs;
 };
 
+// The instruction set Eigen's kernels were compiled for (its widest packet).
+const char* eigen_simd() {
+#if defined(EIGEN_VECTORIZE_AVX512)
+  return "AVX-512";
+#elif defined(EIGEN_VECTORIZE_AVX2)
+  return "AVX2";
+#elif defined(EIGEN_VECTORIZE_AVX)
+  return "AVX";
+#else
+  return "SSE";
+#endif
+}
+
 double secs(Clock::time_point a, Clock::time_point b) {
   return std::chrono::duration<double>(b - a).count();
 }
@@ -167,16 +180,15 @@ void run_bench_ppo(const BenchPpoArgs& a) {
   const bool torch = !a.no_torch && torch_available(a);
   if (!a.json) {
     fmt::print(
-        "PPO update, multi-discrete [11, 11], obs {} | Eigen GEMM peak on {} thread(s): {:.1f} "
-        "GFLOPS{}\n",
-        obs_dim, a.threads, peak, torch ? "" : " | PyTorch peer: not available");
+        "PPO update, multi-discrete [11, 11], obs {} | Eigen GEMM peak on {} thread(s), {}: "
+        "{:.1f} GFLOPS{}\n",
+        obs_dim, a.threads, eigen_simd(), peak, torch ? "" : " | PyTorch peer: not available");
     fmt::print("{:<11} {:>9} {:>8} {:>7} {:>14} {:>8} {:>7} {:>14} {:>7}\n", "layers", "minibatch",
                "buffer", "epochs", "samples/s", "GFLOPS", "of peak", "torch samples/s", "ratio");
   }
-  const std::vector<Case> cases = {{{64, 64}, 64, 2048, 10},
-                                   {{128, 128}, 64, 2048, 10},
-                                   {{64, 64}, 4096, 65536, 4},
-                                   {{128, 128}, 4096, 65536, 4}};
+  const std::vector<Case> cases = {{{64, 64}, 64, 2048, 10},   {{128, 128}, 64, 2048, 10},
+                                   {{64, 64}, 1024, 65536, 4}, {{128, 128}, 1024, 65536, 4},
+                                   {{64, 64}, 4096, 65536, 4}, {{128, 128}, 4096, 65536, 4}};
   for (const Case& c : cases) {
     const Measure m = measure_update(obs_dim, c, a.threads, a.repeats);
     const double gflops = m.samples_per_s * flops_per_sample(obs_dim, c.layers, head_out) / 1e9;
@@ -203,6 +215,7 @@ void run_bench_ppo(const BenchPpoArgs& a) {
     j["samples_per_s"] = m.samples_per_s;
     j["gflops"] = gflops;
     j["peak_gflops"] = peak;
+    j["simd"] = eigen_simd();
     j["fraction_of_peak"] = gflops / peak;
     if (!t.is_null()) {
       j["torch_samples_per_s"] = t["samples_per_s"];

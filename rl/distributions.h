@@ -33,8 +33,8 @@ struct MultiDiscreteHead {
   std::vector<int> nvec;
   std::vector<int> offset;  // first logit row of each dimension
   int total = 0;
-  // workspaces: log-softmax (total x cap) and per-dimension entropies (k x cap)
-  AlignedVector<T> logsm_, ent_d_;
+  // workspaces: log-softmax and probabilities (total x cap), per-dimension entropies (k x cap)
+  AlignedVector<T> logsm_, prob_, ent_d_;
   int cap_ = 0;
 
   MultiDiscreteHead() = default;
@@ -49,11 +49,16 @@ struct MultiDiscreteHead {
     if (B <= cap_) return;
     cap_ = B;
     logsm_.assign(size_t(total) * B, T(0));
+    prob_.assign(size_t(total) * B, T(0));
     ent_d_.assign(size_t(nvec.size()) * B, T(0));
   }
 
-  // log-softmax per dimension and per-dimension entropies of logits z (total x B).
-  // Per column: the dimensions are 11 wide, far below a useful GEMM size.
+  // log-softmax, probabilities and per-dimension entropies of logits z (total x B):
+  //   l_i = z_i - m - log(sum_j exp(z_j - m)),  p_i = exp(z_i - m) / sum_j exp(z_j - m),
+  //   H = -sum_i p_i l_i,  m = max_j z_j (per dimension and column).
+  // The exponentials of the whole block run as one array expression (SIMD); only the
+  // per-dimension max, sums and logs are per column (the dimensions are 11 wide, far below
+  // a useful GEMM size).
   void prepare(const CMapM& z) {
     const int B = int(z.cols());
     for (int j = 0; j < B; ++j) {
@@ -63,13 +68,25 @@ struct MultiDiscreteHead {
         const int o = offset[d], n = nvec[d];
         T mx = zc[o];
         for (int i = 1; i < n; ++i) mx = std::max(mx, zc[o + i]);
-        T s = 0;
-        for (int i = 0; i < n; ++i) s += std::exp(zc[o + i] - mx);
-        const T lse = mx + std::log(s);
+        for (int i = 0; i < n; ++i) lc[o + i] = zc[o + i] - mx;
+      }
+    }
+    const Eigen::Index size = Eigen::Index(total) * B;
+    Eigen::Map<Eigen::Array<T, Eigen::Dynamic, 1>>(prob_.data(), size) =
+        Eigen::Map<const Eigen::Array<T, Eigen::Dynamic, 1>>(logsm_.data(), size).exp();
+    for (int j = 0; j < B; ++j) {
+      T* lc = logsm_.data() + std::ptrdiff_t(j) * total;
+      T* pc = prob_.data() + std::ptrdiff_t(j) * total;
+      for (int d = 0; d < dims(); ++d) {
+        const int o = offset[d], n = nvec[d];
+        T sum = 0;
+        for (int i = 0; i < n; ++i) sum += pc[o + i];
+        const T log_sum = std::log(sum), inv = T(1) / sum;
         T h = 0;
         for (int i = 0; i < n; ++i) {
-          lc[o + i] = zc[o + i] - lse;
-          h -= std::exp(lc[o + i]) * lc[o + i];
+          lc[o + i] -= log_sum;
+          pc[o + i] *= inv;
+          h -= pc[o + i] * lc[o + i];
         }
         ent_d_[size_t(j) * dims() + d] = h;
       }
@@ -95,11 +112,12 @@ struct MultiDiscreteHead {
     for (int j = 0; j < B; ++j) {
       const T* lc = logsm_.data() + std::ptrdiff_t(j) * total;
       T* dc = dz.data() + std::ptrdiff_t(j) * total;
+      const T* pc = prob_.data() + std::ptrdiff_t(j) * total;
       for (int d = 0; d < dims(); ++d) {
         const int o = offset[d], n = nvec[d];
         const T h = ent_d_[size_t(j) * dims() + d];
         for (int i = 0; i < n; ++i) {
-          const T p = std::exp(lc[o + i]);
+          const T p = pc[o + i];
           dc[o + i] = -g_logp[j] * p - g_ent[j] * p * (lc[o + i] + h);
         }
         dc[o + actions[j * dims() + d]] += g_logp[j];
