@@ -48,6 +48,11 @@ std::vector<std::string> split_params(const std::string& list) {
 // nm lists every function emitted out of line; none of ours may take a lane vector (or a
 // struct of them) by value. References and pointers pass an address, whatever it holds.
 TEST(Build, NoLaneValueCrossesAFunctionBoundary) {
+#ifdef FOOS_SANITIZE_BUILD
+  // The sanitizers' build (RelWithDebInfo, instrumented) inlines less; the claim is about the
+  // release builds, where CI runs this test on both instruction sets.
+  GTEST_SKIP() << "the sanitizer build does not inline every kernel; checked in the release builds";
+#endif
   const std::string cmd = std::string("nm -C --defined-only ") + FOOS_BIN + " 2>&1";
   FILE* p = popen(cmd.c_str(), "r");
   ASSERT_NE(p, nullptr);
