@@ -14,10 +14,10 @@
 
 #include "cli/command.h"
 #include "cli/progress.h"
-#include "rl/agent_policy.h"
-#include "rl/league.h"
-#include "rl/mpi_world.h"
-#include "rl/trainer.h"
+#include "rl/agents/agent_policy.h"
+#include "rl/distributed/mpi_world.h"
+#include "rl/league/league.h"
+#include "rl/train/trainer.h"
 
 namespace foos::cli {
 

@@ -18,7 +18,7 @@
 
 #include "cli/command.h"
 #include "engine/env.h"
-#include "rl/ppo.h"
+#include "rl/train/ppo.h"
 
 namespace foos::cli {
 

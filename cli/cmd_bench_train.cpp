@@ -9,7 +9,7 @@
 #include <vector>
 
 #include "cli/command.h"
-#include "rl/trainer.h"
+#include "rl/train/trainer.h"
 
 namespace foos::cli {
 

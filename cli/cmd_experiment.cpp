@@ -24,9 +24,9 @@
 
 #include "cli/command.h"
 #include "cli/progress.h"
-#include "rl/experiment.h"
-#include "rl/file_io.h"
-#include "rl/mpi_world.h"
+#include "rl/distributed/mpi_world.h"
+#include "rl/experiments/experiment.h"
+#include "rl/files/file_io.h"
 #ifdef FOOS_HAVE_VIEW
 #include "view/experiment_report.h"
 #endif

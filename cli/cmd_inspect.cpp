@@ -1,6 +1,6 @@
 // foos inspect FILE [--json]: a readable summary of an agent checkpoint (.ckpt) or a league
 // checkpoint (.league), told apart by the FlatBuffers file identifier. The file is fully
-// verified first (rl/checkpoint_io.h), so a damaged file is reported, never half-printed.
+// verified first (rl/files/checkpoint_io.h), so a damaged file is reported, never half-printed.
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 
@@ -12,7 +12,7 @@
 #include <string>
 
 #include "cli/command.h"
-#include "rl/checkpoint_io.h"
+#include "rl/files/checkpoint_io.h"
 #include "schemas/checkpoint_generated.h"
 #include "schemas/league_generated.h"
 

@@ -1,4 +1,4 @@
-// foos plan: the open-loop search over the striker's action sequences (rl/planner.h), from a
+// foos plan: the open-loop search over the striker's action sequences (rl/search/planner.h), from a
 // sample of training spawns or one given ball start, against a scripted or checkpoint
 // goalkeeper. Prints the fraction of spawns solved and the steps to goal per spawn class;
 // writes a JSON summary (--json), demonstrations for foos train --pretrain (--demos) and
@@ -17,15 +17,15 @@
 #include "cli/command.h"
 #include "cli/parse.h"
 #include "cli/progress.h"
-#include "rl/agent_checkpoint.h"
-#include "rl/checkpoint_io.h"
-#include "rl/demonstrations.h"
-#include "rl/file_io.h"
-#include "rl/planner.h"
-#include "rl/stats.h"
-#include "rl/trainer.h"
+#include "rl/agents/agent_checkpoint.h"
+#include "rl/agents/stats.h"
+#include "rl/files/checkpoint_io.h"
+#include "rl/files/file_io.h"
+#include "rl/search/demonstrations.h"
+#include "rl/search/planner.h"
+#include "rl/train/trainer.h"
 #ifdef FOOS_HAVE_VIEW
-#include "rl/episode_runner.h"
+#include "rl/agents/episode_runner.h"
 #include "view/replay.h"
 #endif
 
@@ -221,8 +221,9 @@ int run_plan(const PlanArgs& a, const CLI::App& cmd) {
     save_demonstrations(a.demos, d);
     fmt::print("demonstrations: {} episodes, {} steps -> {}{}\n", d.episodes.size(),
                d.total_steps(), a.demos,
-               lost ? fmt::format(" ({} plans did not replay to their goal and were left out)", lost)
-                    : "");
+               lost
+                   ? fmt::format(" ({} plans did not replay to their goal and were left out)", lost)
+                   : "");
   }
   if (!a.record.empty()) {
 #ifdef FOOS_HAVE_VIEW

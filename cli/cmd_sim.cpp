@@ -11,8 +11,8 @@
 #include "cli/command.h"
 #include "cli/parse.h"
 #include "engine/env.h"
-#include "rl/episode_runner.h"
-#include "rl/policy.h"
+#include "rl/agents/episode_runner.h"
+#include "rl/agents/policy.h"
 #ifdef FOOS_HAVE_VIEW
 #include "view/replay.h"
 #endif

@@ -6,7 +6,7 @@
 #include <cstdint>
 #include <optional>
 
-#include "rl/checkpoint_io.h"
+#include "rl/files/checkpoint_io.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   using namespace foos;

@@ -4,7 +4,7 @@
 
 #include <filesystem>
 
-#include "rl/checkpoint_io.h"
+#include "rl/files/checkpoint_io.h"
 
 int main(int argc, char** argv) {
   if (argc != 2) {

@@ -1,19 +1,21 @@
 # PPO, rollouts, policies (sees the engine only through engine/env.h).
-file(GLOB FOOS_RL_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+# One folder per concern (README's layout table), each using only the ones listed before
+# it: nets, files, distributed, config, agents, search, train, league, experiments.
+file(GLOB FOOS_RL_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*/*.cpp)
 if(FOOS_ENGINE_ONLY)
   # the simulator's own callers (foos sim) need only the policy interface and the runner
-  set(FOOS_RL_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/policy.cpp
-                      ${CMAKE_CURRENT_SOURCE_DIR}/episode_runner.cpp)
+  set(FOOS_RL_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/agents/policy.cpp
+                      ${CMAKE_CURRENT_SOURCE_DIR}/agents/episode_runner.cpp)
 endif()
 add_library(foos_rl STATIC ${FOOS_RL_SOURCES})
 target_include_directories(foos_rl PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(foos_rl PUBLIC foos_engine foos_options fmt::fmt)
 if(NOT FOOS_ENGINE_ONLY)
-  # OpenSSL's libcrypto: SHA-256 of checkpoint files (rl/file_io.cpp)
+  # OpenSSL's libcrypto: SHA-256 of checkpoint files (rl/files/file_io.cpp)
   find_package(OpenSSL REQUIRED)
   target_link_libraries(foos_rl PUBLIC foos_schemas Eigen3::Eigen TBB::tbb
                         nlohmann_json::nlohmann_json OpenSSL::Crypto)
-  # the distributed league (rl/mpi_world.cpp); FOOS_HAVE_MPI is public so that the tests
+  # the distributed league (rl/distributed/mpi_world.cpp); FOOS_HAVE_MPI is public so that the tests
   # know whether mpirun can drive this build
   if(MPI_CXX_FOUND)
     target_link_libraries(foos_rl PRIVATE MPI::MPI_CXX)

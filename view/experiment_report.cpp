@@ -7,7 +7,7 @@
 #include <cmath>
 #include <filesystem>
 
-#include "rl/file_io.h"
+#include "rl/files/file_io.h"
 #include "view/report.h"
 
 namespace foos {

@@ -5,7 +5,7 @@
 
 #include <string>
 
-#include "rl/experiment.h"
+#include "rl/experiments/experiment.h"
 
 namespace foos {
 

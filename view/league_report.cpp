@@ -12,10 +12,10 @@
 #include <stdexcept>
 #include <vector>
 
-#include "rl/agent_policy.h"
-#include "rl/episode_runner.h"
-#include "rl/file_io.h"
-#include "rl/league.h"
+#include "rl/agents/agent_policy.h"
+#include "rl/agents/episode_runner.h"
+#include "rl/files/file_io.h"
+#include "rl/league/league.h"
 #include "view/replay.h"
 #include "view/report.h"
 #include "view/video.h"

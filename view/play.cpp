@@ -11,10 +11,10 @@
 #include <utility>
 #include <vector>
 
-#include "rl/agent_checkpoint.h"
-#include "rl/agent_policy.h"
-#include "rl/checkpoint_io.h"
-#include "rl/episode_runner.h"
+#include "rl/agents/agent_checkpoint.h"
+#include "rl/agents/agent_policy.h"
+#include "rl/agents/episode_runner.h"
+#include "rl/files/checkpoint_io.h"
 
 namespace foos {
 

@@ -1,7 +1,7 @@
 // Evaluation episodes between two policies (foos play): goal rate with its Wilson 95%
 // interval, behind-striker rate, mean return, episode length; optionally recorded.
 //
-// Counting is the episode runner's (rl/episode_runner.h), as in foos sim: the batch is
+// Counting is the episode runner's (rl/agents/episode_runner.h), as in foos sim: the batch is
 // stepped in lockstep and every episode that ends in a step is counted. play stops after
 // the first step at which at least `episodes` episodes have ended, so `foos sim --steps
 // <steps of play>` with the same seed, batch size and policies counts exactly the same
@@ -14,14 +14,14 @@
 #include <string>
 
 #include "engine/env.h"
-#include "rl/policy.h"
-#include "rl/stats.h"  // wilson_interval
+#include "rl/agents/policy.h"
+#include "rl/agents/stats.h"  // wilson_interval
 #include "view/replay.h"
 
 namespace foos {
 
 // spec: a policy name or a checkpoint path. Returns null for "none" (no goalkeeper: an
-// empty goal). The default is rl/agent_policy.h's make_policy (deterministic agents).
+// empty goal). The default is rl/agents/agent_policy.h's make_policy (deterministic agents).
 using PolicyFactory = std::function<std::unique_ptr<Policy>(const std::string& spec, Role role,
                                                             const EnvConfig& cfg, uint64_t seed)>;
 

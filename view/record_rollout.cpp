@@ -6,8 +6,8 @@
 #include <memory>
 #include <vector>
 
-#include "rl/agent_policy.h"
-#include "rl/episode_runner.h"
+#include "rl/agents/agent_policy.h"
+#include "rl/agents/episode_runner.h"
 
 namespace foos {
 

@@ -5,8 +5,8 @@
 #include <optional>
 #include <string>
 
-#include "rl/checkpoint.h"
-#include "rl/trainer.h"
+#include "rl/files/checkpoint.h"
+#include "rl/train/trainer.h"
 #include "view/replay.h"
 
 namespace foos {

@@ -4,7 +4,7 @@
 
 #include <cstring>
 
-#include "rl/file_io.h"
+#include "rl/files/file_io.h"
 #include "schemas/replay_generated.h"
 
 namespace foos {

@@ -49,7 +49,7 @@ class ReplayError : public std::runtime_error {
 std::vector<uint8_t> serialize_replay(const Replay& r);
 // Verifier first, then identifier and version; `source` names the file in errors.
 Replay parse_replay(const uint8_t* data, size_t size, const std::string& source);
-// Atomic write through rl/file_io.h write_file_atomic (temporary file, fsync, rename).
+// Atomic write through rl/files/file_io.h write_file_atomic (temporary file, fsync, rename).
 void save_replay(const std::string& path, const Replay& r);
 Replay load_replay(const std::string& path);
 

@@ -13,7 +13,7 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "rl/file_io.h"
+#include "rl/files/file_io.h"
 #include "view/replay.h"
 #include "view/video.h"
 

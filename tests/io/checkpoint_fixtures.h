@@ -14,8 +14,8 @@
 #include <string>
 #include <vector>
 
-#include "rl/checkpoint.h"
-#include "rl/checkpoint_io.h"
+#include "rl/files/checkpoint.h"
+#include "rl/files/checkpoint_io.h"
 
 namespace foos::test {
 

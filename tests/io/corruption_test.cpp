@@ -8,7 +8,7 @@
 #include <random>
 
 #include "checkpoint_fixtures.h"
-#include "rl/checkpoint_io.h"
+#include "rl/files/checkpoint_io.h"
 #include "schemas/checkpoint_generated.h"
 #include "schemas/league_generated.h"
 

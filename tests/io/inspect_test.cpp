@@ -9,7 +9,7 @@
 #include <sstream>
 
 #include "checkpoint_fixtures.h"
-#include "rl/checkpoint_io.h"
+#include "rl/files/checkpoint_io.h"
 
 namespace foos {
 namespace {

@@ -15,8 +15,8 @@
 #include <thread>
 
 #include "checkpoint_fixtures.h"
-#include "rl/checkpoint_io.h"
-#include "rl/checkpoint_rotation.h"
+#include "rl/files/checkpoint_io.h"
+#include "rl/files/checkpoint_rotation.h"
 
 namespace foos {
 namespace {

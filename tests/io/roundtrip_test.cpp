@@ -8,8 +8,8 @@
 #include <functional>
 
 #include "checkpoint_fixtures.h"
-#include "rl/checkpoint_io.h"
-#include "rl/checkpoint_rotation.h"
+#include "rl/files/checkpoint_io.h"
+#include "rl/files/checkpoint_rotation.h"
 #include "schemas/checkpoint_generated.h"
 
 namespace foos {
@@ -21,8 +21,8 @@ using test::make_agent;
 using test::make_league;
 using ::testing::HasSubstr;
 
-// If this fails a field was added to AgentCheckpoint (rl/checkpoint.h): add it to
-// schemas/checkpoint.fbs, rl/checkpoint_io.cpp, make_agent and expect_same, then update the
+// If this fails a field was added to AgentCheckpoint (rl/files/checkpoint.h): add it to
+// schemas/checkpoint.fbs, rl/files/checkpoint_io.cpp, make_agent and expect_same, then update the
 // size (the value is for libstdc++ on 64-bit targets).
 #if defined(__GLIBCXX__) && __SIZEOF_POINTER__ == 8
 static_assert(sizeof(AgentCheckpoint) == 504, "AgentCheckpoint changed: update checkpoint_io");

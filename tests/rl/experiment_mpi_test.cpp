@@ -11,7 +11,7 @@
 #include <string>
 #include <vector>
 
-#include "rl/checkpoint_io.h"
+#include "rl/files/checkpoint_io.h"
 #include "tests/rl/league_files.h"
 #include "tests/rl/mpirun.h"
 

@@ -14,9 +14,9 @@
 #include <string>
 #include <vector>
 
-#include "rl/checkpoint_io.h"
-#include "rl/experiment.h"
-#include "rl/file_io.h"
+#include "rl/experiments/experiment.h"
+#include "rl/files/checkpoint_io.h"
+#include "rl/files/file_io.h"
 
 namespace foos {
 namespace {

@@ -1,6 +1,6 @@
-// The dropout permutation test (rl/importance.h): the score on a crafted agent that reads
-// one channel only, and foos experiment obs-importance / obs-drop-worst end to end (with
-// the histograms recorded in training, tests/rl/obs_histogram_test.cpp).
+// The dropout permutation test (rl/experiments/importance.h): the score on a crafted agent that
+// reads one channel only, and foos experiment obs-importance / obs-drop-worst end to end (with the
+// histograms recorded in training, tests/rl/obs_histogram_test.cpp).
 #include <gtest/gtest.h>
 
 #include <nlohmann/json.hpp>
@@ -14,14 +14,14 @@
 #include <string>
 #include <vector>
 
-#include "rl/agent.h"
-#include "rl/agent_policy.h"
-#include "rl/checkpoint_io.h"
-#include "rl/episode_runner.h"
-#include "rl/experiment.h"
-#include "rl/importance.h"
-#include "rl/obs_histogram.h"
-#include "rl/trainer.h"
+#include "rl/agents/agent.h"
+#include "rl/agents/agent_policy.h"
+#include "rl/agents/episode_runner.h"
+#include "rl/experiments/experiment.h"
+#include "rl/experiments/importance.h"
+#include "rl/files/checkpoint_io.h"
+#include "rl/train/obs_histogram.h"
+#include "rl/train/trainer.h"
 #include "tests/rl/foos_cli.h"
 #include "tests/rl/striker_play.h"
 

@@ -13,7 +13,7 @@
 #include <string>
 #include <vector>
 
-#include "rl/league.h"
+#include "rl/league/league.h"
 #include "tests/rl/league_files.h"
 
 namespace foos {

@@ -1,12 +1,12 @@
-// The work split of a distributed command (rl/mpi_world.h): contiguous blocks that cover every
-// item once, rank_block's equal split for equal speeds, and for unequal speeds the split that
-// minimises the slowest rank's time (checked against every split by brute force).
+// The work split of a distributed command (rl/distributed/mpi_world.h): contiguous blocks that
+// cover every item once, rank_block's equal split for equal speeds, and for unequal speeds the
+// split that minimises the slowest rank's time (checked against every split by brute force).
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <vector>
 
-#include "rl/mpi_world.h"
+#include "rl/distributed/mpi_world.h"
 
 namespace foos {
 namespace {

@@ -1,4 +1,4 @@
-// Histograms of the observations seen in training (rl/obs_histogram.h): counting, the
+// Histograms of the observations seen in training (rl/train/obs_histogram.h): counting, the
 // JSON form, the seeded sampler, and their recording by the trainer (record_obs_histograms:
 // training unchanged, the histograms continued across a resume).
 #include <gtest/gtest.h>
@@ -10,10 +10,10 @@
 #include <string>
 #include <vector>
 
-#include "rl/episode_runner.h"
-#include "rl/obs_histogram.h"
-#include "rl/policy.h"
-#include "rl/trainer.h"
+#include "rl/agents/episode_runner.h"
+#include "rl/agents/policy.h"
+#include "rl/train/obs_histogram.h"
+#include "rl/train/trainer.h"
 #include "tests/rl/striker_play.h"
 
 namespace foos {

@@ -1,5 +1,5 @@
-// The open-loop search (rl/planner.h), demonstrations (rl/demonstrations.h), behaviour
-// cloning (rl/pretrain.h), and foos plan / foos train --pretrain end to end.
+// The open-loop search (rl/search/planner.h), demonstrations (rl/search/demonstrations.h),
+// behaviour cloning (rl/train/pretrain.h), and foos plan / foos train --pretrain end to end.
 #include <gtest/gtest.h>
 
 #include <nlohmann/json.hpp>
@@ -12,11 +12,11 @@
 #include <string>
 #include <vector>
 
-#include "rl/demonstrations.h"
-#include "rl/episode_runner.h"
-#include "rl/planner.h"
-#include "rl/pretrain.h"
-#include "rl/trainer.h"
+#include "rl/agents/episode_runner.h"
+#include "rl/search/demonstrations.h"
+#include "rl/search/planner.h"
+#include "rl/train/pretrain.h"
+#include "rl/train/trainer.h"
 #include "tests/rl/foos_cli.h"
 
 namespace foos {

@@ -6,11 +6,11 @@
 #include <numeric>
 #include <vector>
 
-#include "rl/actor_critic.h"
-#include "rl/adam.h"
-#include "rl/normalizer.h"
-#include "rl/ppo.h"
-#include "rl/rng.h"
+#include "rl/nets/actor_critic.h"
+#include "rl/nets/adam.h"
+#include "rl/nets/normalizer.h"
+#include "rl/nets/rng.h"
+#include "rl/train/ppo.h"
 
 namespace foos {
 namespace {

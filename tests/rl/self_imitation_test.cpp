@@ -1,7 +1,7 @@
-// The self-imitation store (rl/self_imitation.h): which episodes it keeps, their discounted
+// The self-imitation store (rl/train/self_imitation.h): which episodes it keeps, their discounted
 // returns, its first-in first-out bound, the state a resume restores, and that its update
 // pulls the policy towards a stored action.
-#include "rl/self_imitation.h"
+#include "rl/train/self_imitation.h"
 
 #include <gtest/gtest.h>
 

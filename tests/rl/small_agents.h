@@ -4,7 +4,7 @@
 #include <cstdint>
 
 #include "engine/env.h"
-#include "rl/agent.h"
+#include "rl/agents/agent.h"
 
 namespace foos {
 

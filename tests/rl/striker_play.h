@@ -4,10 +4,10 @@
 
 #include <vector>
 
-#include "rl/episode_runner.h"
-#include "rl/obs_histogram.h"
-#include "rl/policy.h"
-#include "rl/trainer.h"
+#include "rl/agents/episode_runner.h"
+#include "rl/agents/policy.h"
+#include "rl/train/obs_histogram.h"
+#include "rl/train/trainer.h"
 
 namespace foos::test {
 

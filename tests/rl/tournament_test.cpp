@@ -6,8 +6,8 @@
 #include <memory>
 #include <vector>
 
-#include "rl/agent_policy.h"
-#include "rl/tournament.h"
+#include "rl/agents/agent_policy.h"
+#include "rl/league/tournament.h"
 #include "tests/rl/small_agents.h"
 
 namespace foos {

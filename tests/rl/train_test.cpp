@@ -13,10 +13,10 @@
 #include <string>
 #include <vector>
 
-#include "rl/agent_checkpoint.h"
-#include "rl/checkpoint_io.h"
-#include "rl/train_config.h"
-#include "rl/trainer.h"
+#include "rl/agents/agent_checkpoint.h"
+#include "rl/config/train_config.h"
+#include "rl/files/checkpoint_io.h"
+#include "rl/train/trainer.h"
 #include "tests/rl/foos_cli.h"
 
 namespace foos {

@@ -16,7 +16,7 @@
 #include <string>
 #include <vector>
 
-#include "rl/checkpoint_io.h"
+#include "rl/files/checkpoint_io.h"
 #include "view/play.h"
 #include "view/replay.h"
 

@@ -1,0 +1,78 @@
+#include "rl/agents/agent_policy.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <stdexcept>
+#include <vector>
+
+#include "rl/agents/agent_checkpoint.h"
+#include "rl/files/checkpoint_io.h"
+
+namespace foos {
+
+namespace {
+// Independent sampling streams for the two rods when agents play stochastically.
+constexpr uint64_t kAgentStream[kNumRoles] = {0x676f616c6b656570ull, 0x737472696b657221ull};
+
+ActionKind kind_of(const Agent& a) {
+  return a.spec().net.head == HeadKind::multi_discrete ? ActionKind::bins : ActionKind::continuous;
+}
+}  // namespace
+
+ActionKind AgentPolicy::action_kind() const {
+  return kind_of(frozen_.agent());
+}
+
+void AgentPolicy::act(const ActRequest& req, int32_t* bins, float* actions) {
+  const int D = req.env.obs_dim(req.role);
+  if (D != frozen_.obs_dim())
+    throw std::invalid_argument(fmt::format("{}: the {} rod observes {} values, the agent {}",
+                                            name_, role_name(req.role), D, frozen_.obs_dim()));
+  if (action_kind() == ActionKind::bins)
+    frozen_.act(req.obs, req.rows, bins, nullptr);
+  else
+    frozen_.act(req.obs, req.rows, nullptr, actions);
+}
+
+ActionKind LearnerPolicy::action_kind() const {
+  return kind_of(agent_);
+}
+
+void LearnerPolicy::act(const ActRequest& req, int32_t* bins, float* actions) {
+  const int n = req.rows;
+  if (action_kind() == ActionKind::bins) {
+    agent_.net.act(req.obs, n, agent_.rng, false, bins_, nullptr, logp_, values_);
+    std::copy(bins_, bins_ + size_t(n) * agent_.spec().net.action_components(), bins);
+  } else {
+    agent_.net.act(req.obs, n, agent_.rng, false, nullptr, raw_actions_, logp_, values_);
+    // the unclipped sample stays in the rollout; the batch gets it clipped
+    const size_t k = size_t(n) * agent_.spec().net.action_components();
+    for (size_t i = 0; i < k; ++i) actions[i] = std::clamp(raw_actions_[i], -1.0f, 1.0f);
+  }
+}
+
+std::unique_ptr<Policy> make_agent_policy(const std::string& path, Role role, const EnvConfig& cfg,
+                                          uint64_t seed, bool deterministic) {
+  const AgentCheckpoint ck = load_agent_checkpoint(path);
+  // obs_dim depends on the table (figures per rod) and the channels: ask the engine
+  const BatchEnv probe(cfg, 1, seed, 1);
+  std::vector<std::string> channels;
+  for (Channel c : cfg.effective_channels()) channels.push_back(channel_name(c));
+  expect_observation_spec(ck, role_name(role), channels, probe.obs_dim(role), path);
+  const bool continuous = cfg.action_space == ActionSpace::continuous;
+  expect_action_spec(
+      ck, action_space_name(cfg.action_space),
+      continuous ? std::vector<int32_t>{2} : std::vector<int32_t>{cfg.action_bins, cfg.action_bins},
+      path);
+  return std::make_unique<AgentPolicy>(from_checkpoint(ck, path), path,
+                                       seed ^ kAgentStream[int(role)], deterministic);
+}
+
+std::unique_ptr<Policy> make_policy(const std::string& spec, Role role, const EnvConfig& cfg,
+                                    uint64_t seed, bool deterministic) {
+  if (is_scripted_spec(spec)) return make_scripted_policy(spec, role, seed);
+  return make_agent_policy(spec, role, cfg, seed, deterministic);
+}
+
+}  // namespace foos

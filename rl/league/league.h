@@ -1,0 +1,101 @@
+// The league (paper section 5.2, ../shared/spec/training.md "The league"): an ensemble of n
+// strikers and n goalkeepers, N iterations. Each iteration:
+//   sweep    the round-robin tournament of every striker against every goalkeeper, m
+//            episodes per pair, as one batched sweep (rl/league/tournament.h);
+//   select   every agent's strongest opponent: the one it did worst against;
+//   train    every agent trains l rollouts against its opponent, frozen. All 2n agents train
+//            at once: their matches share one engine batch (one match per learner, its
+//            opponent frozen), the frozen opponents act once per step over all the
+//            environments they play, and the 2n PPO updates share the cores through oneTBB.
+// After the last iteration a final sweep rates the final ensembles, and a cross-iteration
+// tournament plays every iteration's strikers against every iteration's goalkeepers and the
+// scripted baselines.
+//
+// The folder (docs/league.md): config.json, league.league (the last completed phase),
+// iter-K/ (the sweep that opened iteration K, the chosen opponents, every agent after its
+// training, their progress.csv), final/, cross.json. Every file is written atomically, and
+// a league resumes from its last completed phase with the same numbers as an uninterrupted
+// one: each phase is a function of the agents' checkpoints and seeds derived from the
+// league seed and the iteration.
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "rl/config/train_config.h"
+#include "rl/league/tournament.h"
+
+namespace foos {
+
+class LeagueConfigError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+struct LeagueConfig {
+  std::string preset = "quick";
+  int ensemble = 4;                  // n strikers and n goalkeepers
+  int iterations = 3;                // N
+  int rollouts_per_iteration = 150;  // l, per agent (rollouts of train.rollout_transitions())
+  int episodes_per_pair = 100;       // m, of the round-robin sweep (rounded up to even)
+  int cross_episodes_per_pair = 50;  // of the cross-iteration tournament (0: none)
+  // The strongest opponent is the one with the lowest striker return against it (a
+  // goalkeeper) or the highest (a striker): "return", the paper's. "goal_rate" ranks by
+  // goals alone: the zero-sum shaping pays a striker that keeps the ball in front of its
+  // own rod (docs/league.md, "What the ensembles learned"), which "return" then rewards.
+  std::string selection = "return";
+  uint64_t seed = 1;
+  int threads = 2;
+  // Every agent's PPO settings, networks and table (task, opponent and env_task are the
+  // league's: each agent plays its rod of the game against a frozen opponent).
+  TrainConfig train;
+};
+
+// "quick" (the default: a league that means something in minutes here), "fast" (the
+// paper's league shape on the throughput PPO settings, the same samples per agent) or
+// "paper" (n = 4, N = 3, l = 1200 rollouts of 2048, m = 100, the paper's PPO settings).
+LeagueConfig league_preset(const std::string& name);
+const std::vector<std::string>& league_preset_names();
+// Keys of a JSON object over `base` ("preset" first, "train" an object of training-config
+// keys). Unknown keys and impossible values throw LeagueConfigError naming `source`.
+LeagueConfig parse_league_config(const std::string& json_text, const std::string& source,
+                                 const LeagueConfig& base);
+LeagueConfig load_league_config(const std::string& path, const LeagueConfig& base);
+std::string league_config_to_json(const LeagueConfig& cfg);
+void validate(const LeagueConfig& cfg, const std::string& source);
+// The engine config every league batch plays: the game, both rods, the agents' table,
+// action space and gamma.
+EnvConfig league_env_config(const LeagueConfig& cfg);
+
+// Live progress of a league run.
+struct LeagueProgress {
+  int iteration = 0;                       // 1..N; N + 1 for the final sweeps
+  std::string phase;                       // "sweep", "train", "final sweep", "cross-iteration"
+  int agents = 0;                          // agents in the phase
+  int64_t samples = 0, samples_total = 0;  // learner transitions of all agents so far / in all
+  double samples_per_s = 0;
+  double elapsed_s = 0, eta_s = 0;
+};
+
+// Where the time of a run went (foos bench league).
+struct LeagueTiming {
+  double sweep_s = 0, sim_s = 0, inference_s = 0, update_s = 0, total_s = 0;
+  int64_t samples = 0;  // learner transitions of all agents
+};
+
+// Runs (or resumes) the league in `dir`. A fresh league needs an empty or missing folder;
+// `resume` continues the league there from its last completed phase (its config.json
+// wins). Returns when done or when *stop becomes true (after writing the last completed
+// phase: nothing half-written). Throws LeagueConfigError / FileError / CheckpointError with
+// messages naming the file or key.
+LeagueTiming run_league(const LeagueConfig& cfg, const std::string& dir, bool resume,
+                        const std::function<void(const LeagueProgress&)>& progress,
+                        const std::atomic<bool>* stop);
+
+// Names of a league's agent files, relative to its folder: iter-K/strikers/striker-I.ckpt.
+std::string league_agent_path(int iteration, Role role, int index);
+
+}  // namespace foos

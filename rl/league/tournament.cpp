@@ -1,0 +1,181 @@
+#include "rl/league/tournament.h"
+
+#include <fmt/format.h>
+
+#include <chrono>
+#include <stdexcept>
+
+#include "rl/agents/episode_runner.h"
+#include "rl/agents/stats.h"
+
+namespace foos {
+
+namespace {
+
+int envs_per_pair(int m) {
+  return (m + 1) / 2;
+}
+
+void check(const EnvConfig& cfg, const std::vector<Policy*>& strikers,
+           const std::vector<Policy*>& goalkeepers, const TournamentOptions& opt) {
+  if (strikers.empty() || goalkeepers.empty())
+    throw std::invalid_argument(
+        fmt::format("tournament: needs at least one striker and one goalkeeper (got {} and {})",
+                    strikers.size(), goalkeepers.size()));
+  if (opt.episodes_per_pair < 1)
+    throw std::invalid_argument(
+        fmt::format("tournament: episodes per pair must be >= 1, got {}", opt.episodes_per_pair));
+  for (Policy* p : strikers)
+    if (!p) throw std::invalid_argument("tournament: a striker has no policy");
+  for (Policy* p : goalkeepers)
+    if (!p) throw std::invalid_argument("tournament: a goalkeeper has no policy (none: no goal)");
+  if (cfg.task != Task::game || !cfg.goalkeeper_present)
+    throw std::invalid_argument("tournament: plays the game task with both rods");
+  const int64_t envs = int64_t(strikers.size()) * int64_t(goalkeepers.size()) *
+                       int64_t(envs_per_pair(opt.episodes_per_pair));
+  if (envs > (int64_t(1) << 24))
+    throw std::invalid_argument(fmt::format(
+        "tournament: {} environments are too many for one batch; use fewer episodes", envs));
+}
+
+std::vector<double> per_pair(const TournamentResult& r, double (EpisodeTally::*f)() const) {
+  std::vector<double> v;
+  for (const EpisodeTally& t : r.pairs) v.push_back((t.*f)());
+  return v;
+}
+
+double seconds_since(std::chrono::steady_clock::time_point t) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
+}
+
+// Plays `matches` in a batch of `envs` environments numbered from first_env, two episodes
+// per environment.
+std::vector<EpisodeTally> play(const EnvConfig& cfg, int envs, int first_env,
+                               std::vector<Match> matches, const TournamentOptions& opt,
+                               int64_t* env_steps) {
+  BatchEnv env(cfg, envs, opt.seed, opt.threads, first_env);
+  RunnerOptions ropt;
+  ropt.episodes_per_env = 2;
+  EpisodeRunner runner(env, std::move(matches), ropt);
+  runner.reset();
+  while (!runner.quota_met()) runner.play_step();
+  *env_steps += runner.steps() * envs;
+  std::vector<EpisodeTally> out;
+  for (size_t k = 0; k < runner.matches().size(); ++k) out.push_back(runner.tally(int(k)));
+  return out;
+}
+
+}  // namespace
+
+std::vector<double> TournamentResult::striker_return() const {
+  std::vector<double> v;
+  for (const EpisodeTally& t : pairs) v.push_back(t.mean_return(Role::striker));
+  return v;
+}
+std::vector<double> TournamentResult::goal_rate() const {
+  return per_pair(*this, &EpisodeTally::goal_rate);
+}
+std::vector<double> TournamentResult::behind_striker_rate() const {
+  return per_pair(*this, &EpisodeTally::behind_striker_rate);
+}
+
+nlohmann::json pair_summary(const EpisodeTally& t) {
+  double lo, hi;
+  wilson_interval(long(t.goals), long(t.episodes), &lo, &hi);
+  return {{"mean_return", t.mean_return(Role::striker)},
+          {"goal_rate", t.goal_rate()},
+          {"goal_rate_ci95", {lo, hi}},
+          {"behind_striker_rate", t.behind_striker_rate()},
+          {"mean_episode_steps", t.mean_episode_steps()},
+          {"episodes", t.episodes}};
+}
+
+namespace {
+
+// The pairs in one batch (the sweep) or each in its own batch numbered as in the sweep.
+TournamentResult play_pairs(const EnvConfig& cfg, const std::vector<Policy*>& strikers,
+                            const std::vector<Policy*>& goalkeepers, const TournamentOptions& opt,
+                            bool one_batch) {
+  check(cfg, strikers, goalkeepers, opt);
+  const auto start = std::chrono::steady_clock::now();
+  const int S = int(strikers.size()), G = int(goalkeepers.size());
+  const int P = envs_per_pair(opt.episodes_per_pair);
+  TournamentResult r;
+  r.strikers = S, r.goalkeepers = G, r.episodes_per_pair = 2 * P;
+  std::vector<Match> matches;
+  for (int i = 0; i < S; ++i)
+    for (int j = 0; j < G; ++j) {
+      const int first = (i * G + j) * P;
+      if (one_batch)
+        matches.push_back({first, P, strikers[i], goalkeepers[j]});
+      else
+        r.pairs.push_back(
+            play(cfg, P, first, {Match{0, P, strikers[i], goalkeepers[j]}}, opt, &r.env_steps)[0]);
+    }
+  if (one_batch) r.pairs = play(cfg, S * G * P, 0, std::move(matches), opt, &r.env_steps);
+  r.seconds = seconds_since(start);
+  return r;
+}
+
+}  // namespace
+
+TournamentResult run_tournament(const EnvConfig& cfg, const std::vector<Policy*>& strikers,
+                                const std::vector<Policy*>& goalkeepers,
+                                const TournamentOptions& opt) {
+  return play_pairs(cfg, strikers, goalkeepers, opt, true);
+}
+
+TournamentResult run_tournament_pairwise(const EnvConfig& cfg, const std::vector<Policy*>& strikers,
+                                         const std::vector<Policy*>& goalkeepers,
+                                         const TournamentOptions& opt) {
+  return play_pairs(cfg, strikers, goalkeepers, opt, false);
+}
+
+TournamentResult run_tournament_slice(const EnvConfig& cfg, const std::vector<Policy*>& strikers,
+                                      const std::vector<Policy*>& goalkeepers,
+                                      const TournamentOptions& opt, int pair_begin, int pair_end) {
+  check(cfg, strikers, goalkeepers, opt);
+  const int S = int(strikers.size()), G = int(goalkeepers.size());
+  if (pair_begin < 0 || pair_end > S * G || pair_begin > pair_end)
+    throw std::invalid_argument(fmt::format(
+        "tournament: pairs [{}, {}) are not in the {} x {} sweep", pair_begin, pair_end, S, G));
+  const auto start = std::chrono::steady_clock::now();
+  const int P = envs_per_pair(opt.episodes_per_pair);
+  TournamentResult r;
+  r.strikers = S, r.goalkeepers = G, r.episodes_per_pair = 2 * P;
+  if (pair_begin == pair_end) return r;
+  std::vector<Match> matches;
+  for (int k = pair_begin; k < pair_end; ++k)
+    matches.push_back(
+        {(k - pair_begin) * P, P, strikers[size_t(k / G)], goalkeepers[size_t(k % G)]});
+  r.pairs =
+      play(cfg, (pair_end - pair_begin) * P, pair_begin * P, std::move(matches), opt, &r.env_steps);
+  r.seconds = seconds_since(start);
+  return r;
+}
+
+OpponentChoice strongest_opponents(const std::vector<double>& striker_return, int strikers,
+                                   int goalkeepers) {
+  if (strikers < 1 || goalkeepers < 1 ||
+      striker_return.size() != size_t(strikers) * size_t(goalkeepers))
+    throw std::invalid_argument(
+        fmt::format("strongest_opponents: a {} x {} matrix needs {} entries, got {}", strikers,
+                    goalkeepers, size_t(strikers) * size_t(goalkeepers), striker_return.size()));
+  auto at = [&](int i, int j) { return striker_return[size_t(i) * goalkeepers + j]; };
+  OpponentChoice c;
+  for (int i = 0; i < strikers; ++i) {
+    int best = 0;
+    for (int j = 1; j < goalkeepers; ++j)
+      if (at(i, j) < at(i, best)) best = j;  // strict: ties keep the lowest index
+    c.striker_opponents.push_back(best);
+  }
+  for (int j = 0; j < goalkeepers; ++j) {
+    int best = 0;
+    for (int i = 1; i < strikers; ++i)
+      if (at(i, j) > at(best, j)) best = i;
+    c.goalkeeper_opponents.push_back(best);
+  }
+  return c;
+}
+
+}  // namespace foos

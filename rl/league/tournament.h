@@ -1,0 +1,82 @@
+// The round-robin tournament of the league (paper section 5.2): every striker against
+// every goalkeeper, as one batched sweep. Pair (i, j) plays environments
+// [(i G + j) P, (i G + j + 1) P) of one batch (G goalkeepers, P = ceil(m / 2) environments
+// per pair), two episodes in each: the game's spawn side alternates with the episode, so
+// every pair sees as many balls in front of the striker as in front of the goalkeeper.
+// The episode runner groups each policy's environments, so a policy acts once per step
+// over all the pairs it plays.
+#pragma once
+
+#include <cstdint>
+#include <nlohmann/json.hpp>
+#include <vector>
+
+#include "engine/env.h"
+#include "rl/agents/policy.h"
+
+namespace foos {
+
+struct TournamentOptions {
+  int episodes_per_pair = 100;  // m; rounded up to an even number (two per environment)
+  uint64_t seed = 1;            // the batch's seed: spawns and scripted random streams
+  int threads = 0;
+};
+
+struct TournamentResult {
+  int strikers = 0, goalkeepers = 0;
+  int episodes_per_pair = 0;        // as played (m rounded up to even)
+  std::vector<EpisodeTally> pairs;  // [strikers][goalkeepers], row-major
+  int64_t env_steps = 0;            // environment steps simulated, padding excluded
+  double seconds = 0;               // wall time of the sweep
+
+  const EpisodeTally& at(int striker, int goalkeeper) const {
+    return pairs[size_t(striker) * size_t(goalkeepers) + size_t(goalkeeper)];
+  }
+  // Row-major matrices over the pairs: the striker's mean raw return per episode (the
+  // goalkeeper's is its negative in the zero-sum game), goal and behind-striker rates.
+  std::vector<double> striker_return() const;
+  std::vector<double> goal_rate() const;
+  std::vector<double> behind_striker_rate() const;
+};
+
+// One pair's result as matrix.json and foos tournament --json give it: mean_return (the
+// striker's), goal_rate with goal_rate_ci95 (Wilson), behind_striker_rate,
+// mean_episode_steps, episodes.
+nlohmann::json pair_summary(const EpisodeTally& t);
+
+// The sweep: all pairs in lockstep in one batch. Policies are not owned; null goalkeepers
+// are refused (the game needs both rods). Throws std::invalid_argument for an empty side
+// or m < 1.
+TournamentResult run_tournament(const EnvConfig& cfg, const std::vector<Policy*>& strikers,
+                                const std::vector<Policy*>& goalkeepers,
+                                const TournamentOptions& opt);
+
+// Pairs [pair_begin, pair_end) of the sweep (row-major: pair i G + j is striker i against
+// goalkeeper j) in one batch numbered as in the whole sweep (BatchEnv's first_env): the
+// tallies the whole sweep gives them, bit for bit, since every policy's actions on a row
+// depend on that row alone (a rank's slice of the distributed league, docs/distributed.md).
+// `pairs` holds the slice's pairs only; strikers and goalkeepers count the whole sweep's.
+TournamentResult run_tournament_slice(const EnvConfig& cfg, const std::vector<Policy*>& strikers,
+                                      const std::vector<Policy*>& goalkeepers,
+                                      const TournamentOptions& opt, int pair_begin, int pair_end);
+
+// The same pairs evaluated one after another, each in its own batch of P environments
+// numbered as in the sweep (BatchEnv's first_env): with deterministic policies it gives
+// the sweep's matrix exactly (the test of the sweep) at a pair's cost each time (the peer
+// of foos bench tournament).
+TournamentResult run_tournament_pairwise(const EnvConfig& cfg, const std::vector<Policy*>& strikers,
+                                         const std::vector<Policy*>& goalkeepers,
+                                         const TournamentOptions& opt);
+
+// Every agent's strongest opponent: the one it did worst against. Striker i trains against
+// the goalkeeper of the lowest striker return in row i; goalkeeper j against the striker of
+// the highest striker return in column j (the goalkeeper's lowest). Ties go to the lowest
+// index.
+struct OpponentChoice {
+  std::vector<int> striker_opponents;     // per striker: a goalkeeper index
+  std::vector<int> goalkeeper_opponents;  // per goalkeeper: a striker index
+};
+OpponentChoice strongest_opponents(const std::vector<double>& striker_return, int strikers,
+                                   int goalkeepers);
+
+}  // namespace foos

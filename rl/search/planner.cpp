@@ -1,0 +1,278 @@
+#include "rl/search/planner.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <stdexcept>
+
+#include "rl/agents/episode_runner.h"
+#include "rl/nets/rng.h"
+
+namespace foos {
+
+namespace {
+
+constexpr uint64_t kPlanStream = 0x706c616e;  // "plan"
+
+void check(const PlanConfig& pc) {
+  auto bad = [](const char* field, const std::string& why) {
+    throw std::invalid_argument(fmt::format("plan: {} {}", field, why));
+  };
+  if (pc.population < 2) bad("population", "must be at least 2");
+  if (pc.horizon < 1) bad("horizon", "must be at least 1 step");
+  if (pc.iterations < 1) bad("iterations", "must be at least 1");
+  if (!(pc.elite_fraction > 0 && pc.elite_fraction <= 1))
+    bad("elite_fraction", "must be in (0, 1]");
+  if (!(pc.smoothing >= 0 && pc.smoothing < 1)) bad("smoothing", "must be in [0, 1)");
+  if (!(pc.min_probability >= 0 && pc.min_probability < 0.5))
+    bad("min_probability", "must be in [0, 0.5)");
+  if (!(pc.min_std >= 0)) bad("min_std", "must be >= 0");
+  if (pc.goals_kept < 1) bad("goals_kept", "must be at least 1");
+}
+
+// The search distribution over sequences of `horizon` steps of 2 axes.
+struct SequenceDistribution {
+  ActionSpace space;
+  int horizon, bins;
+  std::vector<double> p;          // [horizon][2][bins] (multi_discrete)
+  std::vector<double> mean, std;  // [horizon][2] (continuous)
+
+  SequenceDistribution(ActionSpace s, int h, int b) : space(s), horizon(h), bins(b) {
+    if (s == ActionSpace::multi_discrete)
+      p.assign(size_t(h) * 2 * b, 1.0 / b);
+    else
+      mean.assign(size_t(h) * 2, 0.0), std.assign(size_t(h) * 2, 1.0);
+  }
+
+  void sample(Rng& rng, ActionSequence& out) const {
+    out.space = space;
+    if (space == ActionSpace::multi_discrete) {
+      out.bins.resize(size_t(horizon) * 2);
+      for (int k = 0; k < horizon * 2; ++k) {
+        const double* q = &p[size_t(k) * bins];
+        double u = rng.uniform(), c = 0;
+        int b = bins - 1;
+        for (int j = 0; j < bins; ++j) {
+          c += q[j];
+          if (u < c) {
+            b = j;
+            break;
+          }
+        }
+        out.bins[size_t(k)] = b;
+      }
+    } else {
+      out.values.resize(size_t(horizon) * 2);
+      for (int k = 0; k < horizon * 2; ++k)
+        out.values[size_t(k)] =
+            float(std::clamp(mean[size_t(k)] + std[size_t(k)] * rng.normal(), -1.0, 1.0));
+    }
+  }
+
+  // Moves towards the elites' empirical distribution: new = s old + (1 - s) elite, then the
+  // floors.
+  void refit(const std::vector<ActionSequence>& pop, const std::vector<int>& elite,
+             const PlanConfig& pc) {
+    const double s = pc.smoothing, n = double(elite.size());
+    if (space == ActionSpace::multi_discrete) {
+      std::vector<double> f(p.size(), 0.0);
+      for (int e : elite)
+        for (int k = 0; k < horizon * 2; ++k)
+          f[size_t(k) * bins + size_t(pop[size_t(e)].bins[size_t(k)])] += 1.0 / n;
+      for (int k = 0; k < horizon * 2; ++k) {
+        double* q = &p[size_t(k) * bins];
+        double sum = 0;
+        for (int j = 0; j < bins; ++j) {
+          q[j] = std::max(pc.min_probability, s * q[j] + (1 - s) * f[size_t(k) * bins + j]);
+          sum += q[j];
+        }
+        for (int j = 0; j < bins; ++j) q[j] /= sum;
+      }
+    } else {
+      for (int k = 0; k < horizon * 2; ++k) {
+        double m = 0, v = 0;
+        for (int e : elite) m += pop[size_t(e)].values[size_t(k)] / n;
+        for (int e : elite) {
+          const double d = pop[size_t(e)].values[size_t(k)] - m;
+          v += d * d / n;
+        }
+        mean[size_t(k)] = s * mean[size_t(k)] + (1 - s) * m;
+        std[size_t(k)] = std::max(pc.min_std, s * std[size_t(k)] + (1 - s) * std::sqrt(v));
+      }
+    }
+  }
+};
+
+ActionSequence truncated(ActionSequence q, int steps) {
+  if (q.space == ActionSpace::multi_discrete)
+    q.bins.resize(size_t(steps) * 2);
+  else
+    q.values.resize(size_t(steps) * 2);
+  return q;
+}
+
+bool same(const ActionSequence& a, const ActionSequence& b) {
+  return a.space == b.space && a.bins == b.bins && a.values == b.values;
+}
+
+// The first episode of every environment, or the steps played when it ran past them.
+struct Outcome {
+  bool goal = false;
+  int steps = 0;
+  double ret = 0;
+  uint8_t events = 0;
+  double score() const { return goal ? 10.0 - 0.01 * steps : ret; }
+};
+
+// Plays pop[e] in environment e of `env` (reset to the spawn) for at most `horizon` steps.
+std::vector<Outcome> play(BatchEnv& env, SequencePolicy& me, Policy* them,
+                          const std::vector<ActionSequence>& pop, int horizon) {
+  const int P = env.num_envs();
+  me.set_sequences(&pop);
+  RunnerOptions opt;
+  opt.episodes_per_env = 1;
+  EpisodeRunner runner(env, {Match{0, P, &me, them}}, opt);
+  runner.reset();
+  std::vector<Outcome> out(static_cast<size_t>(P));
+  std::vector<uint8_t> ended(size_t(P), 0);
+  for (int t = 0; t < horizon && !runner.quota_met(); ++t) {
+    runner.play_step();
+    for (const EndedEpisode& e : runner.ended()) {
+      if (ended[size_t(e.env)]) continue;
+      ended[size_t(e.env)] = 1;
+      Outcome& o = out[size_t(e.env)];
+      o.goal = (e.events & kEventGoal) != 0;
+      o.steps = e.steps;
+      o.ret = e.returns[int(Role::striker)];
+      o.events = e.events;
+    }
+  }
+  for (int e = 0; e < P; ++e) {
+    if (ended[size_t(e)]) continue;
+    out[size_t(e)].steps = int(runner.episode_steps()[size_t(e)]);
+    out[size_t(e)].ret = runner.episode_returns(Role::striker)[size_t(e)];
+  }
+  return out;
+}
+
+}  // namespace
+
+void SequencePolicy::act(const ActRequest& req, int32_t* bins, float* actions) {
+  const int centre = (bins_ - 1) / 2;
+  int row = 0;
+  for (const EnvSlice& s : req.slices)
+    for (int e = s.begin; e < s.begin + s.count; ++e, ++row) {
+      const ActionSequence* q = seqs_ && e < int(seqs_->size()) ? &(*seqs_)[size_t(e)] : nullptr;
+      const bool in = q && t_ < q->steps();
+      for (int a = 0; a < 2; ++a) {
+        if (space_ == ActionSpace::multi_discrete)
+          bins[row * 2 + a] = in ? q->bins[size_t(t_) * 2 + a] : centre;
+        else
+          actions[row * 2 + a] = in ? q->values[size_t(t_) * 2 + a] : 0.0f;
+      }
+    }
+  ++t_;
+}
+
+std::vector<BallStart> sample_spawns(const EnvConfig& cfg, int count, uint64_t seed) {
+  if (count < 1) throw std::invalid_argument("plan: the number of spawns must be at least 1");
+  BatchEnv env(cfg, count, seed, 1);
+  env.reset(nullptr, nullptr);
+  std::vector<BallStart> out(static_cast<size_t>(count));
+  for (int i = 0; i < count; ++i) {
+    const EnvSnapshot s = env.snapshot(i);
+    for (int a = 0; a < 3; ++a)
+      out[size_t(i)].pos[a] = s.ball_pos[a], out[size_t(i)].vel[a] = s.ball_vel[a];
+  }
+  return out;
+}
+
+int spawn_class(const TableDesc& t, const BallStart& s) {
+  const auto& f = t.striker.figure_offsets;
+  int best = 0;
+  for (int i = 1; i < int(f.size()); ++i)
+    if (std::abs(s.pos[2] - f[size_t(i)]) < std::abs(s.pos[2] - f[size_t(best)])) best = i;
+  return 2 * best + (s.pos[2] > f[size_t(best)] ? 1 : 0);
+}
+
+std::string spawn_class_name(const TableDesc&, int c) {
+  return fmt::format("figure {} {}z", c / 2, c % 2 ? "+" : "-");
+}
+
+std::vector<SpawnPlan> plan_spawns(const EnvConfig& cfg, const std::vector<BallStart>& starts,
+                                   const OpponentFactory& opponent, const PlanConfig& pc,
+                                   const std::function<void(int, const SpawnPlan&)>& progress) {
+  check(pc);
+  const int P = pc.population;
+  const int n_elite = std::max(1, int(std::lround(pc.elite_fraction * P)));
+  std::vector<SpawnPlan> plans;
+  plans.reserve(starts.size());
+  for (size_t si = 0; si < starts.size(); ++si) {
+    BatchEnv env(cfg, P, pc.seed, pc.threads);
+    env.set_ball_start(starts[si]);
+    SequencePolicy me(cfg.action_space, cfg.action_bins);
+    std::unique_ptr<Policy> them = opponent ? opponent() : nullptr;
+    Rng rng(pc.seed, kPlanStream + si);
+    SequenceDistribution dist(cfg.action_space, pc.horizon, cfg.action_bins);
+    std::vector<ActionSequence> pop(static_cast<size_t>(P));
+    SpawnPlan plan;
+    plan.start = starts[si];
+    plan.spawn_class = spawn_class(cfg.table, starts[si]);
+    Outcome best_o;
+    bool have_best = false;
+    for (int it = 0; it < pc.iterations; ++it) {
+      for (int e = 0; e < P; ++e) dist.sample(rng, pop[size_t(e)]);
+      if (have_best) pop[0] = plan.best;  // elitism: the best so far is always re-tried
+      const std::vector<Outcome> o = play(env, me, them.get(), pop, pc.horizon);
+      if (it == 0) {
+        int g = 0;
+        for (const Outcome& x : o) g += x.goal;
+        plan.random_goal_fraction = double(g) / P;
+      }
+      std::vector<int> order(static_cast<size_t>(P));
+      std::iota(order.begin(), order.end(), 0);
+      // stable: ties go to the lower index, so the result does not depend on the sort
+      std::stable_sort(order.begin(), order.end(),
+                       [&](int a, int b) { return o[size_t(a)].score() > o[size_t(b)].score(); });
+      const Outcome& top = o[size_t(order[0])];
+      const bool improved = !have_best || top.score() > best_o.score();
+      const bool faster = have_best && best_o.goal && top.goal && top.steps < best_o.steps;
+      if (improved) {
+        plan.best = pop[size_t(order[0])];
+        best_o = top;
+        have_best = true;
+      }
+      plan.iterations = it + 1;
+      // the fastest distinct goals of this iteration (order is by score: goals first)
+      plan.goals.clear();
+      for (int k = 0; k < P && int(plan.goals.size()) < pc.goals_kept; ++k) {
+        const Outcome& g = o[size_t(order[size_t(k)])];
+        if (!g.goal) break;
+        ActionSequence q = truncated(pop[size_t(order[size_t(k)])], g.steps);
+        bool seen = false;
+        for (const ActionSequence& h : plan.goals) seen = seen || same(h, q);
+        if (!seen) plan.goals.push_back(std::move(q));
+      }
+      if (best_o.goal && have_best && it > 0 && !faster) break;
+      order.resize(size_t(n_elite));
+      dist.refit(pop, order, pc);
+    }
+    plan.solved = best_o.goal;
+    plan.steps_to_goal = best_o.goal ? best_o.steps : 0;
+    plan.best_return = best_o.ret;
+    plan.best_events = best_o.events;
+    if (plan.solved) {  // the steps after the goal were never played
+      plan.best = truncated(plan.best, best_o.steps);
+      if (plan.goals.empty() || !same(plan.goals.front(), plan.best))
+        plan.goals.insert(plan.goals.begin(), plan.best);
+      if (int(plan.goals.size()) > pc.goals_kept) plan.goals.resize(size_t(pc.goals_kept));
+    }
+    plans.push_back(std::move(plan));
+    if (progress) progress(int(si), plans.back());
+  }
+  return plans;
+}
+
+}  // namespace foos

@@ -1,0 +1,120 @@
+// The open-loop search (foos plan): the cross-entropy method over the striker's action
+// sequences, from one start state at a time. It is the ceiling every learned striker is
+// compared with, and the source of the demonstrations that warm-start one
+// (rl/search/demonstrations.h, foos train --pretrain).
+//
+// One spawn, one batch: the `population` sequences of an iteration are the environments of
+// one BatchEnv whose episodes all start from the spawn's ball state (BatchEnv::set_ball_start:
+// at a spawn the rods are centred and at rest, so the ball state is the whole start state).
+// Each environment plays its sequence through the episode runner against the opponent
+// policy, which must be deterministic for a found sequence to replay; only the first
+// episode counts. Per iteration:
+//   sample   `population` sequences of `horizon` actions from the current distribution (a
+//            categorical per step and axis for multi_discrete, a clipped Gaussian per step
+//            and axis for continuous); the best sequence so far replaces the first sample
+//   play     up to `horizon` steps, stopping early once every first episode has ended
+//   score    a goal: 10 - 0.01 * steps (a faster goal is better); otherwise the raw
+//            striker return of the steps played (the shaping then ranks the misses)
+//   refit    the distribution moves towards the `elite_fraction` best (weight 1 - smoothing)
+// The search stops after `iterations`, or once a goal was found and the best sequence did
+// not get faster in the last iteration.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "engine/env.h"
+#include "rl/agents/policy.h"
+
+namespace foos {
+
+struct PlanConfig {
+  int population = 4096;          // sequences per iteration (environments of the batch)
+  int horizon = 30;               // control steps per sequence (0.5 s at 60 Hz)
+  int iterations = 8;             // at most
+  double elite_fraction = 0.03;   // of the population, refitted on
+  double smoothing = 0.2;         // weight of the previous distribution in the refit
+  double min_probability = 0.01;  // floor of every bin's probability (multi_discrete), so
+                                  // that the search never stops exploring an action
+  double min_std = 0.05;          // floor of the Gaussian's std (continuous)
+  int goals_kept = 1;             // distinct scoring sequences kept per spawn (SpawnPlan::goals):
+                                  // the fastest of the last iteration, for demonstrations
+  uint64_t seed = 0;              // of the sampling stream (per spawn: seed and spawn index)
+  int threads = 0;                // of the batch (0: all cores)
+};
+
+// A sequence of actions of the striker rod, [steps][2]: bins (multi_discrete) or commands in
+// [-1, 1] (continuous).
+struct ActionSequence {
+  ActionSpace space = ActionSpace::multi_discrete;
+  std::vector<int32_t> bins;
+  std::vector<float> values;
+  int steps() const {
+    return int(space == ActionSpace::multi_discrete ? bins.size() : values.size()) / 2;
+  }
+};
+
+// What the search found for one spawn.
+struct SpawnPlan {
+  BallStart start{};
+  int spawn_class = 0;              // spawn_class(): the striker figure and the side
+  bool solved = false;              // the best sequence scores a goal
+  int steps_to_goal = 0;            // control steps of that goal (0 when unsolved)
+  double best_return = 0;           // raw striker return of the best sequence's first episode
+  uint8_t best_events = 0;          // events that ended it (0: it ran past the horizon)
+  int iterations = 0;               // CEM iterations run
+  double random_goal_fraction = 0;  // goals among the first iteration's samples (random play)
+  ActionSequence best;              // truncated to the steps of the goal when solved
+  // Up to PlanConfig::goals_kept distinct scoring sequences of the last iteration, fastest
+  // first, each truncated to its goal (best is the first when solved).
+  std::vector<ActionSequence> goals;
+};
+
+// The opponent: the goalkeeper the striker plays against (null: an empty goal). It is
+// created per batch by this factory, as policies keep per-batch state.
+using OpponentFactory = std::function<std::unique_ptr<Policy>()>;
+
+// The start states of `count` training spawns: the first episode of environments
+// [0, count) of a batch with `cfg` and `seed` (the spawns a training run of that seed uses
+// first).
+std::vector<BallStart> sample_spawns(const EnvConfig& cfg, int count, uint64_t seed);
+
+// The striker figure nearest the ball and the side of it the ball lies on:
+// 2 * figure + (z > figure's z), figures numbered from -z to +z. kSpawnClasses names them.
+int spawn_class(const TableDesc& t, const BallStart& s);
+std::string spawn_class_name(const TableDesc& t, int c);
+
+// Searches every start in turn. `cfg` must have the striker rod's task (Task::striker or
+// Task::game). progress(i, plan) is called after each spawn. Throws std::invalid_argument
+// for a bad PlanConfig (naming the field).
+std::vector<SpawnPlan> plan_spawns(const EnvConfig& cfg, const std::vector<BallStart>& starts,
+                                   const OpponentFactory& opponent, const PlanConfig& pc,
+                                   const std::function<void(int, const SpawnPlan&)>& progress = {});
+
+// A policy that plays a fixed sequence per environment, one action per act() call (steps
+// past a sequence's end hold the rod still: the centre bin, or command 0).
+class SequencePolicy : public Policy {
+ public:
+  SequencePolicy(ActionSpace space, int bins_per_axis) : space_(space), bins_(bins_per_axis) {}
+  std::string name() const override { return "plan"; }
+  bool needs_observations() const override { return false; }
+  ActionKind action_kind() const override {
+    return space_ == ActionSpace::multi_discrete ? ActionKind::bins : ActionKind::continuous;
+  }
+  // Environment e plays sequences[e]; the step counter restarts at 0.
+  void set_sequences(const std::vector<ActionSequence>* sequences) {
+    seqs_ = sequences;
+    t_ = 0;
+  }
+  void act(const ActRequest& req, int32_t* bins, float* actions) override;
+
+ private:
+  ActionSpace space_;
+  int bins_;
+  const std::vector<ActionSequence>* seqs_ = nullptr;
+  int t_ = 0;
+};
+
+}  // namespace foos

@@ -1,0 +1,170 @@
+#include "rl/train/ppo.h"
+
+#include <Eigen/Core>
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <limits>
+
+#include <tbb/parallel_invoke.h>
+
+namespace foos {
+
+PpoMetrics ppo_update(ActorCritic<float>& net, Adam& adam, Rng& rng, const RolloutData& data,
+                      const PpoConfig& cfg, PpoScratch& s, int64_t& n_updates) {
+  const NetSpec& spec = net.spec();
+  const int N = data.N, D = spec.obs_dim, K = spec.action_components();
+  const bool discrete = spec.head == HeadKind::multi_discrete;
+  const int mbs = std::max(1, std::min(cfg.minibatch_size, N));
+  net.reserve(mbs);
+  s.obs.resize(size_t(mbs) * D);
+  if (discrete)
+    s.act_bins.resize(size_t(mbs) * K);
+  else
+    s.act_values.resize(size_t(mbs) * K);
+  s.logp.resize(mbs);
+  s.values.resize(mbs);
+  s.adv.resize(mbs);
+  s.ret.resize(mbs);
+  s.perm.resize(N);
+
+  PpoMetrics m;
+  double pg = 0, vl = 0, el = 0, cf = 0, gn = 0;
+  int count = 0;
+  double kl_epoch = 0;
+  int kl_count = 0;
+  bool stop = false;
+  for (int epoch = 0; epoch < cfg.n_epochs && !stop; ++epoch) {
+    // Fisher-Yates with the learner's stream: a fresh permutation per epoch.
+    for (int i = 0; i < N; ++i) s.perm[i] = uint32_t(i);
+    for (int i = N - 1; i > 0; --i) std::swap(s.perm[i], s.perm[rng.below(uint64_t(i) + 1)]);
+    kl_epoch = 0;  // SB3 resets approx_kl_divs every epoch and logs the last epoch's mean
+    kl_count = 0;
+    for (int start = 0; start < N; start += mbs) {
+      const int M = std::min(mbs, N - start);
+      for (int j = 0; j < M; ++j) {
+        const size_t i = s.perm[start + j];
+        std::memcpy(&s.obs[size_t(j) * D], data.obs + i * D, sizeof(float) * D);
+        if (discrete)
+          std::memcpy(&s.act_bins[size_t(j) * K], data.act_bins + i * K, sizeof(int32_t) * K);
+        else
+          std::memcpy(&s.act_values[size_t(j) * K], data.act_values + i * K, sizeof(float) * K);
+        s.logp[j] = data.logp[i];
+        s.values[j] = data.values[i];
+        s.adv[j] = data.advantages[i];
+        s.ret[j] = data.returns[i];
+      }
+      MinibatchView<float> mb;
+      mb.M = M;
+      mb.obs = s.obs.data();
+      mb.act_bins = discrete ? s.act_bins.data() : nullptr;
+      mb.act_values = discrete ? nullptr : s.act_values.data();
+      mb.old_logp = s.logp.data();
+      mb.old_values = s.values.data();
+      mb.advantages = s.adv.data();
+      mb.returns = s.ret.data();
+      const PpoLossTerms t = net.ppo_loss(mb, cfg.loss, true, cfg.parallel);
+      pg += t.policy_loss;
+      vl += t.value_loss;
+      el += t.entropy_loss;
+      cf += t.clip_fraction;
+      ++count;
+      kl_epoch += t.approx_kl;
+      ++kl_count;
+      m.loss = t.loss;
+      // Early stop before the step that would exceed the KL target (SB3 2.x).
+      if (cfg.target_kl > 0 && t.approx_kl > 1.5 * cfg.target_kl) {
+        stop = true;
+        m.early_stopped = true;
+        break;
+      }
+      // clip_grad_norm_ folded into Adam: g *= min(1, max_norm / (||g|| + 1e-6))
+      const double norm = std::sqrt(t.grad_sq_sum);
+      gn += norm;
+      const double scale = std::min(1.0, cfg.max_grad_norm / (norm + 1e-6));
+      adam.advance();
+      const size_t split = size_t(net.critic().param_begin());
+      auto lo = [&] {
+        adam.step_range(net.params.data(), net.grads.data(), cfg.learning_rate, scale, 0, split);
+      };
+      auto hi = [&] {
+        adam.step_range(net.params.data(), net.grads.data(), cfg.learning_rate, scale, split,
+                        net.grads.size());
+      };
+      if (cfg.parallel)
+        tbb::parallel_invoke(lo, hi);
+      else
+        lo(), hi();
+      ++m.minibatches;
+    }
+    ++n_updates;
+    ++m.epochs_run;
+  }
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  m.policy_gradient_loss = count ? pg / count : nan;
+  m.value_loss = count ? vl / count : nan;
+  m.entropy_loss = count ? el / count : nan;
+  m.clip_fraction = count ? cf / count : nan;
+  m.approx_kl = kl_count ? kl_epoch / kl_count : nan;
+  m.grad_norm = m.minibatches ? gn / m.minibatches : nan;
+  m.explained_variance = explained_variance(data.values, data.returns, N);
+  m.learning_rate = cfg.learning_rate;
+  m.clip_range = cfg.loss.clip_range;
+  m.clip_range_vf = cfg.loss.clip_range_vf > 0 ? cfg.loss.clip_range_vf : nan;
+  if (!discrete) {
+    double sd = 0;
+    for (int d = 0; d < K; ++d) sd += std::exp(double(net.params[net.log_std_offset() + d]));
+    m.std = sd / K;
+  } else {
+    m.std = nan;
+  }
+  m.n_updates = n_updates;
+  return m;
+}
+
+void compute_gae(int T, int E, const float* rewards, const float* values, const uint8_t* done,
+                 const float* last_values, double gamma, double lambda, float* advantages,
+                 float* returns) {
+  using A = Eigen::ArrayXf;
+  A last_gae = A::Zero(E);
+  const float g = float(gamma), gl = float(gamma * lambda);
+  for (int t = T - 1; t >= 0; --t) {
+    const size_t o = size_t(t) * E;
+    Eigen::Map<const A> r(rewards + o, E), v(values + o, E);
+    Eigen::Map<const A> vn(t == T - 1 ? last_values : values + o + E, E);
+    const A nnt =
+        1.0f -
+        Eigen::Map<const Eigen::Array<uint8_t, Eigen::Dynamic, 1>>(done + o, E).cast<float>();
+    const A delta = r + g * vn * nnt - v;
+    last_gae = delta + gl * nnt * last_gae;
+    Eigen::Map<A>(advantages + o, E) = last_gae;
+    Eigen::Map<A>(returns + o, E) = last_gae + v;
+  }
+}
+
+void add_truncation_bootstrap(int E, float* rewards, const uint8_t* terminated,
+                              const uint8_t* truncated, const float* final_values, double gamma) {
+  for (int e = 0; e < E; ++e)
+    if (truncated[e] && !terminated[e]) rewards[e] += float(gamma) * final_values[e];
+}
+
+double explained_variance(const float* y_pred, const float* y, int n) {
+  if (n <= 0) return std::numeric_limits<double>::quiet_NaN();
+  double my = 0, md = 0;
+  for (int i = 0; i < n; ++i) {
+    my += y[i];
+    md += double(y[i]) - y_pred[i];
+  }
+  my /= n;
+  md /= n;
+  double vy = 0, vd = 0;
+  for (int i = 0; i < n; ++i) {
+    vy += (y[i] - my) * (y[i] - my);
+    const double d = double(y[i]) - y_pred[i] - md;
+    vd += d * d;
+  }
+  if (vy == 0) return std::numeric_limits<double>::quiet_NaN();
+  return 1.0 - vd / vy;
+}
+
+}  // namespace foos

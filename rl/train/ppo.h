@@ -1,0 +1,81 @@
+// The PPO update of Stable-Baselines3 2.x (training.md, "PPO semantics to match") and GAE.
+#pragma once
+
+#include <cstdint>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "rl/nets/actor_critic.h"
+#include "rl/nets/adam.h"
+#include "rl/nets/rng.h"
+#include "rl/train/self_imitation.h"
+
+namespace foos {
+
+struct PpoConfig {
+  PpoLossConfig loss;
+  int n_epochs = 10;
+  int minibatch_size = 64;
+  double learning_rate = 3e-4;
+  double max_grad_norm = 0.5;
+  double target_kl = 0.0;  // <= 0: no early stop (SB3's target_kl=None)
+  bool parallel = true;    // actor and critic as two TBB tasks
+  SilConfig sil;           // self-imitation after each update (rl/train/self_imitation.h); off
+};
+
+// A full rollout, flattened in [n_steps][num_envs] order: N = n_steps * num_envs samples.
+struct RolloutData {
+  int N = 0;
+  const float* obs = nullptr;         // [N][obs_dim], normalised as the policy saw them
+  const int32_t* act_bins = nullptr;  // [N][k] (multi_discrete)
+  const float* act_values = nullptr;  // [N][dim] (continuous, unclipped)
+  const float* logp = nullptr;        // [N]
+  const float* values = nullptr;      // [N]
+  const float* advantages = nullptr;  // [N]
+  const float* returns = nullptr;     // [N]
+};
+
+// Logged per update, under SB3's names (train/...).
+struct PpoMetrics {
+  double policy_gradient_loss = 0, value_loss = 0, entropy_loss = 0;
+  double approx_kl = 0, clip_fraction = 0, loss = 0, explained_variance = 0;
+  double learning_rate = 0, clip_range = 0, clip_range_vf = 0, std = 0;
+  double grad_norm = 0;   // mean global gradient norm before clipping
+  int64_t n_updates = 0;  // total epochs run so far (SB3 counts one per epoch)
+  int epochs_run = 0;
+  int minibatches = 0;
+  bool early_stopped = false;
+};
+
+// Gathered minibatch buffers, sized once.
+struct PpoScratch {
+  AlignedVector<float> obs, act_values, logp, values, adv, ret;
+  AlignedVector<int32_t> act_bins;
+  std::vector<uint32_t> perm;
+};
+
+// n_epochs passes over the rollout, each with a fresh permutation and contiguous
+// minibatches (the last one shorter when minibatch_size does not divide N). n_updates is
+// the running total, incremented once per epoch as SB3 does.
+PpoMetrics ppo_update(ActorCritic<float>& net, Adam& adam, Rng& rng, const RolloutData& data,
+                      const PpoConfig& cfg, PpoScratch& scratch, int64_t& n_updates);
+
+// GAE over a [T][E] rollout (SB3's compute_returns_and_advantage):
+//   delta_t = r_t + gamma V_{t+1} (1 - done_t) - V_t,
+//   A_t = delta_t + gamma lambda (1 - done_t) A_{t+1},  R_t = A_t + V_t,
+// with V_T = last_values. done_t = the episode ended at step t (terminated or truncated); the
+// truncation bootstrap gamma V(final_obs) must already be in r_t.
+void compute_gae(int T, int E, const float* rewards, const float* values, const uint8_t* done,
+                 const float* last_values, double gamma, double lambda, float* advantages,
+                 float* returns);
+
+// The "infinite bootstrap" of training.md: r_e += gamma V(final_obs_e) where the episode was
+// truncated by the time limit and not terminated in the same step.
+void add_truncation_bootstrap(int E, float* rewards, const uint8_t* terminated,
+                              const uint8_t* truncated, const float* final_values, double gamma);
+
+// 1 - Var(y - y_pred) / Var(y) (population variances; NaN when Var(y) = 0, as SB3).
+double explained_variance(const float* y_pred, const float* y, int n);
+
+}  // namespace foos

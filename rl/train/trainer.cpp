@@ -1,0 +1,382 @@
+#include "rl/train/trainer.h"
+
+#include <fmt/format.h>
+#include <tbb/task_arena.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstring>
+#include <limits>
+#include <nlohmann/json.hpp>
+#include <stdexcept>
+#include <variant>
+
+#include "rl/agents/agent_checkpoint.h"
+
+namespace foos {
+
+using Clock = std::chrono::steady_clock;
+using json = nlohmann::json;
+
+class ArenaHolder {
+ public:
+  explicit ArenaHolder(int threads) : arena(threads) {}
+  tbb::task_arena arena;
+};
+
+namespace {
+double seconds(Clock::time_point a, Clock::time_point b) {
+  return std::chrono::duration<double>(b - a).count();
+}
+constexpr uint64_t kOpponentStream = 0x6f70706f6e656e74ull;  // "opponent"
+}  // namespace
+
+OpponentSpec resolve_opponent(const TrainConfig& cfg) {
+  return resolve_task(cfg).opponent;
+}
+
+TrainTask resolve_task(const TrainConfig& cfg) {
+  validate(cfg, "training config");
+  TrainTask t;
+  t.role = role_from_name(cfg.task);
+  std::string name = cfg.opponent;
+  if (name == "default") name = t.role == Role::striker ? "none" : "tracker";
+  if (name == "none") {
+    if (t.role == Role::goalkeeper)
+      throw TrainConfigError(
+          "opponent 'none': the goalkeeper task needs a striker to defend against");
+    t.opponent.kind = OpponentSpec::kNone;
+  } else if (is_scripted_policy_name(name)) {
+    t.opponent.kind = OpponentSpec::kScripted;
+    t.opponent.scripted = scripted_kind_from_name(name);
+  } else if (name.find('+') != std::string::npos) {
+    try {
+      t.opponent.mix = scripted_mix_from_name(name);
+    } catch (const std::invalid_argument& e) {
+      throw TrainConfigError(std::string("opponent ") + e.what());
+    }
+    t.opponent.kind = OpponentSpec::kScripted;
+  } else {
+    t.opponent.kind = OpponentSpec::kAgent;
+    t.opponent.path = name;
+  }
+  if (cfg.env_task == "auto")
+    t.env_task = t.role == Role::striker && t.opponent.kind != OpponentSpec::kAgent ? Task::striker
+                                                                                    : Task::game;
+  else
+    t.env_task = task_from_name(cfg.env_task);
+  t.action_space = action_space_from_name(cfg.action_space);
+  return t;
+}
+
+EnvConfig make_env_config(const TrainConfig& cfg) {
+  EnvConfig e = cfg.table.empty() ? EnvConfig{} : load_config(cfg.table);
+  const TrainTask t = resolve_task(cfg);
+  e.task = t.env_task;
+  e.action_space = t.action_space;
+  e.action_bins = cfg.action_bins;
+  e.goalkeeper_present = t.opponent.kind != OpponentSpec::kNone;
+  // F = gamma psi(s') - psi(s) must use the learner's gamma to keep the optimal policy
+  e.table.shaping_gamma = float(cfg.gamma);
+  validate(e, cfg.table.empty() ? "default table" : cfg.table);
+  return e;
+}
+
+AgentSpec make_agent_spec(const TrainConfig& cfg, const TrainTask& task, int obs_dim,
+                          const std::vector<std::string>& channels) {
+  AgentSpec spec;
+  spec.role = role_name(task.role);
+  spec.channels = channels;
+  spec.net.obs_dim = obs_dim;
+  spec.net.head = task.action_space == ActionSpace::continuous ? HeadKind::continuous
+                                                               : HeadKind::multi_discrete;
+  spec.net.nvec = {cfg.action_bins, cfg.action_bins};
+  spec.net.action_dim = 2;
+  spec.net.actor_layers = cfg.actor_layers;
+  spec.net.critic_layers = cfg.critic_layers;
+  spec.net.log_std_init = cfg.log_std_init;
+  spec.ortho_init = cfg.ortho_init;
+  spec.obs_norm = cfg.obs_norm;
+  spec.obs_clip = cfg.obs_clip;
+  spec.reward_norm = cfg.reward_norm;
+  spec.reward_clip = cfg.reward_clip;
+  spec.gamma = cfg.gamma;
+  spec.num_envs = cfg.num_envs;
+  return spec;
+}
+
+PpoConfig make_ppo_config(const TrainConfig& cfg) {
+  PpoConfig p;
+  p.loss.clip_range = cfg.clip_range;
+  p.loss.clip_range_vf = cfg.clip_range_vf;
+  p.loss.ent_coef = cfg.ent_coef;
+  p.loss.vf_coef = cfg.vf_coef;
+  p.loss.normalize_advantage = cfg.normalize_advantage;
+  p.n_epochs = cfg.n_epochs;
+  p.minibatch_size = cfg.minibatch_size;
+  p.learning_rate = cfg.learning_rate;
+  p.max_grad_norm = cfg.max_grad_norm;
+  p.target_kl = cfg.target_kl;
+  p.parallel = cfg.threads > 1;
+  p.sil.updates = cfg.sil_updates;
+  p.sil.buffer_steps = cfg.sil_buffer_steps;
+  p.sil.value_coef = cfg.sil_value_coef;
+  p.sil.min_return = cfg.sil_min_return;
+  p.sil.minibatch_size = cfg.minibatch_size;
+  p.sil.learning_rate = cfg.learning_rate;
+  p.sil.max_grad_norm = cfg.max_grad_norm;
+  return p;
+}
+
+Trainer::Trainer(const TrainConfig& cfg, const std::optional<AgentCheckpoint>& opponent_ckpt,
+                 const Demonstrations* demos)
+    : cfg_(cfg) {
+  init(opponent_ckpt, std::nullopt);
+  if (!cfg_.pretrain.empty() && !demos)
+    throw std::invalid_argument(fmt::format(
+        "pretrain {}: the demonstrations were not loaded (the caller passes them)", cfg_.pretrain));
+  if (demos) {
+    check_demonstrations(*demos, agent(), cfg_.pretrain.empty() ? "demonstrations" : cfg_.pretrain);
+    PretrainConfig pc;
+    pc.epochs = cfg_.pretrain_epochs;
+    pc.learning_rate = cfg_.pretrain_learning_rate;
+    pc.minibatch_size = cfg_.pretrain_minibatch_size;
+    pc.max_grad_norm = cfg_.max_grad_norm;
+    pc.vf_coef = cfg_.vf_coef;
+    pc.gamma = cfg_.gamma;
+    pc.seed = cfg_.seed;
+    arena_->arena.execute([&] { pretrain_ = pretrain_agent(agent(), *demos, pc); });
+  }
+  runner_->reset(role() == Role::goalkeeper ? learner_->obs_slot(0) : nullptr,
+                 role() == Role::striker ? learner_->obs_slot(0) : nullptr);
+  learner_->first_observation(learner_->obs_slot(0));
+}
+
+Trainer::Trainer(const TrainConfig& cfg, const std::optional<AgentCheckpoint>& opponent_ckpt,
+                 const AgentCheckpoint& resume)
+    : cfg_(cfg) {
+  if (resume.trainer_state_json.empty())
+    throw std::invalid_argument(
+        "resume checkpoint: it has no trainer state (an exported agent?); resume from a checkpoint "
+        "written by foos train");
+  init(opponent_ckpt, from_checkpoint(resume, "resume checkpoint"));
+  restore_state(resume.trainer_state_json);
+}
+
+Trainer::~Trainer() = default;
+
+void Trainer::init(const std::optional<AgentCheckpoint>& opponent_ckpt,
+                   std::optional<Agent> agent) {
+  task_ = resolve_task(cfg_);
+  env_cfg_ = make_env_config(cfg_);
+  const int E = cfg_.num_envs;
+  const Role role = task_.role, orole = other(role);
+  env_ = std::make_unique<BatchEnv>(env_cfg_, E, cfg_.seed, cfg_.threads);
+  arena_ = std::make_unique<ArenaHolder>(cfg_.threads);
+
+  std::vector<std::string> channels;
+  for (Channel c : env_cfg_.effective_channels()) channels.push_back(channel_name(c));
+  const AgentSpec spec = make_agent_spec(cfg_, task_, env_->obs_dim(role), channels);
+  Agent fresh(spec, cfg_.seed);
+  if (agent && (agent->net.num_params() != fresh.net.num_params() ||
+                agent->spec().net.obs_dim != spec.net.obs_dim))
+    throw std::invalid_argument("resume checkpoint: its networks do not match the training config");
+  learner_ = std::make_unique<Learner>(agent ? std::move(*agent) : std::move(fresh), role, 0, 0, E,
+                                       cfg_.n_steps_per_env, make_ppo_config(cfg_), cfg_.gamma,
+                                       cfg_.gae_lambda);
+  final_obs_.assign(size_t(E) * spec.net.obs_dim, 0.0f);
+  if (cfg_.record_obs_histograms) {
+    obs_hist_ = std::make_unique<ObsHistograms>(spec.net.obs_dim);
+    learner_->set_obs_histograms(obs_hist_.get());
+  }
+  opponent_ =
+      make_opponent_policy(task_.opponent, opponent_ckpt, orole, env_cfg_, env_->obs_dim(orole),
+                           channels, cfg_.seed ^ kOpponentStream, cfg_.opponent_deterministic);
+  Match m{0, E, nullptr, nullptr};
+  (role == Role::striker ? m.striker : m.goalkeeper) = learner_->policy();
+  (role == Role::striker ? m.goalkeeper : m.striker) = opponent_.get();
+  runner_ = std::make_unique<EpisodeRunner>(*env_, std::vector<Match>{m});
+}
+
+std::unique_ptr<Policy> make_opponent_policy(const OpponentSpec& spec,
+                                             const std::optional<AgentCheckpoint>& ckpt, Role role,
+                                             const EnvConfig& cfg, int obs_dim,
+                                             const std::vector<std::string>& channels,
+                                             uint64_t seed, bool deterministic) {
+  if (spec.kind == OpponentSpec::kNone) return nullptr;
+  if (spec.kind == OpponentSpec::kScripted && !spec.mix.empty())
+    return std::make_unique<MixedScriptedPolicy>(spec.mix, seed);
+  if (spec.kind == OpponentSpec::kScripted)
+    return std::make_unique<ScriptedPolicy>(spec.scripted, seed);
+  if (!ckpt)
+    throw std::invalid_argument("opponent '" + spec.path + "': its checkpoint was not loaded");
+  Agent o = from_checkpoint(*ckpt, spec.path);
+  if (o.spec().role != role_name(role))
+    throw std::invalid_argument(fmt::format("opponent {}: a {} checkpoint cannot play the {} rod",
+                                            spec.path, o.spec().role, role_name(role)));
+  if (o.spec().net.obs_dim != obs_dim)
+    throw std::invalid_argument(
+        fmt::format("opponent {}: trained on {} observation values, this task gives the {} {}",
+                    spec.path, o.spec().net.obs_dim, role_name(role), obs_dim));
+  if (o.spec().channels != channels)
+    throw std::invalid_argument(fmt::format(
+        "opponent {}: trained with other observation channels than this task's", spec.path));
+  if ((o.spec().net.head == HeadKind::continuous) != (cfg.action_space == ActionSpace::continuous))
+    throw std::invalid_argument(
+        fmt::format("opponent {}: its action space ({}) differs from the task's", spec.path,
+                    o.action_space_name()));
+  return std::make_unique<AgentPolicy>(std::move(o), spec.path, seed, deterministic);
+}
+
+void Trainer::collect(EpisodeTally& ep, double& sim_s, double& inference_s) {
+  const int T = cfg_.n_steps_per_env;
+  Learner& l = *learner_;
+  runner_->clear_tallies();
+  for (int t = 0; t < T; ++t) {
+    const auto t0 = Clock::now();
+    // act: one batched forward pass of the learner over all environments, and the opponent
+    l.begin_step(t);
+    runner_->act();
+    const auto t1 = Clock::now();
+    // step: written straight into the rollout's slot t
+    StepOutputs out = l.slot_outputs(t);
+    out.final_obs[int(role())] = final_obs_.data();
+    runner_->step(out);
+    const auto t2 = Clock::now();
+    // record and bootstrap
+    l.end_step(t, *runner_, final_obs_.data());
+    const auto t3 = Clock::now();
+    inference_s += seconds(t0, t1) + seconds(t2, t3);
+    sim_s += seconds(t1, t2);
+  }
+  ep = runner_->tally(0);
+  const auto t0 = Clock::now();
+  l.finish_collection();
+  inference_s += seconds(t0, Clock::now());
+}
+
+PpoMetrics Trainer::update() {
+  PpoMetrics m;
+  arena_->arena.execute([&] { m = learner_->update(); });
+  return m;
+}
+
+RolloutReport Trainer::train_rollout() {
+  RolloutReport r;
+  const auto t0 = Clock::now();
+  collect(r.episodes, r.sim_s, r.inference_s);
+  const auto t1 = Clock::now();
+  r.ppo = update();
+  const auto t2 = Clock::now();
+  r.update_s = seconds(t1, t2);
+  agent().wall_s += seconds(t0, t2);
+  r.samples = agent().samples;
+  r.rollouts = agent().rollouts;
+  r.rollout_samples = cfg_.rollout_transitions();
+  r.wall_s = agent().wall_s;
+  r.ep_rew_mean = learner_->ep_rew_mean();
+  r.ep_len_mean = learner_->ep_len_mean();
+  return r;
+}
+
+AgentCheckpoint Trainer::checkpoint() const {
+  AgentCheckpoint c = to_checkpoint(agent(), train_config_to_json(cfg_), config_to_json(env_cfg_));
+  c.trainer_state_json = save_state();
+  return c;
+}
+
+// --- trainer state (JSON) ---------------------------------------------------------------
+
+std::string Trainer::save_state() const {
+  json j;
+  j["format"] = "foos-trainer-state-1";
+  j["num_envs"] = cfg_.num_envs;
+  j["seed"] = cfg_.seed;
+  json env;
+  for (const StateField& f : env_->export_state())
+    std::visit([&](const auto& lanes) { env[f.name] = lanes; }, f.lanes);
+  j["env"] = env;
+  j["ep_return"] = runner_->episode_returns(role());
+  j["ep_return_opponent"] = runner_->episode_returns(other(role()));
+  j["ep_steps"] = runner_->episode_steps();
+  json w = json::array();
+  for (const auto& [r, l] : learner_->window()) w.push_back({r, l});
+  j["window"] = w;
+  if (opponent_ && !opponent_->rng_state().empty()) j["opponent_rng"] = opponent_->rng_state();
+  if (obs_hist_) j["obs_histograms"] = obs_hist_->to_json();
+  if (learner_->self_imitation().enabled())
+    j["self_imitation"] = learner_->self_imitation().state();
+  return j.dump();
+}
+
+void Trainer::restore_state(const std::string& text) {
+  json j;
+  try {
+    j = json::parse(text);
+  } catch (const json::exception& e) {
+    throw std::invalid_argument(std::string("trainer state: not a foos trainer state file: ") +
+                                e.what());
+  }
+  try {
+    if (j.at("format") != "foos-trainer-state-1")
+      throw std::invalid_argument("trainer state: unknown format (expected foos-trainer-state-1)");
+    const int E = cfg_.num_envs;
+    if (j.at("num_envs").get<int>() != E || j.at("seed").get<uint64_t>() != cfg_.seed)
+      throw std::invalid_argument(
+          "trainer state: saved for a different num_envs or seed than the config");
+    // the engine's fields, typed as the engine exports them
+    std::vector<StateField> fields = env_->export_state();
+    const json& env = j.at("env");
+    for (StateField& f : fields) {
+      if (!env.contains(f.name))
+        throw std::invalid_argument(
+            fmt::format("trainer state: no batch state field '{}'", f.name));
+      std::visit([&](auto& lanes) { env.at(f.name).get_to(lanes); }, f.lanes);
+    }
+    env_->import_state(fields, "trainer state");
+    std::vector<double>& ret = runner_->episode_returns(role());
+    std::vector<double>& opp_ret = runner_->episode_returns(other(role()));
+    std::vector<int32_t>& steps = runner_->episode_steps();
+    ret = j.at("ep_return").get<std::vector<double>>();
+    steps = j.at("ep_steps").get<std::vector<int32_t>>();
+    // states before the runner kept the opponent's returns (never reported) have none
+    opp_ret = j.contains("ep_return_opponent")
+                  ? j.at("ep_return_opponent").get<std::vector<double>>()
+                  : std::vector<double>(size_t(E), 0.0);
+    if (int(ret.size()) != E || int(steps.size()) != E || int(opp_ret.size()) != E)
+      throw std::invalid_argument("trainer state: episode accumulators do not match num_envs");
+    std::deque<std::pair<double, double>> window;
+    for (const auto& p : j.at("window"))
+      window.emplace_back(p.at(0).get<double>(), p.at(1).get<double>());
+    learner_->set_window(std::move(window));
+    if (opponent_ && !opponent_->rng_state().empty())
+      opponent_->set_rng_state(j.at("opponent_rng").get<std::vector<uint64_t>>());
+    if (obs_hist_) {
+      if (!j.contains("obs_histograms"))
+        throw std::invalid_argument(
+            "trainer state: no obs_histograms (the run was started without "
+            "record_obs_histograms); resume it with record_obs_histograms false, or start a new "
+            "run");
+      *obs_hist_ = ObsHistograms::from_json(j.at("obs_histograms"), "trainer state obs_histograms");
+      if (obs_hist_->dims != learner_->buffer().D)
+        throw std::invalid_argument(
+            "trainer state: obs_histograms do not match the observation size");
+    }
+    if (learner_->self_imitation().enabled()) {
+      if (!j.contains("self_imitation"))
+        throw std::invalid_argument(
+            "trainer state: no self_imitation store (the run was started with sil_updates 0); "
+            "resume it with sil_updates 0, or start a new run");
+      learner_->self_imitation().restore(j.at("self_imitation"));
+    }
+  } catch (const json::exception& e) {
+    throw std::invalid_argument(std::string("trainer state: ") + e.what());
+  }
+  // The current observations are a function of the restored state and the (restored)
+  // normaliser statistics: rewrite them exactly as the last step did.
+  env_->write_observations(role(), learner_->obs_slot(0));
+  learner_->restore_observation(learner_->obs_slot(0));
+  runner_->write_observations();
+}
+
+}  // namespace foos

@@ -1,0 +1,150 @@
+// Single-agent PPO training on the batched simulator: rollout collection (zero copies: the
+// engine writes observations, rewards and flags straight into the rollout storage), GAE
+// with the truncation bootstrap, and the PPO update.
+//
+// One step of collection, for all E environments at once, through the episode runner
+// (rl/agents/episode_runner.h) with the learner and the opponent as its two policies:
+//   act        one batched actor + critic forward over obs[t] ([E][D], normalised), the
+//              sampled actions, their log-probs and values written into the rollout; the
+//              opponent rod: scripted (idle / random / tracker) or a frozen agent;
+//   step       env.step writes obs[t+1], reward[t], terminated[t], truncated[t], events[t]
+//              and the final observations of ended episodes; the runner tallies the raw
+//              episode statistics;
+//   record     done flags, the last-100 episode window, VecNormalize (update with obs[t+1],
+//              normalise it in place; optional reward scaling);
+//   bootstrap  r += gamma V(final_obs) where the time limit cut an episode.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "engine/env.h"
+#include "engine/scripted_policy.h"
+#include "rl/agents/agent.h"
+#include "rl/agents/agent_policy.h"
+#include "rl/agents/episode_runner.h"
+#include "rl/config/train_config.h"
+#include "rl/files/checkpoint.h"
+#include "rl/train/learner.h"
+#include "rl/train/obs_histogram.h"
+#include "rl/train/ppo.h"
+#include "rl/train/pretrain.h"
+
+namespace foos {
+
+class ArenaHolder;
+
+struct RolloutReport {
+  int64_t samples = 0;  // learner transitions so far
+  int64_t rollouts = 0;
+  int64_t rollout_samples = 0;  // transitions in this rollout (num_envs * n_steps_per_env)
+  double wall_s = 0;            // training time so far (across resumes)
+  EpisodeTally episodes;        // episodes that ended during this rollout (raw rewards)
+  double ep_rew_mean = 0, ep_len_mean = 0;  // SB3 rollout/ep_*_mean: the last 100 episodes
+  PpoMetrics ppo;
+  double sim_s = 0, inference_s = 0, update_s = 0;  // this rollout's split
+};
+
+// The opponent rod: none (absent), scripted or a frozen agent.
+struct OpponentSpec {
+  enum Kind { kNone, kScripted, kAgent } kind = kNone;
+  ScriptedKind scripted = ScriptedKind::tracker;  // kScripted with an empty mix
+  std::vector<ScriptedKind> mix;  // a scripted mixture, one kind per environment in turn
+  std::string path;               // agent checkpoint
+};
+
+// The training config's choices as the types the code works with, parsed once here (the
+// config itself keeps the strings of its JSON file): the learner's rod, its opponent, the
+// engine's task and the action space.
+struct TrainTask {
+  Role role = Role::striker;
+  OpponentSpec opponent;
+  Task env_task = Task::striker;  // env_task, with auto resolved
+  ActionSpace action_space = ActionSpace::multi_discrete;
+};
+// Throws TrainConfigError for a config that validate() would refuse.
+TrainTask resolve_task(const TrainConfig& cfg);
+
+// The learner's agent and its PPO settings, from the config.
+AgentSpec make_agent_spec(const TrainConfig& cfg, const TrainTask& task, int obs_dim,
+                          const std::vector<std::string>& channels);
+PpoConfig make_ppo_config(const TrainConfig& cfg);
+
+// Resolves cfg.opponent ("default" per task) and checks that it makes sense for the task.
+OpponentSpec resolve_opponent(const TrainConfig& cfg);
+// The opponent as a policy for rod `role` of env config `cfg` (null for kNone). A frozen
+// agent is built from `ckpt` (its loaded checkpoint) and checked against the rod: its role,
+// observation size and channels, action space. `seed` keys its random stream.
+std::unique_ptr<Policy> make_opponent_policy(const OpponentSpec& spec,
+                                             const std::optional<AgentCheckpoint>& ckpt, Role role,
+                                             const EnvConfig& cfg, int obs_dim,
+                                             const std::vector<std::string>& channels,
+                                             uint64_t seed, bool deterministic);
+// The engine config of a training run: the table (cfg.table or the default), the task's
+// mode, action space, shaping gamma = cfg.gamma and goalkeeper presence.
+EnvConfig make_env_config(const TrainConfig& cfg);
+
+class Trainer {
+ public:
+  // A fresh run (agent initialised from cfg.seed). A frozen agent opponent is loaded from
+  // its checkpoint file by the caller (opponent_ckpt) so that rl/ does not depend on files;
+  // so are the demonstrations of cfg.pretrain (`demos`): the agent is behaviour-cloned on
+  // them (rl/train/pretrain.h) before it takes its first observation.
+  Trainer(const TrainConfig& cfg, const std::optional<AgentCheckpoint>& opponent_ckpt,
+          const Demonstrations* demos = nullptr);
+  // Continue from a checkpoint() of this trainer (agent plus trainer_state_json); the
+  // continuation is bit-identical to the uninterrupted run.
+  Trainer(const TrainConfig& cfg, const std::optional<AgentCheckpoint>& opponent_ckpt,
+          const AgentCheckpoint& resume);
+  ~Trainer();
+
+  // Collects one rollout and runs the PPO update on it.
+  RolloutReport train_rollout();
+  void collect(EpisodeTally& ep, double& sim_s, double& inference_s);
+  PpoMetrics update();
+
+  bool done() const { return agent().samples >= cfg_.samples; }
+  const TrainConfig& config() const { return cfg_; }
+  const EnvConfig& env_config() const { return env_cfg_; }
+  Agent& agent() { return learner_->agent(); }
+  const Agent& agent() const { return learner_->agent(); }
+  Role role() const { return task_.role; }
+  const TrainTask& task() const { return task_; }
+  BatchEnv& env() { return *env_; }
+  const RolloutBuffer& buffer() const { return learner_->buffer(); }
+  const Learner& learner() const { return *learner_; }
+  // What the imitation warm start did (a fresh run with demonstrations), else empty.
+  const std::optional<PretrainReport>& pretrain_report() const { return pretrain_; }
+  // The histograms of the raw observations the learner saw (cfg.record_obs_histograms; kept
+  // in the trainer state, so they continue across a resume), else null.
+  const ObsHistograms* obs_histograms() const { return obs_hist_.get(); }
+
+  // The agent plus trainer_state_json (save_state()), so that it can be resumed.
+  AgentCheckpoint checkpoint() const;
+  // The state outside the agent that a bit-identical resume needs (the batch state of every
+  // environment, running episode returns, the episode window, the opponent's random
+  // stream), as JSON text (floats round-trip exactly).
+  std::string save_state() const;
+
+ private:
+  // The batch, the opponent and the learner (playing `agent`, or a fresh agent when null).
+  void init(const std::optional<AgentCheckpoint>& opponent_ckpt, std::optional<Agent> agent);
+  void restore_state(const std::string& text);
+
+  TrainConfig cfg_;
+  EnvConfig env_cfg_;
+  TrainTask task_;
+  std::unique_ptr<BatchEnv> env_;
+  std::unique_ptr<Learner> learner_;
+  std::unique_ptr<Policy> opponent_;
+  std::unique_ptr<EpisodeRunner> runner_;
+  std::unique_ptr<ArenaHolder> arena_;
+  AlignedVector<float> final_obs_;
+  std::optional<PretrainReport> pretrain_;  // [E][D] final observations of the learner's rod
+  std::unique_ptr<ObsHistograms> obs_hist_;
+};
+
+}  // namespace foos
