@@ -38,13 +38,12 @@ void run_bench_tournament(const BenchTournamentArgs& a) {
   for (Channel c : cfg.effective_channels()) channels.push_back(channel_name(c));
   std::vector<std::unique_ptr<Policy>> owned;
   std::vector<Policy*> side[kNumRoles];
-  const BatchEnv probe(cfg, 1, 0, 1);
   for (Role role : {Role::striker, Role::goalkeeper})
     for (int i = 0; i < a.ensemble; ++i) {
       TrainConfig t = lc.train;
       t.task = role_name(role);
       t.opponent = "tracker";
-      const AgentSpec spec = make_agent_spec(t, resolve_task(t), probe.obs_dim(role), channels);
+      const AgentSpec spec = make_agent_spec(t, resolve_task(t), observation_dim(cfg, role), channels);
       owned.push_back(std::make_unique<AgentPolicy>(Agent(spec, uint64_t(100 + int(role) * 10 + i)),
                                                     fmt::format("{}-{}", role_name(role), i), 0,
                                                     true));

@@ -173,8 +173,7 @@ bool torch_available(const BenchPpoArgs& a) {
 
 void run_bench_ppo(const BenchPpoArgs& a) {
   EnvConfig ecfg;
-  BatchEnv env(ecfg, 1, 0, 1);
-  const int obs_dim = env.obs_dim(Role::striker);
+  const int obs_dim = observation_dim(ecfg, Role::striker);
   const int head_out = 22;
   const double peak = gemm_peak(a.threads);
   const bool torch = !a.no_torch && torch_available(a);

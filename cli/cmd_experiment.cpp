@@ -26,6 +26,7 @@
 #include "cli/progress.h"
 #include "rl/distributed/mpi_world.h"
 #include "rl/experiments/experiment.h"
+#include "rl/files/clock.h"
 #include "rl/files/file_io.h"
 #ifdef FOOS_HAVE_VIEW
 #include "view/experiment_report.h"
@@ -36,7 +37,6 @@ namespace foos::cli {
 namespace {
 
 namespace fs = std::filesystem;
-using Clock = std::chrono::steady_clock;
 
 struct ExperimentArgs {
   std::string name, budget = "quick", out, importance;
@@ -388,9 +388,6 @@ class ExperimentLine {
   double elapsed() const { return seconds_since(start_); }
 
  private:
-  static double seconds_since(Clock::time_point t) {
-    return std::chrono::duration<double>(Clock::now() - t).count();
-  }
   std::string name_;
   bool tty_;
   Clock::time_point start_ = Clock::now(), last_ = Clock::now() - std::chrono::hours(1);

@@ -110,11 +110,7 @@ int run_plan(const PlanArgs& a, const CLI::App& cmd) {
   if (os.kind == OpponentSpec::kAgent) ckpt = load_agent_checkpoint(os.path);
   std::vector<std::string> channels;
   for (Channel c : cfg.effective_channels()) channels.push_back(channel_name(c));
-  int keeper_dim = 0;
-  {
-    BatchEnv probe(cfg, 1, 0, 1);
-    keeper_dim = probe.obs_dim(Role::goalkeeper);
-  }
+  const int keeper_dim = observation_dim(cfg, Role::goalkeeper);
   // The goalkeeper plays deterministically: a frozen agent takes its most likely action.
   const OpponentFactory opponent = [&]() -> std::unique_ptr<Policy> {
     return make_opponent_policy(os, ckpt, Role::goalkeeper, cfg, keeper_dim, channels, a.seed,

@@ -25,6 +25,7 @@
 #include "rl/agents/agent_checkpoint.h"
 #include "rl/files/checkpoint_io.h"
 #include "rl/files/checkpoint_rotation.h"
+#include "rl/files/clock.h"
 #include "rl/files/file_io.h"
 #include "rl/search/demonstrations.h"
 #include "rl/train/evaluate.h"
@@ -40,7 +41,6 @@ namespace foos::cli {
 namespace {
 
 namespace fs = std::filesystem;
-using Clock = std::chrono::steady_clock;
 
 struct TrainArgs {
   std::string task, opponent, preset = "paper", config, out, resume;
@@ -84,14 +84,8 @@ struct Run {
 
 // The newest checkpoint of the run in `dir`: agent.ckpt or the latest periodic one,
 // whichever has more rollouts.
-AgentCheckpoint newest_checkpoint(const std::string& dir, const TrainConfig& cfg) {
-  std::vector<std::string> candidates;
-  const std::string fin = (fs::path(dir) / "agent.ckpt").string();
-  if (fs::exists(fin)) candidates.push_back(fin);
-  const fs::path cdir = fs::path(dir) / "checkpoints";
-  if (fs::exists(cdir))
-    if (auto l = CheckpointRotation(cdir.string(), cfg.checkpoint_keep).latest())
-      candidates.push_back(*l);
+AgentCheckpoint newest_checkpoint(const std::string& dir) {
+  const std::vector<std::string> candidates = run_checkpoints(dir);
   if (candidates.empty())
     throw std::runtime_error(
         fmt::format("--resume {}: no agent.ckpt and no checkpoints/ckpt-*.ckpt there", dir));
@@ -118,7 +112,7 @@ Run resolve_run(const TrainArgs& a, const CLI::App& cmd) {
                         a.resume, opt));
     cfg = load_train_config((fs::path(a.resume) / "config.json").string(), TrainConfig{});
     if (run.out.empty()) run.out = a.resume;
-    run.resume = newest_checkpoint(a.resume, cfg);
+    run.resume = newest_checkpoint(a.resume);
     fmt::print(stderr, "foos train: resuming from rollout {} ({} samples)\n", run.resume->rollouts,
                run.resume->samples);
   } else {
@@ -213,9 +207,6 @@ class ProgressLine {
   double elapsed() const { return seconds_since(start_); }
 
  private:
-  static double seconds_since(Clock::time_point t) {
-    return std::chrono::duration<double>(Clock::now() - t).count();
-  }
   bool quiet_, tty_;
   int64_t start_samples_;
   Clock::time_point start_ = Clock::now(), last_print_ = Clock::now() - std::chrono::hours(1);

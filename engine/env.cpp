@@ -117,6 +117,13 @@ struct BatchEnv::Impl {
   explicit Impl(int threads) : arena(threads > 0 ? threads : tbb::task_arena::automatic) {}
 };
 
+int observation_dim(const EnvConfig& cfg, Role r) {
+  validate(cfg, "config");
+  int d = 0;
+  for (Channel c : cfg.effective_channels()) d += channel_dim(cfg, r, c);
+  return d;
+}
+
 BatchEnv::BatchEnv(const EnvConfig& cfg, int num_envs, uint64_t seed, int threads, int first_env)
     : cfg_(cfg), num_envs_(num_envs), first_env_(first_env), seed_(seed) {
   validate(cfg_, "config");
@@ -134,11 +141,7 @@ BatchEnv::BatchEnv(const EnvConfig& cfg, int num_envs, uint64_t seed, int thread
   impl_ = std::make_unique<Impl>(threads);
   impl_->params = make_step_params(cfg_);
   impl_->channels = cfg_.effective_channels();
-  for (Role r : {Role::goalkeeper, Role::striker}) {
-    int d = 0;
-    for (Channel c : impl_->channels) d += channel_dim(cfg_, r, c);
-    obs_dim_[int(r)] = d;
-  }
+  for (Role r : {Role::goalkeeper, Role::striker}) obs_dim_[int(r)] = observation_dim(cfg_, r);
   state_.resize(padded_);
   reset(nullptr, nullptr);
 }

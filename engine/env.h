@@ -101,6 +101,10 @@ struct BallStart {
   float vel[3];
 };
 
+// Observation values per environment that rod `r` sees under `cfg` (its channels, the
+// figures per rod): what BatchEnv::obs_dim(r) gives, without a batch. Validates cfg.
+int observation_dim(const EnvConfig& cfg, Role r);
+
 class BatchEnv {
  public:
   // threads: 0 = all cores. The batch is padded internally to a multiple of chunk_lanes().

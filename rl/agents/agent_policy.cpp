@@ -55,11 +55,9 @@ void LearnerPolicy::act(const ActRequest& req, int32_t* bins, float* actions) {
 std::unique_ptr<Policy> make_agent_policy(const std::string& path, Role role, const EnvConfig& cfg,
                                           uint64_t seed, bool deterministic) {
   const AgentCheckpoint ck = load_agent_checkpoint(path);
-  // obs_dim depends on the table (figures per rod) and the channels: ask the engine
-  const BatchEnv probe(cfg, 1, seed, 1);
   std::vector<std::string> channels;
   for (Channel c : cfg.effective_channels()) channels.push_back(channel_name(c));
-  expect_observation_spec(ck, role_name(role), channels, probe.obs_dim(role), path);
+  expect_observation_spec(ck, role_name(role), channels, observation_dim(cfg, role), path);
   const bool continuous = cfg.action_space == ActionSpace::continuous;
   expect_action_spec(
       ck, action_space_name(cfg.action_space),

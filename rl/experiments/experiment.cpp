@@ -15,6 +15,7 @@
 #include "rl/agents/agent_checkpoint.h"
 #include "rl/experiments/importance.h"
 #include "rl/files/checkpoint_io.h"
+#include "rl/files/checkpoint_rotation.h"
 #include "rl/files/file_io.h"
 #include "rl/train/obs_histogram.h"
 #include "rl/train/trainer.h"
@@ -263,27 +264,11 @@ std::string variant_table_json(const ExperimentVariant& v) {
 ExperimentRun::State run_state(const std::string& run_dir, int64_t samples, bool want_eval,
                                int64_t* samples_done) {
   int64_t done = 0;
-  bool any = false;
-  const fs::path fin = fs::path(run_dir) / "agent.ckpt";
-  if (fs::exists(fin)) {
-    done = load_agent_checkpoint(fin.string()).samples;
-    any = true;
-  }
-  const fs::path cdir = fs::path(run_dir) / "checkpoints";
-  if (fs::is_directory(cdir)) {
-    // the newest periodic checkpoint (names sort by age; read only, unlike CheckpointRotation)
-    std::string newest;
-    for (const auto& e : fs::directory_iterator(cdir)) {
-      const std::string n = e.path().filename().string();
-      if (n.rfind("ckpt-", 0) == 0 && e.path().extension() == ".ckpt" && n > newest) newest = n;
-    }
-    if (!newest.empty()) {
-      done = std::max(done, load_agent_checkpoint((cdir / newest).string()).samples);
-      any = true;
-    }
-  }
+  const std::vector<std::string> saved = run_checkpoints(run_dir);
+  for (const std::string& c : saved) done = std::max(done, load_agent_checkpoint(c).samples);
   if (samples_done) *samples_done = done;
-  if (!any) return ExperimentRun::State::fresh;
+  if (saved.empty()) return ExperimentRun::State::fresh;
+  const fs::path fin = fs::path(run_dir) / "agent.ckpt";
   if (fs::exists(fin) && load_agent_checkpoint(fin.string()).samples >= samples)
     return want_eval && !fs::exists(fs::path(run_dir) / "eval.json")
                ? ExperimentRun::State::evaluate

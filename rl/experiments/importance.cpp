@@ -28,12 +28,11 @@ std::vector<ChannelSpan> channel_spans(const EnvConfig& cfg, Role role) {
   for (Channel c : cfg.effective_channels()) {
     EnvConfig one = cfg;
     one.channels = {c};
-    const BatchEnv probe(one, 1, 0, 1);
-    spans.push_back({channel_name(c), at, probe.obs_dim(role)});
-    at += probe.obs_dim(role);
+    const int width = observation_dim(one, role);
+    spans.push_back({channel_name(c), at, width});
+    at += width;
   }
-  const BatchEnv all(cfg, 1, 0, 1);
-  if (at != all.obs_dim(role))
+  if (at != observation_dim(cfg, role))
     throw std::logic_error("channel_spans: the channels' widths do not add up to obs_dim");
   return spans;
 }

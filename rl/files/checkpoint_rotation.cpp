@@ -86,10 +86,10 @@ void CheckpointRotation::prune(const std::string& keep) {
   }
 }
 
-std::vector<std::string> CheckpointRotation::list() const {
+std::vector<std::string> CheckpointRotation::periodic_checkpoints(const std::string& dir) {
   std::vector<std::pair<int64_t, std::string>> found;
   std::error_code ec;
-  for (const auto& e : fs::directory_iterator(dir_, ec)) {
+  for (const auto& e : fs::directory_iterator(dir, ec)) {
     const std::string name = e.path().filename().string();
     // ckpt-<digits>.ckpt
     if (name.size() < 11 || name.rfind("ckpt-", 0) != 0 ||
@@ -111,6 +111,16 @@ std::optional<std::string> CheckpointRotation::latest() const {
   auto files = list();
   if (files.empty()) return std::nullopt;
   return files.back();
+}
+
+std::vector<std::string> run_checkpoints(const std::string& run_dir) {
+  std::vector<std::string> out;
+  const fs::path fin = fs::path(run_dir) / "agent.ckpt";
+  if (fs::exists(fin)) out.push_back(fin.string());
+  const auto periodic =
+      CheckpointRotation::periodic_checkpoints((fs::path(run_dir) / "checkpoints").string());
+  if (!periodic.empty()) out.push_back(periodic.back());
+  return out;
 }
 
 }  // namespace foos

@@ -26,7 +26,9 @@ class CheckpointRotation {
   std::string save(const AgentCheckpoint& ckpt, std::optional<double> score = std::nullopt);
 
   // The periodic checkpoints in the folder, oldest first.
-  std::vector<std::string> list() const;
+  std::vector<std::string> list() const { return periodic_checkpoints(dir_); }
+  // The same for any folder, read only (no rotation is created there).
+  static std::vector<std::string> periodic_checkpoints(const std::string& dir);
   // The newest periodic checkpoint (what --resume DIR continues from), if any.
   std::optional<std::string> latest() const;
   std::string best_path() const;
@@ -41,5 +43,9 @@ class CheckpointRotation {
 
   void prune(const std::string& keep);  // delete the oldest beyond keep_last_, never `keep`
 };
+
+// The checkpoints a training run's folder holds, those that exist: DIR/agent.ckpt (the final
+// one) and the newest of DIR/checkpoints/ckpt-*.ckpt (read only).
+std::vector<std::string> run_checkpoints(const std::string& run_dir);
 
 }  // namespace foos

@@ -24,6 +24,7 @@
 #include "rl/agents/stats.h"
 #include "rl/distributed/mpi_world.h"
 #include "rl/files/checkpoint_io.h"
+#include "rl/files/clock.h"
 #include "rl/files/file_io.h"
 #include "rl/train/learner.h"
 #include "rl/train/train_progress.h"
@@ -33,13 +34,8 @@ namespace foos {
 
 namespace fs = std::filesystem;
 using json = nlohmann::json;
-using Clock = std::chrono::steady_clock;
 
 namespace {
-
-double seconds_since(Clock::time_point t) {
-  return std::chrono::duration<double>(Clock::now() - t).count();
-}
 
 // SplitMix64 (Steele, Lea, Flood 2014): independent seeds for each use of the league seed.
 uint64_t mix(uint64_t seed, uint64_t a, uint64_t b = 0) {
@@ -289,8 +285,8 @@ class LeagueRun {
         arena_(cfg_.threads),
         speeds_(size_t(comm_.size()), 1.0) {
     for (Channel c : env_cfg_.effective_channels()) channels_.push_back(channel_name(c));
-    const BatchEnv probe(env_cfg_, 1, 0, 1);  // observation sizes depend on table and channels
-    for (Role r : {Role::goalkeeper, Role::striker}) obs_dim_[int(r)] = probe.obs_dim(r);
+    for (Role r : {Role::goalkeeper, Role::striker})
+      obs_dim_[int(r)] = observation_dim(env_cfg_, r);
     const int n = cfg_.ensemble;
     samples_total_ = int64_t(2) * n * cfg_.iterations * cfg_.rollouts_per_iteration *
                      cfg_.train.rollout_transitions();

@@ -7,6 +7,7 @@
 
 #include "rl/agents/episode_runner.h"
 #include "rl/agents/stats.h"
+#include "rl/files/clock.h"
 
 namespace foos {
 
@@ -42,10 +43,6 @@ std::vector<double> per_pair(const TournamentResult& r, double (EpisodeTally::*f
   std::vector<double> v;
   for (const EpisodeTally& t : r.pairs) v.push_back((t.*f)());
   return v;
-}
-
-double seconds_since(std::chrono::steady_clock::time_point t) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
 }
 
 // Plays `matches` in a batch of `envs` environments numbered from first_env, two episodes

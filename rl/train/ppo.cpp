@@ -17,16 +17,13 @@ PpoMetrics ppo_update(ActorCritic<float>& net, Adam& adam, Rng& rng, const Rollo
   const bool discrete = spec.head == HeadKind::multi_discrete;
   const int mbs = std::max(1, std::min(cfg.minibatch_size, N));
   net.reserve(mbs);
-  s.obs.resize(size_t(mbs) * D);
-  if (discrete)
-    s.act_bins.resize(size_t(mbs) * K);
-  else
-    s.act_values.resize(size_t(mbs) * K);
-  s.logp.resize(mbs);
-  s.values.resize(mbs);
-  s.adv.resize(mbs);
-  s.ret.resize(mbs);
+  s.mb.resize(mbs, D, K, discrete);
   s.perm.resize(N);
+  StepRows rows;
+  rows.D = D, rows.K = K;
+  rows.obs = data.obs, rows.bins = data.act_bins, rows.values = data.act_values;
+  rows.logp = data.logp, rows.old_values = data.values, rows.advantages = data.advantages;
+  rows.returns = data.returns;
 
   PpoMetrics m;
   double pg = 0, vl = 0, el = 0, cf = 0, gn = 0;
@@ -42,27 +39,8 @@ PpoMetrics ppo_update(ActorCritic<float>& net, Adam& adam, Rng& rng, const Rollo
     kl_count = 0;
     for (int start = 0; start < N; start += mbs) {
       const int M = std::min(mbs, N - start);
-      for (int j = 0; j < M; ++j) {
-        const size_t i = s.perm[start + j];
-        std::memcpy(&s.obs[size_t(j) * D], data.obs + i * D, sizeof(float) * D);
-        if (discrete)
-          std::memcpy(&s.act_bins[size_t(j) * K], data.act_bins + i * K, sizeof(int32_t) * K);
-        else
-          std::memcpy(&s.act_values[size_t(j) * K], data.act_values + i * K, sizeof(float) * K);
-        s.logp[j] = data.logp[i];
-        s.values[j] = data.values[i];
-        s.adv[j] = data.advantages[i];
-        s.ret[j] = data.returns[i];
-      }
-      MinibatchView<float> mb;
-      mb.M = M;
-      mb.obs = s.obs.data();
-      mb.act_bins = discrete ? s.act_bins.data() : nullptr;
-      mb.act_values = discrete ? nullptr : s.act_values.data();
-      mb.old_logp = s.logp.data();
-      mb.old_values = s.values.data();
-      mb.advantages = s.adv.data();
-      mb.returns = s.ret.data();
+      s.mb.gather(rows, &s.perm[size_t(start)], M);
+      const MinibatchView<float> mb = s.mb.view(M);
       const PpoLossTerms t = net.ppo_loss(mb, cfg.loss, true, cfg.parallel);
       pg += t.policy_loss;
       vl += t.value_loss;

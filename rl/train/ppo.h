@@ -8,6 +8,7 @@
 
 #include "rl/nets/actor_critic.h"
 #include "rl/nets/adam.h"
+#include "rl/nets/minibatch.h"
 #include "rl/nets/rng.h"
 #include "rl/train/self_imitation.h"
 
@@ -50,8 +51,7 @@ struct PpoMetrics {
 
 // Gathered minibatch buffers, sized once.
 struct PpoScratch {
-  AlignedVector<float> obs, act_values, logp, values, adv, ret;
-  AlignedVector<int32_t> act_bins;
+  Minibatch mb;
   std::vector<uint32_t> perm;
 };
 

@@ -7,6 +7,7 @@
 #include <cstring>
 
 #include "rl/nets/adam.h"
+#include "rl/nets/minibatch.h"
 #include "rl/nets/rng.h"
 
 namespace foos {
@@ -83,9 +84,12 @@ PretrainReport pretrain_agent(Agent& agent, const Demonstrations& d, const Pretr
   const int mbs = int(std::min<int64_t>(pc.minibatch_size, N));
   net.reserve(mbs);
   std::vector<uint32_t> perm(static_cast<size_t>(N));
-  AlignedVector<float> mo(size_t(mbs) * D), mv(md ? 0 : size_t(mbs) * 2),
-      mr(static_cast<size_t>(mbs));
-  std::vector<int32_t> mb_bins(md ? size_t(mbs) * 2 : 0);
+  Minibatch minibatch;
+  minibatch.resize(mbs, D, 2, md);
+  StepRows rows;
+  rows.D = D, rows.K = 2;
+  rows.obs = obs.data(), rows.bins = bins.data(), rows.values = values.data();
+  rows.returns = ret.data();
   for (int epoch = 0; epoch < pc.epochs; ++epoch) {
     for (int64_t i = 0; i < N; ++i) perm[size_t(i)] = uint32_t(i);
     for (int64_t i = N - 1; i > 0; --i)
@@ -94,22 +98,8 @@ PretrainReport pretrain_agent(Agent& agent, const Demonstrations& d, const Pretr
     int64_t seen = 0;
     for (int64_t start = 0; start < N; start += mbs) {
       const int M = int(std::min<int64_t>(mbs, N - start));
-      for (int j = 0; j < M; ++j) {
-        const size_t i = perm[size_t(start + j)];
-        std::memcpy(&mo[size_t(j) * D], &obs[i * D], sizeof(float) * D);
-        if (md)
-          mb_bins[size_t(j) * 2] = bins[i * 2], mb_bins[size_t(j) * 2 + 1] = bins[i * 2 + 1];
-        else
-          mv[size_t(j) * 2] = values[i * 2], mv[size_t(j) * 2 + 1] = values[i * 2 + 1];
-        mr[size_t(j)] = ret[i];
-      }
-      MinibatchView<float> mb;
-      mb.M = M;
-      mb.obs = mo.data();
-      mb.act_bins = md ? mb_bins.data() : nullptr;
-      mb.act_values = md ? nullptr : mv.data();
-      mb.returns = mr.data();
-      const auto t = net.bc_loss(mb, pc.vf_coef, true, false);
+      minibatch.gather(rows, &perm[size_t(start)], M);
+      const auto t = net.bc_loss(minibatch.view(M), pc.vf_coef, true, false);
       nll += t.nll * M;
       vl += t.value_loss * M;
       seen += M;

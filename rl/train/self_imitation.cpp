@@ -58,34 +58,23 @@ SilMetrics SelfImitation::update(ActorCritic<float>& net, Adam& adam, Rng& rng,
   if (!enabled() || ret_.empty()) return m;
   const int M = int(std::min<int64_t>(cfg_.minibatch_size, size()));
   net.reserve(M);
-  mb_obs_.resize(size_t(M) * D_);
-  mb_ret_.resize(size_t(M));
-  if (discrete_)
-    mb_bins_.resize(size_t(M) * K_);
-  else
-    mb_act_.resize(size_t(M) * K_);
+  mb_.resize(M, D_, K_, discrete_);
   for (int u = 0; u < cfg_.updates; ++u) {
+    // the store is a deque (the oldest steps leave at its front): rows are copied one by one
     for (int j = 0; j < M; ++j) {
       const size_t i = size_t(rng.below(uint64_t(size())));
-      std::copy(obs_.begin() + long(i * D_), obs_.begin() + long((i + 1) * D_),
-                mb_obs_.begin() + long(size_t(j) * D_));
+      std::copy(obs_.begin() + long(i * D_), obs_.begin() + long((i + 1) * D_), mb_.obs(j));
       for (int k = 0; k < K_; ++k) {
         const float a = act_[i * K_ + size_t(k)];
         if (discrete_)
-          mb_bins_[size_t(j) * K_ + k] = int32_t(a);
+          mb_.bins(j)[k] = int32_t(a);
         else
-          mb_act_[size_t(j) * K_ + k] = a;
+          mb_.action(j)[k] = a;
       }
-      mb_ret_[size_t(j)] = ret_[i];
+      mb_.ret(j) = ret_[i];
     }
-    norm.normalize(mb_obs_.data(), M);
-    MinibatchView<float> mb;
-    mb.M = M;
-    mb.obs = mb_obs_.data();
-    mb.act_bins = discrete_ ? mb_bins_.data() : nullptr;
-    mb.act_values = discrete_ ? nullptr : mb_act_.data();
-    mb.returns = mb_ret_.data();
-    const auto t = net.sil_loss(mb, cfg_.value_coef, true);
+    norm.normalize(mb_.obs(0), M);
+    const auto t = net.sil_loss(mb_.view(M), cfg_.value_coef, true);
     m.policy_loss += t.policy_loss / cfg_.updates;
     m.value_loss += t.value_loss / cfg_.updates;
     m.positive_fraction += t.positive_fraction / cfg_.updates;

@@ -22,6 +22,7 @@
 
 #include "rl/nets/actor_critic.h"
 #include "rl/nets/adam.h"
+#include "rl/nets/minibatch.h"
 #include "rl/nets/normalizer.h"
 #include "rl/nets/rng.h"
 
@@ -80,9 +81,7 @@ class SelfImitation {
   std::vector<Open> open_;
   std::deque<float> obs_, act_, ret_;  // the store: [steps][D], [steps][K], [steps]
   int64_t added_ = 0;
-  // update scratch
-  std::vector<float> mb_obs_, mb_act_, mb_ret_;
-  std::vector<int32_t> mb_bins_;
+  Minibatch mb_;  // update scratch
 };
 
 }  // namespace foos

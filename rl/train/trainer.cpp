@@ -12,10 +12,10 @@
 #include <variant>
 
 #include "rl/agents/agent_checkpoint.h"
+#include "rl/files/clock.h"
 
 namespace foos {
 
-using Clock = std::chrono::steady_clock;
 using json = nlohmann::json;
 
 class ArenaHolder {
@@ -25,9 +25,6 @@ class ArenaHolder {
 };
 
 namespace {
-double seconds(Clock::time_point a, Clock::time_point b) {
-  return std::chrono::duration<double>(b - a).count();
-}
 constexpr uint64_t kOpponentStream = 0x6f70706f6e656e74ull;  // "opponent"
 }  // namespace
 
@@ -246,13 +243,13 @@ void Trainer::collect(EpisodeTally& ep, double& sim_s, double& inference_s) {
     // record and bootstrap
     l.end_step(t, *runner_, final_obs_.data());
     const auto t3 = Clock::now();
-    inference_s += seconds(t0, t1) + seconds(t2, t3);
-    sim_s += seconds(t1, t2);
+    inference_s += seconds_between(t0, t1) + seconds_between(t2, t3);
+    sim_s += seconds_between(t1, t2);
   }
   ep = runner_->tally(0);
   const auto t0 = Clock::now();
   l.finish_collection();
-  inference_s += seconds(t0, Clock::now());
+  inference_s += seconds_since(t0);
 }
 
 PpoMetrics Trainer::update() {
@@ -268,8 +265,8 @@ RolloutReport Trainer::train_rollout() {
   const auto t1 = Clock::now();
   r.ppo = update();
   const auto t2 = Clock::now();
-  r.update_s = seconds(t1, t2);
-  agent().wall_s += seconds(t0, t2);
+  r.update_s = seconds_between(t1, t2);
+  agent().wall_s += seconds_between(t0, t2);
   r.samples = agent().samples;
   r.rollouts = agent().rollouts;
   r.rollout_samples = cfg_.rollout_transitions();
