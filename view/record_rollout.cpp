@@ -8,6 +8,7 @@
 
 #include "rl/agents/agent_policy.h"
 #include "rl/agents/episode_runner.h"
+#include "rl/nets/seeds.h"
 
 namespace foos {
 
@@ -15,7 +16,7 @@ Replay record_rollout(const Trainer& tr, const std::optional<AgentCheckpoint>& o
                       int64_t rollout, int envs) {
   const TrainConfig& cfg = tr.config();
   const Role role = tr.role(), orole = other(role);
-  const uint64_t seed = cfg.seed ^ 0x7265636f7264ull;  // "record"
+  const uint64_t seed = derive_seed(cfg.seed, SeedUse::recording);
   BatchEnv env(tr.env_config(), envs, seed, 1);
   const std::string me_name = fmt::format("{} (rollout {})", role_name(role), rollout);
   AgentPolicy me(tr.agent(), me_name, seed, true);

@@ -8,13 +8,11 @@
 
 #include "rl/agents/agent_checkpoint.h"
 #include "rl/files/checkpoint_io.h"
+#include "rl/nets/seeds.h"
 
 namespace foos {
 
 namespace {
-// Independent sampling streams for the two rods when agents play stochastically.
-constexpr uint64_t kAgentStream[kNumRoles] = {0x676f616c6b656570ull, 0x737472696b657221ull};
-
 ActionKind kind_of(const Agent& a) {
   return a.spec().net.head == HeadKind::multi_discrete ? ActionKind::bins : ActionKind::continuous;
 }
@@ -63,8 +61,11 @@ std::unique_ptr<Policy> make_agent_policy(const std::string& path, Role role, co
       ck, action_space_name(cfg.action_space),
       continuous ? std::vector<int32_t>{2} : std::vector<int32_t>{cfg.action_bins, cfg.action_bins},
       path);
-  return std::make_unique<AgentPolicy>(from_checkpoint(ck, path), path,
-                                       seed ^ kAgentStream[int(role)], deterministic);
+  return std::make_unique<AgentPolicy>(
+      from_checkpoint(ck, path), path,
+      derive_seed(seed,
+                  role == Role::striker ? SeedUse::frozen_striker : SeedUse::frozen_goalkeeper),
+      deterministic);
 }
 
 std::unique_ptr<Policy> make_policy(const std::string& spec, Role role, const EnvConfig& cfg,

@@ -100,6 +100,7 @@ class EpisodeRunner {
   std::vector<int32_t>& episode_steps() { return ep_steps_; }
 
   BatchEnv& env() { return env_; }
+  const BatchEnv& env() const { return env_; }
   const std::vector<Match>& matches() const { return matches_; }
 
  private:

@@ -17,6 +17,7 @@
 #include "rl/files/checkpoint_io.h"
 #include "rl/files/checkpoint_rotation.h"
 #include "rl/files/file_io.h"
+#include "rl/nets/seeds.h"
 #include "rl/train/obs_histogram.h"
 #include "rl/train/trainer.h"
 
@@ -679,7 +680,7 @@ ImportanceSummary run_importance_test(const std::string& dir, const ExperimentPl
     const Agent agent = from_checkpoint(k, ck);
     ImportanceOptions o;
     o.episodes = plan.eval_episodes;
-    o.seed = seed + 2000;  // not the training's nor eval.json's environments (seed + 1000)
+    o.seed = derive_seed(seed, SeedUse::importance_batch);
     o.threads = threads;
     try {
       per.push_back(

@@ -8,19 +8,11 @@
 
 #include "rl/agents/agent_policy.h"
 #include "rl/agents/episode_runner.h"
+#include "rl/nets/seeds.h"
 
 namespace foos {
 
-namespace {
-
-uint64_t splitmix64(uint64_t x) {
-  x += 0x9e3779b97f4a7c15ull;
-  x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ull;
-  x = (x ^ (x >> 27)) * 0x94d049bb133111ebull;
-  return x ^ (x >> 31);
-}
-
-}  // namespace
+namespace {}  // namespace
 
 std::vector<ChannelSpan> channel_spans(const EnvConfig& cfg, Role role) {
   std::vector<ChannelSpan> spans;
@@ -94,7 +86,7 @@ AgentImportance permutation_importance(const EnvConfig& cfg, Role role, const Ag
     PerturbationScore s;
     s.name = spans[c].name;
     for (int d = 0; d < spans[c].width; ++d) s.dims.push_back(spans[c].begin + d);
-    s.perturbed = eval(&s.dims, splitmix64(opt.seed * 1000 + c + 1));
+    s.perturbed = eval(&s.dims, derive_seed(opt.seed, SeedUse::importance_channel, c));
     s.score = s.perturbed - r.baseline;
     r.channels.push_back(s);
   }
@@ -104,7 +96,8 @@ AgentImportance permutation_importance(const EnvConfig& cfg, Role role, const Ag
         PerturbationScore s;
         s.name = fmt::format("{}[{}]", sp.name, d);
         s.dims = {sp.begin + d};
-        s.perturbed = eval(&s.dims, splitmix64(opt.seed * 1000 + 500 + uint64_t(sp.begin + d) + 1));
+        s.perturbed = eval(
+            &s.dims, derive_seed(opt.seed, SeedUse::importance_dimension, uint64_t(sp.begin + d)));
         s.score = s.perturbed - r.baseline;
         r.dimensions.push_back(s);
       }

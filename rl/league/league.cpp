@@ -26,6 +26,7 @@
 #include "rl/files/checkpoint_io.h"
 #include "rl/files/clock.h"
 #include "rl/files/file_io.h"
+#include "rl/nets/seeds.h"
 #include "rl/train/learner.h"
 #include "rl/train/train_progress.h"
 #include "rl/train/trainer.h"
@@ -36,15 +37,6 @@ namespace fs = std::filesystem;
 using json = nlohmann::json;
 
 namespace {
-
-// SplitMix64 (Steele, Lea, Flood 2014): independent seeds for each use of the league seed.
-uint64_t mix(uint64_t seed, uint64_t a, uint64_t b = 0) {
-  uint64_t z = seed + 0x9e3779b97f4a7c15ull * (1 + a) + 0xbf58476d1ce4e5b9ull * (1 + b);
-  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
-  z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
-  return z ^ (z >> 31);
-}
-enum SeedUse : uint64_t { kSeedAgent = 1, kSeedSweep, kSeedTrain, kSeedCross, kSeedFrozen };
 
 // Fault injection for the tests of resume (docs/league.md): with FOOS_LEAGUE_KILL_AT set to
 // a point's name ("sweep:K" after the sweep of iteration K wrote its matrix, "train:K:R"
@@ -383,7 +375,8 @@ Agent LeagueRun::fresh_agent(Role role, int index) const {
   TrainConfig t = agent_train_config(role, "");
   const TrainTask task = resolve_task(t);
   const AgentSpec spec = make_agent_spec(t, task, obs_dim_[int(role)], channels_);
-  return Agent(spec, mix(cfg_.seed, kSeedAgent, uint64_t(int(role) * 1000 + index)));
+  return Agent(spec,
+               derive_seed(cfg_.seed, SeedUse::league_agent, uint64_t(int(role) * 1000 + index)));
 }
 
 AgentCheckpoint LeagueRun::checkpoint_of(const Agent& a, Role role,
@@ -471,8 +464,9 @@ TournamentResult LeagueRun::sweep(int iteration, const std::string& phase, int e
   report(phase, iteration, int(strikers.size() + goalkeepers.size()));
   TournamentOptions opt;
   opt.episodes_per_pair = episodes;
-  opt.seed =
-      mix(cfg_.seed, phase == "cross-iteration" ? kSeedCross : kSeedSweep, uint64_t(iteration));
+  opt.seed = derive_seed(cfg_.seed,
+                         phase == "cross-iteration" ? SeedUse::league_cross : SeedUse::league_sweep,
+                         uint64_t(iteration));
   opt.threads = cfg_.threads;
   if (!comm_.distributed()) {
     TournamentResult r = run_tournament(env_cfg_, raw(strikers), raw(goalkeepers), opt);
@@ -640,7 +634,7 @@ bool LeagueRun::train(int iteration, const OpponentChoice& choice) {
                                         : choice.goalkeeper_opponents[size_t(i)];
     opponents.push_back(std::make_unique<AgentPolicy>(
         ens_.agents[int(opp_role)][size_t(o)], ens_.paths[int(opp_role)][size_t(o)],
-        mix(cfg_.seed, kSeedFrozen, uint64_t(iteration) * 1000 + uint64_t(k)),
+        derive_seed(cfg_.seed, SeedUse::league_frozen, uint64_t(iteration) * 1000 + uint64_t(k)),
         cfg_.train.opponent_deterministic));
     Match m{j * E, E, nullptr, nullptr};
     (role == Role::striker ? m.striker : m.goalkeeper) = learners.back()->policy();
@@ -649,7 +643,8 @@ bool LeagueRun::train(int iteration, const OpponentChoice& choice) {
   }
   std::vector<std::string> csv(size_t(M), kProgressCsvHeader);
   if (M > 0) {
-    BatchEnv env(env_cfg_, M * E, mix(cfg_.seed, kSeedTrain, uint64_t(iteration)), cfg_.threads,
+    BatchEnv env(env_cfg_, M * E,
+                 derive_seed(cfg_.seed, SeedUse::league_train, uint64_t(iteration)), cfg_.threads,
                  b * E);
     EpisodeRunner runner(env, matches);
     runner.reset();

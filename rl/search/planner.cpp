@@ -9,12 +9,11 @@
 
 #include "rl/agents/episode_runner.h"
 #include "rl/nets/rng.h"
+#include "rl/nets/seeds.h"
 
 namespace foos {
 
 namespace {
-
-constexpr uint64_t kPlanStream = 0x706c616e;  // "plan"
 
 void check(const PlanConfig& pc) {
   auto bad = [](const char* field, const std::string& why) {
@@ -214,7 +213,7 @@ std::vector<SpawnPlan> plan_spawns(const EnvConfig& cfg, const std::vector<BallS
     env.set_ball_start(starts[si]);
     SequencePolicy me(cfg.action_space, cfg.action_bins);
     std::unique_ptr<Policy> them = opponent ? opponent() : nullptr;
-    Rng rng(pc.seed, kPlanStream + si);
+    Rng rng(pc.seed, kRngStreamPlan + si);
     SequenceDistribution dist(cfg.action_space, pc.horizon, cfg.action_bins);
     std::vector<ActionSequence> pop(static_cast<size_t>(P));
     SpawnPlan plan;

@@ -9,6 +9,7 @@
 
 #include "rl/agents/agent_policy.h"
 #include "rl/agents/episode_runner.h"
+#include "rl/nets/seeds.h"
 #include "rl/train/trainer.h"
 
 namespace foos {
@@ -32,9 +33,11 @@ EvalResult evaluate(const EnvConfig& cfg, Role role, const EvalPlayer& player,
   const int E = std::min(episodes, 256);
   const int per_env = (episodes + E - 1) / E;
   BatchEnv env(cfg, E, seed, threads);
-  std::unique_ptr<Policy> me = make_player(player, role, env, seed ^ 0x1234);
+  std::unique_ptr<Policy> me =
+      make_player(player, role, env, derive_seed(seed, SeedUse::evaluation_player));
   std::unique_ptr<Policy> opp;
-  if (opponent) opp = make_player(*opponent, other(role), env, seed ^ 0x5678);
+  if (opponent)
+    opp = make_player(*opponent, other(role), env, derive_seed(seed, SeedUse::evaluation_opponent));
   Match m{0, E, nullptr, nullptr};
   (role == Role::striker ? m.striker : m.goalkeeper) = me.get();
   (role == Role::striker ? m.goalkeeper : m.striker) = opp.get();
@@ -80,7 +83,7 @@ nlohmann::json evaluate_run(const TrainConfig& cfg, const Agent& agent, int epis
                         opp, who, 100 * r.goal_rate, r.mean_return, 100 * r.behind_striker_rate,
                         r.mean_episode_steps));
     };
-    const uint64_t seed = cfg.seed + 1000;
+    const uint64_t seed = derive_seed(cfg.seed, SeedUse::evaluation_batch);
     put("agent_deterministic",
         evaluate(e, role, EvalPlayer{&agent, true}, o, episodes, seed, cfg.threads));
     put("agent_sampled",

@@ -9,12 +9,9 @@
 #include "rl/nets/adam.h"
 #include "rl/nets/minibatch.h"
 #include "rl/nets/rng.h"
+#include "rl/nets/seeds.h"
 
 namespace foos {
-
-namespace {
-constexpr uint64_t kPretrainStream = 0x70726574;  // "pret"
-}
 
 void check_demonstrations(const Demonstrations& d, const Agent& agent, const std::string& source) {
   const AgentSpec& s = agent.spec();
@@ -80,7 +77,7 @@ PretrainReport pretrain_agent(Agent& agent, const Demonstrations& d, const Pretr
 
   ActorCritic<float>& net = agent.net;
   Adam adam(net.num_params());
-  Rng rng(pc.seed, kPretrainStream);
+  Rng rng(pc.seed, kRngStreamPretrain);
   const int mbs = int(std::min<int64_t>(pc.minibatch_size, N));
   net.reserve(mbs);
   std::vector<uint32_t> perm(static_cast<size_t>(N));

@@ -13,6 +13,7 @@
 
 #include "rl/agents/agent_checkpoint.h"
 #include "rl/files/clock.h"
+#include "rl/nets/seeds.h"
 
 namespace foos {
 
@@ -24,9 +25,7 @@ class ArenaHolder {
   tbb::task_arena arena;
 };
 
-namespace {
-constexpr uint64_t kOpponentStream = 0x6f70706f6e656e74ull;  // "opponent"
-}  // namespace
+namespace {}  // namespace
 
 OpponentSpec resolve_opponent(const TrainConfig& cfg) {
   return resolve_task(cfg).opponent;
@@ -181,18 +180,18 @@ void Trainer::init(const std::optional<AgentCheckpoint>& opponent_ckpt,
   learner_ = std::make_unique<Learner>(agent ? std::move(*agent) : std::move(fresh), role, 0, 0, E,
                                        cfg_.n_steps_per_env, make_ppo_config(cfg_), cfg_.gamma,
                                        cfg_.gae_lambda);
-  final_obs_.assign(size_t(E) * spec.net.obs_dim, 0.0f);
   if (cfg_.record_obs_histograms) {
     obs_hist_ = std::make_unique<ObsHistograms>(spec.net.obs_dim);
     learner_->set_obs_histograms(obs_hist_.get());
   }
-  opponent_ =
-      make_opponent_policy(task_.opponent, opponent_ckpt, orole, env_cfg_, env_->obs_dim(orole),
-                           channels, cfg_.seed ^ kOpponentStream, cfg_.opponent_deterministic);
+  opponent_ = make_opponent_policy(
+      task_.opponent, opponent_ckpt, orole, env_cfg_, env_->obs_dim(orole), channels,
+      derive_seed(cfg_.seed, SeedUse::trainer_opponent), cfg_.opponent_deterministic);
   Match m{0, E, nullptr, nullptr};
   (role == Role::striker ? m.striker : m.goalkeeper) = learner_->policy();
   (role == Role::striker ? m.goalkeeper : m.striker) = opponent_.get();
   runner_ = std::make_unique<EpisodeRunner>(*env_, std::vector<Match>{m});
+  collection_ = std::make_unique<Collection>(*runner_, std::vector<Learner*>{learner_.get()});
 }
 
 std::unique_ptr<Policy> make_opponent_policy(const OpponentSpec& spec,
@@ -226,30 +225,11 @@ std::unique_ptr<Policy> make_opponent_policy(const OpponentSpec& spec,
 }
 
 void Trainer::collect(EpisodeTally& ep, double& sim_s, double& inference_s) {
-  const int T = cfg_.n_steps_per_env;
-  Learner& l = *learner_;
-  runner_->clear_tallies();
-  for (int t = 0; t < T; ++t) {
-    const auto t0 = Clock::now();
-    // act: one batched forward pass of the learner over all environments, and the opponent
-    l.begin_step(t);
-    runner_->act();
-    const auto t1 = Clock::now();
-    // step: written straight into the rollout's slot t
-    StepOutputs out = l.slot_outputs(t);
-    out.final_obs[int(role())] = final_obs_.data();
-    runner_->step(out);
-    const auto t2 = Clock::now();
-    // record and bootstrap
-    l.end_step(t, *runner_, final_obs_.data());
-    const auto t3 = Clock::now();
-    inference_s += seconds_between(t0, t1) + seconds_between(t2, t3);
-    sim_s += seconds_between(t1, t2);
-  }
+  const CollectTiming t = collection_->rollout(
+      cfg_.n_steps_per_env, [&](const std::function<void(Learner&, int)>& f) { f(*learner_, 0); });
   ep = runner_->tally(0);
-  const auto t0 = Clock::now();
-  l.finish_collection();
-  inference_s += seconds_since(t0);
+  sim_s += t.sim_s;
+  inference_s += t.inference_s;
 }
 
 PpoMetrics Trainer::update() {

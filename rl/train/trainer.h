@@ -1,18 +1,8 @@
-// Single-agent PPO training on the batched simulator: rollout collection (zero copies: the
-// engine writes observations, rewards and flags straight into the rollout storage), GAE
-// with the truncation bootstrap, and the PPO update.
-//
-// One step of collection, for all E environments at once, through the episode runner
-// (rl/agents/episode_runner.h) with the learner and the opponent as its two policies:
-//   act        one batched actor + critic forward over obs[t] ([E][D], normalised), the
-//              sampled actions, their log-probs and values written into the rollout; the
-//              opponent rod: scripted (idle / random / tracker) or a frozen agent;
-//   step       env.step writes obs[t+1], reward[t], terminated[t], truncated[t], events[t]
-//              and the final observations of ended episodes; the runner tallies the raw
-//              episode statistics;
-//   record     done flags, the last-100 episode window, VecNormalize (update with obs[t+1],
-//              normalise it in place; optional reward scaling);
-//   bootstrap  r += gamma V(final_obs) where the time limit cut an episode.
+// Single-agent PPO training on the batched simulator: the league with one learner. The
+// learner plays one rod of every environment against a scripted or frozen opponent; its
+// rollouts come from the one collection loop (rl/train/collect.h, zero copies: the engine
+// writes observations, rewards and flags straight into the rollout storage), then GAE with
+// the truncation bootstrap and the PPO update.
 #pragma once
 
 #include <cstdint>
@@ -28,6 +18,7 @@
 #include "rl/agents/episode_runner.h"
 #include "rl/config/train_config.h"
 #include "rl/files/checkpoint.h"
+#include "rl/train/collect.h"
 #include "rl/train/learner.h"
 #include "rl/train/obs_histogram.h"
 #include "rl/train/ppo.h"
@@ -142,8 +133,8 @@ class Trainer {
   std::unique_ptr<Policy> opponent_;
   std::unique_ptr<EpisodeRunner> runner_;
   std::unique_ptr<ArenaHolder> arena_;
-  AlignedVector<float> final_obs_;
-  std::optional<PretrainReport> pretrain_;  // [E][D] final observations of the learner's rod
+  std::unique_ptr<Collection> collection_;
+  std::optional<PretrainReport> pretrain_;
   std::unique_ptr<ObsHistograms> obs_hist_;
 };
 
