@@ -1,0 +1,52 @@
+// The league's configuration (docs/league.md lists every key): the ensemble, iterations,
+// rollouts per iteration, sweep episodes, opponent selection, seed, threads, and the
+// training config every agent trains with.
+#pragma once
+
+#include <cstdint>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "rl/config/train_config.h"
+
+namespace foos {
+
+class LeagueConfigError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+struct LeagueConfig {
+  std::string preset = "quick";
+  int ensemble = 4;                  // n strikers and n goalkeepers
+  int iterations = 3;                // N
+  int rollouts_per_iteration = 150;  // l, per agent (rollouts of train.rollout_transitions())
+  int episodes_per_pair = 100;       // m, of the round-robin sweep (rounded up to even)
+  int cross_episodes_per_pair = 50;  // of the cross-iteration tournament (0: none)
+  // The strongest opponent is the one with the lowest striker return against it (a
+  // goalkeeper) or the highest (a striker): "return", the paper's. "goal_rate" ranks by
+  // goals alone: the zero-sum shaping pays a striker that keeps the ball in front of its
+  // own rod (docs/league.md, "What the ensembles learned"), which "return" then rewards.
+  std::string selection = "return";
+  uint64_t seed = 1;
+  int threads = 2;
+  // Every agent's PPO settings, networks and table (task, opponent and env_task are the
+  // league's: each agent plays its rod of the game against a frozen opponent).
+  TrainConfig train;
+};
+
+// "quick" (the default: a league that means something in minutes here), "fast" (the
+// paper's league shape on the throughput PPO settings, the same samples per agent) or
+// "paper" (n = 4, N = 3, l = 1200 rollouts of 2048, m = 100, the paper's PPO settings).
+LeagueConfig league_preset(const std::string& name);
+const std::vector<std::string>& league_preset_names();
+// Keys of a JSON object over `base` ("preset" first, "train" an object of training-config
+// keys). Unknown keys and impossible values throw LeagueConfigError naming `source`.
+LeagueConfig parse_league_config(const std::string& json_text, const std::string& source,
+                                 const LeagueConfig& base);
+LeagueConfig load_league_config(const std::string& path, const LeagueConfig& base);
+std::string league_config_to_json(const LeagueConfig& cfg);
+void validate(const LeagueConfig& cfg, const std::string& source);
+
+}  // namespace foos

@@ -1,0 +1,101 @@
+// The league's run (rl/league/league.h), split by concern: the loop and its phases
+// (league.cpp: sweep, select, train, save), the training phase (league_train.cpp), the files
+// of the league folder (league_files.cpp) and what the ranks of a distributed league
+// exchange (exchange.h). Internal to rl/league/.
+#pragma once
+
+#include <tbb/task_arena.h>
+
+#include <atomic>
+#include <filesystem>
+#include <functional>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "rl/agents/agent.h"
+#include "rl/agents/policy.h"
+#include "rl/files/checkpoint.h"
+#include "rl/files/checkpoint_io.h"
+#include "rl/files/clock.h"
+#include "rl/league/exchange.h"
+#include "rl/league/league.h"
+#include "rl/league/tournament.h"
+#include "rl/train/learner.h"
+
+namespace foos {
+
+class LeagueRun {
+ public:
+  LeagueRun(LeagueConfig cfg, std::string dir, std::unique_ptr<LeagueExchange> ranks,
+            const std::function<void(const LeagueProgress&)>& progress,
+            const std::atomic<bool>* stop);
+  LeagueTiming run(bool resume);
+
+ private:
+  // phases (league.cpp)
+  LeagueState start(bool resume);
+  OpponentChoice select(int iteration);
+  // the training phase (league_train.cpp)
+  struct Learners {
+    std::vector<std::unique_ptr<Policy>> opponents;
+    std::vector<std::unique_ptr<Learner>> learners;
+    std::vector<Match> matches;
+  };
+  bool train(int iteration, const OpponentChoice& choice);
+  Learners learners(int iteration, const OpponentChoice& choice, int b, int e) const;
+  void keep_trained(int iteration, const OpponentChoice& choice, const Learners& batch,
+                    std::vector<std::string>& csv, double samples_per_s);
+  void final_sweep();
+  void cross_iteration();
+  TournamentResult sweep(int iteration, const std::string& phase, int episodes,
+                         const std::vector<std::unique_ptr<Policy>>& strikers,
+                         const std::vector<std::unique_ptr<Policy>>& goalkeepers);
+  std::vector<std::unique_ptr<Policy>> frozen(Role role) const;
+  void report(const std::string& phase, int iteration, int agents);
+
+  // the agents (league.cpp)
+  TrainConfig agent_train_config(Role role, const std::string& opponent) const;
+  Agent fresh_agent(Role role, int index) const;
+  AgentCheckpoint checkpoint_of(const Agent& a, Role role, const std::string& opponent) const;
+  AgentCodec codec() const;
+  // A member's file fits the league's observations and actions (its name in the error).
+  void expect_member(const AgentCheckpoint& ck, Role role, const std::string& file) const;
+
+  // the folder (league_files.cpp)
+  std::string path(const std::string& rel) const {
+    return (std::filesystem::path(dir_) / rel).string();
+  }
+  std::string league_file() const { return path("league.league"); }
+  void save_agents(int iteration, const std::vector<std::string>* opponents);
+  void load_members(const LeagueCheckpoint& l);
+  void save_league(int iteration, const TournamentResult* sweep, const OpponentChoice* choice);
+  void write_matrix(const std::string& folder, int iteration, const TournamentResult& r,
+                    const std::vector<std::string>& striker_names,
+                    const std::vector<std::string>& goalkeeper_names);
+  void write_opponents(int iteration, const OpponentChoice& c);
+  void write_ratings(const TournamentResult& r, const std::vector<std::string>& sn,
+                     const std::vector<int>& si, const std::vector<std::string>& gn,
+                     const std::vector<int>& gi);
+  void write_progress(int iteration, const std::vector<std::string>& csv);
+
+  bool root() const { return ranks_->root(); }
+  bool stopped() const { return stop_ && stop_->load(); }
+
+  LeagueConfig cfg_;
+  std::string dir_;
+  const std::function<void(const LeagueProgress&)>& progress_;
+  std::unique_ptr<LeagueExchange> ranks_;
+  const std::atomic<bool>* stop_;
+  EnvConfig env_cfg_;
+  std::vector<std::string> channels_;
+  int obs_dim_[kNumRoles] = {0, 0};
+  tbb::task_arena arena_;
+  Ensemble ens_;
+  LeagueTiming timing_;
+  int64_t samples_total_ = 0, samples_done_ = 0, samples_at_start_ = 0;
+  Clock::time_point start_ = Clock::now();
+};
+
+}  // namespace foos

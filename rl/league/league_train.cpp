@@ -1,0 +1,146 @@
+// The league's training phase (rl/league/league.h): all 2n agents of an iteration train at
+// once, each against its opponent frozen: one batch, one match per learner (strikers'
+// matches first), one collection loop (rl/train/collect.h), the updates in parallel in the
+// league's task arena. Each match has its own frozen opponent policy, its sampling stream
+// seeded from (league seed, iteration, match): a match's draws do not depend on which other
+// matches share its batch, so a distributed league (each rank a contiguous block of the
+// matches, its batch numbered as in the whole one) trains the same agents as one process.
+#include <fmt/format.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+
+#include "rl/agents/agent_policy.h"
+#include "rl/league/faults.h"
+#include "rl/league/league_run.h"
+#include "rl/nets/seeds.h"
+#include "rl/train/collect.h"
+#include "rl/train/learner.h"
+#include "rl/train/train_progress.h"
+#include "rl/train/trainer.h"
+
+namespace foos {
+
+// This rank's learners (matches [b, e) of the whole batch), each with its opponent as it
+// entered the iteration, frozen (sampled unless opponent_deterministic).
+LeagueRun::Learners LeagueRun::learners(int iteration, const OpponentChoice& choice, int b,
+                                        int e) const {
+  const int n = cfg_.ensemble, E = cfg_.train.num_envs, T = cfg_.train.n_steps_per_env;
+  const PpoConfig ppo = make_ppo_config(agent_train_config(Role::striker, ""));
+  Learners out;
+  for (int j = 0; j < e - b; ++j) {
+    const int k = b + j;
+    const Role role = k < n ? Role::striker : Role::goalkeeper;
+    const int i = k < n ? k : k - n;
+    out.learners.push_back(std::make_unique<Learner>(ens_.agents[int(role)][size_t(i)], role, j,
+                                                     j * E, E, T, ppo, cfg_.train.gamma,
+                                                     cfg_.train.gae_lambda));
+    const Role opp_role = role == Role::striker ? Role::goalkeeper : Role::striker;
+    const int o = role == Role::striker ? choice.striker_opponents[size_t(i)]
+                                        : choice.goalkeeper_opponents[size_t(i)];
+    out.opponents.push_back(std::make_unique<AgentPolicy>(
+        ens_.agents[int(opp_role)][size_t(o)], ens_.paths[int(opp_role)][size_t(o)],
+        derive_seed(cfg_.seed, SeedUse::league_frozen, uint64_t(iteration) * 1000 + uint64_t(k)),
+        cfg_.train.opponent_deterministic));
+    Match m{j * E, E, nullptr, nullptr};
+    (role == Role::striker ? m.striker : m.goalkeeper) = out.learners.back()->policy();
+    (role == Role::striker ? m.goalkeeper : m.striker) = out.opponents.back().get();
+    out.matches.push_back(m);
+  }
+  return out;
+}
+
+bool LeagueRun::train(int iteration, const OpponentChoice& choice) {
+  const int n = cfg_.ensemble, E = cfg_.train.num_envs, T = cfg_.train.n_steps_per_env;
+  const int L = 2 * n;
+  report("train", iteration, L);
+  const auto [b, e] = ranks_->block(L);
+  if (root() && progress_)
+    if (const std::string s = ranks_->describe_split(L); !s.empty())
+      fmt::print(stderr, "foos league: iteration {}, learners per rank by measured speed: {}\n",
+                 iteration, s);
+  const auto train_start = Clock::now();
+  const int M = e - b;
+  Learners batch = learners(iteration, choice, b, e);
+  std::vector<std::string> csv(size_t(M), kProgressCsvHeader);
+  if (M > 0) {
+    BatchEnv env(env_cfg_, M * E,
+                 derive_seed(cfg_.seed, SeedUse::league_train, uint64_t(iteration)), cfg_.threads,
+                 b * E);
+    EpisodeRunner runner(env, batch.matches);
+    runner.reset();
+    std::vector<Learner*> each_learner;
+    for (auto& l : batch.learners) {
+      l->first_observation(runner.obs(l->role()));
+      each_learner.push_back(l.get());
+    }
+    Collection collection(runner, each_learner);
+    std::vector<PpoMetrics> metrics(static_cast<size_t>(M));
+    const auto phase_start = Clock::now();
+    const EachLearner each = [&](const std::function<void(Learner&, int)>& f) {
+      arena_.execute(
+          [&] { tbb::parallel_for(0, M, [&](int j) { f(*each_learner[size_t(j)], j); }); });
+    };
+    for (int rollout = 0; rollout < cfg_.rollouts_per_iteration; ++rollout) {
+      if (stopped()) return false;
+      fault_point(fmt::format("train:{}:{}", iteration, rollout), ranks_->rank());
+      slow_point(ranks_->rank());
+      const CollectTiming ct = collection.rollout(T, each);
+      const auto u0 = Clock::now();
+      each([&](Learner& l, int j) { metrics[size_t(j)] = l.update(); });
+      const double update_s = seconds_since(u0);
+      timing_.sim_s += ct.sim_s, timing_.inference_s += ct.inference_s;
+      timing_.update_s += update_s;
+      for (int j = 0; j < M; ++j) {
+        const Learner& l = *each_learner[size_t(j)];
+        RolloutReport r;
+        r.samples = l.agent().samples;
+        r.rollouts = l.agent().rollouts;
+        r.rollout_samples = int64_t(T) * E;
+        r.wall_s = seconds_since(phase_start);
+        r.episodes = runner.tally(j);
+        r.ep_rew_mean = l.ep_rew_mean();
+        r.ep_len_mean = l.ep_len_mean();
+        r.ppo = metrics[size_t(j)];
+        // the batch's split, shared by its learners
+        r.sim_s = ct.sim_s / M, r.inference_s = ct.inference_s / M, r.update_s = update_s / M;
+        csv[size_t(j)] += progress_csv_row(r, l.role());
+      }
+      // progress counts the whole league's learners (the ranks train in lockstep)
+      samples_done_ += int64_t(L) * T * E;
+      timing_.samples += int64_t(L) * T * E;
+      report("train", iteration, L);
+    }
+  }
+  if (ranks_->distributed()) report("train results", iteration, L);
+  const double train_s = seconds_since(train_start);
+  const double speed =
+      M > 0 ? double(M) * cfg_.rollouts_per_iteration * T * E / std::max(train_s, 1e-9) : 0.0;
+  keep_trained(iteration, choice, batch, csv, speed);
+  return true;
+}
+
+// The iteration's agents and their progress: from every rank to rank 0, and the agents from
+// rank 0 to every rank; saved with the opponents they trained against.
+void LeagueRun::keep_trained(int iteration, const OpponentChoice& choice, const Learners& batch,
+                             std::vector<std::string>& csv, double samples_per_s) {
+  const int n = cfg_.ensemble, L = 2 * n;
+  std::vector<Agent> agents;
+  std::vector<Role> roles;
+  for (const auto& l : batch.learners) agents.push_back(l->agent()), roles.push_back(l->role());
+  ranks_->share_trained(agents, roles, csv, samples_per_s, L, iteration, codec());
+  for (int k = 0; k < L; ++k)
+    ens_.agents[k < n ? int(Role::striker) : int(Role::goalkeeper)][size_t(k < n ? k : k - n)] =
+        std::move(agents[size_t(k)]);
+  std::vector<std::string> opp[kNumRoles];
+  for (int i = 0; i < n; ++i) {
+    opp[int(Role::striker)].push_back(
+        ens_.paths[int(Role::goalkeeper)][size_t(choice.striker_opponents[size_t(i)])]);
+    opp[int(Role::goalkeeper)].push_back(
+        ens_.paths[int(Role::striker)][size_t(choice.goalkeeper_opponents[size_t(i)])]);
+  }
+  save_agents(iteration, opp);
+  if (root()) write_progress(iteration, csv);
+}
+
+}  // namespace foos
