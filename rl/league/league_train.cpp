@@ -93,14 +93,8 @@ bool LeagueRun::train(int iteration, const OpponentChoice& choice) {
       timing_.update_s += update_s;
       for (int j = 0; j < M; ++j) {
         const Learner& l = *each_learner[size_t(j)];
-        RolloutReport r;
-        r.samples = l.agent().samples;
-        r.rollouts = l.agent().rollouts;
-        r.rollout_samples = int64_t(T) * E;
+        RolloutReport r = rollout_report(l, runner.tally(j));
         r.wall_s = seconds_since(phase_start);
-        r.episodes = runner.tally(j);
-        r.ep_rew_mean = l.ep_rew_mean();
-        r.ep_len_mean = l.ep_len_mean();
         r.ppo = metrics[size_t(j)];
         // the batch's split, shared by its learners
         r.sim_s = ct.sim_s / M, r.inference_s = ct.inference_s / M, r.update_s = update_s / M;

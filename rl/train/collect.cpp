@@ -13,6 +13,17 @@ Collection::Collection(EpisodeRunner& runner, std::vector<Learner*> learners)
     final_obs_[int(r)].assign(size_t(env.num_envs()) * env.obs_dim(r), 0.0f);
 }
 
+RolloutReport rollout_report(const Learner& l, const EpisodeTally& episodes) {
+  RolloutReport r;
+  r.samples = l.agent().samples;
+  r.rollouts = l.agent().rollouts;
+  r.rollout_samples = int64_t(l.buffer().T) * l.buffer().E;
+  r.episodes = episodes;
+  r.ep_rew_mean = l.ep_rew_mean();
+  r.ep_len_mean = l.ep_len_mean();
+  return r;
+}
+
 CollectTiming Collection::rollout(int T, const EachLearner& each) {
   CollectTiming timing;
   runner_.clear_tallies();

@@ -18,6 +18,23 @@ struct CollectTiming {
   double sim_s = 0, inference_s = 0;
 };
 
+// One rollout of one learner, as progress.csv and the live progress give it.
+struct RolloutReport {
+  int64_t samples = 0;  // learner transitions so far
+  int64_t rollouts = 0;
+  int64_t rollout_samples = 0;  // transitions in this rollout (num_envs * n_steps_per_env)
+  double wall_s = 0;            // training time so far (across resumes)
+  EpisodeTally episodes;        // episodes that ended during this rollout (raw rewards)
+  double ep_rew_mean = 0, ep_len_mean = 0;  // SB3 rollout/ep_*_mean: the last 100 episodes
+  PpoMetrics ppo;
+  double sim_s = 0, inference_s = 0, update_s = 0;  // this rollout's split
+};
+
+// A learner's report after its rollout: its counts, the episodes that ended during the
+// rollout and its window's means; the caller adds the wall time, the PPO metrics and the
+// split of the time.
+RolloutReport rollout_report(const Learner& l, const EpisodeTally& episodes);
+
 // Runs f(learner, index) for every learner of a collection: one after the other, or in
 // parallel in the caller's task arena (the league).
 using EachLearner = std::function<void(const std::function<void(Learner&, int)>&)>;

@@ -224,14 +224,6 @@ std::unique_ptr<Policy> make_opponent_policy(const OpponentSpec& spec,
   return std::make_unique<AgentPolicy>(std::move(o), spec.path, seed, deterministic);
 }
 
-void Trainer::collect(EpisodeTally& ep, double& sim_s, double& inference_s) {
-  const CollectTiming t = collection_->rollout(
-      cfg_.n_steps_per_env, [&](const std::function<void(Learner&, int)>& f) { f(*learner_, 0); });
-  ep = runner_->tally(0);
-  sim_s += t.sim_s;
-  inference_s += t.inference_s;
-}
-
 PpoMetrics Trainer::update() {
   PpoMetrics m;
   arena_->arena.execute([&] { m = learner_->update(); });
@@ -239,20 +231,17 @@ PpoMetrics Trainer::update() {
 }
 
 RolloutReport Trainer::train_rollout() {
-  RolloutReport r;
   const auto t0 = Clock::now();
-  collect(r.episodes, r.sim_s, r.inference_s);
+  const CollectTiming ct = collection_->rollout(
+      cfg_.n_steps_per_env, [&](const std::function<void(Learner&, int)>& f) { f(*learner_, 0); });
   const auto t1 = Clock::now();
-  r.ppo = update();
+  const PpoMetrics ppo = update();
   const auto t2 = Clock::now();
-  r.update_s = seconds_between(t1, t2);
   agent().wall_s += seconds_between(t0, t2);
-  r.samples = agent().samples;
-  r.rollouts = agent().rollouts;
-  r.rollout_samples = cfg_.rollout_transitions();
+  RolloutReport r = rollout_report(*learner_, runner_->tally(0));
+  r.ppo = ppo;
+  r.sim_s = ct.sim_s, r.inference_s = ct.inference_s, r.update_s = seconds_between(t1, t2);
   r.wall_s = agent().wall_s;
-  r.ep_rew_mean = learner_->ep_rew_mean();
-  r.ep_len_mean = learner_->ep_len_mean();
   return r;
 }
 

@@ -28,17 +28,6 @@ namespace foos {
 
 class ArenaHolder;
 
-struct RolloutReport {
-  int64_t samples = 0;  // learner transitions so far
-  int64_t rollouts = 0;
-  int64_t rollout_samples = 0;  // transitions in this rollout (num_envs * n_steps_per_env)
-  double wall_s = 0;            // training time so far (across resumes)
-  EpisodeTally episodes;        // episodes that ended during this rollout (raw rewards)
-  double ep_rew_mean = 0, ep_len_mean = 0;  // SB3 rollout/ep_*_mean: the last 100 episodes
-  PpoMetrics ppo;
-  double sim_s = 0, inference_s = 0, update_s = 0;  // this rollout's split
-};
-
 // The opponent rod: none (absent), scripted or a frozen agent.
 struct OpponentSpec {
   enum Kind { kNone, kScripted, kAgent } kind = kNone;
@@ -94,7 +83,6 @@ class Trainer {
 
   // Collects one rollout and runs the PPO update on it.
   RolloutReport train_rollout();
-  void collect(EpisodeTally& ep, double& sim_s, double& inference_s);
   PpoMetrics update();
 
   bool done() const { return agent().samples >= cfg_.samples; }
