@@ -14,7 +14,7 @@
 
 #include "cli/command.h"
 #include "cli/progress.h"
-#include "rl/agents/agent_policy.h"
+#include "rl/agents/policy_spec.h"
 #include "rl/distributed/mpi_world.h"
 #include "rl/league/league.h"
 #include "rl/league/tournament.h"
@@ -157,7 +157,7 @@ void run_tournament_command(const TournamentArgs& a) {
     for (const std::string& spec : *names) {
       if (spec == "none")
         throw std::invalid_argument("--goalkeepers none: the tournament plays the game, both rods");
-      owned.push_back(make_policy(spec, role, cfg, a.seed, true));
+      owned.push_back(make_policy(parse_policy_spec(spec), role, cfg, a.seed));
       out->push_back(owned.back().get());
     }
   TournamentOptions opt;

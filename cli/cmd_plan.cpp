@@ -105,18 +105,14 @@ int run_plan(const PlanArgs& a, const CLI::App& cmd) {
         "checkpoint");
   validate(tc, "foos plan");
   const EnvConfig cfg = make_env_config(tc);
-  const OpponentSpec os = resolve_opponent(tc);
-  std::optional<AgentCheckpoint> ckpt;
-  if (os.kind == OpponentSpec::kAgent) ckpt = load_agent_checkpoint(os.path);
-  std::vector<std::string> channels;
-  for (Channel c : cfg.effective_channels()) channels.push_back(channel_name(c));
-  const int keeper_dim = observation_dim(cfg, Role::goalkeeper);
+  PolicySpec os = resolve_task(tc).opponent;
+  os.load_checkpoint("--opponent");
   // The goalkeeper plays deterministically: a frozen agent takes its most likely action.
+  os.deterministic = true;
   const OpponentFactory opponent = [&]() -> std::unique_ptr<Policy> {
-    return make_opponent_policy(os, ckpt, Role::goalkeeper, cfg, keeper_dim, channels, a.seed,
-                                true);
+    return make_policy(os, Role::goalkeeper, cfg, a.seed);
   };
-  const std::string opponent_name = os.kind == OpponentSpec::kNone ? "none" : tc.opponent;
+  const std::string opponent_name = os.kind == PolicySpec::Kind::none ? "none" : tc.opponent;
 
   std::vector<BallStart> starts;
   if (!a.ball.empty()) {

@@ -17,10 +17,11 @@ Registrar reg("", [](CLI::App& app) {
   CLI::App* c =
       app.add_subcommand("play", "Play evaluation episodes between a striker and a goalkeeper");
   c->add_option("--striker", o->striker,
-                "Striker: idle, random, tracker, or an agent checkpoint (foos train's agent.ckpt)")
+                "Striker: idle, random, tracker, a mixture such as tracker+random, or an agent checkpoint "
+                "(foos train's agent.ckpt)")
       ->capture_default_str();
   c->add_option("--goalkeeper", o->goalkeeper,
-                "Goalkeeper: idle, random, tracker, none (empty goal), or an agent checkpoint")
+                "Goalkeeper: idle, random, tracker, a mixture, none (empty goal), or an agent checkpoint")
       ->capture_default_str();
   c->add_option("--task", o->task,
                 "striker (section 4) or game (section 5); default: the task the checkpoints "

@@ -3,8 +3,8 @@
 
 #include <memory>
 
-#include "cli/command.h"
 #include <filesystem>
+#include "cli/command.h"
 
 #include "view/league_report.h"
 #include "view/report.h"

@@ -12,7 +12,7 @@
 #include "cli/parse.h"
 #include "engine/env.h"
 #include "rl/agents/episode_runner.h"
-#include "rl/agents/policy.h"
+#include "rl/agents/policy_spec.h"
 #ifdef FOOS_HAVE_VIEW
 #include "view/replay.h"
 #endif
@@ -63,15 +63,24 @@ void trace_row(std::FILE* f, long step, const EnvSnapshot& s) {
 int run_sim(const SimArgs& a) {
   EnvConfig cfg = a.config.empty() ? EnvConfig{} : load_config(a.config);
   cfg.task = task_from_name(a.task);
-  for (const auto& [option, name] :
-       {std::pair{"--striker", a.striker}, {"--goalkeeper", a.goalkeeper}})
-    if (name != "none" && !is_scripted_policy_name(name))
+  PolicySpec specs[kNumRoles];
+  for (const auto& [option, name, role] : {std::tuple{"--striker", a.striker, Role::striker},
+                                           {"--goalkeeper", a.goalkeeper, Role::goalkeeper}}) {
+    PolicySpec& s = specs[int(role)];
+    s = parse_policy_spec(name);
+    if (s.is_agent())
       throw std::invalid_argument(fmt::format(
-          "{} {}: foos sim plays the scripted policies idle, random and tracker (none: an empty "
-          "goal); checkpoints play in foos play",
+          "{} {}: foos sim plays the scripted policies idle, random and tracker and their "
+          "mixtures (none: an empty goal); checkpoints play in foos play",
           option, name));
-  std::unique_ptr<Policy> striker = make_scripted_policy(a.striker, Role::striker, a.seed);
-  std::unique_ptr<Policy> keeper = make_scripted_policy(a.goalkeeper, Role::goalkeeper, a.seed);
+    if (role == Role::striker && s.kind == PolicySpec::Kind::none)
+      throw std::invalid_argument(
+          "--striker none: the striker needs a policy (idle, random, tracker)");
+  }
+  std::unique_ptr<Policy> striker =
+      make_policy(specs[int(Role::striker)], Role::striker, cfg, a.seed);
+  std::unique_ptr<Policy> keeper =
+      make_policy(specs[int(Role::goalkeeper)], Role::goalkeeper, cfg, a.seed);
   if (cfg.task == Task::game && !keeper)
     throw std::invalid_argument(
         "--task game needs a goalkeeper policy (idle, random or tracker), not none");
@@ -166,10 +175,10 @@ Registrar reg("", [](CLI::App& app) {
       ->check(CLI::Range(0, 1 << 30))
       ->capture_default_str();
   c->add_option("--seed", a->seed, "Seed")->capture_default_str();
-  c->add_option("--striker", a->striker, "Striker policy: idle, random, tracker")
+  c->add_option("--striker", a->striker, "Striker policy: idle, random, tracker, or a mixture such as tracker+random")
       ->capture_default_str();
   c->add_option("--goalkeeper", a->goalkeeper,
-                "Goalkeeper policy: idle, random, tracker, none (empty goal)")
+                "Goalkeeper policy: idle, random, tracker, a mixture, none (empty goal)")
       ->capture_default_str();
   c->add_option("--task", a->task, "striker (section 4) or game (section 5)")
       ->check(CLI::IsMember({"striker", "game"}))

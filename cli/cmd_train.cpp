@@ -137,15 +137,9 @@ Run resolve_run(const TrainArgs& a, const CLI::App& cmd) {
   if (a.record_every > 0)
     throw std::runtime_error("--record-every: this foos was built without view/ (Embree)");
 #endif
-  const OpponentSpec os = resolve_opponent(cfg);
-  if (os.kind == OpponentSpec::kAgent) {
-    if (!fs::exists(os.path))
-      throw std::runtime_error(
-          fmt::format("--opponent {}: not a scripted policy (idle, random, tracker, none) and no "
-                      "such checkpoint file",
-                      os.path));
-    run.opponent = load_agent_checkpoint(os.path);
-  }
+  PolicySpec os = resolve_task(cfg).opponent;
+  os.load_checkpoint("--opponent");
+  if (os.loaded) run.opponent = *os.loaded;
   return run;
 }
 

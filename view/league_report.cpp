@@ -12,8 +12,8 @@
 #include <stdexcept>
 #include <vector>
 
-#include "rl/agents/agent_policy.h"
 #include "rl/agents/episode_runner.h"
+#include "rl/agents/policy_spec.h"
 #include "rl/files/file_io.h"
 #include "rl/league/league.h"
 #include "view/replay.h"
@@ -92,8 +92,10 @@ void record_final_matches(const fs::path& dir, const LeagueConfig& cfg,
     fs::create_directories(replay.parent_path());
     const std::string sp = league_agent_path(cfg.iterations, Role::striker, i);
     const std::string gp = league_agent_path(cfg.iterations, Role::goalkeeper, i);
-    auto s = make_agent_policy((dir / sp).string(), Role::striker, env_cfg, 0, true);
-    auto g = make_agent_policy((dir / gp).string(), Role::goalkeeper, env_cfg, 0, true);
+    auto s =
+        make_policy(checkpoint_policy_spec((dir / sp).string(), true), Role::striker, env_cfg, 0);
+    auto g = make_policy(checkpoint_policy_spec((dir / gp).string(), true), Role::goalkeeper,
+                         env_cfg, 0);
     BatchEnv env(env_cfg, 1, cfg.seed, 1);
     RunnerOptions ropt;
     ropt.final_snapshots = true;

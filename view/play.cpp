@@ -12,8 +12,8 @@
 #include <vector>
 
 #include "rl/agents/agent_checkpoint.h"
-#include "rl/agents/agent_policy.h"
 #include "rl/agents/episode_runner.h"
+#include "rl/agents/policy_spec.h"
 #include "rl/files/checkpoint_io.h"
 
 namespace foos {
@@ -33,11 +33,6 @@ std::string trained_task(const AgentCheckpoint& c, const std::string& path) {
 
 }  // namespace
 
-std::unique_ptr<Policy> make_play_policy(const std::string& spec, Role role, const EnvConfig& cfg,
-                                         uint64_t seed) {
-  return make_policy(spec, role, cfg, seed, true);
-}
-
 EnvConfig play_env_config(const PlayOptions& o) {
   struct Loaded {
     std::string flag, path;
@@ -46,12 +41,10 @@ EnvConfig play_env_config(const PlayOptions& o) {
   std::vector<Loaded> ck;
   for (const auto& [flag, spec] : {std::pair<std::string, std::string>{"--striker", o.striker},
                                    {"--goalkeeper", o.goalkeeper}}) {
-    if (is_scripted_spec(spec)) continue;
-    if (!std::filesystem::is_regular_file(spec))
-      throw std::invalid_argument(
-          fmt::format("{} {}: not a policy (idle, random, tracker{}) and no such checkpoint file",
-                      flag, spec, flag == "--goalkeeper" ? ", none" : ""));
-    ck.push_back({flag, spec, load_agent_checkpoint(spec)});
+    PolicySpec p = parse_policy_spec(spec);
+    if (!p.is_agent()) continue;
+    p.load_checkpoint(flag);
+    ck.push_back({flag, spec, *p.loaded});
   }
   // The table: --config when given, else the one the checkpoints were trained on (stored in
   // them), else the default.
@@ -115,7 +108,7 @@ EnvConfig play_env_config(const PlayOptions& o) {
   if (!ck.empty()) {
     // The environment the checkpoint was trained in: its channels (explicit, so that a
     // striker trained alone keeps observing without the opponent channel in the game task)
-    // and its action space. Mismatches the engine cannot express fail in make_agent_policy.
+    // and its action space. Mismatches the engine cannot express fail in make_policy.
     const AgentCheckpoint& a = ck[0].ckpt;
     cfg.channels.clear();
     for (const std::string& c : a.channels) cfg.channels.push_back(channel_from_name(c));
@@ -127,15 +120,20 @@ EnvConfig play_env_config(const PlayOptions& o) {
   return cfg;
 }
 
-PlayResult run_play(const PlayOptions& o, const PolicyFactory& factory) {
+PlayResult run_play(const PlayOptions& o) {
   if (o.episodes < 1) throw std::invalid_argument("--episodes must be at least 1");
   if (o.envs < 1) throw std::invalid_argument("--envs must be at least 1");
   const EnvConfig cfg = play_env_config(o);
   if (cfg.task == Task::game && !cfg.goalkeeper_present)
     throw std::invalid_argument(
         "--task game needs a goalkeeper (idle, random, tracker or a checkpoint), not none");
-  std::unique_ptr<Policy> striker = factory(o.striker, Role::striker, cfg, o.seed);
-  std::unique_ptr<Policy> keeper = factory(o.goalkeeper, Role::goalkeeper, cfg, o.seed);
+  const PolicySpec striker_spec = parse_policy_spec(o.striker);
+  if (striker_spec.kind == PolicySpec::Kind::none)
+    throw std::invalid_argument(
+        "--striker none: the striker needs a policy (idle, random, tracker or a checkpoint)");
+  std::unique_ptr<Policy> striker = make_policy(striker_spec, Role::striker, cfg, o.seed);
+  std::unique_ptr<Policy> keeper =
+      make_policy(parse_policy_spec(o.goalkeeper), Role::goalkeeper, cfg, o.seed);
 
   BatchEnv env(cfg, o.envs, o.seed, o.threads);
   const int E = o.envs;

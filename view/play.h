@@ -20,14 +20,6 @@
 
 namespace foos {
 
-// spec: a policy name or a checkpoint path. Returns null for "none" (no goalkeeper: an
-// empty goal). The default is rl/agents/agent_policy.h's make_policy (deterministic agents).
-using PolicyFactory = std::function<std::unique_ptr<Policy>(const std::string& spec, Role role,
-                                                            const EnvConfig& cfg, uint64_t seed)>;
-
-std::unique_ptr<Policy> make_play_policy(const std::string& spec, Role role, const EnvConfig& cfg,
-                                         uint64_t seed);
-
 struct PlayOptions {
   std::string striker = "tracker";
   std::string goalkeeper = "none";
@@ -61,6 +53,7 @@ struct PlayResult {
 // throw std::invalid_argument naming both files.
 EnvConfig play_env_config(const PlayOptions& opt);
 
-PlayResult run_play(const PlayOptions& opt, const PolicyFactory& factory = make_play_policy);
+// The rods' policies are rl/agents/policy_spec.h's (agents deterministic).
+PlayResult run_play(const PlayOptions& opt);
 
 }  // namespace foos

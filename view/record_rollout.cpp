@@ -20,10 +20,9 @@ Replay record_rollout(const Trainer& tr, const std::optional<AgentCheckpoint>& o
   BatchEnv env(tr.env_config(), envs, seed, 1);
   const std::string me_name = fmt::format("{} (rollout {})", role_name(role), rollout);
   AgentPolicy me(tr.agent(), me_name, seed, true);
-  const OpponentSpec os = resolve_opponent(cfg);
-  std::unique_ptr<Policy> them =
-      make_opponent_policy(os, opponent_ckpt, orole, tr.env_config(), env.obs_dim(orole),
-                           tr.agent().spec().channels, seed, cfg.opponent_deterministic);
+  PolicySpec os = resolve_task(cfg).opponent;
+  if (opponent_ckpt) os.loaded = std::make_shared<const AgentCheckpoint>(*opponent_ckpt);
+  std::unique_ptr<Policy> them = make_policy(os, orole, tr.env_config(), seed);
   const std::string them_name = them ? them->name() : "none";
   Match m{0, envs, nullptr, nullptr};
   (role == Role::striker ? m.striker : m.goalkeeper) = &me;

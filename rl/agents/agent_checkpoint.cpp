@@ -32,8 +32,7 @@ NormalizerStats stats_of(const RunningMeanStd& r, bool enabled) {
 
 }  // namespace
 
-AgentCheckpoint to_checkpoint(const Agent& agent, const std::string& train_config_json,
-                              const std::string& table_config_json) {
+AgentCheckpoint checkpoint_header(const Agent& agent) {
   const AgentSpec& spec = agent.spec();
   AgentCheckpoint c;
   c.role = spec.role;
@@ -44,6 +43,12 @@ AgentCheckpoint to_checkpoint(const Agent& agent, const std::string& train_confi
     c.action_nvec.assign(spec.net.nvec.begin(), spec.net.nvec.end());
   else
     c.action_nvec = {spec.net.action_dim};
+  return c;
+}
+
+AgentCheckpoint to_checkpoint(const Agent& agent, const std::string& train_config_json,
+                              const std::string& table_config_json) {
+  AgentCheckpoint c = checkpoint_header(agent);
   for (const ParamInfo& p : agent.net.layout()) {
     c.params.push_back(make_tensor(p, agent.net.params.data()));
     c.adam_m.push_back(make_tensor(p, agent.adam.m().data()));

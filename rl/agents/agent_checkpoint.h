@@ -9,6 +9,10 @@
 
 namespace foos {
 
+// What the agent is, without its weights: role, channels, obs_dim, action space and its
+// sizes (what expect_plays checks).
+AgentCheckpoint checkpoint_header(const Agent& agent);
+
 // Every field of the struct: identity, parameters (named as ActorCritic::layout), Adam
 // moments and step, both normalisers and the running returns, the RNG state, counters and
 // the two configs as JSON text.

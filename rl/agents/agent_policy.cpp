@@ -50,28 +50,4 @@ void LearnerPolicy::act(const ActRequest& req, int32_t* bins, float* actions) {
   }
 }
 
-std::unique_ptr<Policy> make_agent_policy(const std::string& path, Role role, const EnvConfig& cfg,
-                                          uint64_t seed, bool deterministic) {
-  const AgentCheckpoint ck = load_agent_checkpoint(path);
-  std::vector<std::string> channels;
-  for (Channel c : cfg.effective_channels()) channels.push_back(channel_name(c));
-  expect_observation_spec(ck, role_name(role), channels, observation_dim(cfg, role), path);
-  const bool continuous = cfg.action_space == ActionSpace::continuous;
-  expect_action_spec(
-      ck, action_space_name(cfg.action_space),
-      continuous ? std::vector<int32_t>{2} : std::vector<int32_t>{cfg.action_bins, cfg.action_bins},
-      path);
-  return std::make_unique<AgentPolicy>(
-      from_checkpoint(ck, path), path,
-      derive_seed(seed,
-                  role == Role::striker ? SeedUse::frozen_striker : SeedUse::frozen_goalkeeper),
-      deterministic);
-}
-
-std::unique_ptr<Policy> make_policy(const std::string& spec, Role role, const EnvConfig& cfg,
-                                    uint64_t seed, bool deterministic) {
-  if (is_scripted_spec(spec)) return make_scripted_policy(spec, role, seed);
-  return make_agent_policy(spec, role, cfg, seed, deterministic);
-}
-
 }  // namespace foos

@@ -60,17 +60,4 @@ class LearnerPolicy : public Policy {
   const float* obs_ = nullptr;
 };
 
-// The agent checkpoint at `path` (written by foos train) playing `role` frozen, as
-// AgentPolicy. Throws CheckpointError naming the file when it cannot be loaded, was trained
-// for the other rod, or its observation or action spec differs from what `cfg` gives that
-// rod. The sampling stream is seed ^ a per-rod constant, so two agents of one batch draw
-// independently.
-std::unique_ptr<Policy> make_agent_policy(const std::string& path, Role role, const EnvConfig& cfg,
-                                          uint64_t seed, bool deterministic = true);
-
-// A name on the command line: scripted (make_scripted_policy; "none" gives null) or a
-// checkpoint path (make_agent_policy).
-std::unique_ptr<Policy> make_policy(const std::string& spec, Role role, const EnvConfig& cfg,
-                                    uint64_t seed, bool deterministic = true);
-
 }  // namespace foos

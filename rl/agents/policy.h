@@ -97,13 +97,4 @@ class MixedScriptedPolicy : public Policy {
 // name has no '+'. Throws std::invalid_argument naming the part that is not scripted.
 std::vector<ScriptedKind> scripted_mix_from_name(const std::string& name);
 
-// True for the names a rod may be given on the command line besides a checkpoint path:
-// idle, random, tracker, and none (no goalkeeper: an empty goal).
-bool is_scripted_spec(const std::string& spec);
-
-// A scripted policy from its name; "none" gives null (the goalkeeper only). Unknown names
-// throw std::invalid_argument naming the rod's option (--striker, --goalkeeper) and the
-// choices.
-std::unique_ptr<Policy> make_scripted_policy(const std::string& spec, Role role, uint64_t seed);
-
 }  // namespace foos

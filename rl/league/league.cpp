@@ -11,7 +11,7 @@
 #include <utility>
 
 #include "rl/agents/agent_checkpoint.h"
-#include "rl/agents/agent_policy.h"
+#include "rl/agents/policy_spec.h"
 #include "rl/files/checkpoint_io.h"
 #include "rl/files/file_io.h"
 #include "rl/league/faults.h"
@@ -101,20 +101,12 @@ AgentCodec LeagueRun::codec() const {
           }};
 }
 
-void LeagueRun::expect_member(const AgentCheckpoint& ck, Role role, const std::string& file) const {
-  expect_observation_spec(ck, role_name(role), channels_, obs_dim_[int(role)], file);
-  const bool continuous = env_cfg_.action_space == ActionSpace::continuous;
-  expect_action_spec(ck, action_space_name(env_cfg_.action_space),
-                     continuous ? std::vector<int32_t>{2}
-                                : std::vector<int32_t>{env_cfg_.action_bins, env_cfg_.action_bins},
-                     file);
-}
-
 std::vector<std::unique_ptr<Policy>> LeagueRun::frozen(Role role) const {
   std::vector<std::unique_ptr<Policy>> out;
   const int r = int(role);
   for (size_t i = 0; i < ens_.agents[r].size(); ++i)
-    out.push_back(std::make_unique<AgentPolicy>(ens_.agents[r][i], ens_.paths[r][i], 0, true));
+    out.push_back(make_policy(agent_policy_spec(ens_.agents[r][i], ens_.paths[r][i], true), role,
+                              env_cfg_, 0));
   return out;
 }
 
@@ -220,41 +212,45 @@ void LeagueRun::final_sweep() {
 // Every iteration's agents, from their files (rank 0's bytes on the other ranks), against
 // each other and the scripted baselines.
 void LeagueRun::cross_iteration() {
-  std::vector<std::unique_ptr<Policy>> s, g;
-  std::vector<std::string> sn, gn;
-  std::vector<int> si, gi;  // iteration of each entry (-1: scripted)
+  std::vector<PolicySpec> specs[kNumRoles];
+  std::vector<std::string> names[kNumRoles];
+  std::vector<int> iterations[kNumRoles];  // of each entry (-1: scripted)
   std::vector<std::string> files;
   for (int k = 0; k <= cfg_.iterations; ++k)
     for (Role role : {Role::striker, Role::goalkeeper})
-      for (int i = 0; i < cfg_.ensemble; ++i) files.push_back(path(league_agent_path(k, role, i)));
+      for (int i = 0; i < cfg_.ensemble; ++i) {
+        files.push_back(path(league_agent_path(k, role, i)));
+        specs[int(role)].push_back(checkpoint_policy_spec(files.back(), true));
+        names[int(role)].push_back(league_agent_path(k, role, i));
+        iterations[int(role)].push_back(k);
+      }
   ranks_->set_phase("cross-iteration agents");
   const std::vector<std::vector<uint8_t>> bytes = ranks_->share_files(files);
-  size_t f = 0;
-  for (int k = 0; k <= cfg_.iterations; ++k)
-    for (Role role : {Role::striker, Role::goalkeeper})
-      for (int i = 0; i < cfg_.ensemble; ++i, ++f) {
-        const std::vector<uint8_t> b = bytes.empty() ? read_file_bytes(files[f]) : bytes[f];
-        const AgentCheckpoint ck = parse_agent_checkpoint(b.data(), b.size(), files[f]);
-        expect_member(ck, role, files[f]);
-        (role == Role::striker ? s : g)
-            .push_back(
-                std::make_unique<AgentPolicy>(from_checkpoint(ck, files[f]), files[f], 0, true));
-        (role == Role::striker ? sn : gn).push_back(league_agent_path(k, role, i));
-        (role == Role::striker ? si : gi).push_back(k);
-      }
-  s.push_back(std::make_unique<ScriptedPolicy>(ScriptedKind::tracker, cfg_.seed));
-  sn.push_back("tracker");
-  si.push_back(-1);
-  for (ScriptedKind k : {ScriptedKind::idle, ScriptedKind::tracker}) {
-    g.push_back(std::make_unique<ScriptedPolicy>(k, cfg_.seed));
-    gn.push_back(scripted_kind_name(k));
-    gi.push_back(-1);
+  if (!bytes.empty())  // rank 0's files on the other ranks, in the order of `files`
+    for (size_t f = 0, k = 0; k <= size_t(cfg_.iterations); ++k)
+      for (Role role : {Role::striker, Role::goalkeeper})
+        for (int i = 0; i < cfg_.ensemble; ++i, ++f) {
+          PolicySpec& s = specs[int(role)][k * size_t(cfg_.ensemble) + size_t(i)];
+          s.loaded = std::make_shared<const AgentCheckpoint>(
+              parse_agent_checkpoint(bytes[f].data(), bytes[f].size(), s.path));
+        }
+  for (auto [role, kind] : {std::pair{Role::striker, ScriptedKind::tracker},
+                            {Role::goalkeeper, ScriptedKind::idle},
+                            {Role::goalkeeper, ScriptedKind::tracker}}) {
+    specs[int(role)].push_back(scripted_policy_spec(kind));
+    names[int(role)].push_back(scripted_kind_name(kind));
+    iterations[int(role)].push_back(-1);
   }
-  const TournamentResult r =
-      sweep(cfg_.iterations + 1, "cross-iteration", cfg_.cross_episodes_per_pair, s, g);
+  std::vector<std::unique_ptr<Policy>> players[kNumRoles];
+  for (Role role : {Role::striker, Role::goalkeeper})
+    for (const PolicySpec& s : specs[int(role)])
+      players[int(role)].push_back(make_policy(s, role, env_cfg_, cfg_.seed));
+  const int S = int(Role::striker), G = int(Role::goalkeeper);
+  const TournamentResult r = sweep(cfg_.iterations + 1, "cross-iteration",
+                                   cfg_.cross_episodes_per_pair, players[S], players[G]);
   if (!root()) return;
-  write_matrix("cross", cfg_.iterations + 1, r, sn, gn);
-  write_ratings(r, sn, si, gn, gi);
+  write_matrix("cross", cfg_.iterations + 1, r, names[S], names[G]);
+  write_ratings(r, names[S], iterations[S], names[G], iterations[G]);
 }
 
 LeagueTiming LeagueRun::run(bool resume) {

@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 
 #include "rl/agents/agent_checkpoint.h"
+#include "rl/agents/policy_spec.h"
 #include "rl/agents/stats.h"
 #include "rl/files/checkpoint_io.h"
 #include "rl/files/file_io.h"
@@ -74,7 +75,7 @@ void LeagueRun::load_members(const LeagueCheckpoint& l) {
     for (const LeagueMember& m : role == Role::striker ? l.strikers : l.goalkeepers) {
       const AgentCheckpoint ck = load_league_member(league_file(), m);
       const std::string file = league_member_path(league_file(), m);
-      expect_member(ck, role, file);
+      expect_plays(ck, role, env_cfg_, file);
       ens_.agents[r].push_back(from_checkpoint(ck, file));
       ens_.paths[r].push_back(m.path);
     }

@@ -60,8 +60,6 @@ class LeagueRun {
   Agent fresh_agent(Role role, int index) const;
   AgentCheckpoint checkpoint_of(const Agent& a, Role role, const std::string& opponent) const;
   AgentCodec codec() const;
-  // A member's file fits the league's observations and actions (its name in the error).
-  void expect_member(const AgentCheckpoint& ck, Role role, const std::string& file) const;
 
   // the folder (league_files.cpp)
   std::string path(const std::string& rel) const {

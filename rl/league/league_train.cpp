@@ -10,7 +10,7 @@
 
 #include <algorithm>
 
-#include "rl/agents/agent_policy.h"
+#include "rl/agents/policy_spec.h"
 #include "rl/league/faults.h"
 #include "rl/league/league_run.h"
 #include "rl/nets/seeds.h"
@@ -38,10 +38,11 @@ LeagueRun::Learners LeagueRun::learners(int iteration, const OpponentChoice& cho
     const Role opp_role = role == Role::striker ? Role::goalkeeper : Role::striker;
     const int o = role == Role::striker ? choice.striker_opponents[size_t(i)]
                                         : choice.goalkeeper_opponents[size_t(i)];
-    out.opponents.push_back(std::make_unique<AgentPolicy>(
-        ens_.agents[int(opp_role)][size_t(o)], ens_.paths[int(opp_role)][size_t(o)],
-        derive_seed(cfg_.seed, SeedUse::league_frozen, uint64_t(iteration) * 1000 + uint64_t(k)),
-        cfg_.train.opponent_deterministic));
+    out.opponents.push_back(make_policy(
+        agent_policy_spec(ens_.agents[int(opp_role)][size_t(o)],
+                          ens_.paths[int(opp_role)][size_t(o)], cfg_.train.opponent_deterministic),
+        opp_role, env_cfg_,
+        derive_seed(cfg_.seed, SeedUse::league_frozen, uint64_t(iteration) * 1000 + uint64_t(k))));
     Match m{j * E, E, nullptr, nullptr};
     (role == Role::striker ? m.striker : m.goalkeeper) = out.learners.back()->policy();
     (role == Role::striker ? m.goalkeeper : m.striker) = out.opponents.back().get();

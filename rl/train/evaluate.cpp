@@ -14,30 +14,16 @@
 
 namespace foos {
 
-namespace {
-
-std::unique_ptr<Policy> make_player(const EvalPlayer& p, Role r, const BatchEnv& env,
-                                    uint64_t seed) {
-  if (!p.agent) return std::make_unique<ScriptedPolicy>(p.scripted, seed);
-  if (p.agent->spec().net.obs_dim != env.obs_dim(r))
-    throw std::invalid_argument("evaluate: the agent's observation size does not match the task's");
-  return std::make_unique<AgentPolicy>(*p.agent, role_name(r), seed, p.deterministic);
-}
-
-}  // namespace
-
-EvalResult evaluate(const EnvConfig& cfg, Role role, const EvalPlayer& player,
-                    const std::optional<EvalPlayer>& opponent, int episodes, uint64_t seed,
-                    int threads) {
+EvalResult evaluate(const EnvConfig& cfg, Role role, const PolicySpec& player,
+                    const PolicySpec& opponent, int episodes, uint64_t seed, int threads) {
   if (episodes < 1) throw std::invalid_argument("evaluate: episodes must be >= 1");
   const int E = std::min(episodes, 256);
   const int per_env = (episodes + E - 1) / E;
   BatchEnv env(cfg, E, seed, threads);
   std::unique_ptr<Policy> me =
-      make_player(player, role, env, derive_seed(seed, SeedUse::evaluation_player));
-  std::unique_ptr<Policy> opp;
-  if (opponent)
-    opp = make_player(*opponent, other(role), env, derive_seed(seed, SeedUse::evaluation_opponent));
+      make_policy(player, role, cfg, derive_seed(seed, SeedUse::evaluation_player));
+  std::unique_ptr<Policy> opp =
+      make_policy(opponent, other(role), cfg, derive_seed(seed, SeedUse::evaluation_opponent));
   Match m{0, E, nullptr, nullptr};
   (role == Role::striker ? m.striker : m.goalkeeper) = me.get();
   (role == Role::striker ? m.goalkeeper : m.striker) = opp.get();
@@ -67,8 +53,7 @@ nlohmann::json evaluate_run(const TrainConfig& cfg, const Agent& agent, int epis
     TrainConfig c = cfg;
     c.opponent = opp;
     const EnvConfig e = make_env_config(c);
-    std::optional<EvalPlayer> o;
-    if (opp != "none") o = EvalPlayer{nullptr, true, scripted_kind_from_name(opp)};
+    const PolicySpec o = parse_policy_spec(opp);
     auto put = [&](const std::string& who, const EvalResult& r) {
       j[opp][who] = {{"episodes", r.episodes},
                      {"mean_return", r.mean_return},
@@ -84,11 +69,11 @@ nlohmann::json evaluate_run(const TrainConfig& cfg, const Agent& agent, int epis
                         r.mean_episode_steps));
     };
     const uint64_t seed = derive_seed(cfg.seed, SeedUse::evaluation_batch);
-    put("agent_deterministic",
-        evaluate(e, role, EvalPlayer{&agent, true}, o, episodes, seed, cfg.threads));
-    put("agent_sampled",
-        evaluate(e, role, EvalPlayer{&agent, false}, o, episodes, seed, cfg.threads));
-    put("scripted_tracker", evaluate(e, role, EvalPlayer{nullptr, true, ScriptedKind::tracker}, o,
+    put("agent_deterministic", evaluate(e, role, agent_policy_spec(agent, role_name(role), true), o,
+                                        episodes, seed, cfg.threads));
+    put("agent_sampled", evaluate(e, role, agent_policy_spec(agent, role_name(role), false), o,
+                                  episodes, seed, cfg.threads));
+    put("scripted_tracker", evaluate(e, role, scripted_policy_spec(ScriptedKind::tracker), o,
                                      episodes, seed, cfg.threads));
   }
   return j;

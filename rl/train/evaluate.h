@@ -12,6 +12,7 @@
 #include "engine/env.h"
 #include "engine/scripted_policy.h"
 #include "rl/agents/agent.h"
+#include "rl/agents/policy_spec.h"
 #include "rl/config/train_config.h"
 
 namespace foos {
@@ -22,20 +23,12 @@ struct EvalResult {
   double goal_rate = 0, behind_striker_rate = 0, mean_episode_steps = 0;
 };
 
-// One rod's player: a frozen agent (deterministic or sampled) or a scripted policy.
-struct EvalPlayer {
-  const Agent* agent = nullptr;
-  bool deterministic = true;
-  ScriptedKind scripted = ScriptedKind::tracker;
-};
-
 // Plays `episodes` episodes (the first episodes/E of each of E = min(episodes, 256)
 // environments, so that the count does not depend on episode lengths) of env config `cfg`
-// with `player` on role `role` and `opponent` (nullopt: the other rod is idle or absent as
-// cfg says). Statistics are those of `role`.
-EvalResult evaluate(const EnvConfig& cfg, Role role, const EvalPlayer& player,
-                    const std::optional<EvalPlayer>& opponent, int episodes, uint64_t seed,
-                    int threads);
+// with `player` on role `role` and `opponent` on the other rod (none: idle or absent as cfg
+// says). Statistics are those of `role`.
+EvalResult evaluate(const EnvConfig& cfg, Role role, const PolicySpec& player,
+                    const PolicySpec& opponent, int episodes, uint64_t seed, int threads);
 
 // The evaluation of a training run (foos train --eval-episodes, DIR/eval.json): the learned
 // agent (deterministic and sampled) and the scripted tracker on the same rod, against each

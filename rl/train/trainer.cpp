@@ -25,40 +25,23 @@ class ArenaHolder {
   tbb::task_arena arena;
 };
 
-namespace {}  // namespace
-
-OpponentSpec resolve_opponent(const TrainConfig& cfg) {
-  return resolve_task(cfg).opponent;
-}
-
 TrainTask resolve_task(const TrainConfig& cfg) {
   validate(cfg, "training config");
   TrainTask t;
   t.role = role_from_name(cfg.task);
   std::string name = cfg.opponent;
   if (name == "default") name = t.role == Role::striker ? "none" : "tracker";
-  if (name == "none") {
-    if (t.role == Role::goalkeeper)
-      throw TrainConfigError(
-          "opponent 'none': the goalkeeper task needs a striker to defend against");
-    t.opponent.kind = OpponentSpec::kNone;
-  } else if (is_scripted_policy_name(name)) {
-    t.opponent.kind = OpponentSpec::kScripted;
-    t.opponent.scripted = scripted_kind_from_name(name);
-  } else if (name.find('+') != std::string::npos) {
-    try {
-      t.opponent.mix = scripted_mix_from_name(name);
-    } catch (const std::invalid_argument& e) {
-      throw TrainConfigError(std::string("opponent ") + e.what());
-    }
-    t.opponent.kind = OpponentSpec::kScripted;
-  } else {
-    t.opponent.kind = OpponentSpec::kAgent;
-    t.opponent.path = name;
+  try {
+    t.opponent = parse_policy_spec(name);
+  } catch (const std::invalid_argument& e) {
+    throw TrainConfigError(std::string("opponent ") + e.what());
   }
+  if (t.opponent.kind == PolicySpec::Kind::none && t.role == Role::goalkeeper)
+    throw TrainConfigError(
+        "opponent 'none': the goalkeeper task needs a striker to defend against");
+  t.opponent.deterministic = cfg.opponent_deterministic;
   if (cfg.env_task == "auto")
-    t.env_task = t.role == Role::striker && t.opponent.kind != OpponentSpec::kAgent ? Task::striker
-                                                                                    : Task::game;
+    t.env_task = t.role == Role::striker && !t.opponent.is_agent() ? Task::striker : Task::game;
   else
     t.env_task = task_from_name(cfg.env_task);
   t.action_space = action_space_from_name(cfg.action_space);
@@ -71,7 +54,7 @@ EnvConfig make_env_config(const TrainConfig& cfg) {
   e.task = t.env_task;
   e.action_space = t.action_space;
   e.action_bins = cfg.action_bins;
-  e.goalkeeper_present = t.opponent.kind != OpponentSpec::kNone;
+  e.goalkeeper_present = t.opponent.kind != PolicySpec::Kind::none;
   // F = gamma psi(s') - psi(s) must use the learner's gamma to keep the optimal policy
   e.table.shaping_gamma = float(cfg.gamma);
   validate(e, cfg.table.empty() ? "default table" : cfg.table);
@@ -184,44 +167,15 @@ void Trainer::init(const std::optional<AgentCheckpoint>& opponent_ckpt,
     obs_hist_ = std::make_unique<ObsHistograms>(spec.net.obs_dim);
     learner_->set_obs_histograms(obs_hist_.get());
   }
-  opponent_ = make_opponent_policy(
-      task_.opponent, opponent_ckpt, orole, env_cfg_, env_->obs_dim(orole), channels,
-      derive_seed(cfg_.seed, SeedUse::trainer_opponent), cfg_.opponent_deterministic);
+  PolicySpec opponent = task_.opponent;
+  if (opponent_ckpt) opponent.loaded = std::make_shared<const AgentCheckpoint>(*opponent_ckpt);
+  opponent_ =
+      make_policy(opponent, orole, env_cfg_, derive_seed(cfg_.seed, SeedUse::trainer_opponent));
   Match m{0, E, nullptr, nullptr};
   (role == Role::striker ? m.striker : m.goalkeeper) = learner_->policy();
   (role == Role::striker ? m.goalkeeper : m.striker) = opponent_.get();
   runner_ = std::make_unique<EpisodeRunner>(*env_, std::vector<Match>{m});
   collection_ = std::make_unique<Collection>(*runner_, std::vector<Learner*>{learner_.get()});
-}
-
-std::unique_ptr<Policy> make_opponent_policy(const OpponentSpec& spec,
-                                             const std::optional<AgentCheckpoint>& ckpt, Role role,
-                                             const EnvConfig& cfg, int obs_dim,
-                                             const std::vector<std::string>& channels,
-                                             uint64_t seed, bool deterministic) {
-  if (spec.kind == OpponentSpec::kNone) return nullptr;
-  if (spec.kind == OpponentSpec::kScripted && !spec.mix.empty())
-    return std::make_unique<MixedScriptedPolicy>(spec.mix, seed);
-  if (spec.kind == OpponentSpec::kScripted)
-    return std::make_unique<ScriptedPolicy>(spec.scripted, seed);
-  if (!ckpt)
-    throw std::invalid_argument("opponent '" + spec.path + "': its checkpoint was not loaded");
-  Agent o = from_checkpoint(*ckpt, spec.path);
-  if (o.spec().role != role_name(role))
-    throw std::invalid_argument(fmt::format("opponent {}: a {} checkpoint cannot play the {} rod",
-                                            spec.path, o.spec().role, role_name(role)));
-  if (o.spec().net.obs_dim != obs_dim)
-    throw std::invalid_argument(
-        fmt::format("opponent {}: trained on {} observation values, this task gives the {} {}",
-                    spec.path, o.spec().net.obs_dim, role_name(role), obs_dim));
-  if (o.spec().channels != channels)
-    throw std::invalid_argument(fmt::format(
-        "opponent {}: trained with other observation channels than this task's", spec.path));
-  if ((o.spec().net.head == HeadKind::continuous) != (cfg.action_space == ActionSpace::continuous))
-    throw std::invalid_argument(
-        fmt::format("opponent {}: its action space ({}) differs from the task's", spec.path,
-                    o.action_space_name()));
-  return std::make_unique<AgentPolicy>(std::move(o), spec.path, seed, deterministic);
 }
 
 PpoMetrics Trainer::update() {

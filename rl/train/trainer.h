@@ -16,6 +16,7 @@
 #include "rl/agents/agent.h"
 #include "rl/agents/agent_policy.h"
 #include "rl/agents/episode_runner.h"
+#include "rl/agents/policy_spec.h"
 #include "rl/config/train_config.h"
 #include "rl/files/checkpoint.h"
 #include "rl/train/collect.h"
@@ -28,20 +29,12 @@ namespace foos {
 
 class ArenaHolder;
 
-// The opponent rod: none (absent), scripted or a frozen agent.
-struct OpponentSpec {
-  enum Kind { kNone, kScripted, kAgent } kind = kNone;
-  ScriptedKind scripted = ScriptedKind::tracker;  // kScripted with an empty mix
-  std::vector<ScriptedKind> mix;  // a scripted mixture, one kind per environment in turn
-  std::string path;               // agent checkpoint
-};
-
 // The training config's choices as the types the code works with, parsed once here (the
 // config itself keeps the strings of its JSON file): the learner's rod, its opponent, the
 // engine's task and the action space.
 struct TrainTask {
   Role role = Role::striker;
-  OpponentSpec opponent;
+  PolicySpec opponent;            // "default" resolved per role
   Task env_task = Task::striker;  // env_task, with auto resolved
   ActionSpace action_space = ActionSpace::multi_discrete;
 };
@@ -53,16 +46,6 @@ AgentSpec make_agent_spec(const TrainConfig& cfg, const TrainTask& task, int obs
                           const std::vector<std::string>& channels);
 PpoConfig make_ppo_config(const TrainConfig& cfg);
 
-// Resolves cfg.opponent ("default" per task) and checks that it makes sense for the task.
-OpponentSpec resolve_opponent(const TrainConfig& cfg);
-// The opponent as a policy for rod `role` of env config `cfg` (null for kNone). A frozen
-// agent is built from `ckpt` (its loaded checkpoint) and checked against the rod: its role,
-// observation size and channels, action space. `seed` keys its random stream.
-std::unique_ptr<Policy> make_opponent_policy(const OpponentSpec& spec,
-                                             const std::optional<AgentCheckpoint>& ckpt, Role role,
-                                             const EnvConfig& cfg, int obs_dim,
-                                             const std::vector<std::string>& channels,
-                                             uint64_t seed, bool deterministic);
 // The engine config of a training run: the table (cfg.table or the default), the task's
 // mode, action space, shaping gamma = cfg.gamma and goalkeeper presence.
 EnvConfig make_env_config(const TrainConfig& cfg);

@@ -122,15 +122,16 @@ TEST(MixedScriptedPolicy, EachEnvironmentPlaysItsKindsCommands) {
 TEST(TrainConfig, AnOpponentMixtureIsParsedAndABadPartIsNamed) {
   TrainConfig c;
   c.opponent = "tracker+random";
-  const OpponentSpec s = resolve_opponent(c);
-  EXPECT_EQ(s.kind, OpponentSpec::kScripted);
-  ASSERT_EQ(s.mix.size(), 2u);
-  EXPECT_EQ(s.mix[0], ScriptedKind::tracker);
-  EXPECT_EQ(s.mix[1], ScriptedKind::random);
+  const PolicySpec s = resolve_task(c).opponent;
+  EXPECT_EQ(s.kind, PolicySpec::Kind::mixture);
+  ASSERT_EQ(s.scripted.size(), 2u);
+  EXPECT_EQ(s.scripted[0], ScriptedKind::tracker);
+  EXPECT_EQ(s.scripted[1], ScriptedKind::random);
+  EXPECT_EQ(s.name(), "tracker+random");
   EXPECT_TRUE(make_env_config(c).goalkeeper_present);
   c.opponent = "tracker+foo.ckpt";
   try {
-    resolve_opponent(c);
+    resolve_task(c);
     ADD_FAILURE() << "a mixture with a checkpoint part was accepted";
   } catch (const TrainConfigError& e) {
     EXPECT_NE(std::string(e.what()).find("'foo.ckpt' is not a scripted policy"), std::string::npos)
@@ -150,7 +151,8 @@ TEST(TrainConfig, EnvConfigUsesThePpoGammaForShaping) {
   c.task = "goalkeeper";
   c.opponent = "default";
   EXPECT_EQ(make_env_config(c).task, Task::game);
-  EXPECT_EQ(resolve_opponent(c).scripted, ScriptedKind::tracker);
+  EXPECT_EQ(resolve_task(c).opponent.kind, PolicySpec::Kind::scripted);
+  EXPECT_EQ(resolve_task(c).opponent.scripted, std::vector<ScriptedKind>{ScriptedKind::tracker});
   c.opponent = "none";
   EXPECT_THROW(validate(c, "cli"), TrainConfigError);
 }
@@ -304,11 +306,14 @@ TEST(Trainer, GoalkeeperAgainstAFrozenStrikerCheckpoint) {
   // the same agent labelled goalkeeper cannot play the striker rod
   AgentCheckpoint wrong = striker;
   wrong.role = "goalkeeper";
-  EXPECT_THROW(Trainer(g, wrong), std::invalid_argument);
-  // nor can a striker trained with other channels
+  EXPECT_THROW(Trainer(g, wrong), CheckpointError);
+  // nor can a striker trained with other channels, or with other action bins
   AgentCheckpoint other_channels = striker;
   other_channels.channels.pop_back();
-  EXPECT_THROW(Trainer(g, other_channels), std::invalid_argument);
+  EXPECT_THROW(Trainer(g, other_channels), CheckpointError);
+  AgentCheckpoint other_bins = striker;
+  other_bins.action_nvec = {21, 21};
+  EXPECT_THROW(Trainer(g, other_bins), CheckpointError);
 }
 
 // ---- foos train, end to end --------------------------------------------------------------
