@@ -192,7 +192,7 @@ static void spawn(const EnvConfig& cfg, uint64_t seed, BatchState& s, int lane, 
   }
   s.episode_step[lane] = 0;
   s.rest_time[lane] = 0.0f;
-  s.potential[lane] = striker_potential(t, cfg.task, s.px[lane], s.pz[lane]);
+  s.potential[lane] = striker_potential(t, cfg.reward, cfg.task, s.px[lane], s.pz[lane]);
 }
 
 void BatchEnv::reset(float* obs_goalkeeper, float* obs_striker) {
@@ -369,10 +369,11 @@ static typename lanes::Vec<N>::F chunk_events(const EnvConfig& cfg, const StepPa
   I step = lanes::load<I>(&s.episode_step[base]) + 1;
   lanes::store(&s.episode_step[base], step);
   I timeout = mand(mand(live, mnot(stopped)), I(step >= max_steps));
-  F psi_next = striker_potential(t, cfg.task, px, pz);
-  F reward = t.shaping_gamma * psi_next - load(s.potential);
-  reward = select(goal, splat<F>(t.goal_reward), reward);
-  reward = select(behind, splat<F>(t.behind_striker_reward), reward);
+  const RewardDesc& rw = cfg.reward;
+  F psi_next = striker_potential(t, rw, cfg.task, px, pz);
+  F reward = rw.shaping_gamma * psi_next - load(s.potential);
+  reward = select(goal, splat<F>(rw.goal), reward);
+  reward = select(behind, splat<F>(rw.behind_striker), reward);
   ev = ev | bit_if(goal, kEventGoal) | bit_if(behind, kEventBehindStriker) |
        bit_if(stopped, kEventStopped) | bit_if(timeout, kEventTimeout);
   store(&s.potential[base], psi_next);

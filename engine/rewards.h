@@ -25,9 +25,9 @@ inline F encode_ball_z(const TableDesc& t, F z) {
 // psi_striker = (psi_x + psi_z) / 2 with psi_x = -0.5 X + 0.5 and
 // psi_z = min(-k |Z| + k, 1), k = 1.36 (eqs. 1 to 3).
 template <class F>
-inline F psi_striker(const TableDesc& t, F X, F Z) {
+inline F psi_striker(const RewardDesc& r, F X, F Z) {
   F psi_x = -0.5f * X + 0.5f;
-  F psi_z = lanes::vmin(-t.psi_z_slope * lanes::vabs(Z) + t.psi_z_slope, lanes::splat<F>(1.0f));
+  F psi_z = lanes::vmin(-r.psi_z_slope * lanes::vabs(Z) + r.psi_z_slope, lanes::splat<F>(1.0f));
   return 0.5f * (psi_x + psi_z);
 }
 // psi_goalkeeper = 0.5 X + 0.5 (eq. 6).
@@ -39,9 +39,9 @@ inline F psi_goalkeeper(F X) {
 // The potential the striker's shaping uses: eq. 1 in the striker task, eq. 8 in the game
 // (psi'_striker = (psi_striker - psi_goalkeeper) / 2; the goalkeeper's is its negative, eq. 7).
 template <class F>
-inline F striker_potential(const TableDesc& t, Task task, F x, F z) {
+inline F striker_potential(const TableDesc& t, const RewardDesc& r, Task task, F x, F z) {
   F X = encode_ball_x(t, x), Z = encode_ball_z(t, z);
-  F ps = psi_striker(t, X, Z);
+  F ps = psi_striker(r, X, Z);
   return task == Task::striker ? ps : 0.5f * (ps - psi_goalkeeper(X));
 }
 

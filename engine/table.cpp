@@ -10,6 +10,8 @@
 #include <set>
 #include <sstream>
 
+#include "engine/config_schema.h"
+
 namespace foos {
 
 namespace {
@@ -34,184 +36,183 @@ std::string joined(const char* (&names)[N]) {
   return r;
 }
 
-// One documented scalar key of the table description. The visitor below is the single
-// list of keys: parsing, dumping and docs/config.md all come from it.
-struct Key {
-  const char* section;
-  const char* name;
-  const char* unit;
-  const char* doc;
-  double min, max;  // accepted range (inclusive)
-};
-
-template <class F>
-void visit_scalars(TableDesc& t, F&& f) {
-  constexpr double inf = 1e30;
-  // geometry
-  f(Key{"geometry", "field_length", "m", "goal line to goal line", 0.3, 5}, t.field_length);
-  f(Key{"geometry", "field_width", "m", "side wall to side wall", 0.1, 3}, t.field_width);
-  f(Key{"geometry", "goal_width", "m", "goal mouth width", 0.01, 3}, t.goal_width);
-  f(Key{"geometry", "goal_height", "m", "crossbar height above the field", 0.01, 1}, t.goal_height);
-  f(Key{"geometry", "rod_height", "m", "rod axis above the field", 0.01, 1}, t.rod_height);
-  f(Key{"geometry", "figure_reach", "m", "rod axis to the tip of a figure's foot", 0.01, 1},
-    t.figure_reach);
-  f(Key{"geometry", "figure_radius", "m", "capsule radius of a figure", 0.001, 0.1},
-    t.figure_radius);
-  f(Key{"geometry", "ramp_height", "m", "corner ramp height at the corner (0: no ramps)", 0, 0.1},
-    t.ramp_height);
-  f(Key{"geometry", "ramp_length", "m", "corner ramp extent along the corner diagonal", 0.001, 0.5},
-    t.ramp_length);
-  f(Key{"geometry", "wall_height", "m", "wall height; the table volume's ceiling", 0.05, 1},
-    t.wall_height);
-  // ball
-  f(Key{"ball", "radius", "m", "ball radius", 0.001, 0.2}, t.ball_radius);
-  f(Key{"ball", "mass", "kg", "ball mass (solid sphere)", 1e-4, 10}, t.ball_mass);
-  f(Key{"ball", "gravity", "m/s^2", "gravitational acceleration", 0, 100}, t.gravity);
-  // materials
-  f(Key{"materials", "field_friction", "-", "ball-field sliding friction coefficient", 0, 5},
-    t.field_friction);
-  f(Key{"materials", "field_static_friction", "-", "ball-field static friction coefficient", 0, 5},
-    t.field_static_friction);
-  f(Key{"materials", "rolling_deceleration", "m/s^2", "rolling resistance of a free ball", 0, 50},
-    t.rolling_deceleration);
-  f(Key{"materials", "spin_damping", "1/s",
-        "decay rate of spin about the vertical while on the field", 0, 1000},
-    t.spin_damping);
-  f(Key{"materials", "linear_damping", "1/s", "air drag on the ball's velocity", 0, 100},
-    t.linear_damping);
-  f(Key{"materials", "wall_restitution", "-", "ball-wall coefficient of restitution", 0, 1},
-    t.wall_restitution);
-  f(Key{"materials", "wall_friction", "-", "ball-wall friction coefficient", 0, 5},
-    t.wall_friction);
-  f(Key{"materials", "figure_restitution", "-", "ball-figure coefficient of restitution", 0, 1},
-    t.figure_restitution);
-  f(Key{"materials", "figure_friction", "-", "ball-figure friction coefficient", 0, 5},
-    t.figure_friction);
-  f(Key{"materials", "restitution_threshold", "m/s", "slower impacts do not bounce", 0, 10},
-    t.restitution_threshold);
-  // motors
-  f(Key{"motors", "lateral_speed", "m/s", "lateral speed limit (command 1)", 0.01, 100},
-    t.lateral_speed);
-  f(Key{"motors", "lateral_accel", "m/s^2", "lateral acceleration limit", 0.01, 1e5},
-    t.lateral_accel);
-  f(Key{"motors", "angular_speed", "rad/s", "angular speed limit (command 1)", 0.01, 1e4},
-    t.angular_speed);
-  f(Key{"motors", "angular_accel", "rad/s^2", "angular acceleration limit", 0.01, 1e7},
-    t.angular_accel);
-  // simulation
-  f(Key{"simulation", "control_hz", "1/s", "agent steps per second", 1, 10000}, t.control_hz);
-  f(Key{"simulation", "contact_slop", "m", "penetration allowed before position correction", 0,
-        0.01},
-    t.contact_slop);
-  f(Key{"simulation", "contact_baumgarte", "-", "fraction of penetration removed per sub-step", 0,
-        1},
-    t.contact_baumgarte);
-  // episode
-  f(Key{"episode", "time_limit", "s", "episode truncation time (bootstrapped)", 0.02, 3600},
-    t.time_limit);
-  f(Key{"episode", "rest_speed", "m/s", "ball speed below which it counts as at rest", 0, 10},
-    t.rest_speed);
-  f(Key{"episode", "rest_time", "s", "time at rest out of reach that ends the episode", 0, 3600},
-    t.rest_time);
-  f(Key{"episode", "behind_margin", "m",
-        "ball centre this far past the striker rod is behind the striker", 0, 1},
-    t.behind_margin);
-  f(Key{"episode", "striker_spawn_distance", "m", "spawn line distance in front of the striker rod",
-        0, 1},
-    t.striker_spawn_distance);
-  f(Key{"episode", "striker_spawn_half_length", "m",
-        "half length of the spawn line at each striker figure", 0, 1},
-    t.striker_spawn_half_length);
-  f(Key{"episode", "goalkeeper_spawn_distance", "m",
-        "spawn line distance in front of the goalkeeper rod", 0, 1},
-    t.goalkeeper_spawn_distance);
-  f(Key{"episode", "goalkeeper_spawn_half_width", "m", "half length of the goalkeeper's spawn line",
-        0, 1},
-    t.goalkeeper_spawn_half_width);
-  // observation
-  f(Key{"observation", "ball_velocity_clip", "m/s", "ball velocity clip before scaling to [-1, 1]",
-        0.01, 1000},
-    t.ball_velocity_clip);
-  // reward
-  f(Key{"reward", "goal", "-", "striker's reward for a goal (paper eq. 5)", -inf, inf},
-    t.goal_reward);
-  f(Key{"reward", "behind_striker", "-", "striker's reward when the ball gets behind it", -inf,
-        inf},
-    t.behind_striker_reward);
-  f(Key{"reward", "shaping_gamma", "-",
-        "gamma of the shaping F = gamma psi(s') - psi(s); set it to the PPO gamma", 0, 1},
-    t.shaping_gamma);
-  f(Key{"reward", "psi_z_slope", "-", "slope of psi_z = min(-k |Z| + k, 1) (paper eq. 3: 1.36)", 0,
-        100},
-    t.psi_z_slope);
+template <size_t N>
+std::vector<std::string> name_list(const char* (&names)[N]) {
+  return std::vector<std::string>(names, names + N);
 }
 
-template <class F>
-void visit_ints(TableDesc& t, F&& f) {
-  f(Key{"simulation", "substeps", "-", "physics sub-steps per agent step", 1, 256}, t.substeps);
-  f(Key{"simulation", "solver_iterations", "-", "sequential-impulse iterations per sub-step", 1,
-        64},
-    t.solver_iterations);
-}
-
+using Schema = ConfigSchema<EnvConfig>;
 using json = nlohmann::json;
+
+constexpr double kAny = 1e30;
+
+// A rod: its axis, travel and figures (rods.goalkeeper.*, rods.striker.*).
+ConfigSchema<RodDesc> rod_schema(const std::string& which) {
+  ConfigSchema<RodDesc> r;
+  r.number("x", &RodDesc::x, -kAny, kAny, "m",
+           "rod axis along the table, between the goal line and the centre line");
+  r.number("travel", &RodDesc::travel, -kAny, kAny, "m",
+           "largest lateral offset from the centred position");
+  r.list("figures", &RodDesc::figure_offsets, -kAny, kAny, "m",
+         which + ": z of each figure when the rod is centred; 1 to 5 figures");
+  return r;
+}
+
+// The physical table: geometry, ball, materials, motors, simulation, episode rules and the
+// observation encoding.
+ConfigSchema<TableDesc> table_schema() {
+  using T = TableDesc;
+  ConfigSchema<T> s;
+  s.number("geometry.field_length", &T::field_length, 0.3, 5, "m", "goal line to goal line")
+      .number("geometry.field_width", &T::field_width, 0.1, 3, "m", "side wall to side wall")
+      .number("geometry.goal_width", &T::goal_width, 0.01, 3, "m", "goal mouth width")
+      .number("geometry.goal_height", &T::goal_height, 0.01, 1, "m",
+              "crossbar height above the field")
+      .number("geometry.rod_height", &T::rod_height, 0.01, 1, "m", "rod axis above the field")
+      .number("geometry.figure_reach", &T::figure_reach, 0.01, 1, "m",
+              "rod axis to the tip of a figure's foot")
+      .number("geometry.figure_radius", &T::figure_radius, 0.001, 0.1, "m",
+              "capsule radius of a figure")
+      .number("geometry.ramp_height", &T::ramp_height, 0, 0.1, "m",
+              "corner ramp height at the corner (0: no ramps)")
+      .number("geometry.ramp_length", &T::ramp_length, 0.001, 0.5, "m",
+              "corner ramp extent along the corner diagonal")
+      .number("geometry.wall_height", &T::wall_height, 0.05, 1, "m",
+              "wall height; the table volume's ceiling");
+  s.nest("rods.goalkeeper.", rod_schema("the goalkeeper"),
+         [](T& t) -> RodDesc& { return t.goalkeeper; });
+  s.nest("rods.striker.", rod_schema("the striker"), [](T& t) -> RodDesc& { return t.striker; });
+  s.number("ball.radius", &T::ball_radius, 0.001, 0.2, "m", "ball radius")
+      .number("ball.mass", &T::ball_mass, 1e-4, 10, "kg", "ball mass (solid sphere)")
+      .number("ball.gravity", &T::gravity, 0, 100, "m/s^2", "gravitational acceleration");
+  s.number("materials.field_friction", &T::field_friction, 0, 5, "-",
+           "ball-field sliding friction coefficient")
+      .number("materials.field_static_friction", &T::field_static_friction, 0, 5, "-",
+              "ball-field static friction coefficient")
+      .number("materials.rolling_deceleration", &T::rolling_deceleration, 0, 50, "m/s^2",
+              "rolling resistance of a free ball")
+      .number("materials.spin_damping", &T::spin_damping, 0, 1000, "1/s",
+              "decay rate of spin about the vertical while on the field")
+      .number("materials.linear_damping", &T::linear_damping, 0, 100, "1/s",
+              "air drag on the ball's velocity")
+      .number("materials.wall_restitution", &T::wall_restitution, 0, 1, "-",
+              "ball-wall coefficient of restitution")
+      .number("materials.wall_friction", &T::wall_friction, 0, 5, "-",
+              "ball-wall friction coefficient")
+      .number("materials.figure_restitution", &T::figure_restitution, 0, 1, "-",
+              "ball-figure coefficient of restitution")
+      .number("materials.figure_friction", &T::figure_friction, 0, 5, "-",
+              "ball-figure friction coefficient")
+      .number("materials.restitution_threshold", &T::restitution_threshold, 0, 10, "m/s",
+              "slower impacts do not bounce");
+  s.number("motors.lateral_speed", &T::lateral_speed, 0.01, 100, "m/s",
+           "lateral speed limit (command 1)")
+      .number("motors.lateral_accel", &T::lateral_accel, 0.01, 1e5, "m/s^2",
+              "lateral acceleration limit")
+      .number("motors.angular_speed", &T::angular_speed, 0.01, 1e4, "rad/s",
+              "angular speed limit (command 1)")
+      .number("motors.angular_accel", &T::angular_accel, 0.01, 1e7, "rad/s^2",
+              "angular acceleration limit");
+  s.number("simulation.control_hz", &T::control_hz, 1, 10000, "1/s", "agent steps per second")
+      .integer("simulation.substeps", &T::substeps, 1, 256, "physics sub-steps per agent step", "-")
+      .integer("simulation.solver_iterations", &T::solver_iterations, 1, 64,
+               "sequential-impulse iterations per sub-step", "-")
+      .number("simulation.contact_slop", &T::contact_slop, 0, 0.01, "m",
+              "penetration allowed before position correction")
+      .number("simulation.contact_baumgarte", &T::contact_baumgarte, 0, 1, "-",
+              "fraction of penetration removed per sub-step");
+  s.number("episode.time_limit", &T::time_limit, 0.02, 3600, "s",
+           "episode truncation time (bootstrapped)")
+      .number("episode.rest_speed", &T::rest_speed, 0, 10, "m/s",
+              "ball speed below which it counts as at rest")
+      .number("episode.rest_time", &T::rest_time, 0, 3600, "s",
+              "time at rest out of reach that ends the episode")
+      .number("episode.behind_margin", &T::behind_margin, 0, 1, "m",
+              "ball centre this far past the striker rod is behind the striker")
+      .number("episode.striker_spawn_distance", &T::striker_spawn_distance, 0, 1, "m",
+              "spawn line distance in front of the striker rod")
+      .number("episode.striker_spawn_half_length", &T::striker_spawn_half_length, 0, 1, "m",
+              "half length of the spawn line at each striker figure")
+      .number("episode.goalkeeper_spawn_distance", &T::goalkeeper_spawn_distance, 0, 1, "m",
+              "spawn line distance in front of the goalkeeper rod")
+      .number("episode.goalkeeper_spawn_half_width", &T::goalkeeper_spawn_half_width, 0, 1, "m",
+              "half length of the goalkeeper's spawn line");
+  s.number("observation.ball_velocity_clip", &T::ball_velocity_clip, 0.01, 1000, "m/s",
+           "ball velocity clip before scaling to [-1, 1]");
+  return s;
+}
+
+// The game's rewards (reward.*).
+ConfigSchema<RewardDesc> reward_schema() {
+  using R = RewardDesc;
+  ConfigSchema<R> s;
+  s.number("goal", &R::goal, -kAny, kAny, "-", "striker's reward for a goal (paper eq. 5)")
+      .number("behind_striker", &R::behind_striker, -kAny, kAny, "-",
+              "striker's reward when the ball gets behind it")
+      .number("shaping_gamma", &R::shaping_gamma, 0, 1, "-",
+              "gamma of the shaping F = gamma psi(s') - psi(s); foos train sets it to the PPO "
+              "gamma")
+      .number("psi_z_slope", &R::psi_z_slope, 0, 100, "-",
+              "slope of psi_z = min(-k |Z| + k, 1) (paper eq. 3: 1.36)");
+  return s;
+}
+
+// The observation channels by name (observation.channels).
+ConfigKey<EnvConfig> channels_key() {
+  return {"observation.channels",
+          "an array of names",
+          joined(kChannelNames),
+          "",
+          "channel groups in order: `own_rod` (4), `player_positions` (one per figure), `ball` "
+          "(4), `contact` (1), `in_range` (1), `opponent` (4); empty: the paper's final space, "
+          "`own_rod, player_positions, ball`, plus `opponent` in the game",
+          [](const json& v, EnvConfig& c) -> std::string {
+            if (!v.is_array()) return "must be an array of channel names, got " + v.dump();
+            std::vector<Channel> out;
+            for (size_t i = 0; i < v.size(); ++i) {
+              const int ci =
+                  v[i].is_string() ? index_of(kChannelNames, v[i].get<std::string>()) : -1;
+              if (ci < 0)
+                return fmt::format("[{}] must be one of {}, got {}", i, joined(kChannelNames),
+                                   v[i].dump());
+              out.push_back(Channel(ci));
+            }
+            c.channels = std::move(out);
+            return "";
+          },
+          [](const EnvConfig& c) -> json {
+            json a = json::array();
+            for (Channel x : c.channels) a.push_back(kChannelNames[int(x)]);
+            return a;
+          }};
+}
+
+const Schema& env_config_schema() {
+  static const Schema schema = [] {
+    Schema s;
+    s.nest("", table_schema(), [](EnvConfig& c) -> TableDesc& { return c.table; });
+    s.add(channels_key());
+    s.nest("reward.", reward_schema(), [](EnvConfig& c) -> RewardDesc& { return c.reward; });
+    s.enumeration("task.mode", &EnvConfig::task, name_list(kTaskNames),
+                  "`striker` (paper section 4: striker spawns, eqs. 1 to 5) or `game` (section "
+                  "5: alternating spawns, the zero-sum eqs. 6 to 8); the CLI's `--task` "
+                  "overrides it")
+        .enumeration("task.action_space", &EnvConfig::action_space, name_list(kActionSpaceNames),
+                     "`multi_discrete` (bins per axis, bin k -> command (k - c) / c with c = "
+                     "(bins - 1) / 2) or `continuous` (box [-1, 1]^2, clipped)")
+        .integer("task.action_bins", &EnvConfig::action_bins, 3, 101,
+                 "bins per axis of `multi_discrete`; odd")
+        .boolean("task.goalkeeper_present", &EnvConfig::goalkeeper_present,
+                 "`false` removes the goalkeeper rod (empty goal); the CLI's `--goalkeeper "
+                 "none` sets it");
+    return s;
+  }();
+  return schema;
+}
 
 [[noreturn]] void fail(const std::string& source, const std::string& key, const std::string& what,
                        const std::string& fix) {
   throw ConfigError(fmt::format("{}: {}: {}; {}", source, key, what, fix));
-}
-
-double get_number(const json& v, const std::string& source, const std::string& key) {
-  if (!v.is_number())
-    fail(source, key, fmt::format("expected a number, got {} ({})", v.type_name(), v.dump()),
-         "write a plain number");
-  double d = v.get<double>();
-  if (!std::isfinite(d)) fail(source, key, "not finite", "write a finite number");
-  return d;
-}
-
-void check_range(double d, const Key& k, const std::string& source, const std::string& key) {
-  if (d < k.min || d > k.max)
-    fail(source, key, fmt::format("value {} is out of range", d),
-         fmt::format("use a value in [{}, {}] ({})", k.min, k.max, k.unit));
-}
-
-std::vector<float> get_float_list(const json& v, const std::string& source,
-                                  const std::string& key) {
-  if (!v.is_array())
-    fail(source, key, "expected an array of numbers", "write e.g. [-0.183, 0, 0.183]");
-  std::vector<float> r;
-  for (size_t i = 0; i < v.size(); ++i)
-    r.push_back(float(get_number(v[i], source, fmt::format("{}[{}]", key, i))));
-  return r;
-}
-
-void parse_rod(const json& j, RodDesc& rod, const std::string& source, const std::string& prefix) {
-  if (!j.is_object())
-    fail(source, prefix, "expected an object",
-         "write {\"x\": ..., \"travel\": ..., \"figures\": [...]}");
-  for (auto& [k, v] : j.items()) {
-    std::string key = prefix + "." + k;
-    if (k == "x")
-      rod.x = float(get_number(v, source, key));
-    else if (k == "travel")
-      rod.travel = float(get_number(v, source, key));
-    else if (k == "figures")
-      rod.figure_offsets = get_float_list(v, source, key);
-    else
-      fail(source, key, "unknown key", "known keys: x, travel, figures");
-  }
-}
-
-// The shortest decimal that reads back as the same float (0.024, not 0.024000000208616257).
-double shortest(float v) {
-  return std::strtod(fmt::format("{}", v).c_str(), nullptr);
-}
-
-json rod_to_json(const RodDesc& r) {
-  json figures = json::array();
-  for (float f : r.figure_offsets) figures.push_back(shortest(f));
-  return json{{"x", shortest(r.x)}, {"travel", shortest(r.travel)}, {"figures", figures}};
 }
 
 }  // namespace
@@ -273,99 +274,8 @@ EnvConfig parse_config(const std::string& text, const std::string& source) {
   } catch (const json::parse_error& e) {
     throw ConfigError(fmt::format("{}: not valid JSON: {}", source, e.what()));
   }
-  if (!j.is_object())
-    throw ConfigError(fmt::format("{}: the config must be a JSON object", source));
   EnvConfig cfg;
-  TableDesc& t = cfg.table;
-  // Known keys per section, from the visitors plus the structured ones.
-  std::map<std::string, std::set<std::string>> known;
-  visit_scalars(t, [&](const Key& k, float&) { known[k.section].insert(k.name); });
-  visit_ints(t, [&](const Key& k, int&) { known[k.section].insert(k.name); });
-  known["rods"] = {"goalkeeper", "striker"};
-  known["task"] = {"mode", "action_space", "action_bins", "goalkeeper_present"};
-  known["observation"].insert("channels");
-
-  for (auto& [section, body] : j.items()) {
-    if (!known.count(section)) {
-      std::string names;
-      for (auto& [s, _] : known) names += (names.empty() ? "" : ", ") + s;
-      fail(source, section, "unknown section", "known sections: " + names);
-    }
-    if (!body.is_object())
-      fail(source, section, "expected an object", "write {\"key\": value, ...}");
-    for (auto& [k, v] : body.items()) {
-      if (!known[section].count(k)) {
-        std::string names;
-        for (auto& n : known[section]) names += (names.empty() ? "" : ", ") + n;
-        fail(source, section + "." + k, "unknown key", "known keys in '" + section + "': " + names);
-      }
-    }
-  }
-  auto find = [&](const char* section, const char* name) -> const json* {
-    auto s = j.find(section);
-    if (s == j.end()) return nullptr;
-    auto v = s->find(name);
-    return v == s->end() ? nullptr : &*v;
-  };
-  visit_scalars(t, [&](const Key& k, float& field) {
-    if (const json* v = find(k.section, k.name)) {
-      std::string key = fmt::format("{}.{}", k.section, k.name);
-      double d = get_number(*v, source, key);
-      check_range(d, k, source, key);
-      field = float(d);
-    }
-  });
-  visit_ints(t, [&](const Key& k, int& field) {
-    if (const json* v = find(k.section, k.name)) {
-      std::string key = fmt::format("{}.{}", k.section, k.name);
-      if (!v->is_number_integer())
-        fail(source, key, "expected an integer, got " + v->dump(), "write a whole number");
-      double d = v->get<double>();
-      check_range(d, k, source, key);
-      field = int(d);
-    }
-  });
-  if (const json* v = find("rods", "goalkeeper"))
-    parse_rod(*v, t.goalkeeper, source, "rods.goalkeeper");
-  if (const json* v = find("rods", "striker")) parse_rod(*v, t.striker, source, "rods.striker");
-  if (const json* v = find("task", "mode")) {
-    if (!v->is_string())
-      fail(source, "task.mode", "expected a string", "use \"striker\" or \"game\"");
-    int i = index_of(kTaskNames, v->get<std::string>());
-    if (i < 0)
-      fail(source, "task.mode", "unknown task " + v->dump(), "use one of " + joined(kTaskNames));
-    cfg.task = Task(i);
-  }
-  if (const json* v = find("task", "action_space")) {
-    int i = v->is_string() ? index_of(kActionSpaceNames, v->get<std::string>()) : -1;
-    if (i < 0)
-      fail(source, "task.action_space", "unknown action space " + v->dump(),
-           "use one of " + joined(kActionSpaceNames));
-    cfg.action_space = ActionSpace(i);
-  }
-  if (const json* v = find("task", "action_bins")) {
-    if (!v->is_number_integer())
-      fail(source, "task.action_bins", "expected an integer", "use an odd number such as 11");
-    cfg.action_bins = v->get<int>();
-  }
-  if (const json* v = find("task", "goalkeeper_present")) {
-    if (!v->is_boolean())
-      fail(source, "task.goalkeeper_present", "expected true or false", "write true or false");
-    cfg.goalkeeper_present = v->get<bool>();
-  }
-  if (const json* v = find("observation", "channels")) {
-    if (!v->is_array())
-      fail(source, "observation.channels", "expected an array of names",
-           "use any of " + joined(kChannelNames));
-    for (size_t i = 0; i < v->size(); ++i) {
-      const json& c = (*v)[i];
-      int ci = c.is_string() ? index_of(kChannelNames, c.get<std::string>()) : -1;
-      if (ci < 0)
-        fail(source, fmt::format("observation.channels[{}]", i), "unknown channel " + c.dump(),
-             "use any of " + joined(kChannelNames));
-      cfg.channels.push_back(Channel(ci));
-    }
-  }
+  env_config_schema().read<ConfigError>(j, cfg, source);
   validate(cfg, source);
   return cfg;
 }
@@ -436,38 +346,11 @@ void validate(const EnvConfig& cfg, const std::string& source) {
 }
 
 std::string config_to_json(const EnvConfig& cfg) {
-  EnvConfig c = cfg;
-  json j;
-  visit_scalars(c.table, [&](const Key& k, float& v) { j[k.section][k.name] = shortest(v); });
-  visit_ints(c.table, [&](const Key& k, int& v) { j[k.section][k.name] = v; });
-  j["rods"]["goalkeeper"] = rod_to_json(c.table.goalkeeper);
-  j["rods"]["striker"] = rod_to_json(c.table.striker);
-  j["task"]["mode"] = task_name(c.task);
-  j["task"]["action_space"] = action_space_name(c.action_space);
-  j["task"]["action_bins"] = c.action_bins;
-  j["task"]["goalkeeper_present"] = c.goalkeeper_present;
-  json ch = json::array();
-  for (Channel x : c.channels) ch.push_back(channel_name(x));
-  j["observation"]["channels"] = ch;
-  return j.dump(2);
+  return env_config_schema().write(cfg).dump(2);
 }
 
 std::string config_reference_markdown() {
-  TableDesc t;
-  std::ostringstream o;
-  o << "| key | default | unit | range | meaning |\n|---|---|---|---|---|\n";
-  auto range = [](const Key& k) {
-    return k.min < -1e29 ? std::string("any") : fmt::format("[{}, {}]", k.min, k.max);
-  };
-  visit_scalars(t, [&](const Key& k, float& v) {
-    o << fmt::format("| `{}.{}` | {} | {} | {} | {} |\n", k.section, k.name, v, k.unit, range(k),
-                     k.doc);
-  });
-  visit_ints(t, [&](const Key& k, int& v) {
-    o << fmt::format("| `{}.{}` | {} | {} | {} | {} |\n", k.section, k.name, v, k.unit, range(k),
-                     k.doc);
-  });
-  return o.str();
+  return env_config_schema().reference({{"default", EnvConfig{}}});
 }
 
 }  // namespace foos

@@ -110,12 +110,6 @@ struct TableDesc {
   float ball_velocity_clip =
       10.0f;  // m/s, ball velocity is clipped to +/- this, then scaled to [-1, 1]
 
-  // --- rewards (paper eqs. 1 to 8) ---
-  float goal_reward = 1.0f;
-  float behind_striker_reward = -0.1f;
-  float shaping_gamma = 0.99f;  // gamma of F = gamma psi(s') - psi(s); match the PPO gamma
-  float psi_z_slope = 1.36f;    // psi_z = min(-slope |Z| + slope, 1)
-
   // --- derived (not config keys) ---
   float dt() const { return 1.0f / control_hz; }
   float substep_dt() const { return dt() / float(substeps); }
@@ -124,9 +118,21 @@ struct TableDesc {
   float half_width() const { return 0.5f * field_width; }
 };
 
-// The whole configuration the engine is built from: the table plus the task's choices.
+// The game's rewards (paper eqs. 1 to 8; engine/rewards.h), apart from the physical table:
+// the striker's reward for a goal and for the ball behind it, and the potential shaping
+// F = gamma psi(s') - psi(s) between them.
+struct RewardDesc {
+  float goal = 1.0f;
+  float behind_striker = -0.1f;
+  float shaping_gamma = 0.99f;  // gamma of the shaping; match the PPO gamma
+  float psi_z_slope = 1.36f;    // psi_z = min(-slope |Z| + slope, 1)
+};
+
+// The whole configuration the engine is built from: the table, the rewards and the task's
+// choices.
 struct EnvConfig {
   TableDesc table;
+  RewardDesc reward;
   Task task = Task::striker;
   ActionSpace action_space = ActionSpace::multi_discrete;
   int action_bins =

@@ -56,7 +56,7 @@ EnvConfig make_env_config(const TrainConfig& cfg) {
   e.action_bins = cfg.action_bins;
   e.goalkeeper_present = t.opponent.kind != PolicySpec::Kind::none;
   // F = gamma psi(s') - psi(s) must use the learner's gamma to keep the optimal policy
-  e.table.shaping_gamma = float(cfg.gamma);
+  e.reward.shaping_gamma = float(cfg.gamma);
   validate(e, cfg.table.empty() ? "default table" : cfg.table);
   return e;
 }

@@ -141,21 +141,19 @@ TEST(Cli, BenchSimJsonLine) {
 
 namespace {
 TEST(Cli, ConfigReferenceIsDocumented) {
+  // docs/config.md holds the generated table verbatim: every key, its default, unit, range
+  // and meaning come from the one schema that also parses the file
   auto r = run("config --reference");
   ASSERT_EQ(r.code, 0);
   std::ifstream in(std::string(FOOS_SOURCE_DIR) + "/docs/config.md");
   std::stringstream doc;
   doc << in.rdbuf();
-  std::stringstream lines(r.out);
-  std::string line;
+  EXPECT_NE(doc.str().find(r.out), std::string::npos)
+      << "docs/config.md does not hold the output of foos config --reference; paste it:\n"
+      << r.out;
   int keys = 0;
-  while (std::getline(lines, line)) {
-    if (line.rfind("| `", 0) != 0) continue;
-    std::string key = line.substr(3, line.find('`', 3) - 3);
-    EXPECT_NE(doc.str().find("`" + key + "`"), std::string::npos)
-        << key << " missing from docs/config.md";
-    ++keys;
-  }
+  std::stringstream lines(r.out);
+  for (std::string line; std::getline(lines, line);) keys += line.rfind("| `", 0) == 0;
   EXPECT_GT(keys, 40);
   // foos config validates a file and fills in the defaults
   std::string cfg = ::testing::TempDir() + "foos_ok.json";

@@ -143,7 +143,7 @@ TEST(TrainConfig, EnvConfigUsesThePpoGammaForShaping) {
   TrainConfig c;
   c.gamma = 0.97;
   const EnvConfig e = make_env_config(c);
-  EXPECT_FLOAT_EQ(e.table.shaping_gamma, 0.97f);
+  EXPECT_FLOAT_EQ(e.reward.shaping_gamma, 0.97f);
   EXPECT_EQ(e.task, Task::striker);
   EXPECT_FALSE(e.goalkeeper_present);  // striker default opponent: none (empty goal)
   c.opponent = "tracker";
