@@ -402,6 +402,9 @@ void run_experiment(const ExperimentArgs& a) {
   plan.samples = budget_samples(def, a.budget, a.samples);
   for (int s = 1; s <= a.seeds; ++s) plan.seeds.push_back(uint64_t(s));
   plan.eval_episodes = a.eval_episodes;
+#ifdef FOOS_HAVE_VIEW
+  plan.report = true;  // every run's foos train writes report.html
+#endif
   if (def.importance_test && plan.eval_episodes < 1)
     throw ExperimentError(
         "obs-importance: --eval-episodes must be >= 1 (the episodes of the permutation test per "
@@ -476,7 +479,7 @@ void run_experiment(const ExperimentArgs& a) {
   auto ended = [&](size_t i, int status, int where) {
     started[i] = false;
     int64_t done_samples = 0;
-    const auto st = run_state(runs[i].dir, plan.samples, plan.eval_episodes > 0, &done_samples);
+    const auto st = run_state(runs[i].dir, plan, &done_samples);
     runs[i].samples_done = done_samples;
     if (WIFEXITED(status) && WEXITSTATUS(status) == 0 && st == ExperimentRun::State::done) {
       finished[i] = true;

@@ -231,6 +231,20 @@ void train_loop(Trainer& tr, const Run& run, const TrainArgs& a, Outputs& o, Pro
   std::signal(SIGINT, SIG_DFL);
 }
 
+// The run's outputs are all saved by now: a report that cannot be built is a warning.
+void write_report(const std::string& dir) {
+#ifdef FOOS_HAVE_VIEW
+  try {
+    fmt::print(stderr, "foos train: wrote {}\n", write_run_report(dir));
+  } catch (const std::exception& e) {
+    fmt::print(stderr, "foos train: warning: no report: {} (foos report {} retries)\n", e.what(),
+               dir);
+  }
+#else
+  (void)dir;
+#endif
+}
+
 void write_evaluation(const TrainConfig& cfg, const Agent& agent, int episodes,
                       const std::string& dir) {
   const nlohmann::json j = evaluate_run(
@@ -257,17 +271,11 @@ void finish_run(const Trainer& tr, const Run& run, const TrainArgs& a, double el
     fmt::print(stderr, "foos train: evaluating over {} episodes per opponent\n", a.eval_episodes);
     write_evaluation(run.cfg, tr.agent(), a.eval_episodes, run.out);
   }
-#ifdef FOOS_HAVE_VIEW
-  // The run's outputs are all saved by now: a report that cannot be built is a warning.
-  try {
-    fmt::print(stderr, "foos train: wrote {}\n", write_run_report(run.out));
-  } catch (const std::exception& e) {
-    fmt::print(stderr, "foos train: warning: no report: {} (foos report {} retries)\n", e.what(),
-               run.out);
-  }
-#endif
+  write_report(run.out);
 }
 
+// --eval-only: the evaluation (none for --eval-episodes 0) and the report of a finished run,
+// the files its foos train writes after the final checkpoint.
 void evaluate_only(const TrainArgs& a) {
   if (a.resume.empty())
     throw std::runtime_error("--eval-only needs --resume DIR (the run to evaluate)");
@@ -275,9 +283,12 @@ void evaluate_only(const TrainArgs& a) {
       load_train_config((fs::path(a.resume) / "config.json").string(), TrainConfig{});
   const std::string ck = (fs::path(a.resume) / "agent.ckpt").string();
   const Agent agent = from_checkpoint(load_agent_checkpoint(ck), ck);
-  fmt::print(stderr, "foos train: evaluating {} over {} episodes per opponent\n", ck,
-             a.eval_episodes);
-  write_evaluation(cfg, agent, std::max(1, a.eval_episodes), a.resume);
+  if (a.eval_episodes > 0) {
+    fmt::print(stderr, "foos train: evaluating {} over {} episodes per opponent\n", ck,
+               a.eval_episodes);
+    write_evaluation(cfg, agent, a.eval_episodes, a.resume);
+  }
+  write_report(a.resume);
 }
 
 void run_train(const TrainArgs& a, const CLI::App& cmd) {
@@ -350,7 +361,8 @@ Registrar reg("", [](CLI::App& app) {
                 "opponent (DIR/eval.json)")
       ->check(CLI::NonNegativeNumber);
   c->add_flag("--eval-only", a->eval_only,
-              "Only evaluate the run given by --resume DIR (with --eval-episodes)");
+              "Only evaluate the run given by --resume DIR over --eval-episodes N (0: none) and "
+              "write its report.html");
   c->callback([a, c] { run_train(*a, *c); });
 });
 

@@ -262,7 +262,7 @@ std::string variant_table_json(const ExperimentVariant& v) {
   return nlohmann::json{{"observation", {{"channels", v.channels}}}}.dump(2) + "\n";
 }
 
-ExperimentRun::State run_state(const std::string& run_dir, int64_t samples, bool want_eval,
+ExperimentRun::State run_state(const std::string& run_dir, const ExperimentPlan& plan,
                                int64_t* samples_done) {
   int64_t done = 0;
   const std::vector<std::string> saved = run_checkpoints(run_dir);
@@ -270,10 +270,13 @@ ExperimentRun::State run_state(const std::string& run_dir, int64_t samples, bool
   if (samples_done) *samples_done = done;
   if (saved.empty()) return ExperimentRun::State::fresh;
   const fs::path fin = fs::path(run_dir) / "agent.ckpt";
-  if (fs::exists(fin) && load_agent_checkpoint(fin.string()).samples >= samples)
-    return want_eval && !fs::exists(fs::path(run_dir) / "eval.json")
-               ? ExperimentRun::State::evaluate
-               : ExperimentRun::State::done;
+  if (fs::exists(fin) && load_agent_checkpoint(fin.string()).samples >= plan.samples) {
+    // a run killed after its final checkpoint can miss the files written after it
+    const bool eval_missing = plan.eval_episodes > 0 && !fs::exists(fs::path(run_dir) / "eval.json");
+    const bool report_missing = plan.report && !fs::exists(fs::path(run_dir) / "report.html");
+    return eval_missing || report_missing ? ExperimentRun::State::evaluate
+                                          : ExperimentRun::State::done;
+  }
   return ExperimentRun::State::resume;
 }
 
@@ -341,7 +344,7 @@ std::vector<ExperimentRun> prepare_experiment(const std::string& dir, const Expe
       r.config = config;
       r.rel_dir = v.name + fmt::format("/seed-{}", s);
       r.rel_config = v.name + "/train-config.json";
-      r.state = run_state(r.dir, plan.samples, plan.eval_episodes > 0, &r.samples_done);
+      r.state = run_state(r.dir, plan, &r.samples_done);
       runs.push_back(r);
     }
   }

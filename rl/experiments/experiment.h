@@ -68,6 +68,9 @@ struct ExperimentPlan {
   int64_t samples = 0;             // per run
   std::vector<uint64_t> seeds;
   int eval_episodes = 0;
+  // each finished run holds report.html (a foos built with the view writes one; not in
+  // experiment.json: the same folder is finished by a foos without it)
+  bool report = false;
   // obs-drop-worst: the channel removed (the worst of the obs-importance result) and where
   // that result came from (--importance); both in experiment.json only for obs-drop-worst
   std::string drop_channel, importance;
@@ -103,12 +106,13 @@ struct ExperimentRun {
 
 // Creates DIR (or checks that DIR/experiment.json holds the same plan: throws
 // ExperimentError naming DIR and the first differing key), writes the variants' configs and
-// returns every run with its state: done (agent.ckpt holds the budget and eval.json is
-// there), evaluate (only eval.json missing), resume (a checkpoint short of the budget) or
+// returns every run with its state: done (agent.ckpt holds the budget, eval.json and
+// report.html are there when the plan wants them), evaluate (only those missing: foos train
+// --eval-only writes both), resume (a checkpoint short of the budget) or
 // fresh.
 std::vector<ExperimentRun> prepare_experiment(const std::string& dir, const ExperimentPlan& plan);
 // The state of one run folder for a budget of `samples` (the same rules).
-ExperimentRun::State run_state(const std::string& run_dir, int64_t samples, bool want_eval,
+ExperimentRun::State run_state(const std::string& run_dir, const ExperimentPlan& plan,
                                int64_t* samples_done);
 
 // ---- statistics over seeds ---------------------------------------------------------------

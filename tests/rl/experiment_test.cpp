@@ -268,6 +268,14 @@ TEST(FoosExperiment, RunsEndToEndResumesAndRefusesAnotherExperiment) {
   ASSERT_EQ(run(cmd, &out), 0) << out;
   EXPECT_NE(out.find("3 done, 0 to resume, 1 to evaluate, 0 fresh"), std::string::npos) << out;
   EXPECT_EQ(read_text(ev), eval_before);
+  // One killed after its final checkpoint and evaluation, before its report.html, gets the
+  // report (and the same eval.json) on the next run.
+  const fs::path rep = dir / "initial" / "seed-1" / "report.html";
+  ASSERT_TRUE(fs::remove(rep));
+  ASSERT_EQ(run(cmd, &out), 0) << out;
+  EXPECT_NE(out.find("3 done, 0 to resume, 1 to evaluate, 0 fresh"), std::string::npos) << out;
+  EXPECT_TRUE(fs::exists(rep));
+  EXPECT_EQ(read_text(ev), eval_before);
 
   // Another experiment, seed set or budget in the same folder: refused, naming DIR and key.
   EXPECT_EQ(run("experiment obs-binary --seeds 2 --samples 4096 --out " + dir.string(), &out), 2);
