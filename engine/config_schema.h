@@ -13,6 +13,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <functional>
+#include <limits>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -21,6 +22,35 @@
 #include <vector>
 
 namespace foos {
+
+// The numbers a key accepts: [lo, hi], either end open or unbounded; always finite.
+struct Range {
+  double lo = -HUGE_VAL, hi = HUGE_VAL;
+  bool lo_open = false, hi_open = false;
+
+  static Range any() { return {}; }
+  static Range in(double lo, double hi) { return {lo, hi, false, false}; }        // [lo, hi]
+  static Range above(double lo) { return {lo, HUGE_VAL, true, false}; }           // > lo
+  static Range at_least(double lo) { return {lo, HUGE_VAL, false, false}; }       // >= lo
+  static Range left_open(double lo, double hi) { return {lo, hi, true, false}; }  // (lo, hi]
+
+  bool has(double v) const {
+    return std::isfinite(v) && (lo_open ? v > lo : v >= lo) && (hi_open ? v < hi : v <= hi);
+  }
+  // As the reference and the errors say it: "[0, 1]", "(0, 1]", "> 0", ">= 1", "any".
+  std::string text() const {
+    if (std::isinf(lo) && std::isinf(hi)) return "any";
+    if (std::isinf(hi)) return fmt::format("{} {}", lo_open ? ">" : ">=", lo);
+    return fmt::format("{}{}, {}{}", lo_open ? "(" : "[", lo, hi, hi_open ? ")" : "]");
+  }
+  // The clause of an error: "must be in (0, 1], got 2"; "" when v is inside.
+  std::string why_not(double v, const std::string& got) const {
+    if (has(v)) return "";
+    if (std::isinf(lo) && std::isinf(hi)) return "must be finite, got " + got;
+    if (std::isinf(hi)) return fmt::format("must be {}, got {}", text(), got);
+    return fmt::format("must be in {}, got {}", text(), got);
+  }
+};
 
 // One key. `read` is empty for a key its config's parser handles itself (a preset, a
 // nested config, a derived key): the schema documents it and leaves it alone.
@@ -36,6 +66,8 @@ struct ConfigKey {
   // names an element ("[1] is ...").
   std::function<std::string(const nlohmann::json&, C&)> read;
   std::function<nlohmann::json(const C&)> write;
+  // The value's own range for a config built in code or changed by flags: "" or the clause.
+  std::function<std::string(const C&)> check;
 };
 
 // The shortest decimal that reads back as the same float (0.024, not 0.024000000208616257).
@@ -63,63 +95,86 @@ class ConfigSchema {
     return *this;
   }
 
-  // A number in [min, max] (float or double fields; unit for the reference).
+  // A number in `range` (float or double fields; unit for the reference).
   template <class F>
-  ConfigSchema& number(std::string name, Field<F> f, double min, double max, std::string unit,
+  ConfigSchema& number(std::string name, Field<F> f, Range range, std::string unit,
                        std::string doc) {
     static_assert(std::is_floating_point_v<F>);
-    const bool any = min <= -1e30 && max >= 1e30;
-    return add({std::move(name), "a number", any ? "any" : fmt::format("[{}, {}]", min, max),
-                std::move(unit), std::move(doc),
-                [f, min, max](const json& v, C& c) -> std::string {
+    auto write = [f](const C& c) -> json {
+      const F v = f(const_cast<C&>(c));
+      if constexpr (std::is_same_v<F, float>) return shortest_decimal(v);
+      return v;
+    };
+    return add({std::move(name), "a number", range.text(), std::move(unit), std::move(doc),
+                [f, range](const json& v, C& c) -> std::string {
                   if (!v.is_number()) return "must be a number, got " + v.dump();
-                  const double d = v.get<double>();
-                  if (!std::isfinite(d) || d < min || d > max)
-                    return fmt::format("must be in [{}, {}], got {}", min, max, v.dump());
-                  f(c) = F(d);
+                  if (std::string why = range.why_not(v.get<double>(), v.dump()); !why.empty())
+                    return why;
+                  f(c) = F(v.get<double>());
                   return "";
                 },
-                [f](const C& c) -> json {
-                  const F v = f(const_cast<C&>(c));
-                  if constexpr (std::is_same_v<F, float>) return shortest_decimal(v);
-                  return v;
+                write,
+                [f, range, write](const C& c) {
+                  return range.why_not(double(f(const_cast<C&>(c))), write(c).dump());
                 }});
+  }
+  template <class F>
+  ConfigSchema& number(std::string name, F C::*m, Range range, std::string unit, std::string doc) {
+    return number<F>(std::move(name), member(m), range, std::move(unit), std::move(doc));
   }
   template <class F>
   ConfigSchema& number(std::string name, F C::*m, double min, double max, std::string unit,
                        std::string doc) {
-    return number<F>(std::move(name), member(m), min, max, std::move(unit), std::move(doc));
+    return number<F>(std::move(name), member(m), Range::in(min, max), std::move(unit),
+                     std::move(doc));
+  }
+  template <class F>
+  ConfigSchema& number(std::string name, Field<F> f, double min, double max, std::string unit,
+                       std::string doc) {
+    return number<F>(std::move(name), f, Range::in(min, max), std::move(unit), std::move(doc));
   }
 
-  // An integer in [min, max] (int, int64_t or uint64_t fields).
+  // An integer in `range` (int, int64_t or uint64_t fields).
   template <class I>
-  ConfigSchema& integer(std::string name, Field<I> f, double min, double max, std::string doc,
+  ConfigSchema& integer(std::string name, Field<I> f, Range range, std::string doc,
                         std::string unit = "") {
     static_assert(std::is_integral_v<I>);
-    const std::string values =
-        max >= 1e18 ? fmt::format(">= {}", min) : fmt::format("[{}, {}]", min, max);
-    return add({std::move(name), "an integer", values, std::move(unit), std::move(doc),
-                [f, min, max](const json& v, C& c) -> std::string {
+    return add({std::move(name), "an integer", range.text(), std::move(unit), std::move(doc),
+                [f, range](const json& v, C& c) -> std::string {
                   const bool ok =
                       std::is_unsigned_v<I> ? v.is_number_unsigned() : v.is_number_integer();
                   if (!ok)
                     return fmt::format("must be {}, got {}",
                                        std::is_unsigned_v<I> ? "an unsigned integer" : "an integer",
                                        v.dump());
-                  const double d = v.get<double>();
-                  if (d < min || d > max)
-                    return max >= 1e18
-                               ? fmt::format("must be >= {}, got {}", min, v.dump())
-                               : fmt::format("must be in [{}, {}], got {}", min, max, v.dump());
+                  if (std::string why = range.why_not(v.get<double>(), v.dump()); !why.empty())
+                    return why;
                   f(c) = v.get<I>();
                   return "";
                 },
-                [f](const C& c) -> json { return f(const_cast<C&>(c)); }});
+                [f](const C& c) -> json { return f(const_cast<C&>(c)); },
+                [f, range](const C& c) {
+                  const I v = f(const_cast<C&>(c));
+                  return range.why_not(double(v), std::to_string(v));
+                }});
+  }
+  template <class I>
+  ConfigSchema& integer(std::string name, I C::*m, Range range, std::string doc,
+                        std::string unit = "") {
+    return integer<I>(std::move(name), member(m), range, std::move(doc), std::move(unit));
   }
   template <class I>
   ConfigSchema& integer(std::string name, I C::*m, double min, double max, std::string doc,
                         std::string unit = "") {
-    return integer<I>(std::move(name), member(m), min, max, std::move(doc), std::move(unit));
+    return integer<I>(std::move(name), member(m),
+                      max >= 1e18 ? Range::at_least(min) : Range::in(min, max), std::move(doc),
+                      std::move(unit));
+  }
+  template <class I>
+  ConfigSchema& integer(std::string name, Field<I> f, double min, double max, std::string doc,
+                        std::string unit = "") {
+    return integer<I>(std::move(name), f, max >= 1e18 ? Range::at_least(min) : Range::in(min, max),
+                      std::move(doc), std::move(unit));
   }
 
   ConfigSchema& boolean(std::string name, Field<bool> f, std::string doc) {
@@ -129,7 +184,7 @@ class ConfigSchema {
                   f(c) = v.get<bool>();
                   return "";
                 },
-                [f](const C& c) -> json { return f(const_cast<C&>(c)); }});
+                [f](const C& c) -> json { return f(const_cast<C&>(c)); }, nullptr});
   }
   ConfigSchema& boolean(std::string name, bool C::*m, std::string doc) {
     return boolean(std::move(name), member(m), std::move(doc));
@@ -138,7 +193,8 @@ class ConfigSchema {
   // A string; `choices` empty: any string.
   ConfigSchema& text(std::string name, Field<std::string> f, std::vector<std::string> choices,
                      std::string doc) {
-    return add({std::move(name), "a string", joined(choices), "", std::move(doc),
+    return add({std::move(name), "a string", choices.empty() ? "any text" : joined(choices), "",
+                std::move(doc),
                 [f, choices](const json& v, C& c) -> std::string {
                   if (!v.is_string()) return "must be a string, got " + v.dump();
                   const std::string s = v.get<std::string>();
@@ -147,7 +203,12 @@ class ConfigSchema {
                   f(c) = s;
                   return "";
                 },
-                [f](const C& c) -> json { return f(const_cast<C&>(c)); }});
+                [f](const C& c) -> json { return f(const_cast<C&>(c)); },
+                [f, choices](const C& c) -> std::string {
+                  const std::string& s = f(const_cast<C&>(c));
+                  if (choices.empty() || contains(choices, s)) return "";
+                  return fmt::format("must be one of {}, got \"{}\"", joined(choices), s);
+                }});
   }
   ConfigSchema& text(std::string name, std::string C::*m, std::vector<std::string> choices,
                      std::string doc) {
@@ -167,7 +228,8 @@ class ConfigSchema {
                     }
                   return fmt::format("must be one of {}, got {}", joined(names), v.dump());
                 },
-                [f, names](const C& c) -> json { return names[size_t(f(const_cast<C&>(c)))]; }});
+                [f, names](const C& c) -> json { return names[size_t(f(const_cast<C&>(c)))]; },
+                nullptr});
   }
   template <class E>
   ConfigSchema& enumeration(std::string name, E C::*m, std::vector<std::string> names,
@@ -211,6 +273,13 @@ class ConfigSchema {
                a.push_back(x);
            }
            return a;
+         },
+         [f, min, max](const C& c) -> std::string {
+           const std::vector<V>& v = f(const_cast<C&>(c));
+           for (size_t i = 0; i < v.size(); ++i)
+             if (!std::isfinite(double(v[i])) || double(v[i]) < min || double(v[i]) > max)
+               return fmt::format("[{}] must be in [{}, {}], got {}", i, min, max, v[i]);
+           return "";
          }});
   }
   template <class V>
@@ -225,9 +294,11 @@ class ConfigSchema {
   ConfigSchema& nest(const std::string& prefix, const ConfigSchema<S>& sub, Part select) {
     const std::function<S&(C&)> part = select;
     for (const ConfigKey<S>& k : sub.keys()) {
-      ConfigKey<C> n{prefix + k.name, k.type, k.values, k.unit, k.doc, nullptr, nullptr};
+      ConfigKey<C> n{prefix + k.name, k.type, k.values, k.unit, k.doc, nullptr, nullptr, nullptr};
       if (k.read) n.read = [r = k.read, part](const json& v, C& c) { return r(v, part(c)); };
       if (k.write) n.write = [w = k.write, part](const C& c) { return w(part(const_cast<C&>(c))); };
+      if (k.check)
+        n.check = [ch = k.check, part](const C& c) { return ch(part(const_cast<C&>(c))); };
       keys_.push_back(std::move(n));
     }
     return *this;
@@ -236,7 +307,7 @@ class ConfigSchema {
   // A key the config's parser reads itself (preset, a nested config): documented only.
   ConfigSchema& handled(std::string name, std::string type, std::string values, std::string doc) {
     return add({std::move(name), std::move(type), std::move(values), "", std::move(doc), nullptr,
-                nullptr});
+                nullptr, nullptr});
   }
 
   // An old name still read as `name`, with a one-line notice on stderr.
@@ -264,6 +335,17 @@ class ConfigSchema {
   void read(const json& j, C& c, const std::string& source) const {
     if (!j.is_object()) throw E(fmt::format("{}: the config must be a JSON object", source));
     read_object<E>(j, c, source, "");
+  }
+
+  // Checks every key's own range on a config built in code or changed by flags: throws E
+  // naming `source` and the first key out of range.
+  template <class E>
+  void check(const C& c, const std::string& source) const {
+    for (const ConfigKey<C>& k : keys_) {
+      if (!k.check) continue;
+      const std::string why = k.check(c);
+      if (!why.empty()) throw E(fmt::format("{}: {}", source, key_clause(k.name, why)));
+    }
   }
 
   // Every key with a value, nested by section.
@@ -310,6 +392,12 @@ class ConfigSchema {
     for (const std::string& x : v) r += (r.empty() ? "" : ", ") + x;
     return r;
   }
+  // "key 'x' must be ...", or for an element ("[1] must be ...") "key 'x[1]' must be ...".
+  static std::string key_clause(const std::string& name, const std::string& why) {
+    if (why[0] != '[') return fmt::format("key '{}' {}", name, why);
+    const size_t close = why.find(']');
+    return fmt::format("key '{}{}' {}", name, why.substr(0, close + 1), why.substr(close + 2));
+  }
   // The names right under `prefix` (keys and sections), in the schema's order.
   std::vector<std::string> names_under(const std::string& prefix) const {
     std::vector<std::string> out;
@@ -338,13 +426,7 @@ class ConfigSchema {
         if (!k->read) continue;  // the parser's own key
         const std::string why = k->read(v, c);
         if (why.empty()) continue;
-        std::string key = given, clause = why;
-        if (why[0] == '[') {  // an element: "[1] must be ..." names observation.channels[1]
-          const size_t close = why.find(']');
-          key += why.substr(0, close + 1);
-          clause = why.substr(close + 2);
-        }
-        throw E(fmt::format("{}: key '{}' {}", source, key, clause));
+        throw E(fmt::format("{}: {}", source, key_clause(given, why)));
       }
       if (!names_under(name + ".").empty()) {
         if (!v.is_object())

@@ -49,9 +49,9 @@ constexpr double kAny = 1e30;
 // A rod: its axis, travel and figures (rods.goalkeeper.*, rods.striker.*).
 ConfigSchema<RodDesc> rod_schema(const std::string& which) {
   ConfigSchema<RodDesc> r;
-  r.number("x", &RodDesc::x, -kAny, kAny, "m",
+  r.number("x", &RodDesc::x, Range::any(), "m",
            "rod axis along the table, between the goal line and the centre line");
-  r.number("travel", &RodDesc::travel, -kAny, kAny, "m",
+  r.number("travel", &RodDesc::travel, Range::any(), "m",
            "largest lateral offset from the centred position");
   r.list("figures", &RodDesc::figure_offsets, -kAny, kAny, "m",
          which + ": z of each figure when the rod is centred; 1 to 5 figures");
@@ -146,8 +146,8 @@ ConfigSchema<TableDesc> table_schema() {
 ConfigSchema<RewardDesc> reward_schema() {
   using R = RewardDesc;
   ConfigSchema<R> s;
-  s.number("goal", &R::goal, -kAny, kAny, "-", "striker's reward for a goal (paper eq. 5)")
-      .number("behind_striker", &R::behind_striker, -kAny, kAny, "-",
+  s.number("goal", &R::goal, Range::any(), "-", "striker's reward for a goal (paper eq. 5)")
+      .number("behind_striker", &R::behind_striker, Range::any(), "-",
               "striker's reward when the ball gets behind it")
       .number("shaping_gamma", &R::shaping_gamma, 0, 1, "-",
               "gamma of the shaping F = gamma psi(s') - psi(s); foos train sets it to the PPO "
@@ -184,7 +184,8 @@ ConfigKey<EnvConfig> channels_key() {
             json a = json::array();
             for (Channel x : c.channels) a.push_back(kChannelNames[int(x)]);
             return a;
-          }};
+          },
+          nullptr};
 }
 
 const Schema& env_config_schema() {
@@ -289,6 +290,7 @@ EnvConfig load_config(const std::string& path) {
 }
 
 void validate(const EnvConfig& cfg, const std::string& source) {
+  env_config_schema().check<ConfigError>(cfg, source);  // each key's own range
   const TableDesc& t = cfg.table;
   auto need = [&](bool ok, const std::string& key, const std::string& what,
                   const std::string& fix) {

@@ -160,7 +160,8 @@ EnvConfig parse_config(const std::string& json_text, const std::string& source);
 EnvConfig load_config(const std::string& path);
 // The effective configuration as JSON (every key, defaults filled in).
 std::string config_to_json(const EnvConfig& cfg);
-// Checks physical consistency (travel inside the field, positive sizes...). Throws ConfigError.
+// Checks each key's range (for a config built in code too) and the physical consistency of
+// the keys together (travel inside the field, rods apart...). Throws ConfigError.
 void validate(const EnvConfig& cfg, const std::string& source);
 // Markdown table of every key, its unit, default and meaning (docs/config.md is generated from it).
 std::string config_reference_markdown();

@@ -1,5 +1,7 @@
 #include "rl/config/league_config.h"
 
+#include "engine/config_schema.h"
+
 #include <fmt/format.h>
 
 #include <fstream>
@@ -12,34 +14,49 @@ using json = nlohmann::json;
 
 namespace {
 
-struct Key {
-  const char* name;
-  const char* doc;
-};
-template <class C, class F>
-void visit(C& c, F&& f) {
-  f(Key{"ensemble", "n: strikers and goalkeepers in the ensemble"}, c.ensemble);
-  f(Key{"iterations", "N: league iterations (sweep, opponent selection, training)"}, c.iterations);
-  f(Key{"rollouts_per_iteration",
-        "l: rollouts each agent trains per iteration (of train.num_envs * train.n_steps_per_env "
-        "transitions)"},
-    c.rollouts_per_iteration);
-  f(Key{"episodes_per_pair",
-        "m: episodes per striker-goalkeeper pair in the sweep (rounded up "
-        "to even: one spawn on each side per environment)"},
-    c.episodes_per_pair);
-  f(Key{"cross_episodes_per_pair",
-        "episodes per pair of the cross-iteration tournament after the last iteration (0: none)"},
-    c.cross_episodes_per_pair);
-  f(Key{"selection",
-        "what makes an opponent the strongest: `return` (the paper: the striker's mean return "
-        "in the sweep) or `goal_rate` (goals only; the shaping cannot reward a stalled ball)"},
-    c.selection);
-  f(Key{"seed", "seed of the agents' initialisation, the sweeps and the training batches"}, c.seed);
-  f(Key{"threads", "worker threads (simulation, the agents' updates)"}, c.threads);
+using L = LeagueConfig;
+
+// Every key of the league config (docs/league.md holds its reference); `train` is an
+// object of training-config keys read by parse_train_config (presets and
+// rollout_transitions included).
+ConfigSchema<L> make_league_schema() {
+  ConfigSchema<L> s;
+  s.handled("preset", "a string", "quick, fast, paper",
+            "start from this preset, then apply the other keys")
+      .integer("ensemble", &L::ensemble, Range::in(1, 64),
+               "n: strikers and goalkeepers in the ensemble")
+      .integer("iterations", &L::iterations, Range::at_least(1),
+               "N: league iterations (sweep, opponent selection, training)")
+      .integer("rollouts_per_iteration", &L::rollouts_per_iteration, Range::at_least(1),
+               "l: rollouts each agent trains per iteration (of train.num_envs * "
+               "train.n_steps_per_env transitions)")
+      .integer("episodes_per_pair", &L::episodes_per_pair, Range::at_least(1),
+               "m: episodes per striker-goalkeeper pair in the sweep (rounded up to even: one "
+               "spawn on each side per environment)")
+      .integer("cross_episodes_per_pair", &L::cross_episodes_per_pair, Range::at_least(0),
+               "episodes per pair of the cross-iteration tournament after the last iteration "
+               "(0: none)")
+      .text("selection", &L::selection, {"return", "goal_rate"},
+            "what makes an opponent the strongest in the sweep: `return` (the paper: the "
+            "striker's mean return) or `goal_rate` (goals alone, so that the zero-sum shaping's "
+            "reward for a stalled ball cannot make a striker look strong; docs/league.md)")
+      .integer("seed", &L::seed, Range::at_least(0),
+               "seed of the agents' initialisation, the sweeps and the training batches")
+      .integer("threads", &L::threads, Range::in(1, 1024),
+               "worker threads (simulation, the agents' updates)")
+      .handled("train", "an object", "training-config keys",
+               "every agent's `foos train` config keys (docs/training.md): PPO settings, "
+               "networks, `num_envs`, `n_steps_per_env`, `table`, `opponent_deterministic`; "
+               "`task`, `opponent` and `env_task` are the league's");
+  return s;
 }
 
 }  // namespace
+
+const ConfigSchema<LeagueConfig>& league_config_schema() {
+  static const ConfigSchema<LeagueConfig> s = make_league_schema();
+  return s;
+}
 
 const std::vector<std::string>& league_preset_names() {
   static const std::vector<std::string> names = {"quick", "fast", "paper"};
@@ -71,17 +88,10 @@ LeagueConfig league_preset(const std::string& name) {
 }
 
 void validate(const LeagueConfig& c, const std::string& source) {
+  league_config_schema().check<LeagueConfigError>(c, source);  // each key's own range
   auto need = [&](bool ok, const char* key, const std::string& what) {
     if (!ok) throw LeagueConfigError(fmt::format("{}: key '{}': {}", source, key, what));
   };
-  need(c.ensemble >= 1 && c.ensemble <= 64, "ensemble", "must be in [1, 64] agents per role");
-  need(c.iterations >= 1, "iterations", "must be >= 1");
-  need(c.rollouts_per_iteration >= 1, "rollouts_per_iteration", "must be >= 1");
-  need(c.selection == "return" || c.selection == "goal_rate", "selection",
-       "use return (the paper) or goal_rate, got '" + c.selection + "'");
-  need(c.episodes_per_pair >= 1, "episodes_per_pair", "must be >= 1 (the sweep plays each pair)");
-  need(c.cross_episodes_per_pair >= 0, "cross_episodes_per_pair", "must be >= 0 (0: none)");
-  need(c.threads >= 1 && c.threads <= 1024, "threads", "must be in [1, 1024]");
   need(int64_t(c.ensemble) * 2 * c.train.num_envs <= (1 << 22), "train.num_envs",
        "2 x ensemble x num_envs environments must fit one batch (<= 4194304)");
   try {
@@ -113,30 +123,7 @@ LeagueConfig parse_league_config(const std::string& text, const std::string& sou
       throw LeagueConfigError(fmt::format("{}: key 'preset': {}", source, e.what()));
     }
   }
-  std::string names = "preset, train";
-  visit(c, [&](const Key& k, auto&) { names += std::string(", ") + k.name; });
-  for (auto it = j.begin(); it != j.end(); ++it) {
-    bool known = it.key() == "preset" || it.key() == "train";
-    visit(c, [&](const Key& k, auto&) { known |= it.key() == k.name; });
-    if (!known)
-      throw LeagueConfigError(
-          fmt::format("{}: unknown key '{}'; known keys: {}", source, it.key(), names));
-  }
-  visit(c, [&](const Key& k, auto& v) {
-    if (!j.contains(k.name)) return;
-    using V = std::decay_t<decltype(v)>;
-    const json& x = j[k.name];
-    const bool ok = std::is_same_v<V, std::string> ? x.is_string()
-                    : std::is_same_v<V, uint64_t>  ? x.is_number_unsigned()
-                                                   : x.is_number_integer();
-    if (!ok)
-      throw LeagueConfigError(fmt::format("{}: key '{}' must be {}, got {}", source, k.name,
-                                          std::is_same_v<V, std::string> ? "a string"
-                                          : std::is_same_v<V, uint64_t>  ? "an unsigned integer"
-                                                                         : "an integer",
-                                          x.dump()));
-    v = x.get<V>();
-  });
+  league_config_schema().read<LeagueConfigError>(j, c, source);
   if (j.contains("train")) {
     if (!j["train"].is_object())
       throw LeagueConfigError(fmt::format(
@@ -160,12 +147,16 @@ LeagueConfig load_league_config(const std::string& path, const LeagueConfig& bas
 }
 
 std::string league_config_to_json(const LeagueConfig& cfg) {
-  LeagueConfig c = cfg;
-  json j;
-  j["preset"] = c.preset;
-  visit(c, [&](const Key& k, auto& v) { j[k.name] = v; });
-  j["train"] = json::parse(train_config_to_json(c.train));
+  json j = league_config_schema().write(cfg);
+  j["preset"] = cfg.preset;
+  j["train"] = json::parse(train_config_to_json(cfg.train));
   return j.dump(2);
+}
+
+std::string league_config_reference_markdown() {
+  return league_config_schema().reference({{"quick", league_preset("quick")},
+                                           {"fast", league_preset("fast")},
+                                           {"paper", league_preset("paper")}});
 }
 
 }  // namespace foos

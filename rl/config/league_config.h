@@ -48,5 +48,9 @@ LeagueConfig parse_league_config(const std::string& json_text, const std::string
 LeagueConfig load_league_config(const std::string& path, const LeagueConfig& base);
 std::string league_config_to_json(const LeagueConfig& cfg);
 void validate(const LeagueConfig& cfg, const std::string& source);
+// Every key: name, type, range, default, meaning (engine/config_schema.h).
+const ConfigSchema<LeagueConfig>& league_config_schema();
+// Markdown table of the keys and the presets' values (docs/league.md holds it verbatim).
+std::string league_config_reference_markdown();
 
 }  // namespace foos

@@ -96,7 +96,11 @@ TrainConfig load_train_config(const std::string& path, const TrainConfig& base);
 std::string train_config_to_json(const TrainConfig& cfg);
 // Throws TrainConfigError naming `source` and the first impossible value.
 void validate(const TrainConfig& cfg, const std::string& source);
-// Markdown table of the keys (docs/training.md holds it).
+// Every key: name, type, range, default, meaning (engine/config_schema.h).
+template <class C>
+class ConfigSchema;
+const ConfigSchema<TrainConfig>& train_config_schema();
+// Markdown table of the keys (docs/training.md holds it verbatim).
 std::string train_config_reference_markdown();
 
 }  // namespace foos

@@ -107,6 +107,19 @@ TEST(League, TinyLeagueResumesAfterKillsWithTheFilesOfAnUninterruptedRun) {
   EXPECT_THAT(c.out, HasSubstr("not empty"));
 }
 
+TEST(League, EveryKeyIsDocumentedInLeagueMd) {
+  std::ifstream f(std::string(FOOS_SOURCE_DIR) + "/docs/league.md");
+  std::stringstream ss;
+  ss << f.rdbuf();
+  const std::string ref = league_config_reference_markdown();
+  EXPECT_NE(ss.str().find(ref), std::string::npos)
+      << "docs/league.md lacks foos config --reference league:\n"
+      << ref;
+  const auto j = nlohmann::json::parse(league_config_to_json(league_preset("quick")));
+  for (auto it = j.begin(); it != j.end(); ++it)
+    EXPECT_NE(ref.find("| `" + it.key() + "` |"), std::string::npos) << it.key();
+}
+
 TEST(League, BadConfigsNameTheKey) {
   auto message = [](const std::string& text) {
     try {

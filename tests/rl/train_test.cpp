@@ -84,14 +84,56 @@ TEST(TrainConfig, BadKeysAndValuesNameTheFileAndTheKey) {
 }
 
 TEST(TrainConfig, EveryKeyIsDocumentedInTrainingMd) {
+  // docs/training.md holds the schema's reference verbatim, and the schema covers every key
+  // a run's config.json holds
   std::ifstream f(std::string(FOOS_SOURCE_DIR) + "/docs/training.md");
   std::stringstream ss;
   ss << f.rdbuf();
-  const std::string doc = ss.str();
+  const std::string doc = ss.str(), ref = train_config_reference_markdown();
   ASSERT_FALSE(doc.empty());
+  EXPECT_NE(doc.find(ref), std::string::npos)
+      << "docs/training.md lacks foos config --reference train:\n"
+      << ref;
   const auto j = nlohmann::json::parse(train_config_to_json(TrainConfig{}));
   for (auto it = j.begin(); it != j.end(); ++it)
-    EXPECT_NE(doc.find("| `" + it.key() + "` |"), std::string::npos) << it.key();
+    EXPECT_NE(ref.find("| `" + it.key() + "` |"), std::string::npos) << it.key();
+}
+
+// A config built in code (or changed by a flag) is checked against the same ranges as a
+// file: validate names the key, its range and the value.
+TEST(TrainConfig, ValidateChecksTheSchemasRangesOfAConfigBuiltInCode) {
+  auto message = [](TrainConfig c) {
+    try {
+      validate(c, "--flags");
+    } catch (const TrainConfigError& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  TrainConfig c;
+  EXPECT_EQ(message(c), "no error");
+  c.gamma = 1.5;
+  EXPECT_EQ(message(c), "--flags: key 'gamma' must be in (0, 1], got 1.5");
+  c = TrainConfig{};
+  c.task = "midfield";
+  EXPECT_EQ(message(c), "--flags: key 'task' must be one of striker, goalkeeper, got \"midfield\"");
+  c = TrainConfig{};
+  c.critic_layers = {128, 0};
+  EXPECT_EQ(message(c), "--flags: key 'critic_layers[1]' must be in [1, 65536], got 0");
+  c = TrainConfig{};
+  c.action_bins = 12;
+  EXPECT_NE(message(c).find("key 'action_bins': must be odd"), std::string::npos);
+  // a file says the same for the same value
+  EXPECT_THROW(
+      {
+        try {
+          parse_train_config(R"({"gamma": 1.5})", "my.json", TrainConfig{});
+        } catch (const TrainConfigError& e) {
+          EXPECT_STREQ(e.what(), "my.json: key 'gamma' must be in (0, 1], got 1.5");
+          throw;
+        }
+      },
+      TrainConfigError);
 }
 
 // A mixture of scripted opponents: environment i (numbered from the batch's first_env)
