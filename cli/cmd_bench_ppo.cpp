@@ -126,11 +126,10 @@ Measure measure_update(int obs_dim, const Case& c, int threads, int repeats) {
   }
   RolloutData data{N,           obs.data(), bins.data(), nullptr,
                    logp.data(), val.data(), adv.data(),  ret.data()};
-  PpoConfig cfg;
+  TrainConfig cfg;  // the PPO keys at their defaults, ent_coef 0.01
   cfg.n_epochs = c.epochs;
   cfg.minibatch_size = c.minibatch;
-  cfg.parallel = threads > 1;
-  cfg.loss.ent_coef = 0.01;
+  cfg.threads = threads;  // the actor and the critic as two tasks when > 1
   PpoScratch scratch;
   int64_t n_updates = 0;
   tbb::task_arena arena(threads);

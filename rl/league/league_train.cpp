@@ -25,16 +25,15 @@ namespace foos {
 // entered the iteration, frozen (sampled unless opponent_deterministic).
 LeagueRun::Learners LeagueRun::learners(int iteration, const OpponentChoice& choice, int b,
                                         int e) const {
-  const int n = cfg_.ensemble, E = cfg_.train.num_envs, T = cfg_.train.n_steps_per_env;
-  const PpoConfig ppo = make_ppo_config(agent_train_config(Role::striker, ""));
+  const int n = cfg_.ensemble, E = cfg_.train.num_envs;
+  const TrainConfig train = agent_train_config(Role::striker, "");
   Learners out;
   for (int j = 0; j < e - b; ++j) {
     const int k = b + j;
     const Role role = k < n ? Role::striker : Role::goalkeeper;
     const int i = k < n ? k : k - n;
-    out.learners.push_back(std::make_unique<Learner>(ens_.agents[int(role)][size_t(i)], role, j,
-                                                     j * E, E, T, ppo, cfg_.train.gamma,
-                                                     cfg_.train.gae_lambda));
+    out.learners.push_back(
+        std::make_unique<Learner>(ens_.agents[int(role)][size_t(i)], role, j, j * E, train));
     const Role opp_role = role == Role::striker ? Role::goalkeeper : Role::striker;
     const int o = role == Role::striker ? choice.striker_opponents[size_t(i)]
                                         : choice.goalkeeper_opponents[size_t(i)];

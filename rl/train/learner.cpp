@@ -41,26 +41,23 @@ RolloutData RolloutBuffer::data() const {
   return d;
 }
 
-Learner::Learner(Agent agent, Role role, int match, int begin, int num_envs, int n_steps,
-                 const PpoConfig& ppo, double gamma, double gae_lambda)
+Learner::Learner(Agent agent, Role role, int match, int begin, const TrainConfig& cfg)
     : agent_(std::move(agent)),
       policy_(agent_),
       role_(role),
       match_(match),
       begin_(begin),
-      gamma_(gamma),
-      gae_lambda_(gae_lambda),
-      ppo_(ppo) {
+      cfg_(cfg) {
   const NetSpec& net = agent_.spec().net;
-  const int E = num_envs, D = net.obs_dim, K = net.action_components();
-  buf_.allocate(n_steps, E, D, K, net.head == HeadKind::multi_discrete);
-  agent_.net.reserve(std::max(E, ppo_.minibatch_size));
+  const int E = cfg.num_envs, D = net.obs_dim, K = net.action_components();
+  buf_.allocate(cfg.n_steps_per_env, E, D, K, net.head == HeadKind::multi_discrete);
+  agent_.net.reserve(std::max(E, cfg.minibatch_size));
   boot_obs_.assign(size_t(E) * D, 0.0f);
   boot_val_.assign(E, 0.0f);
   final_values_.assign(E, 0.0f);
   boot_idx_.assign(E, 0);
-  if (ppo_.sil.updates > 0) {
-    sil_ = SelfImitation(ppo_.sil, E, D, K, buf_.discrete, gamma);
+  if (cfg.sil_updates > 0) {
+    sil_ = SelfImitation(cfg, E, D, K, buf_.discrete);
     raw_obs_.assign(size_t(E) * D, 0.0f);
     raw_next_.assign(size_t(E) * D, 0.0f);
   }
@@ -159,21 +156,21 @@ void Learner::bootstrap(int t, const EpisodeRunner& runner, const float* final_o
   agent_.net.value(boot_obs_.data(), nboot, boot_val_.data());
   for (int k = 0; k < nboot; ++k) final_values_[size_t(boot_idx_[k])] = boot_val_[k];
   add_truncation_bootstrap(E, &buf_.rewards[o], &buf_.terminated[o], &buf_.truncated[o],
-                           final_values_.data(), gamma_);
+                           final_values_.data(), cfg_.gamma);
 }
 
 void Learner::finish_collection() {
   const int T = buf_.T, E = buf_.E, D = buf_.D;
   agent_.net.value(&buf_.obs[size_t(T) * E * D], E, buf_.last_values.data());
   compute_gae(T, E, buf_.rewards.data(), buf_.values.data(), buf_.done.data(),
-              buf_.last_values.data(), gamma_, gae_lambda_, buf_.advantages.data(),
+              buf_.last_values.data(), cfg_.gamma, cfg_.gae_lambda, buf_.advantages.data(),
               buf_.returns.data());
   agent_.samples += int64_t(T) * E;
 }
 
 PpoMetrics Learner::update() {
   const PpoMetrics m =
-      ppo_update(agent_.net, agent_.adam, agent_.rng, buf_.data(), ppo_, scratch_, agent_.updates);
+      ppo_update(agent_.net, agent_.adam, agent_.rng, buf_.data(), cfg_, scratch_, agent_.updates);
   if (sil_.enabled()) sil_.update(agent_.net, agent_.adam, agent_.rng, agent_.obs_norm);
   // the observation after the rollout starts the next one
   std::memcpy(buf_.obs.data(), obs_slot(buf_.T), sizeof(float) * size_t(buf_.E) * buf_.D);

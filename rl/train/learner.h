@@ -43,10 +43,10 @@ struct RolloutBuffer {
 
 class Learner {
  public:
-  // `agent` plays rod `role` of match `match`, environments [begin, begin + num_envs) of the
-  // batch, rollouts of n_steps steps per environment.
-  Learner(Agent agent, Role role, int match, int begin, int num_envs, int n_steps,
-          const PpoConfig& ppo, double gamma, double gae_lambda);
+  // `agent` plays rod `role` of match `match`, environments [begin, begin + cfg.num_envs) of
+  // the batch, rollouts of cfg.n_steps_per_env steps per environment, updated with cfg's PPO
+  // (and self-imitation) settings.
+  Learner(Agent agent, Role role, int match, int begin, const TrainConfig& cfg);
   Learner(const Learner&) = delete;  // its policy refers to its agent
   Learner& operator=(const Learner&) = delete;
 
@@ -89,7 +89,7 @@ class Learner {
   double ep_rew_mean() const;  // NaN while empty
   double ep_len_mean() const;
 
-  // Self-imitation (PpoConfig::sil; off unless sil.updates > 0): its store, for the trainer
+  // Self-imitation (the sil_* keys; off unless sil_updates > 0): its store, for the trainer
   // state.
   SelfImitation& self_imitation() { return sil_; }
   const SelfImitation& self_imitation() const { return sil_; }
@@ -102,9 +102,8 @@ class Learner {
   LearnerPolicy policy_;
   Role role_;
   int match_, begin_;
-  double gamma_, gae_lambda_;
   RolloutBuffer buf_;
-  PpoConfig ppo_;
+  TrainConfig cfg_;
   PpoScratch scratch_;
   // per-step scratch of the bootstrap: the final observations of the episodes the time limit
   // cut, gathered, their values, scattered back per environment

@@ -10,8 +10,20 @@
 
 namespace foos {
 
+PpoLossConfig ppo_loss_config(const TrainConfig& cfg) {
+  PpoLossConfig l;
+  l.clip_range = cfg.clip_range;
+  l.clip_range_vf = cfg.clip_range_vf;
+  l.ent_coef = cfg.ent_coef;
+  l.vf_coef = cfg.vf_coef;
+  l.normalize_advantage = cfg.normalize_advantage;
+  return l;
+}
+
 PpoMetrics ppo_update(ActorCritic<float>& net, Adam& adam, Rng& rng, const RolloutData& data,
-                      const PpoConfig& cfg, PpoScratch& s, int64_t& n_updates) {
+                      const TrainConfig& cfg, PpoScratch& s, int64_t& n_updates) {
+  const PpoLossConfig loss = ppo_loss_config(cfg);
+  const bool parallel = cfg.threads > 1;
   const NetSpec& spec = net.spec();
   const int N = data.N, D = spec.obs_dim, K = spec.action_components();
   const bool discrete = spec.head == HeadKind::multi_discrete;
@@ -41,7 +53,7 @@ PpoMetrics ppo_update(ActorCritic<float>& net, Adam& adam, Rng& rng, const Rollo
       const int M = std::min(mbs, N - start);
       s.mb.gather(rows, &s.perm[size_t(start)], M);
       const MinibatchView<float> mb = s.mb.view(M);
-      const PpoLossTerms t = net.ppo_loss(mb, cfg.loss, true, cfg.parallel);
+      const PpoLossTerms t = net.ppo_loss(mb, loss, true, parallel);
       pg += t.policy_loss;
       vl += t.value_loss;
       el += t.entropy_loss;
@@ -69,7 +81,7 @@ PpoMetrics ppo_update(ActorCritic<float>& net, Adam& adam, Rng& rng, const Rollo
         adam.step_range(net.params.data(), net.grads.data(), cfg.learning_rate, scale, split,
                         net.grads.size());
       };
-      if (cfg.parallel)
+      if (parallel)
         tbb::parallel_invoke(lo, hi);
       else
         lo(), hi();
@@ -87,8 +99,8 @@ PpoMetrics ppo_update(ActorCritic<float>& net, Adam& adam, Rng& rng, const Rollo
   m.grad_norm = m.minibatches ? gn / m.minibatches : nan;
   m.explained_variance = explained_variance(data.values, data.returns, N);
   m.learning_rate = cfg.learning_rate;
-  m.clip_range = cfg.loss.clip_range;
-  m.clip_range_vf = cfg.loss.clip_range_vf > 0 ? cfg.loss.clip_range_vf : nan;
+  m.clip_range = cfg.clip_range;
+  m.clip_range_vf = cfg.clip_range_vf > 0 ? cfg.clip_range_vf : nan;
   if (!discrete) {
     double sd = 0;
     for (int d = 0; d < K; ++d) sd += std::exp(double(net.params[net.log_std_offset() + d]));

@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "rl/config/train_config.h"
 #include "rl/nets/actor_critic.h"
 #include "rl/nets/adam.h"
 #include "rl/nets/minibatch.h"
@@ -13,17 +14,6 @@
 #include "rl/train/self_imitation.h"
 
 namespace foos {
-
-struct PpoConfig {
-  PpoLossConfig loss;
-  int n_epochs = 10;
-  int minibatch_size = 64;
-  double learning_rate = 3e-4;
-  double max_grad_norm = 0.5;
-  double target_kl = 0.0;  // <= 0: no early stop (SB3's target_kl=None)
-  bool parallel = true;    // actor and critic as two TBB tasks
-  SilConfig sil;           // self-imitation after each update (rl/train/self_imitation.h); off
-};
 
 // A full rollout, flattened in [n_steps][num_envs] order: N = n_steps * num_envs samples.
 struct RolloutData {
@@ -57,9 +47,12 @@ struct PpoScratch {
 
 // n_epochs passes over the rollout, each with a fresh permutation and contiguous
 // minibatches (the last one shorter when minibatch_size does not divide N). n_updates is
-// the running total, incremented once per epoch as SB3 does.
+// the running total, incremented once per epoch as SB3 does. The actor and the critic update
+// as two TBB tasks when cfg.threads > 1.
 PpoMetrics ppo_update(ActorCritic<float>& net, Adam& adam, Rng& rng, const RolloutData& data,
-                      const PpoConfig& cfg, PpoScratch& scratch, int64_t& n_updates);
+                      const TrainConfig& cfg, PpoScratch& scratch, int64_t& n_updates);
+// The loss's settings of a training config (clip ranges, coefficients, normalisation).
+PpoLossConfig ppo_loss_config(const TrainConfig& cfg);
 
 // GAE over a [T][E] rollout (SB3's compute_returns_and_advantage):
 //   delta_t = r_t + gamma V_{t+1} (1 - done_t) - V_t,

@@ -39,7 +39,7 @@ void check_demonstrations(const Demonstrations& d, const Agent& agent, const std
   if (d.episodes.empty()) fail("no episodes (foos plan solved no spawn)");
 }
 
-PretrainReport pretrain_agent(Agent& agent, const Demonstrations& d, const PretrainConfig& pc) {
+PretrainReport pretrain_agent(Agent& agent, const Demonstrations& d, const TrainConfig& pc) {
   const auto t0 = std::chrono::steady_clock::now();
   const int D = agent.net.spec().obs_dim;
   const bool md = agent.net.spec().head == HeadKind::multi_discrete;
@@ -78,7 +78,7 @@ PretrainReport pretrain_agent(Agent& agent, const Demonstrations& d, const Pretr
   ActorCritic<float>& net = agent.net;
   Adam adam(net.num_params());
   Rng rng(pc.seed, kRngStreamPretrain);
-  const int mbs = int(std::min<int64_t>(pc.minibatch_size, N));
+  const int mbs = int(std::min<int64_t>(pc.pretrain_minibatch_size, N));
   net.reserve(mbs);
   std::vector<uint32_t> perm(static_cast<size_t>(N));
   Minibatch minibatch;
@@ -87,7 +87,7 @@ PretrainReport pretrain_agent(Agent& agent, const Demonstrations& d, const Pretr
   rows.D = D, rows.K = 2;
   rows.obs = obs.data(), rows.bins = bins.data(), rows.values = values.data();
   rows.returns = ret.data();
-  for (int epoch = 0; epoch < pc.epochs; ++epoch) {
+  for (int epoch = 0; epoch < pc.pretrain_epochs; ++epoch) {
     for (int64_t i = 0; i < N; ++i) perm[size_t(i)] = uint32_t(i);
     for (int64_t i = N - 1; i > 0; --i)
       std::swap(perm[size_t(i)], perm[rng.below(uint64_t(i) + 1)]);
@@ -103,7 +103,7 @@ PretrainReport pretrain_agent(Agent& agent, const Demonstrations& d, const Pretr
       const double norm = std::sqrt(t.grad_sq_sum);
       const double scale = std::min(1.0, pc.max_grad_norm / (norm + 1e-6));
       adam.advance();
-      adam.step_range(net.params.data(), net.grads.data(), pc.learning_rate, scale, 0,
+      adam.step_range(net.params.data(), net.grads.data(), pc.pretrain_learning_rate, scale, 0,
                       net.grads.size());
     }
     if (epoch == 0) rep.first_nll = nll / double(seen);

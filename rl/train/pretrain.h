@@ -18,19 +18,10 @@
 #include <string>
 
 #include "rl/agents/agent.h"
+#include "rl/config/train_config.h"
 #include "rl/search/demonstrations.h"
 
 namespace foos {
-
-struct PretrainConfig {
-  int epochs = 30;
-  double learning_rate = 1e-3;
-  int minibatch_size = 256;
-  double max_grad_norm = 0.5;
-  double vf_coef = 0.5;  // weight of the critic's regression (0: leave the critic alone)
-  double gamma = 0.99;   // of the returns the critic regresses on
-  uint64_t seed = 0;
-};
 
 struct PretrainReport {
   int episodes = 0;
@@ -47,6 +38,8 @@ struct PretrainReport {
 // fit the agent: its role, observation channels and size, action space and bins.
 void check_demonstrations(const Demonstrations& d, const Agent& agent, const std::string& source);
 
-PretrainReport pretrain_agent(Agent& agent, const Demonstrations& d, const PretrainConfig& pc);
+// The pretrain_* keys of `cfg` (epochs, learning rate, minibatch size), with its max_grad_norm,
+// vf_coef (the critic's weight; 0 leaves the critic alone), gamma and seed.
+PretrainReport pretrain_agent(Agent& agent, const Demonstrations& d, const TrainConfig& cfg);
 
 }  // namespace foos

@@ -8,8 +8,8 @@
 
 namespace foos {
 
-SelfImitation::SelfImitation(const SilConfig& cfg, int E, int D, int K, bool discrete, double gamma)
-    : cfg_(cfg), E_(E), D_(D), K_(K), discrete_(discrete), gamma_(gamma), open_(size_t(E)) {}
+SelfImitation::SelfImitation(const TrainConfig& cfg, int E, int D, int K, bool discrete)
+    : cfg_(cfg), E_(E), D_(D), K_(K), discrete_(discrete), gamma_(cfg.gamma), open_(size_t(E)) {}
 
 void SelfImitation::record(const float* raw_obs, const int32_t* bins, const float* values,
                            const float* rewards, const float* raw_rewards,
@@ -32,7 +32,7 @@ void SelfImitation::record(const float* raw_obs, const int32_t* bins, const floa
 
 // A terminated episode: kept (its steps with their discounted returns) when it paid off.
 void SelfImitation::close(Open& ep) {
-  if (ep.raw_return > cfg_.min_return) {
+  if (ep.raw_return > cfg_.sil_min_return) {
     const size_t n = ep.rew.size();
     std::vector<float> R(n);
     double r = 0;
@@ -41,7 +41,7 @@ void SelfImitation::close(Open& ep) {
     act_.insert(act_.end(), ep.act.begin(), ep.act.end());
     ret_.insert(ret_.end(), R.begin(), R.end());
     ++added_;
-    while (int64_t(ret_.size()) > cfg_.buffer_steps) {
+    while (int64_t(ret_.size()) > cfg_.sil_buffer_steps) {
       obs_.erase(obs_.begin(), obs_.begin() + D_);
       act_.erase(act_.begin(), act_.begin() + K_);
       ret_.pop_front();
@@ -59,7 +59,7 @@ SilMetrics SelfImitation::update(ActorCritic<float>& net, Adam& adam, Rng& rng,
   const int M = int(std::min<int64_t>(cfg_.minibatch_size, size()));
   net.reserve(M);
   mb_.resize(M, D_, K_, discrete_);
-  for (int u = 0; u < cfg_.updates; ++u) {
+  for (int u = 0; u < cfg_.sil_updates; ++u) {
     // the store is a deque (the oldest steps leave at its front): rows are copied one by one
     for (int j = 0; j < M; ++j) {
       const size_t i = size_t(rng.below(uint64_t(size())));
@@ -74,10 +74,10 @@ SilMetrics SelfImitation::update(ActorCritic<float>& net, Adam& adam, Rng& rng,
       mb_.ret(j) = ret_[i];
     }
     norm.normalize(mb_.obs(0), M);
-    const auto t = net.sil_loss(mb_.view(M), cfg_.value_coef, true);
-    m.policy_loss += t.policy_loss / cfg_.updates;
-    m.value_loss += t.value_loss / cfg_.updates;
-    m.positive_fraction += t.positive_fraction / cfg_.updates;
+    const auto t = net.sil_loss(mb_.view(M), cfg_.sil_value_coef, true);
+    m.policy_loss += t.policy_loss / cfg_.sil_updates;
+    m.value_loss += t.value_loss / cfg_.sil_updates;
+    m.positive_fraction += t.positive_fraction / cfg_.sil_updates;
     const double scale = std::min(1.0, cfg_.max_grad_norm / (std::sqrt(t.grad_sq_sum) + 1e-6));
     adam.advance();
     adam.step_range(net.params.data(), net.grads.data(), cfg_.learning_rate, scale, 0,

@@ -20,6 +20,7 @@
 #include <nlohmann/json.hpp>
 #include <vector>
 
+#include "rl/config/train_config.h"
 #include "rl/nets/actor_critic.h"
 #include "rl/nets/adam.h"
 #include "rl/nets/minibatch.h"
@@ -27,16 +28,6 @@
 #include "rl/nets/rng.h"
 
 namespace foos {
-
-struct SilConfig {
-  int updates = 0;           // gradient steps per rollout; 0: off
-  int buffer_steps = 50000;  // steps kept
-  double value_coef = 0.01;  // the paper's beta^sil
-  double min_return = 0.5;   // episodes kept: raw return above this
-  int minibatch_size = 512;
-  double learning_rate = 3e-4;
-  double max_grad_norm = 0.5;
-};
 
 struct SilMetrics {
   double policy_loss = 0, value_loss = 0, positive_fraction = 0;
@@ -47,8 +38,9 @@ class SelfImitation {
  public:
   SelfImitation() = default;
   // For E environments, observations of D floats, K action components.
-  SelfImitation(const SilConfig& cfg, int E, int D, int K, bool discrete, double gamma);
-  bool enabled() const { return cfg_.updates > 0; }
+  // The sil_* keys of `cfg`, with its minibatch_size, learning_rate, max_grad_norm and gamma.
+  SelfImitation(const TrainConfig& cfg, int E, int D, int K, bool discrete);
+  bool enabled() const { return cfg_.sil_updates > 0; }
 
   // One collection step of the E environments: the raw observations the actions were taken
   // at, the actions (bins or values, [E][K]), the rewards trained on, the raw rewards and the
@@ -74,7 +66,7 @@ class SelfImitation {
     }
   };
   void close(Open& ep);
-  SilConfig cfg_;
+  TrainConfig cfg_;
   int E_ = 0, D_ = 0, K_ = 0;
   bool discrete_ = true;
   double gamma_ = 0.99;

@@ -84,29 +84,6 @@ AgentSpec make_agent_spec(const TrainConfig& cfg, const TrainTask& task, int obs
   return spec;
 }
 
-PpoConfig make_ppo_config(const TrainConfig& cfg) {
-  PpoConfig p;
-  p.loss.clip_range = cfg.clip_range;
-  p.loss.clip_range_vf = cfg.clip_range_vf;
-  p.loss.ent_coef = cfg.ent_coef;
-  p.loss.vf_coef = cfg.vf_coef;
-  p.loss.normalize_advantage = cfg.normalize_advantage;
-  p.n_epochs = cfg.n_epochs;
-  p.minibatch_size = cfg.minibatch_size;
-  p.learning_rate = cfg.learning_rate;
-  p.max_grad_norm = cfg.max_grad_norm;
-  p.target_kl = cfg.target_kl;
-  p.parallel = cfg.threads > 1;
-  p.sil.updates = cfg.sil_updates;
-  p.sil.buffer_steps = cfg.sil_buffer_steps;
-  p.sil.value_coef = cfg.sil_value_coef;
-  p.sil.min_return = cfg.sil_min_return;
-  p.sil.minibatch_size = cfg.minibatch_size;
-  p.sil.learning_rate = cfg.learning_rate;
-  p.sil.max_grad_norm = cfg.max_grad_norm;
-  return p;
-}
-
 Trainer::Trainer(const TrainConfig& cfg, const std::optional<AgentCheckpoint>& opponent_ckpt,
                  const Demonstrations* demos)
     : cfg_(cfg) {
@@ -116,15 +93,7 @@ Trainer::Trainer(const TrainConfig& cfg, const std::optional<AgentCheckpoint>& o
         "pretrain {}: the demonstrations were not loaded (the caller passes them)", cfg_.pretrain));
   if (demos) {
     check_demonstrations(*demos, agent(), cfg_.pretrain.empty() ? "demonstrations" : cfg_.pretrain);
-    PretrainConfig pc;
-    pc.epochs = cfg_.pretrain_epochs;
-    pc.learning_rate = cfg_.pretrain_learning_rate;
-    pc.minibatch_size = cfg_.pretrain_minibatch_size;
-    pc.max_grad_norm = cfg_.max_grad_norm;
-    pc.vf_coef = cfg_.vf_coef;
-    pc.gamma = cfg_.gamma;
-    pc.seed = cfg_.seed;
-    arena_->arena.execute([&] { pretrain_ = pretrain_agent(agent(), *demos, pc); });
+    arena_->arena.execute([&] { pretrain_ = pretrain_agent(agent(), *demos, cfg_); });
   }
   runner_->reset(role() == Role::goalkeeper ? learner_->obs_slot(0) : nullptr,
                  role() == Role::striker ? learner_->obs_slot(0) : nullptr);
@@ -160,9 +129,8 @@ void Trainer::init(const std::optional<AgentCheckpoint>& opponent_ckpt,
   if (agent && (agent->net.num_params() != fresh.net.num_params() ||
                 agent->spec().net.obs_dim != spec.net.obs_dim))
     throw std::invalid_argument("resume checkpoint: its networks do not match the training config");
-  learner_ = std::make_unique<Learner>(agent ? std::move(*agent) : std::move(fresh), role, 0, 0, E,
-                                       cfg_.n_steps_per_env, make_ppo_config(cfg_), cfg_.gamma,
-                                       cfg_.gae_lambda);
+  learner_ =
+      std::make_unique<Learner>(agent ? std::move(*agent) : std::move(fresh), role, 0, 0, cfg_);
   if (cfg_.record_obs_histograms) {
     obs_hist_ = std::make_unique<ObsHistograms>(spec.net.obs_dim);
     learner_->set_obs_histograms(obs_hist_.get());

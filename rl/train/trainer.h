@@ -41,10 +41,9 @@ struct TrainTask {
 // Throws TrainConfigError for a config that validate() would refuse.
 TrainTask resolve_task(const TrainConfig& cfg);
 
-// The learner's agent and its PPO settings, from the config.
+// The learner's agent (networks, normalisers) from the config.
 AgentSpec make_agent_spec(const TrainConfig& cfg, const TrainTask& task, int obs_dim,
                           const std::vector<std::string>& channels);
-PpoConfig make_ppo_config(const TrainConfig& cfg);
 
 // The engine config of a training run: the table (cfg.table or the default), the task's
 // mode, action space, shaping gamma = cfg.gamma and goalkeeper presence.

@@ -207,9 +207,9 @@ TEST(Pretrain, TheCloneLearnsATeacherThatDependsOnTheObservation) {
   }
   Agent agent = tr.agent();
   check_demonstrations(d, agent, "teacher");
-  PretrainConfig pc;
-  pc.epochs = 60;
-  pc.minibatch_size = 64;
+  TrainConfig pc;
+  pc.pretrain_epochs = 60;
+  pc.pretrain_minibatch_size = 64;
   const PretrainReport r = pretrain_agent(agent, d, pc);
   EXPECT_EQ(r.steps, 400);
   EXPECT_LT(r.final_nll, 0.5 * r.first_nll);

@@ -486,11 +486,11 @@ double run_tiny_task(HeadKind head, uint64_t seed, int iterations,
   Rng rng(seed);
   net.init(rng, true);
   Adam adam(net.num_params());
-  PpoConfig cfg;
+  TrainConfig cfg;
   cfg.learning_rate = 3e-3;
   cfg.minibatch_size = 128;
   cfg.n_epochs = 4;
-  cfg.loss.ent_coef = 0.0;
+  cfg.ent_coef = 0.0;
   PpoScratch scratch;
   int64_t n_updates = 0;
   std::vector<float> obs(N * 3), act_v(N), logp(N), val(N), rew(N), adv(N), ret(N), last(E, 0);
@@ -568,10 +568,11 @@ TEST(PpoUpdate, TargetKlStopsEarlyAndCountsEpochs) {
   }
   RolloutData data{N,           obs.data(), bins.data(), nullptr,
                    logp.data(), val.data(), adv.data(),  ret.data()};
-  PpoConfig cfg;
+  TrainConfig cfg;
   cfg.learning_rate = 0.05;
   cfg.minibatch_size = 32;
   cfg.target_kl = 0.01;
+  cfg.ent_coef = 0.0;
   PpoScratch s;
   Adam adam(net.num_params());
   int64_t n_updates = 0;

@@ -28,16 +28,18 @@ struct Step {
   void record(SelfImitation& s) const { s.record(obs, bins, nullptr, rew, raw, term, trunc); }
 };
 
-SilConfig config(int buffer_steps = 100) {
-  SilConfig c;
-  c.updates = 1;
-  c.buffer_steps = buffer_steps;
-  c.min_return = 0.5;
+TrainConfig config(int buffer_steps = 100, double gamma = 0.9) {
+  TrainConfig c;
+  c.sil_updates = 1;
+  c.sil_buffer_steps = buffer_steps;
+  c.sil_min_return = 0.5;
+  c.minibatch_size = 512;
+  c.gamma = gamma;
   return c;
 }
 
 TEST(SelfImitation, KeepsTheStepsOfEpisodesThatPaidOffWithDiscountedReturns) {
-  SelfImitation s(config(), E, D, K, true, 0.9);
+  SelfImitation s(config(), E, D, K, true);
   // env 0: rewards 0, 0, 1 then a terminal step (a goal): kept; env 1: rewards summing to
   // 0.3, terminal: below min_return, not kept
   Step(1, 0.0f, 0.1f).record(s);
@@ -47,7 +49,7 @@ TEST(SelfImitation, KeepsTheStepsOfEpisodesThatPaidOffWithDiscountedReturns) {
   last.record(s);
   ASSERT_EQ(s.size(), 3);
   const auto j = s.state();
-  SelfImitation r(config(), E, D, K, true, 0.9);
+  SelfImitation r(config(), E, D, K, true);
   r.restore(j);
   EXPECT_EQ(r.size(), 3);
   EXPECT_EQ(r.state(), j);
@@ -62,7 +64,7 @@ TEST(SelfImitation, KeepsTheStepsOfEpisodesThatPaidOffWithDiscountedReturns) {
 }
 
 TEST(SelfImitation, TheStoreIsBoundedFirstInFirstOut) {
-  SelfImitation s(config(5), E, D, K, true, 0.9);
+  SelfImitation s(config(5), E, D, K, true);
   for (int ep = 0; ep < 4; ++ep) {
     Step a(float(ep), 0.0f, 0.0f);
     a.record(s);
@@ -85,11 +87,11 @@ TEST(SelfImitation, TheUpdatePullsThePolicyTowardsAStoredAction) {
   net.init(rng, true);
   Adam adam(net.num_params());
   const ObsNormalizer norm(D, false);  // identity
-  SilConfig c = config();
-  c.updates = 50;
+  TrainConfig c = config(100, 0.99);
+  c.sil_updates = 50;
   c.minibatch_size = 4;
   c.learning_rate = 1e-2;
-  SelfImitation s(c, E, D, K, true, 0.99);
+  SelfImitation s(c, E, D, K, true);
   Step goal(1, 1.0f, 0.0f);  // bins (1, 2) at observation (1, 1, 1), return 1
   goal.term[0] = 1;
   goal.record(s);
