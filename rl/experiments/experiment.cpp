@@ -27,11 +27,6 @@ namespace {
 
 namespace fs = std::filesystem;
 
-const std::vector<std::string> kInitial = {"own_rod", "ball"};
-const std::vector<std::string> kPlayers = {"own_rod", "player_positions", "ball"};
-const std::vector<std::string> kBinary = {"own_rod", "player_positions", "ball", "contact",
-                                          "in_range"};
-
 std::string join(const std::vector<std::string>& v, const std::string& sep) {
   std::string s;
   for (size_t i = 0; i < v.size(); ++i) s += (i ? sep : "") + v[i];
@@ -46,12 +41,66 @@ std::string read_text(const std::string& path) {
   return ss.str();
 }
 
-// The setup of the paper's section 4.3 (Table 4), which its observation experiments use: a
-// continuous two-dimensional action space, lr 3e-5, [64, 64].
-void section_4_3(ExperimentVariant& v) {
-  v.action_space = "continuous";
-  v.learning_rate = 3e-5;
-  v.layers = {64, 64};
+// The experiments as data: per experiment, the training-config keys over the paper preset
+// that its variants share ("train"), and per variant its own keys and observation channels.
+// Section 4.3's setup (Table 4), which the observation experiments use: a continuous
+// two-dimensional action space, lr 3e-5, [64, 64].
+constexpr const char* kExperiments = R"json([
+  {"name": "obs-players", "figures": "Fig. 3", "paper_rollouts": 1050,
+   "description": "Observation space: the initial space (own rod, ball) against the same plus the player positions of the rod",
+   "train": {"action_space": "continuous", "learning_rate": 3e-5, "actor_layers": [64, 64], "critic_layers": [64, 64]},
+   "variants": [
+     {"name": "initial", "label": "initial (own_rod, ball)", "channels": ["own_rod", "ball"]},
+     {"name": "players", "label": "players (own_rod, player_positions, ball)", "channels": ["own_rod", "player_positions", "ball"]}]},
+  {"name": "obs-importance", "figures": "Fig. 4", "paper_rollouts": 1050, "importance_test": true,
+   "description": "Dropout permutation test: the players space trained with its raw observations recorded as histograms, then each channel of every final agent replaced by draws from them; importance score = perturbed - unperturbed mean return",
+   "train": {"action_space": "continuous", "learning_rate": 3e-5, "actor_layers": [64, 64], "critic_layers": [64, 64], "record_obs_histograms": true},
+   "variants": [
+     {"name": "players", "label": "players (own_rod, player_positions, ball)", "channels": ["own_rod", "player_positions", "ball"]}]},
+  {"name": "obs-drop-worst", "figures": "Fig. 5", "paper_rollouts": 1050, "drop_worst": true,
+   "description": "Observation space: the players space against the same without the channel with the worst importance score of an obs-importance result (--importance)",
+   "train": {"action_space": "continuous", "learning_rate": 3e-5, "actor_layers": [64, 64], "critic_layers": [64, 64]},
+   "variants": [
+     {"name": "full", "label": "full (own_rod, player_positions, ball)", "channels": ["own_rod", "player_positions", "ball"]}]},
+  {"name": "obs-binary", "figures": "Fig. 6", "paper_rollouts": 1050,
+   "description": "Observation space: the players space against the same plus the binary channels contact and in_range",
+   "train": {"action_space": "continuous", "learning_rate": 3e-5, "actor_layers": [64, 64], "critic_layers": [64, 64]},
+   "variants": [
+     {"name": "players", "label": "players (own_rod, player_positions, ball)", "channels": ["own_rod", "player_positions", "ball"]},
+     {"name": "binary", "label": "players + contact, in_range", "channels": ["own_rod", "player_positions", "ball", "contact", "in_range"]}]},
+  {"name": "action-space", "figures": "Figs. 7 and 8", "paper_rollouts": 2100,
+   "description": "Action space: continuous [-1, 1]^2 against multi-discrete [11, 11], with lr 3e-5 and [64, 64] (Fig. 7) and with lr 3e-4 and [128, 128] (Fig. 8)",
+   "variants": [
+     {"name": "continuous-lr3e-5", "label": "continuous, lr 3e-5, [64, 64]", "group": "lr 3e-5, [64, 64] (Fig. 7)",
+      "train": {"action_space": "continuous", "learning_rate": 3e-5, "actor_layers": [64, 64], "critic_layers": [64, 64]}},
+     {"name": "multi-discrete-lr3e-5", "label": "multi-discrete, lr 3e-5, [64, 64]", "group": "lr 3e-5, [64, 64] (Fig. 7)",
+      "train": {"action_space": "multi_discrete", "learning_rate": 3e-5, "actor_layers": [64, 64], "critic_layers": [64, 64]}},
+     {"name": "continuous-lr3e-4", "label": "continuous, lr 3e-4, [128, 128]", "group": "lr 3e-4, [128, 128] (Fig. 8)",
+      "train": {"action_space": "continuous", "learning_rate": 3e-4, "actor_layers": [128, 128], "critic_layers": [128, 128]}},
+     {"name": "multi-discrete-lr3e-4", "label": "multi-discrete, lr 3e-4, [128, 128]", "group": "lr 3e-4, [128, 128] (Fig. 8)",
+      "train": {"action_space": "multi_discrete", "learning_rate": 3e-4, "actor_layers": [128, 128], "critic_layers": [128, 128]}}]}
+])json";
+
+ExperimentDef experiment_from_json(const nlohmann::json& j) {
+  ExperimentDef e;
+  e.name = j.at("name");
+  e.figures = j.at("figures");
+  e.description = j.at("description");
+  e.paper_rollouts = j.at("paper_rollouts");
+  e.importance_test = j.value("importance_test", false);
+  e.drop_worst = j.value("drop_worst", false);
+  const nlohmann::json shared = j.value("train", nlohmann::json::object());
+  for (const nlohmann::json& v : j.at("variants")) {
+    ExperimentVariant x;
+    x.name = v.at("name");
+    x.label = v.at("label");
+    x.group = v.value("group", "");
+    x.channels = v.value("channels", std::vector<std::string>{});
+    x.train = shared;
+    x.train.update(v.value("train", nlohmann::json::object()));
+    e.variants.push_back(x);
+  }
+  return e;
 }
 
 }  // namespace
@@ -59,125 +108,11 @@ void section_4_3(ExperimentVariant& v) {
 const std::vector<ExperimentDef>& experiments() {
   static const std::vector<ExperimentDef> defs = [] {
     std::vector<ExperimentDef> d;
-    {
-      ExperimentDef e;
-      e.name = "obs-players";
-      e.figures = "Fig. 3";
-      e.description =
-          "Observation space: the initial space (own rod, ball) against the same plus the "
-          "player positions of the rod";
-      e.paper_rollouts = 1050;
-      ExperimentVariant a;
-      a.name = "initial";
-      a.label = "initial (own_rod, ball)";
-      a.channels = kInitial;
-      ExperimentVariant b;
-      b.name = "players";
-      b.label = "players (own_rod, player_positions, ball)";
-      b.channels = kPlayers;
-      e.variants = {a, b};
-      for (ExperimentVariant& v : e.variants) section_4_3(v);
-      d.push_back(e);
-    }
-    {
-      ExperimentDef e;
-      e.name = "obs-importance";
-      e.figures = "Fig. 4";
-      e.description =
-          "Dropout permutation test: the players space trained with its raw observations "
-          "recorded as histograms, then each channel of every final agent replaced by draws "
-          "from them; importance score = perturbed - unperturbed mean return";
-      e.paper_rollouts = 1050;
-      ExperimentVariant b;
-      b.name = "players";
-      b.label = "players (own_rod, player_positions, ball)";
-      b.channels = kPlayers;
-      b.record_obs_histograms = true;
-      section_4_3(b);
-      e.variants = {b};
-      e.importance_test = true;
-      d.push_back(e);
-    }
-    {
-      ExperimentDef e;
-      e.name = "obs-drop-worst";
-      e.figures = "Fig. 5";
-      e.description =
-          "Observation space: the players space against the same without the channel with "
-          "the worst importance score of an obs-importance result (--importance)";
-      e.paper_rollouts = 1050;
-      ExperimentVariant a;
-      a.name = "full";
-      a.label = "full (own_rod, player_positions, ball)";
-      a.channels = kPlayers;
-      section_4_3(a);
-      e.variants = {a};  // plan_variants() adds the space without the worst channel
-      e.drop_worst = true;
-      d.push_back(e);
-    }
-    {
-      ExperimentDef e;
-      e.name = "obs-binary";
-      e.figures = "Fig. 6";
-      e.description =
-          "Observation space: the players space against the same plus the binary channels "
-          "contact and in_range";
-      e.paper_rollouts = 1050;
-      ExperimentVariant a;
-      a.name = "players";
-      a.label = "players (own_rod, player_positions, ball)";
-      a.channels = kPlayers;
-      ExperimentVariant b;
-      b.name = "binary";
-      b.label = "players + contact, in_range";
-      b.channels = kBinary;
-      e.variants = {a, b};
-      for (ExperimentVariant& v : e.variants) section_4_3(v);
-      d.push_back(e);
-    }
-    {
-      ExperimentDef e;
-      e.name = "action-space";
-      e.figures = "Figs. 7 and 8";
-      e.description =
-          "Action space: continuous [-1, 1]^2 against multi-discrete [11, 11], with lr 3e-5 and "
-          "[64, 64] (Fig. 7) and with lr 3e-4 and [128, 128] (Fig. 8)";
-      e.paper_rollouts = 2100;
-      const std::string g7 = "lr 3e-5, [64, 64] (Fig. 7)", g8 = "lr 3e-4, [128, 128] (Fig. 8)";
-      for (const auto& [space, tag] :
-           {std::pair<std::string, std::string>{"continuous", "continuous"},
-            {"multi_discrete", "multi-discrete"}}) {
-        ExperimentVariant v;
-        v.name = tag + "-lr3e-5";
-        v.label = tag + ", lr 3e-5, [64, 64]";
-        v.group = g7;
-        v.action_space = space;
-        v.learning_rate = 3e-5;
-        v.layers = {64, 64};
-        e.variants.push_back(v);
-      }
-      for (const auto& [space, tag] :
-           {std::pair<std::string, std::string>{"continuous", "continuous"},
-            {"multi_discrete", "multi-discrete"}}) {
-        ExperimentVariant v;
-        v.name = tag + "-lr3e-4";
-        v.label = tag + ", lr 3e-4, [128, 128]";
-        v.group = g8;
-        v.action_space = space;
-        v.learning_rate = 3e-4;
-        v.layers = {128, 128};
-        e.variants.push_back(v);
-      }
-      d.push_back(e);
-    }
+    for (const nlohmann::json& j : nlohmann::json::parse(kExperiments))
+      d.push_back(experiment_from_json(j));
     return d;
   }();
   return defs;
-}
-
-const std::vector<std::string>& planned_experiments() {
-  static const std::vector<std::string> p = {};
-  return p;
 }
 
 const ExperimentDef& find_experiment(const std::string& name) {
@@ -186,14 +121,8 @@ const ExperimentDef& find_experiment(const std::string& name) {
     if (e.name == name) return e;
     names.push_back(e.name);
   }
-  const auto& p = planned_experiments();
-  if (std::find(p.begin(), p.end(), name) != p.end())
-    throw ExperimentError(
-        fmt::format("experiment '{}' is not implemented yet (docs/experiments.md); available: {}",
-                    name, join(names, ", ")));
   throw ExperimentError(
-      fmt::format("unknown experiment '{}'; available: {}{}", name, join(names, ", "),
-                  p.empty() ? "" : " (not implemented yet: " + join(p, ", ") + ")"));
+      fmt::format("unknown experiment '{}'; available: {}", name, join(names, ", ")));
 }
 
 nlohmann::json ExperimentPlan::to_json() const {
@@ -243,13 +172,14 @@ int64_t budget_samples(const ExperimentDef& def, const std::string& budget,
 
 TrainConfig variant_config(const ExperimentVariant& v, int64_t samples,
                            const std::string& table_path) {
-  TrainConfig c = train_preset("paper");
-  c.action_space = v.action_space;
-  c.learning_rate = v.learning_rate;
-  c.actor_layers = c.critic_layers = v.layers;
+  TrainConfig c;
+  try {
+    c = parse_train_config(v.train.dump(), "experiment variant " + v.name, train_preset("paper"));
+  } catch (const TrainConfigError& e) {
+    throw ExperimentError(e.what());
+  }
   c.table = table_path;
   c.samples = samples;
-  c.record_obs_histograms = v.record_obs_histograms;
   const int64_t rollouts = (samples + c.rollout_transitions() - 1) / c.rollout_transitions();
   // about ten checkpoints per run, so that a killed run loses little
   c.checkpoint_every_rollouts = int(std::clamp<int64_t>(rollouts / 10, 1, 100));
@@ -272,7 +202,8 @@ ExperimentRun::State run_state(const std::string& run_dir, const ExperimentPlan&
   const fs::path fin = fs::path(run_dir) / "agent.ckpt";
   if (fs::exists(fin) && load_agent_checkpoint(fin.string()).samples >= plan.samples) {
     // a run killed after its final checkpoint can miss the files written after it
-    const bool eval_missing = plan.eval_episodes > 0 && !fs::exists(fs::path(run_dir) / "eval.json");
+    const bool eval_missing =
+        plan.eval_episodes > 0 && !fs::exists(fs::path(run_dir) / "eval.json");
     const bool report_missing = plan.report && !fs::exists(fs::path(run_dir) / "report.html");
     return eval_missing || report_missing ? ExperimentRun::State::evaluate
                                           : ExperimentRun::State::done;

@@ -37,10 +37,8 @@ struct ExperimentVariant {
   std::string label;                  // legend label
   std::string group;                  // variants of one group share a chart (Fig. 7 vs 8)
   std::vector<std::string> channels;  // observation channels; empty: the default table
-  std::string action_space = "multi_discrete";
-  double learning_rate = 3e-4;
-  std::vector<int> layers = {128, 128};  // actor and critic
-  bool record_obs_histograms = false;    // the training config's record_obs_histograms
+  // training-config keys over the paper preset (docs/training.md), as in a --config file
+  nlohmann::json train = nlohmann::json::object();
 };
 
 struct ExperimentDef {
@@ -56,10 +54,7 @@ inline constexpr int64_t kQuickRollouts = 20;
 
 // The implemented experiments, in documentation order.
 const std::vector<ExperimentDef>& experiments();
-// Names of the paper's experiments that are not implemented yet (none now).
-const std::vector<std::string>& planned_experiments();
-// Throws ExperimentError listing the available experiments ("not implemented yet" for the
-// planned ones).
+// Throws ExperimentError listing the available experiments.
 const ExperimentDef& find_experiment(const std::string& name);
 
 // What an experiment folder holds; DIR/experiment.json.

@@ -84,7 +84,7 @@ TEST(ExperimentDefs, VariantsBudgetsAndNames) {
   int slow = 0;
   for (const auto& v : a.variants) {
     const TrainConfig c = variant_config(v, 4096, "");
-    EXPECT_EQ(c.action_space, v.action_space);
+    EXPECT_EQ(c.action_space, v.train.at("action_space"));
     EXPECT_EQ(c.num_envs, 1);
     EXPECT_EQ(c.rollout_transitions(), 2048);
     if (c.learning_rate == 3e-5) {
@@ -105,15 +105,14 @@ TEST(ExperimentDefs, VariantsBudgetsAndNames) {
     }
     return std::string("no error");
   };
-  EXPECT_TRUE(planned_experiments().empty());
   const ExperimentDef& imp = find_experiment("obs-importance");
   EXPECT_TRUE(imp.importance_test);
   ASSERT_EQ(imp.variants.size(), 1u);
-  EXPECT_TRUE(imp.variants[0].record_obs_histograms);
   EXPECT_TRUE(variant_config(imp.variants[0], 4096, "").record_obs_histograms);
   EXPECT_FALSE(variant_config(p.variants[1], 4096, "").record_obs_histograms);
   EXPECT_EQ(imp.variants[0].channels, p.variants[1].channels);
-  EXPECT_EQ(imp.variants[0].learning_rate, 3e-5);
+  EXPECT_EQ(variant_config(imp.variants[0], 4096, "").learning_rate, 3e-5);
+  EXPECT_EQ(variant_config(imp.variants[0], 4096, "").action_space, "continuous");
   // obs-drop-worst: its variants come from the plan's dropped channel
   const ExperimentDef& dw = find_experiment("obs-drop-worst");
   ExperimentPlan plan;
