@@ -54,6 +54,8 @@ inline constexpr int64_t kQuickRollouts = 20;
 
 // The implemented experiments, in documentation order.
 const std::vector<ExperimentDef>& experiments();
+// A file of an experiment folder, whole; throws ExperimentError naming it.
+std::string read_experiment_file(const std::string& path);
 // Throws ExperimentError listing the available experiments.
 const ExperimentDef& find_experiment(const std::string& name);
 
