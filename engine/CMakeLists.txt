@@ -2,6 +2,7 @@ add_library(foos_engine STATIC
   table.cpp
   batch_state.cpp
   env.cpp
+  env_state.cpp
   scripted_policy.cpp
 )
 target_include_directories(foos_engine PUBLIC ${PROJECT_SOURCE_DIR})
