@@ -58,11 +58,10 @@ ConfigSchema<RodDesc> rod_schema(const std::string& which) {
   return r;
 }
 
-// The physical table: geometry, ball, materials, motors, simulation, episode rules and the
-// observation encoding.
-ConfigSchema<TableDesc> table_schema() {
-  using T = TableDesc;
-  ConfigSchema<T> s;
+using T = TableDesc;
+
+// The table's shape, its rods and its ball.
+void add_geometry_keys(ConfigSchema<T>& s) {
   s.number("geometry.field_length", &T::field_length, 0.3, 5, "m", "goal line to goal line")
       .number("geometry.field_width", &T::field_width, 0.1, 3, "m", "side wall to side wall")
       .number("geometry.goal_width", &T::goal_width, 0.01, 3, "m", "goal mouth width")
@@ -85,6 +84,10 @@ ConfigSchema<TableDesc> table_schema() {
   s.number("ball.radius", &T::ball_radius, 0.001, 0.2, "m", "ball radius")
       .number("ball.mass", &T::ball_mass, 1e-4, 10, "kg", "ball mass (solid sphere)")
       .number("ball.gravity", &T::gravity, 0, 100, "m/s^2", "gravitational acceleration");
+}
+
+// What the ball's contacts and motion lose, and how the rods are driven.
+void add_material_and_motor_keys(ConfigSchema<T>& s) {
   s.number("materials.field_friction", &T::field_friction, 0, 5, "-",
            "ball-field sliding friction coefficient")
       .number("materials.field_static_friction", &T::field_static_friction, 0, 5, "-",
@@ -113,6 +116,10 @@ ConfigSchema<TableDesc> table_schema() {
               "angular speed limit (command 1)")
       .number("motors.angular_accel", &T::angular_accel, 0.01, 1e7, "rad/s^2",
               "angular acceleration limit");
+}
+
+// The step, the episode rules and the observation encoding.
+void add_simulation_and_episode_keys(ConfigSchema<T>& s) {
   s.number("simulation.control_hz", &T::control_hz, 1, 10000, "1/s", "agent steps per second")
       .integer("simulation.substeps", &T::substeps, 1, 256, "physics sub-steps per agent step", "-")
       .integer("simulation.solver_iterations", &T::solver_iterations, 1, 64,
@@ -139,6 +146,15 @@ ConfigSchema<TableDesc> table_schema() {
               "half length of the goalkeeper's spawn line");
   s.number("observation.ball_velocity_clip", &T::ball_velocity_clip, 0.01, 1000, "m/s",
            "ball velocity clip before scaling to [-1, 1]");
+}
+
+// The physical table: geometry, ball, materials, motors, simulation, episode rules and the
+// observation encoding.
+ConfigSchema<TableDesc> table_schema() {
+  ConfigSchema<T> s;
+  add_geometry_keys(s);
+  add_material_and_motor_keys(s);
+  add_simulation_and_episode_keys(s);
   return s;
 }
 

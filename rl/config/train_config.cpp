@@ -21,8 +21,8 @@ using T = TrainConfig;
 // Every key of the training config: parsing, the JSON a run's config.json and its
 // checkpoints hold, validation of each value and docs/training.md's table come from it.
 // What relates several keys stays in validate().
-ConfigSchema<T> make_train_schema() {
-  ConfigSchema<T> s;
+// What is trained against what, on which table.
+void add_task_keys(ConfigSchema<T>& s) {
   s.text("task", &T::task, {"striker", "goalkeeper"},
          "`striker` (section 4 single-agent task) or `goalkeeper` (the game task from the "
          "keeper's side)")
@@ -43,8 +43,12 @@ ConfigSchema<T> make_train_schema() {
       .integer("action_bins", &T::action_bins, Range::in(3, 101),
                "bins per axis of the multi-discrete space; odd")
       .text("table", &T::table, {},
-            "engine config JSON (see docs/config.md); empty: the default table")
-      .integer("num_envs", &T::num_envs, Range::in(1, 1 << 20), "parallel environments E")
+            "engine config JSON (see docs/config.md); empty: the default table");
+}
+
+// The rollout, PPO's update (SB3's names), the networks and VecNormalize.
+void add_ppo_keys(ConfigSchema<T>& s) {
+  s.integer("num_envs", &T::num_envs, Range::in(1, 1 << 20), "parallel environments E")
       .integer("n_steps_per_env", &T::n_steps_per_env, Range::at_least(1),
                "steps per environment per rollout (SB3 n_steps); a rollout holds num_envs * "
                "n_steps_per_env transitions, fewer than 2^31")
@@ -80,9 +84,13 @@ ConfigSchema<T> make_train_schema() {
       .boolean("reward_norm", &T::reward_norm,
                "reward scaling by the running std of the discounted return (VecNormalize "
                "norm_reward)")
-      .number("reward_clip", &T::reward_clip, Range::above(0), "", "clip of normalised rewards")
-      .integer("samples", &T::samples, Range::at_least(1),
-               "total learner transitions to train for (rounded up to whole rollouts)")
+      .number("reward_clip", &T::reward_clip, Range::above(0), "", "clip of normalised rewards");
+}
+
+// The run's length, seed, threads and files, and the imitation options.
+void add_run_keys(ConfigSchema<T>& s) {
+  s.integer("samples", &T::samples, Range::at_least(1),
+            "total learner transitions to train for (rounded up to whole rollouts)")
       .integer("seed", &T::seed, Range::at_least(0),
                "seed of the environments, the initialisation, sampling and minibatch order")
       .integer("threads", &T::threads, Range::in(1, 1024),
@@ -126,6 +134,13 @@ ConfigSchema<T> make_train_schema() {
             "say n_steps_per_env, steps per environment, or rollout_transitions, the total per "
             "rollout")
       .hint("batch_size", "the minibatch size is minibatch_size");
+}
+
+ConfigSchema<T> make_train_schema() {
+  ConfigSchema<T> s;
+  add_task_keys(s);
+  add_ppo_keys(s);
+  add_run_keys(s);
   return s;
 }
 
