@@ -5,7 +5,8 @@
 #include <nlohmann/json.hpp>
 
 #include "cli/command.h"
-#include "view/play.h"
+#include "rl/agents/play.h"
+#include "view/replay.h"
 
 namespace foos::cli {
 
@@ -14,14 +15,18 @@ namespace {
 Registrar reg("", [](CLI::App& app) {
   auto o = std::make_shared<PlayOptions>();
   auto json = std::make_shared<bool>(false);
+  auto record = std::make_shared<std::string>();
+  auto record_envs = std::make_shared<int>(1);
   CLI::App* c =
       app.add_subcommand("play", "Play evaluation episodes between a striker and a goalkeeper");
-  c->add_option("--striker", o->striker,
-                "Striker: idle, random, tracker, a mixture such as tracker+random, or an agent checkpoint "
-                "(foos train's agent.ckpt)")
+  c->add_option(
+       "--striker", o->striker,
+       "Striker: idle, random, tracker, a mixture such as tracker+random, or an agent checkpoint "
+       "(foos train's agent.ckpt)")
       ->capture_default_str();
-  c->add_option("--goalkeeper", o->goalkeeper,
-                "Goalkeeper: idle, random, tracker, a mixture, none (empty goal), or an agent checkpoint")
+  c->add_option(
+       "--goalkeeper", o->goalkeeper,
+       "Goalkeeper: idle, random, tracker, a mixture, none (empty goal), or an agent checkpoint")
       ->capture_default_str();
   c->add_option("--task", o->task,
                 "striker (section 4) or game (section 5); default: the task the checkpoints "
@@ -39,13 +44,14 @@ Registrar reg("", [](CLI::App& app) {
       ->capture_default_str();
   c->add_option("--config", o->config,
                 "Table config JSON (docs/config.md); default: the checkpoint's stored table");
-  c->add_option("--record", o->record,
+  c->add_option("--record", *record,
                 "Write a replay of environments [0, --record-envs) to this file");
-  c->add_option("--record-envs", o->record_envs, "How many environments --record records")
+  c->add_option("--record-envs", *record_envs, "How many environments --record records")
       ->capture_default_str();
   c->add_flag("--json", *json, "Print one JSON object instead of text");
-  c->callback([o, json] {
-    const PlayResult r = run_play(*o);
+  c->callback([o, json, record, record_envs] {
+    const PlayResult r =
+        record->empty() ? run_play(*o) : run_recorded_play(*o, *record, *record_envs).result;
     if (*json) {
       nlohmann::json j;
       j["task"] = r.task;
@@ -64,7 +70,7 @@ Registrar reg("", [](CLI::App& app) {
       j["behind_striker_rate"] = r.behind_striker_rate;
       j["mean_return"] = r.mean_return;
       j["mean_episode_steps"] = r.mean_episode_steps;
-      if (!o->record.empty()) j["record"] = o->record;
+      if (!record->empty()) j["record"] = *record;
       fmt::print("{}\n", j.dump());
       return;
     }
@@ -78,7 +84,7 @@ Registrar reg("", [](CLI::App& app) {
     fmt::print("  mean return          {:.4f}\n", r.mean_return);
     fmt::print("  mean episode length  {:.1f} steps ({:.2f} s)\n", r.mean_episode_steps,
                r.mean_episode_steps / 60.0);
-    if (!o->record.empty()) fmt::print("  replay               {}\n", o->record);
+    if (!record->empty()) fmt::print("  replay               {}\n", *record);
   });
 });
 

@@ -1,8 +1,11 @@
 #include "view/replay.h"
 
 #include <fmt/core.h>
+#include <fmt/format.h>
 
 #include <cstring>
+#include <memory>
+#include <stdexcept>
 
 #include "rl/files/file_io.h"
 #include "schemas/replay_generated.h"
@@ -254,6 +257,23 @@ bool snapshots_bit_equal(const EnvSnapshot& a, const EnvSnapshot& b) {
          bits_equal(a.rod_lateral_vel, b.rod_lateral_vel) && bits_equal(a.rod_angle, b.rod_angle) &&
          bits_equal(a.rod_angular_vel, b.rod_angular_vel) && bits_equal(a.command, b.command) &&
          a.events == b.events && a.episode == b.episode && a.episode_step == b.episode_step;
+}
+
+RecordedPlay run_recorded_play(const PlayOptions& o, const std::string& path, int record_envs) {
+  if (record_envs < 1 || record_envs > o.envs)
+    throw std::invalid_argument(
+        fmt::format("--record-envs {} must be in 1..--envs ({})", record_envs, o.envs));
+  std::vector<int> ids;
+  for (int i = 0; i < record_envs; ++i) ids.push_back(i);
+  std::unique_ptr<ReplayRecorder> rec;
+  RecordedPlay out;
+  out.result = run_play(o, [&](const BatchEnv& env, const EnvSnapshot* finals) {
+    if (!rec) rec = std::make_unique<ReplayRecorder>(env, ids, 0, o.striker, o.goalkeeper, o.seed);
+    rec->record(env, finals);
+  });
+  out.replay = rec->take();
+  save_replay(path, out.replay);
+  return out;
 }
 
 }  // namespace foos

@@ -13,6 +13,7 @@
 
 #include "engine/env.h"
 #include "engine/table.h"
+#include "rl/agents/play.h"
 
 namespace foos {
 
@@ -86,5 +87,14 @@ std::vector<EnvSnapshot> resimulate_track(const Replay& r, size_t track, int thr
 
 // True when two snapshots are bitwise equal (floats compared by bits, NaN-safe).
 bool snapshots_bit_equal(const EnvSnapshot& a, const EnvSnapshot& b);
+
+// foos play --record FILE: the play with environments [0, record_envs) recorded (the
+// policies' names and the seed with them) and saved to `path`. record_envs must be in
+// 1..opt.envs (std::invalid_argument otherwise).
+struct RecordedPlay {
+  PlayResult result;
+  Replay replay;
+};
+RecordedPlay run_recorded_play(const PlayOptions& opt, const std::string& path, int record_envs);
 
 }  // namespace foos

@@ -8,7 +8,8 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
-#include "view/play.h"
+#include "rl/agents/play.h"
+#include "view/replay.h"
 
 namespace foos {
 namespace {
@@ -83,17 +84,18 @@ TEST(Play, RecordsTheRequestedEnvironments) {
   o.task = "game";
   o.episodes = 40;
   o.envs = 8;
-  o.record = ::testing::TempDir() + "play_record.foosreplay";
-  o.record_envs = 3;
-  const PlayResult r = run_play(o);
-  ASSERT_TRUE(r.replay.has_value());
-  const Replay back = load_replay(o.record);
+  const std::string path = ::testing::TempDir() + "play_record.foosreplay";
+  const RecordedPlay rp = run_recorded_play(o, path, 3);
+  const PlayResult& r = rp.result;
+  EXPECT_EQ(rp.replay.tracks.size(), 3u);
+  const Replay back = load_replay(path);
   ASSERT_EQ(back.tracks.size(), 3u);
   EXPECT_EQ(back.tracks[2].env, 2);
   EXPECT_GE(back.tracks[0].steps.size(), size_t(r.steps));
   EXPECT_EQ(back.striker_policy, "tracker");
   EXPECT_EQ(back.goalkeeper_policy, "random");
-  std::remove(o.record.c_str());
+  std::remove(path.c_str());
+  EXPECT_THROW(run_recorded_play(o, path, 9), std::invalid_argument);  // 8 environments
 }
 
 TEST(Play, BadPoliciesFailClearly) {

@@ -16,8 +16,8 @@
 #include <string>
 #include <vector>
 
+#include "rl/agents/play.h"
 #include "rl/files/checkpoint_io.h"
-#include "view/play.h"
 #include "view/replay.h"
 
 namespace foos {

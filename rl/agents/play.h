@@ -1,22 +1,19 @@
 // Evaluation episodes between two policies (foos play): goal rate with its Wilson 95%
-// interval, behind-striker rate, mean return, episode length; optionally recorded.
+// interval, behind-striker rate, mean return, episode length.
 //
 // Counting is the episode runner's (rl/agents/episode_runner.h), as in foos sim: the batch is
 // stepped in lockstep and every episode that ends in a step is counted. play stops after
 // the first step at which at least `episodes` episodes have ended, so `foos sim --steps
 // <steps of play>` with the same seed, batch size and policies counts exactly the same
-// episodes.
+// episodes. A caller that records (foos play --record: view/replay.h) watches every step.
 #pragma once
 
 #include <functional>
-#include <memory>
-#include <optional>
 #include <string>
 
 #include "engine/env.h"
 #include "rl/agents/policy.h"
 #include "rl/agents/stats.h"  // wilson_interval
-#include "view/replay.h"
 
 namespace foos {
 
@@ -31,8 +28,6 @@ struct PlayOptions {
   int envs = 64;
   uint64_t seed = 1;
   int threads = 0;
-  std::string record;   // replay file ("" = none)
-  int record_envs = 1;  // environments [0, record_envs) are recorded
 };
 
 struct PlayResult {
@@ -43,8 +38,11 @@ struct PlayResult {
   double mean_episode_steps = 0;
   double goal_rate = 0, goal_rate_lo = 0, goal_rate_hi = 0;  // Wilson 95% interval
   double behind_striker_rate = 0;
-  std::optional<Replay> replay;
 };
+
+// Called after the reset (final_snapshots null) and after every step with the step's
+// final_snapshots ([envs]: the last state of each episode that ended in it).
+using PlayWatcher = std::function<void(const BatchEnv&, const EnvSnapshot* final_snapshots)>;
 
 // The engine config of a play: the table of opt.config (or the default), the task, the
 // goalkeeper's presence, and, when a checkpoint plays, its observation channels and action
@@ -54,6 +52,6 @@ struct PlayResult {
 EnvConfig play_env_config(const PlayOptions& opt);
 
 // The rods' policies are rl/agents/policy_spec.h's (agents deterministic).
-PlayResult run_play(const PlayOptions& opt);
+PlayResult run_play(const PlayOptions& opt, const PlayWatcher& watch = {});
 
 }  // namespace foos
