@@ -60,10 +60,8 @@ void trace_row(std::FILE* f, long step, const EnvSnapshot& s) {
   fmt::print(f, ",{}\n", s.events);
 }
 
-int run_sim(const SimArgs& a) {
-  EnvConfig cfg = a.config.empty() ? EnvConfig{} : load_config(a.config);
-  cfg.task = task_from_name(a.task);
-  PolicySpec specs[kNumRoles];
+// The striker's and the goalkeeper's policies: scripted ones only, and a striker that plays.
+void parse_scripted_specs(const SimArgs& a, PolicySpec specs[kNumRoles]) {
   for (const auto& [option, name, role] : {std::tuple{"--striker", a.striker, Role::striker},
                                            {"--goalkeeper", a.goalkeeper, Role::goalkeeper}}) {
     PolicySpec& s = specs[int(role)];
@@ -77,6 +75,62 @@ int run_sim(const SimArgs& a) {
       throw std::invalid_argument(
           "--striker none: the striker needs a policy (idle, random, tracker)");
   }
+}
+
+// --trace-out with its header and the state before the first step; null without --trace-env.
+std::FILE* open_trace(const SimArgs& a, BatchEnv& env) {
+  if (a.trace_env < 0) return nullptr;
+  std::FILE* trace = std::fopen(a.trace_out.c_str(), "w");
+  if (!trace)
+    throw std::invalid_argument(
+        fmt::format("--trace-out {}: cannot open for writing", a.trace_out));
+  trace_header(trace);
+  trace_row(trace, 0, env.snapshot(a.trace_env));
+  return trace;
+}
+
+#ifdef FOOS_HAVE_VIEW
+// --record: a recorder of the first --record-envs environments, from their first state.
+std::unique_ptr<ReplayRecorder> start_recorder(const SimArgs& a, BatchEnv& env) {
+  std::unique_ptr<ReplayRecorder> recorder;
+  if (!a.record.empty()) {
+    std::vector<int> ids;
+    for (int i = 0; i < std::min(a.record_envs, a.envs); ++i) ids.push_back(i);
+    recorder = std::make_unique<ReplayRecorder>(env, ids, a.record_episodes, a.striker,
+                                                a.goalkeeper, a.seed);
+    recorder->record(env);
+  }
+  return recorder;
+}
+#endif
+
+// The JSON summary printed at the end.
+nlohmann::json sim_summary(const SimArgs& a, const EpisodeRunner& runner) {
+  const int E = a.envs;
+  nlohmann::json j;
+  j["task"] = a.task;
+  j["striker"] = a.striker;
+  j["goalkeeper"] = a.goalkeeper;
+  j["envs"] = E;
+  j["steps"] = a.steps;
+  j["seed"] = a.seed;
+  const EpisodeTally& t = runner.tally(0);
+  j["episodes"] = t.episodes;
+  j["goals"] = t.goals;
+  j["behind_striker"] = t.behind_striker;
+  j["stopped"] = t.stopped;
+  j["timeouts"] = t.timeouts;
+  j["goal_rate"] = t.episodes ? t.goal_rate() : 0.0;
+  j["mean_episode_steps"] = t.episodes ? t.mean_episode_steps() : 0.0;
+  j["striker_reward_per_env_step"] = runner.reward_sum(0, Role::striker) / (double(E) * a.steps);
+  return j;
+}
+
+int run_sim(const SimArgs& a) {
+  EnvConfig cfg = a.config.empty() ? EnvConfig{} : load_config(a.config);
+  cfg.task = task_from_name(a.task);
+  PolicySpec specs[kNumRoles];
+  parse_scripted_specs(a, specs);
   std::unique_ptr<Policy> striker =
       make_policy(specs[int(Role::striker)], Role::striker, cfg, a.seed);
   std::unique_ptr<Policy> keeper =
@@ -102,24 +156,9 @@ int run_sim(const SimArgs& a) {
   RunnerOptions ropt;
   ropt.final_snapshots = a.trace_env >= 0 || !a.record.empty();
   EpisodeRunner runner(env, {Match{0, E, striker.get(), keeper.get()}}, ropt);
-  std::FILE* trace = nullptr;
-  if (a.trace_env >= 0) {
-    trace = std::fopen(a.trace_out.c_str(), "w");
-    if (!trace)
-      throw std::invalid_argument(
-          fmt::format("--trace-out {}: cannot open for writing", a.trace_out));
-    trace_header(trace);
-    trace_row(trace, 0, env.snapshot(a.trace_env));
-  }
+  std::FILE* trace = open_trace(a, env);
 #ifdef FOOS_HAVE_VIEW
-  std::unique_ptr<ReplayRecorder> recorder;
-  if (!a.record.empty()) {
-    std::vector<int> ids;
-    for (int i = 0; i < std::min(a.record_envs, E); ++i) ids.push_back(i);
-    recorder = std::make_unique<ReplayRecorder>(env, ids, a.record_episodes, a.striker,
-                                                a.goalkeeper, a.seed);
-    recorder->record(env);
-  }
+  std::unique_ptr<ReplayRecorder> recorder = start_recorder(a, env);
 #else
   if (!a.record.empty())
     throw std::invalid_argument("--record: this build has no replay support (view/)");
@@ -141,23 +180,7 @@ int run_sim(const SimArgs& a) {
 #ifdef FOOS_HAVE_VIEW
   if (recorder) save_replay(a.record, recorder->replay());
 #endif
-  nlohmann::json j;
-  j["task"] = a.task;
-  j["striker"] = a.striker;
-  j["goalkeeper"] = a.goalkeeper;
-  j["envs"] = E;
-  j["steps"] = a.steps;
-  j["seed"] = a.seed;
-  const EpisodeTally& t = runner.tally(0);
-  j["episodes"] = t.episodes;
-  j["goals"] = t.goals;
-  j["behind_striker"] = t.behind_striker;
-  j["stopped"] = t.stopped;
-  j["timeouts"] = t.timeouts;
-  j["goal_rate"] = t.episodes ? t.goal_rate() : 0.0;
-  j["mean_episode_steps"] = t.episodes ? t.mean_episode_steps() : 0.0;
-  j["striker_reward_per_env_step"] = runner.reward_sum(0, Role::striker) / (double(E) * a.steps);
-  fmt::print("{}\n", j.dump());
+  fmt::print("{}\n", sim_summary(a, runner).dump());
   return 0;
 }
 
@@ -175,7 +198,8 @@ Registrar reg("", [](CLI::App& app) {
       ->check(CLI::Range(0, 1 << 30))
       ->capture_default_str();
   c->add_option("--seed", a->seed, "Seed")->capture_default_str();
-  c->add_option("--striker", a->striker, "Striker policy: idle, random, tracker, or a mixture such as tracker+random")
+  c->add_option("--striker", a->striker,
+                "Striker policy: idle, random, tracker, or a mixture such as tracker+random")
       ->capture_default_str();
   c->add_option("--goalkeeper", a->goalkeeper,
                 "Goalkeeper policy: idle, random, tracker, a mixture, none (empty goal)")

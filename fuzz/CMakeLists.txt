@@ -5,6 +5,7 @@
 if(CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
   find_package(OpenSSL REQUIRED)
   add_executable(foos_fuzz_checkpoint fuzz_checkpoint.cpp ${PROJECT_SOURCE_DIR}/rl/files/checkpoint_io.cpp
+                 ${PROJECT_SOURCE_DIR}/rl/files/league_checkpoint_io.cpp
                  ${PROJECT_SOURCE_DIR}/rl/files/file_io.cpp)
   target_include_directories(foos_fuzz_checkpoint PRIVATE ${PROJECT_SOURCE_DIR})
   target_compile_options(foos_fuzz_checkpoint PRIVATE -Wall -Wextra -g

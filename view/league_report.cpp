@@ -120,6 +120,109 @@ void record_final_matches(const fs::path& dir, const LeagueConfig& cfg,
   }
 }
 
+// Fig. 10: both roles' bands, with the game boundaries marked.
+std::string training_curves(const fs::path& dir, const LeagueConfig& cfg) {
+  const int n = cfg.ensemble, N = cfg.iterations;
+  ChartSpec c;
+  c.title = "Average cumulative reward per rollout (Fig. 10)";
+  c.x_label = "rollout";
+  c.y_label = "mean episode return";
+  c.width = 900;
+  c.height = 360;
+  const Band keepers = role_band(dir, Role::goalkeeper, n, N);
+  const Band strikers = role_band(dir, Role::striker, n, N);
+  // the paper's colours: strikers blue, goalkeepers red (the palette's first two)
+  c.bands = {strikers, keepers};
+  c.band_labels = {"strikers", "goalkeepers"};
+  double lo = 0, hi = 0;
+  for (const Band* b : {&keepers, &strikers})
+    for (size_t k = 0; k < b->lo.size(); ++k)
+      lo = std::min(lo, b->lo[k]), hi = std::max(hi, b->hi[k]);
+  for (int k = 1; k < N; ++k) {
+    // the game boundaries: iteration k + 1 starts after k l rollouts
+    Series s;
+    s.label = fmt::format("game {} starts", k + 1);
+    s.x = {double(k * cfg.rollouts_per_iteration) + 0.5,
+           double(k * cfg.rollouts_per_iteration) + 0.5};
+    s.y = {lo, hi};
+    s.color = "#888";
+    c.lines.push_back(s);
+  }
+  return "<p>Mean raw return of the episodes that ended in each rollout, for every agent over "
+         "all its games, with the bootstrapped 95% band across the ensemble (strikers blue, "
+         "goalkeepers red, as in the paper). The game is zero-sum, but each curve is measured "
+         "against that agent's own frozen opponent of the game, so both can rise.</p>" +
+         svg_line_chart(c);
+}
+
+// Every iteration's sweep (k <= N, with the opponents it chose) and the final one (k = N + 1).
+std::string round_robin_sweeps(const fs::path& dir, int N) {
+  std::string body;
+  for (int k = 1; k <= N + 1; ++k) {
+    const fs::path p =
+        k <= N ? dir / fmt::format("iter-{}/matrix.json", k) : dir / "final/matrix.json";
+    if (!fs::exists(p)) continue;
+    const json j = read_json(p);
+    const auto sn = short_names(j.at("strikers")), gn = short_names(j.at("goalkeepers"));
+    const std::string what = k <= N ? fmt::format("iteration {} opening sweep", k) : "final sweep";
+    body += "<div class=\"charts\">" +
+            html_matrix(fmt::format("{}: goal rate (rows: strikers, columns: goalkeepers, "
+                                    "iteration:index; {} episodes per pair)",
+                                    what, j.at("episodes_per_pair").get<int>()),
+                        sn, gn, matrix_of(j, "goal_rate"), 0, 1) +
+            html_matrix(fmt::format("{}: striker mean return", what), sn, gn,
+                        matrix_of(j, "striker_return"), -1, 1) +
+            "</div>";
+    if (k <= N && fs::exists(dir / fmt::format("iter-{}/opponents.json", k))) {
+      const json o = read_json(dir / fmt::format("iter-{}/opponents.json", k));
+      body += "<p>Chosen opponents: strikers train against goalkeepers " +
+              o.at("striker_opponents").dump() + ", goalkeepers against strikers " +
+              o.at("goalkeeper_opponents").dump() + ".</p>";
+    }
+  }
+  return body;
+}
+
+// The cross-iteration table (cross/matrix.json) and its ratings (cross/ratings.json).
+std::string across_iterations(const fs::path& dir) {
+  const json m = read_json(dir / "cross/matrix.json");
+  const json r = read_json(dir / "cross/ratings.json");
+  std::string body = html_matrix(
+      fmt::format("goal rate of every iteration's strikers (rows) against every iteration's "
+                  "goalkeepers and the scripted baselines ({} episodes per pair; iteration 0: "
+                  "the untrained agents)",
+                  m.at("episodes_per_pair").get<int>()),
+      short_names(m.at("strikers")), short_names(m.at("goalkeepers")), matrix_of(m, "goal_rate"), 0,
+      1);
+  body += "<p>" + html_escape(r.at("rating_scale").get<std::string>()) +
+          "</p><table><tr><th>iteration</th><th>mean striker rating</th><th>mean goalkeeper "
+          "rating</th></tr>";
+  for (const auto& it : r.at("iteration_mean_rating"))
+    body += fmt::format("<tr><td>{}</td><td>{:.0f}</td><td>{:.0f}</td></tr>",
+                        it.at("iteration").get<int>(), it.at("striker_rating").get<double>(),
+                        it.at("goalkeeper_rating").get<double>());
+  body += "</table><table><tr><th>agent</th><th>rating</th></tr>";
+  for (const char* side : {"strikers", "goalkeepers"})
+    for (const auto& a : r.at(side))
+      body +=
+          fmt::format("<tr><td>{} {}</td><td>{:.0f}</td></tr>", side,
+                      html_escape(a.at("name").get<std::string>()), a.at("rating").get<double>());
+  body += "</table>";
+  return body;
+}
+
+// The GIFs in DIR/replays (recorded by record_final_matches), in directory order.
+std::string final_agents(const fs::path& dir) {
+  std::string body;
+  for (const auto& e : fs::directory_iterator(dir / "replays"))
+    if (e.path().extension() == ".gif")
+      body += fmt::format(
+          "<figure><img class=\"replay\" src=\"data:image/gif;base64,{1}\"><figcaption>{0}"
+          "</figcaption></figure>",
+          html_escape(e.path().stem().string()), base64_encode(read_file_bytes(e.path().string())));
+  return body;
+}
+
 }  // namespace
 
 std::string write_league_report(const std::string& dir_s, const LeagueReportOptions& opt) {
@@ -128,112 +231,13 @@ std::string write_league_report(const std::string& dir_s, const LeagueReportOpti
       load_league_config((dir / "config.json").string(), league_preset("quick"));
   const int n = cfg.ensemble, N = cfg.iterations;
   Report report(fmt::format("foos league: {} strikers and {} goalkeepers, {} iterations", n, n, N));
-
-  // Fig. 10
-  {
-    ChartSpec c;
-    c.title = "Average cumulative reward per rollout (Fig. 10)";
-    c.x_label = "rollout";
-    c.y_label = "mean episode return";
-    c.width = 900;
-    c.height = 360;
-    const Band keepers = role_band(dir, Role::goalkeeper, n, N);
-    const Band strikers = role_band(dir, Role::striker, n, N);
-    // the paper's colours: strikers blue, goalkeepers red (the palette's first two)
-    c.bands = {strikers, keepers};
-    c.band_labels = {"strikers", "goalkeepers"};
-    double lo = 0, hi = 0;
-    for (const Band* b : {&keepers, &strikers})
-      for (size_t k = 0; k < b->lo.size(); ++k)
-        lo = std::min(lo, b->lo[k]), hi = std::max(hi, b->hi[k]);
-    for (int k = 1; k < N; ++k) {
-      // the game boundaries: iteration k + 1 starts after k l rollouts
-      Series s;
-      s.label = fmt::format("game {} starts", k + 1);
-      s.x = {double(k * cfg.rollouts_per_iteration) + 0.5,
-             double(k * cfg.rollouts_per_iteration) + 0.5};
-      s.y = {lo, hi};
-      s.color = "#888";
-      c.lines.push_back(s);
-    }
-    report.add_section(
-        "Training curves",
-        "<p>Mean raw return of the episodes that ended in each rollout, for every agent over "
-        "all its games, with the bootstrapped 95% band across the ensemble (strikers blue, "
-        "goalkeepers red, as in the paper). The game is zero-sum, but each curve is measured "
-        "against that agent's own frozen opponent of the game, so both can rise.</p>" +
-            svg_line_chart(c));
-  }
-
-  // every iteration's sweep and the final one
-  {
-    std::string body;
-    for (int k = 1; k <= N + 1; ++k) {
-      const fs::path p =
-          k <= N ? dir / fmt::format("iter-{}/matrix.json", k) : dir / "final/matrix.json";
-      if (!fs::exists(p)) continue;
-      const json j = read_json(p);
-      const auto sn = short_names(j.at("strikers")), gn = short_names(j.at("goalkeepers"));
-      const std::string what =
-          k <= N ? fmt::format("iteration {} opening sweep", k) : "final sweep";
-      body += "<div class=\"charts\">" +
-              html_matrix(fmt::format("{}: goal rate (rows: strikers, columns: goalkeepers, "
-                                      "iteration:index; {} episodes per pair)",
-                                      what, j.at("episodes_per_pair").get<int>()),
-                          sn, gn, matrix_of(j, "goal_rate"), 0, 1) +
-              html_matrix(fmt::format("{}: striker mean return", what), sn, gn,
-                          matrix_of(j, "striker_return"), -1, 1) +
-              "</div>";
-      if (k <= N && fs::exists(dir / fmt::format("iter-{}/opponents.json", k))) {
-        const json o = read_json(dir / fmt::format("iter-{}/opponents.json", k));
-        body += "<p>Chosen opponents: strikers train against goalkeepers " +
-                o.at("striker_opponents").dump() + ", goalkeepers against strikers " +
-                o.at("goalkeeper_opponents").dump() + ".</p>";
-      }
-    }
-    report.add_section("Round-robin sweeps", body);
-  }
-
-  // cross-iteration table and ratings
-  if (fs::exists(dir / "cross/ratings.json")) {
-    const json m = read_json(dir / "cross/matrix.json");
-    const json r = read_json(dir / "cross/ratings.json");
-    std::string body = html_matrix(
-        fmt::format("goal rate of every iteration's strikers (rows) against every iteration's "
-                    "goalkeepers and the scripted baselines ({} episodes per pair; iteration 0: "
-                    "the untrained agents)",
-                    m.at("episodes_per_pair").get<int>()),
-        short_names(m.at("strikers")), short_names(m.at("goalkeepers")), matrix_of(m, "goal_rate"),
-        0, 1);
-    body += "<p>" + html_escape(r.at("rating_scale").get<std::string>()) +
-            "</p><table><tr><th>iteration</th><th>mean striker rating</th><th>mean goalkeeper "
-            "rating</th></tr>";
-    for (const auto& it : r.at("iteration_mean_rating"))
-      body += fmt::format("<tr><td>{}</td><td>{:.0f}</td><td>{:.0f}</td></tr>",
-                          it.at("iteration").get<int>(), it.at("striker_rating").get<double>(),
-                          it.at("goalkeeper_rating").get<double>());
-    body += "</table><table><tr><th>agent</th><th>rating</th></tr>";
-    for (const char* side : {"strikers", "goalkeepers"})
-      for (const auto& a : r.at(side))
-        body +=
-            fmt::format("<tr><td>{} {}</td><td>{:.0f}</td></tr>", side,
-                        html_escape(a.at("name").get<std::string>()), a.at("rating").get<double>());
-    body += "</table>";
-    report.add_section("Across iterations", body);
-  }
-
-  // GIFs of the final agents
-  if (opt.gif_matches > 0) {
+  report.add_section("Training curves", training_curves(dir, cfg));
+  report.add_section("Round-robin sweeps", round_robin_sweeps(dir, N));
+  if (fs::exists(dir / "cross/ratings.json"))
+    report.add_section("Across iterations", across_iterations(dir));
+  if (opt.gif_matches > 0) {  // GIFs of the final agents
     record_final_matches(dir, cfg, opt);
-    std::string body;
-    for (const auto& e : fs::directory_iterator(dir / "replays"))
-      if (e.path().extension() == ".gif")
-        body += fmt::format(
-            "<figure><img class=\"replay\" src=\"data:image/gif;base64,{1}\"><figcaption>{0}"
-            "</figcaption></figure>",
-            html_escape(e.path().stem().string()),
-            base64_encode(read_file_bytes(e.path().string())));
-    report.add_section("Final agents", body);
+    report.add_section("Final agents", final_agents(dir));
   }
   const std::string out = (dir / "report.html").string();
   write_text_atomic(out, report.html());

@@ -1,25 +1,20 @@
+// The report's building blocks (view/report.h): CSV tables, the bootstrap band, SVG line
+// charts, coloured matrices, base64 and the page; the run report's sections are in
+// view/run_report.cpp.
 #include "view/report.h"
 
 #include <fmt/core.h>
 
 #include <algorithm>
 #include <cmath>
-#include <filesystem>
 #include <fstream>
 #include <limits>
 #include <map>
-#include <nlohmann/json.hpp>
 #include <random>
 #include <sstream>
 #include <stdexcept>
 
-#include "rl/files/file_io.h"
-#include "view/replay.h"
-#include "view/video.h"
-
 namespace foos {
-
-namespace fs = std::filesystem;
 
 namespace {
 const char* kPalette[] = {"#1f77b4", "#d62728", "#2ca02c", "#ff7f0e", "#9467bd",
@@ -162,59 +157,76 @@ std::string html_escape(const std::string& s) {
   return o;
 }
 
-std::string svg_line_chart(const ChartSpec& c) {
-  const double W = c.width, H = c.height, ml = 64, mr = 16, mt = 28, mb = 44;
+namespace {
+
+// A chart's data range and its mapping onto the plot area inside the margins (SVG units).
+struct Plot {
+  static constexpr double ml = 64, mr = 16, mt = 28, mb = 44;  // left, right, top, bottom
+  double W, H;
   double x0 = 1e300, x1 = -1e300, y0 = 1e300, y1 = -1e300;
+  double X(double x) const { return ml + (x - x0) / (x1 - x0) * (W - ml - mr); }
+  double Y(double y) const { return H - mb - (y - y0) / (y1 - y0) * (H - mt - mb); }
+  bool empty() const { return !(x1 >= x0) || !(y1 >= y0); }
+};
+
+// The bounding box of every finite point of the chart's lines and bands.
+Plot data_range(const ChartSpec& c) {
+  Plot p{double(c.width), double(c.height)};
   auto grow = [&](const std::vector<double>& xs, const std::vector<double>& ys) {
     for (size_t i = 0; i < std::min(xs.size(), ys.size()); ++i) {
       if (!std::isfinite(xs[i]) || !std::isfinite(ys[i])) continue;
-      x0 = std::min(x0, xs[i]), x1 = std::max(x1, xs[i]);
-      y0 = std::min(y0, ys[i]), y1 = std::max(y1, ys[i]);
+      p.x0 = std::min(p.x0, xs[i]), p.x1 = std::max(p.x1, xs[i]);
+      p.y0 = std::min(p.y0, ys[i]), p.y1 = std::max(p.y1, ys[i]);
     }
   };
   for (const auto& l : c.lines) grow(l.x, l.y);
   for (const auto& b : c.bands) grow(b.x, b.lo), grow(b.x, b.hi);
-  std::ostringstream s;
-  s << fmt::format(
+  return p;
+}
+
+// A visible range for degenerate data, and a margin above and below the values.
+void widen_range(Plot& p) {
+  if (p.x1 == p.x0) p.x1 = p.x0 + 1;
+  if (p.y1 == p.y0) {  // a constant (e.g. the learning rate): centre it with a visible range
+    const double d = p.y0 != 0 ? 0.1 * std::abs(p.y0) : 0.5;
+    p.y0 -= d, p.y1 += d;
+  }
+  const double pad = 0.05 * (p.y1 - p.y0);
+  p.y0 -= pad, p.y1 += pad;
+}
+
+// The <svg> element's opening, its background and the title.
+std::string chart_opening(const ChartSpec& c, double W, double H) {
+  std::string s = fmt::format(
       "<svg class=\"chart\" xmlns=\"http://www.w3.org/2000/svg\" viewBox=\"0 0 {} {}\" "
       "width=\"{}\" height=\"{}\">",
       W, H, W, H);
-  s << fmt::format("<rect x=\"0\" y=\"0\" width=\"{}\" height=\"{}\" fill=\"#ffffff\"/>", W, H);
-  s << fmt::format(
+  s += fmt::format("<rect x=\"0\" y=\"0\" width=\"{}\" height=\"{}\" fill=\"#ffffff\"/>", W, H);
+  s += fmt::format(
       "<text x=\"{}\" y=\"18\" font-size=\"14\" font-family=\"sans-serif\" "
       "text-anchor=\"middle\">{}</text>",
       W / 2, html_escape(c.title));
-  if (!(x1 >= x0) || !(y1 >= y0)) {
-    s << fmt::format(
-        "<text x=\"{}\" y=\"{}\" font-size=\"12\" text-anchor=\"middle\" "
-        "font-family=\"sans-serif\">no data</text></svg>",
-        W / 2, H / 2);
-    return s.str();
-  }
-  if (x1 == x0) x1 = x0 + 1;
-  if (y1 == y0) {  // a constant (e.g. the learning rate): centre it with a visible range
-    const double d = y0 != 0 ? 0.1 * std::abs(y0) : 0.5;
-    y0 -= d, y1 += d;
-  }
-  const double pad = 0.05 * (y1 - y0);
-  y0 -= pad, y1 += pad;
-  auto X = [&](double x) { return ml + (x - x0) / (x1 - x0) * (W - ml - mr); };
-  auto Y = [&](double y) { return H - mb - (y - y0) / (y1 - y0) * (H - mt - mb); };
-  // axes and ticks
+  return s;
+}
+
+// Grid lines with their tick labels, the plot area's frame and the axis labels.
+std::string chart_axes(const ChartSpec& c, const Plot& p) {
+  const double W = p.W, H = p.H, ml = p.ml, mr = p.mr, mt = p.mt, mb = p.mb;
+  std::ostringstream s;
   s << fmt::format("<g font-family=\"sans-serif\" font-size=\"11\" fill=\"#333\">");
-  for (double t : nice_ticks(y0, y1)) {
+  for (double t : nice_ticks(p.y0, p.y1)) {
     s << fmt::format(
         "<line x1=\"{:.1f}\" y1=\"{:.1f}\" x2=\"{:.1f}\" y2=\"{:.1f}\" stroke=\"#e5e5e5\"/>", ml,
-        Y(t), W - mr, Y(t));
+        p.Y(t), W - mr, p.Y(t));
     s << fmt::format("<text x=\"{:.1f}\" y=\"{:.1f}\" text-anchor=\"end\">{}</text>", ml - 4,
-                     Y(t) + 4, fmt_tick(t, y1 - y0));
+                     p.Y(t) + 4, fmt_tick(t, p.y1 - p.y0));
   }
-  for (double t : nice_ticks(x0, x1)) {
+  for (double t : nice_ticks(p.x0, p.x1)) {
     s << fmt::format(
-        "<line x1=\"{:.1f}\" y1=\"{:.1f}\" x2=\"{:.1f}\" y2=\"{:.1f}\" stroke=\"#e5e5e5\"/>", X(t),
-        mt, X(t), H - mb);
-    s << fmt::format("<text x=\"{:.1f}\" y=\"{:.1f}\" text-anchor=\"middle\">{}</text>", X(t),
-                     H - mb + 14, fmt_tick(t, x1 - x0));
+        "<line x1=\"{:.1f}\" y1=\"{:.1f}\" x2=\"{:.1f}\" y2=\"{:.1f}\" stroke=\"#e5e5e5\"/>",
+        p.X(t), mt, p.X(t), H - mb);
+    s << fmt::format("<text x=\"{:.1f}\" y=\"{:.1f}\" text-anchor=\"middle\">{}</text>", p.X(t),
+                     H - mb + 14, fmt_tick(t, p.x1 - p.x0));
   }
   s << fmt::format(
       "<rect x=\"{}\" y=\"{}\" width=\"{}\" height=\"{}\" fill=\"none\" stroke=\"#555\"/>", ml, mt,
@@ -225,53 +237,95 @@ std::string svg_line_chart(const ChartSpec& c) {
       "<text transform=\"translate(14,{}) rotate(-90)\" text-anchor=\"middle\">{}</text>",
       mt + (H - mt - mb) / 2, html_escape(c.y_label));
   s << "</g>";
-  int colour = 0;
-  std::vector<std::pair<std::string, std::string>> legend;
-  auto draw_line = [&](const Series& l) {
-    const std::string col = l.color.empty() ? kPalette[colour++ % 10] : l.color;
+  return s.str();
+}
+
+// Draws lines and bands in the palette's colours, in drawing order, and keeps the legend.
+class ChartInk {
+ public:
+  explicit ChartInk(const Plot& p) : p_(p) {}
+
+  std::string line(const Series& l) {
+    const std::string col = l.color.empty() ? kPalette[colour_++ % 10] : l.color;
     std::ostringstream pts;
     for (size_t i = 0; i < std::min(l.x.size(), l.y.size()); ++i)
       if (std::isfinite(l.x[i]) && std::isfinite(l.y[i]))
-        pts << fmt::format("{:.1f},{:.1f} ", X(l.x[i]), Y(l.y[i]));
-    s << fmt::format(
+        pts << fmt::format("{:.1f},{:.1f} ", p_.X(l.x[i]), p_.Y(l.y[i]));
+    if (!l.label.empty()) legend_.emplace_back(col, l.label);
+    return fmt::format(
         "<polyline class=\"line\" points=\"{}\" fill=\"none\" stroke=\"{}\" stroke-width=\"1.5\"/>",
         pts.str(), col);
-    if (!l.label.empty()) legend.emplace_back(col, l.label);
-  };
-  // Lines with a colour of their own (e.g. the single runs under a band) go underneath.
-  for (const auto& l : c.lines)
-    if (!l.color.empty()) draw_line(l);
-  for (size_t bi = 0; bi < c.bands.size(); ++bi) {
-    const Band& b = c.bands[bi];
-    const std::string col = kPalette[colour++ % 10];
+  }
+
+  // The band's area, then its mean as a line.
+  std::string band(const Band& b, const std::string& label) {
+    const std::string col = kPalette[colour_++ % 10];
     std::ostringstream pts;
     for (size_t i = 0; i < b.x.size(); ++i)
-      pts << fmt::format("{:.1f},{:.1f} ", X(b.x[i]), Y(b.hi[i]));
+      pts << fmt::format("{:.1f},{:.1f} ", p_.X(b.x[i]), p_.Y(b.hi[i]));
     for (size_t i = b.x.size(); i-- > 0;)
-      pts << fmt::format("{:.1f},{:.1f} ", X(b.x[i]), Y(b.lo[i]));
-    s << fmt::format(
+      pts << fmt::format("{:.1f},{:.1f} ", p_.X(b.x[i]), p_.Y(b.lo[i]));
+    std::string s = fmt::format(
         "<polygon class=\"band\" points=\"{}\" fill=\"{}\" fill-opacity=\"0.22\" stroke=\"none\"/>",
         pts.str(), col);
     std::ostringstream line;
     for (size_t i = 0; i < b.x.size(); ++i)
-      line << fmt::format("{:.1f},{:.1f} ", X(b.x[i]), Y(b.mean[i]));
-    s << fmt::format(
+      line << fmt::format("{:.1f},{:.1f} ", p_.X(b.x[i]), p_.Y(b.mean[i]));
+    s += fmt::format(
         "<polyline class=\"line\" points=\"{}\" fill=\"none\" stroke=\"{}\" stroke-width=\"1.8\"/>",
         line.str(), col);
-    legend.emplace_back(col, bi < c.band_labels.size()
-                                 ? c.band_labels[bi]
-                                 : fmt::format("mean of {} runs, 95% bootstrap band", b.runs));
+    legend_.emplace_back(col, label);
+    return s;
+  }
+
+  // The labels of everything drawn so far, top left inside the plot area.
+  std::string legend() const {
+    std::string s;
+    for (size_t i = 0; i < legend_.size(); ++i) {
+      const double ly = p_.mt + 8 + 14 * double(i);
+      s += fmt::format("<rect x=\"{}\" y=\"{:.1f}\" width=\"10\" height=\"3\" fill=\"{}\"/>",
+                       p_.ml + 8, ly, legend_[i].first);
+      s += fmt::format(
+          "<text x=\"{}\" y=\"{:.1f}\" font-size=\"11\" font-family=\"sans-serif\">{}</text>",
+          p_.ml + 22, ly + 4, html_escape(legend_[i].second));
+    }
+    return s;
+  }
+
+ private:
+  const Plot& p_;
+  int colour_ = 0;
+  std::vector<std::pair<std::string, std::string>> legend_;  // (colour, label)
+};
+
+}  // namespace
+
+std::string svg_line_chart(const ChartSpec& c) {
+  Plot p = data_range(c);
+  std::ostringstream s;
+  s << chart_opening(c, p.W, p.H);
+  if (p.empty()) {
+    s << fmt::format(
+        "<text x=\"{}\" y=\"{}\" font-size=\"12\" text-anchor=\"middle\" "
+        "font-family=\"sans-serif\">no data</text></svg>",
+        p.W / 2, p.H / 2);
+    return s.str();
+  }
+  widen_range(p);
+  s << chart_axes(c, p);
+  ChartInk ink(p);
+  // Lines with a colour of their own (e.g. the single runs under a band) go underneath.
+  for (const auto& l : c.lines)
+    if (!l.color.empty()) s << ink.line(l);
+  for (size_t bi = 0; bi < c.bands.size(); ++bi) {
+    const Band& b = c.bands[bi];
+    s << ink.band(b, bi < c.band_labels.size()
+                         ? c.band_labels[bi]
+                         : fmt::format("mean of {} runs, 95% bootstrap band", b.runs));
   }
   for (const auto& l : c.lines)
-    if (l.color.empty()) draw_line(l);
-  for (size_t i = 0; i < legend.size(); ++i) {
-    const double ly = mt + 8 + 14 * double(i);
-    s << fmt::format("<rect x=\"{}\" y=\"{:.1f}\" width=\"10\" height=\"3\" fill=\"{}\"/>", ml + 8,
-                     ly, legend[i].first);
-    s << fmt::format(
-        "<text x=\"{}\" y=\"{:.1f}\" font-size=\"11\" font-family=\"sans-serif\">{}</text>",
-        ml + 22, ly + 4, html_escape(legend[i].second));
-  }
+    if (l.color.empty()) s << ink.line(l);
+  s << ink.legend();
   s << "</svg>";
   return s.str();
 }
@@ -334,208 +388,6 @@ std::string Report::html() const {
     s << "<section><h2>" << html_escape(h) << "</h2>\n" << body << "\n</section>\n";
   s << "</body></html>\n";
   return s.str();
-}
-
-namespace {
-
-struct Run {
-  std::string name;
-  CsvTable csv;
-  fs::path dir;
-};
-
-Series series_of(const Run& r, const std::string& ycol) {
-  Series s;
-  s.label = r.name;
-  s.x = r.csv.values("samples");
-  s.y = r.csv.values(ycol);
-  if (s.x.empty()) {
-    for (size_t i = 0; i < s.y.size(); ++i) s.x.push_back(double(i + 1));
-  }
-  return s;
-}
-
-}  // namespace
-
-std::string build_run_report(const std::string& run_dir, const ReportOptions& opt) {
-  if (!fs::is_directory(run_dir))
-    throw std::runtime_error(
-        fmt::format("{}: not a folder (give the --out folder of foos train)", run_dir));
-  std::vector<Run> runs;
-  auto try_add = [&](const fs::path& dir, const std::string& name) {
-    const fs::path p = dir / "progress.csv";
-    if (fs::is_regular_file(p)) runs.push_back({name, read_csv(p.string()), dir});
-  };
-  try_add(run_dir, fs::path(run_dir).filename().string());
-  std::vector<fs::path> subdirs;
-  for (const auto& e : fs::directory_iterator(run_dir))
-    if (e.is_directory()) subdirs.push_back(e.path());
-  std::sort(subdirs.begin(), subdirs.end());
-  for (const auto& d : subdirs) try_add(d, d.filename().string());
-  if (runs.empty()) {
-    throw std::runtime_error(fmt::format(
-        "{}: no progress.csv in it or in its sub-folders (foos train --out writes one)", run_dir));
-  }
-
-  Report rep(fmt::format("foos training report: {}", fs::path(run_dir).filename().string()));
-  {
-    std::ostringstream s;
-    s << "<table><tr><th>run</th><th>rollouts</th><th>samples</th><th>wall s</th><th>samples/s</th>"
-         "<th>final mean return</th><th>final goal rate</th></tr>";
-    for (const auto& r : runs) {
-      const auto samples = r.csv.values("samples"), wall = r.csv.values("wall_s"),
-                 ret = r.csv.values("mean_return"), goal = r.csv.values("goal_rate");
-      auto last = [](const std::vector<double>& v) { return v.empty() ? kNaN : v.back(); };
-      s << fmt::format(
-          "<tr><td>{}</td><td>{}</td><td>{:.0f}</td><td>{:.1f}</td><td>{:.0f}</td><td>{:.4f}</"
-          "td><td>{:.3f}</td></tr>",
-          html_escape(r.name), r.csv.rows.size(), last(samples), last(wall),
-          last(samples) / last(wall), last(ret), last(goal));
-    }
-    s << "</table>";
-    rep.add_section("Runs", s.str());
-  }
-  {  // foos train --pretrain: what the behaviour cloning did (pretrain.json)
-    std::ostringstream s;
-    int any = 0;
-    for (const auto& r : runs) {
-      const fs::path p = r.dir / "pretrain.json";
-      if (!fs::is_regular_file(p)) continue;
-      nlohmann::json j;
-      try {
-        j = nlohmann::json::parse(std::ifstream(p));
-      } catch (const std::exception& e) {
-        throw std::runtime_error(fmt::format("{}: not valid JSON: {}", p.string(), e.what()));
-      }
-      if (!any++)
-        s << "<table><tr><th>run</th><th>demonstrations</th><th>episodes</th><th>steps</th>"
-             "<th>epochs</th><th>NLL before</th><th>NLL after</th><th>mode reproduces</th>"
-             "<th>wall s</th></tr>";
-      s << fmt::format(
-          "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{:.3f}</td><td>{:.3f}"
-          "</td><td>{:.1f} %</td><td>{:.1f}</td></tr>",
-          html_escape(r.name), html_escape(j.value("file", "")), j.value("episodes", 0),
-          j.value("steps", int64_t(0)), j.value("epochs", 0), j.value("first_nll", kNaN),
-          j.value("final_nll", kNaN), 100 * j.value("accuracy", kNaN), j.value("wall_s", kNaN));
-    }
-    if (any) {
-      s << "</table><p>Behaviour cloning on <code>foos plan</code> demonstrations before PPO "
-           "(docs/training.md, \"Imitation warm start\"); demonstrated steps are not counted "
-           "in the samples.</p>";
-      rep.add_section("Imitation warm start", s.str());
-    }
-  }
-  auto curves = [&](const std::string& col, const std::string& title, const std::string& ylabel) {
-    ChartSpec c;
-    c.title = title;
-    c.x_label = "samples";
-    c.y_label = ylabel;
-    std::vector<Series> all;
-    for (const auto& r : runs) {
-      if (r.csv.column(col) < 0) continue;
-      all.push_back(series_of(r, col));
-    }
-    if (all.empty()) return std::string();
-    if (all.size() > 1) {
-      c.bands.push_back(bootstrap_band(all));
-      for (auto& s : all) s.color = "#bbbbbb", s.label.clear();  // the runs, faintly
-    }
-    c.lines = all;
-    return svg_line_chart(c);
-  };
-  {
-    std::string body = "<div class=\"charts\">";
-    body += curves("mean_return", "Average cumulative reward per rollout", "mean return");
-    body += curves("goal_rate", "Goal rate", "goals per episode");
-    body += curves("behind_striker_rate", "Ball behind the striker", "rate per episode");
-    body += curves("mean_episode_steps", "Episode length", "steps (1/60 s)");
-    body += "</div>";
-    if (runs.size() > 1)
-      body += fmt::format(
-          "<p>Band: 95% percentile bootstrap of the mean over the {} runs (1000 resamples).</p>",
-          runs.size());
-    rep.add_section("Learning curves", body);
-  }
-  {
-    std::string body = "<div class=\"charts\">";
-    for (const auto& col : runs[0].csv.columns)
-      if (col.rfind("train/", 0) == 0) body += curves(col, col, col.substr(6));
-    body += "</div>";
-    rep.add_section("PPO metrics", body);
-  }
-  {
-    ChartSpec c;
-    c.title = "Throughput";
-    c.x_label = "samples";
-    c.y_label = "samples per second";
-    for (const auto& r : runs) {
-      const auto samples = r.csv.values("samples"), wall = r.csv.values("wall_s");
-      Series s;
-      s.label = r.name;
-      for (size_t i = 1; i < std::min(samples.size(), wall.size()); ++i) {
-        const double dt = wall[i] - wall[i - 1];
-        if (dt > 0) s.x.push_back(samples[i]), s.y.push_back((samples[i] - samples[i - 1]) / dt);
-      }
-      c.lines.push_back(s);
-    }
-    rep.add_section("Throughput", "<div class=\"charts\">" + svg_line_chart(c) + "</div>");
-  }
-  {
-    // GIFs next to the run; replays without one are rendered first.
-    std::vector<fs::path> dirs = {run_dir, fs::path(run_dir) / "replays"};
-    for (const auto& d : subdirs) dirs.push_back(d), dirs.push_back(d / "replays");
-    for (auto& d : dirs) d = d.lexically_normal();
-    std::sort(dirs.begin() + 1, dirs.end());
-    dirs.erase(std::unique(dirs.begin(), dirs.end()), dirs.end());
-    std::vector<fs::path> gifs;
-    for (const auto& d : dirs) {
-      if (!fs::is_directory(d)) continue;
-      std::vector<fs::path> here;
-      for (const auto& e : fs::directory_iterator(d)) here.push_back(e.path());
-      std::sort(here.begin(), here.end());
-      std::vector<fs::path> rendered;  // appended after the loop: `here` must not grow under it
-      for (const auto& p : here) {
-        if (p.extension() == ".foosreplay" && opt.render_replays) {
-          fs::path g = p;
-          g.replace_extension(".gif");
-          if (!fs::exists(g)) {
-            VideoOptions v;
-            v.out = g.string();
-            v.render.width = opt.gif_width;
-            v.render.height = opt.gif_height;
-            v.fps = opt.gif_fps;
-            v.max_frames = opt.max_gif_frames;
-            render_replay_video(load_replay(p.string()), v);
-            rendered.push_back(g);
-          }
-        }
-      }
-      here.insert(here.end(), rendered.begin(), rendered.end());
-      std::sort(here.begin(), here.end());
-      here.erase(std::unique(here.begin(), here.end()), here.end());
-      for (const auto& p : here)
-        if (p.extension() == ".gif") gifs.push_back(p);
-    }
-    std::string body;
-    for (const auto& g : gifs) {
-      body += fmt::format(
-          "<figure><img class=\"replay\" alt=\"{0}\" "
-          "src=\"data:image/gif;base64,{1}\"><figcaption>{0}</figcaption></figure>",
-          html_escape(fs::relative(g, run_dir).string()),
-          base64_encode(read_file_bytes(g.string())));
-    }
-    if (body.empty())
-      body = "<p>No recorded episodes (foos train --record-every K records some).</p>";
-    rep.add_section("Recorded episodes", body);
-  }
-  return rep.html();
-}
-
-std::string write_run_report(const std::string& run_dir, const ReportOptions& opt) {
-  const std::string html = build_run_report(run_dir, opt);
-  const std::string path = (fs::path(run_dir) / "report.html").string();
-  write_file_atomic(path, html.data(), html.size());
-  return path;
 }
 
 }  // namespace foos

@@ -1,66 +1,35 @@
-// Agent and league checkpoint files: validation, FlatBuffers conversion, loading and saving.
+// Agent checkpoint files (validation, FlatBuffers conversion, loading and saving), and the
+// container checks and checksum that league checkpoint files share with them
+// (rl/files/checkpoint_format.h; the league's own part is rl/files/league_checkpoint_io.cpp).
 // Format and integrity rules: docs/checkpoints.md.
 #include "rl/files/checkpoint_io.h"
-
-#include <fcntl.h>
-#include <sys/stat.h>
-#include <unistd.h>
 
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 #include <algorithm>
 #include <array>
-#include <atomic>
-#include <bit>
-#include <cerrno>
 #include <cmath>
 #include <cstring>
-#include <filesystem>
-#include <memory>
 #include <nlohmann/json.hpp>
 #include <set>
 
+#include "rl/files/checkpoint_format.h"
 #include "schemas/checkpoint_generated.h"
 #include "schemas/league_generated.h"
 
 namespace foos {
 
-namespace fs = std::filesystem;
+// ---- Shared by both kinds (rl/files/checkpoint_format.h) --------------------------------
 
-// FlatBuffers stores scalars little-endian; we copy float/double vectors with memcpy.
-static_assert(std::endian::native == std::endian::little, "checkpoint_io assumes little-endian");
+namespace checkpoint_format {
 
 namespace {
 
-// The verifier asserts (in debug builds) that the buffer is below this size; we refuse first.
-constexpr size_t kMaxFileSize = FLATBUFFERS_MAX_BUFFER_SIZE - 1;
-
-// What a failed check says after the problem: where it came from and what to do.
-enum class Side { load, save };
 std::string fix_for(Side side) {
   return side == Side::load
              ? "the file was altered or written by a broken writer; use another checkpoint "
                "(the rotation keeps the last few) or re-save it"
              : "this is a bug in the code that filled the checkpoint struct";
-}
-
-[[noreturn]] void fail(const std::string& source, const std::string& what, Side side) {
-  throw CheckpointError(fmt::format("{}: {}; {}", source, what, fix_for(side)));
-}
-
-bool from_hex(const std::string& s, uint8_t out[32]) {
-  if (s.size() != 64) return false;
-  auto nibble = [](char c) -> int {
-    if (c >= '0' && c <= '9') return c - '0';
-    if (c >= 'a' && c <= 'f') return c - 'a' + 10;
-    return -1;
-  };
-  for (size_t i = 0; i < 32; ++i) {
-    int hi = nibble(s[2 * i]), lo = nibble(s[2 * i + 1]);
-    if (hi < 0 || lo < 0) return false;
-    out[i] = static_cast<uint8_t>(hi << 4 | lo);
-  }
-  return true;
 }
 
 // The checksum of a file: SHA-256 of all its bytes with the 32 checksum bytes (at `offset`)
@@ -73,8 +42,6 @@ std::array<uint8_t, 32> file_checksum(const uint8_t* data, size_t size, size_t o
   d.update(data + offset + 32, size - offset - 32);
   return d.final();
 }
-
-// ---- Shared checks ------------------------------------------------------------------------
 
 const char* kind_name(CheckpointKind k) {
   switch (k) {
@@ -100,11 +67,29 @@ std::string shown_identifier(const uint8_t* data) {
   return s;
 }
 
-// Size, identifier, verifier: after this the buffer may be read through the generated API.
-// `verify` is VerifyAgentCheckpointBuffer or VerifyLeagueCheckpointBuffer.
-template <typename VerifyFn>
+}  // namespace
+
+void fail(const std::string& source, const std::string& what, Side side) {
+  throw CheckpointError(fmt::format("{}: {}; {}", source, what, fix_for(side)));
+}
+
+bool from_hex(const std::string& s, uint8_t out[32]) {
+  if (s.size() != 64) return false;
+  auto nibble = [](char c) -> int {
+    if (c >= '0' && c <= '9') return c - '0';
+    if (c >= 'a' && c <= 'f') return c - 'a' + 10;
+    return -1;
+  };
+  for (size_t i = 0; i < 32; ++i) {
+    int hi = nibble(s[2 * i]), lo = nibble(s[2 * i + 1]);
+    if (hi < 0 || lo < 0) return false;
+    out[i] = static_cast<uint8_t>(hi << 4 | lo);
+  }
+  return true;
+}
+
 void check_container(const uint8_t* data, size_t size, const std::string& source,
-                     CheckpointKind want, VerifyFn verify) {
+                     CheckpointKind want, bool (*verify)(flatbuffers::Verifier&)) {
   if (size < 8)
     throw CheckpointError(
         fmt::format("{}: the file is {} bytes long, too short to be a foos checkpoint (an empty or "
@@ -135,22 +120,20 @@ void check_container(const uint8_t* data, size_t size, const std::string& source
         source, size));
 }
 
-// Checksum and version of a verified root table.
-template <typename Root>
-void check_checksum_and_version(const uint8_t* data, size_t size, const Root* root,
-                                const std::string& source, uint32_t max_version, bool check_sum) {
-  if (check_sum) {
-    const auto* stored = root->checksum()->bytes();
-    size_t offset = static_cast<size_t>(stored->Data() - data);
-    auto computed = file_checksum(data, size, offset);
-    if (std::memcmp(computed.data(), stored->Data(), 32) != 0)
-      throw CheckpointError(fmt::format(
-          "{}: the file is corrupted: its SHA-256 checksum {} does not match its contents {} "
-          "(flipped bits or a partial copy); use another checkpoint (the rotation keeps the "
-          "last few)",
-          source, hex_string(stored->Data(), 32), hex_string(computed.data(), 32)));
-  }
-  uint32_t v = root->schema_version();
+void check_checksum(const uint8_t* data, size_t size, const fb::Sha256* stored_sum,
+                    const std::string& source) {
+  const auto* stored = stored_sum->bytes();
+  size_t offset = static_cast<size_t>(stored->Data() - data);
+  auto computed = file_checksum(data, size, offset);
+  if (std::memcmp(computed.data(), stored->Data(), 32) != 0)
+    throw CheckpointError(fmt::format(
+        "{}: the file is corrupted: its SHA-256 checksum {} does not match its contents {} "
+        "(flipped bits or a partial copy); use another checkpoint (the rotation keeps the "
+        "last few)",
+        source, hex_string(stored->Data(), 32), hex_string(computed.data(), 32)));
+}
+
+void check_version(uint32_t v, const std::string& source, uint32_t max_version) {
   if (v == 0)
     throw CheckpointError(fmt::format(
         "{}: the file has no schema version (0), so it was not written by foos; pass a file "
@@ -163,42 +146,25 @@ void check_checksum_and_version(const uint8_t* data, size_t size, const Root* ro
         source, v, max_version));
 }
 
-// A buffer aligned for the generated accessors (they read doubles in place); copies only
-// when the caller's pointer is not 8-aligned.
-struct Aligned {
-  std::vector<uint64_t> storage;
-  const uint8_t* data;
-  Aligned(const uint8_t* p, size_t n) : data(p) {
-    if (reinterpret_cast<uintptr_t>(p) % alignof(uint64_t) != 0) {
-      storage.resize((n + 7) / 8);
-      if (n) std::memcpy(storage.data(), p, n);
-      data = reinterpret_cast<const uint8_t*>(storage.data());
-    }
-  }
-};
-
-template <typename T>
-std::vector<T> copy_vec(const flatbuffers::Vector<T>* v) {
-  std::vector<T> out;
-  if (!v) return out;
-  out.resize(v->size());
-  if (!out.empty()) std::memcpy(out.data(), v->Data(), out.size() * sizeof(T));
-  return out;
+void check_json(const std::string& text, const std::string& what, const std::string& source,
+                Side side) {
+  if (!text.empty() && !nlohmann::json::accept(text))
+    fail(source, fmt::format("{} is not valid JSON", what), side);
 }
 
-std::string copy_str(const flatbuffers::String* s) {
-  return s ? s->str() : std::string();
+std::vector<uint8_t> finish(flatbuffers::FlatBufferBuilder& b) {
+  std::vector<uint8_t> bytes(b.GetBufferPointer(), b.GetBufferPointer() + b.GetSize());
+  detail::seal_checksum(bytes.data(), bytes.size());
+  return bytes;
 }
 
-// ---- Struct validation ----------------------------------------------------------------
+}  // namespace checkpoint_format
 
-template <typename T>
-void check_finite(const std::vector<T>& v, const std::string& what, const std::string& source,
-                  Side side) {
-  for (size_t i = 0; i < v.size(); ++i)
-    if (!std::isfinite(v[i]))
-      fail(source, fmt::format("{} has a non-finite value ({}) at index {}", what, v[i], i), side);
-}
+namespace {
+
+using namespace checkpoint_format;
+
+// ---- Agent: struct validation ---------------------------------------------------------
 
 std::string shape_str(const std::vector<int32_t>& shape) {
   return fmt::format("{{{}}}", fmt::join(shape, ", "));
@@ -257,12 +223,6 @@ void check_normalizer(const NormalizerStats& n, size_t dim, const std::string& w
   for (size_t i = 0; i < n.var.size(); ++i)
     if (n.var[i] < 0)
       fail(source, fmt::format("{} var[{}] = {} is negative", what, i, n.var[i]), side);
-}
-
-void check_json(const std::string& text, const std::string& what, const std::string& source,
-                Side side) {
-  if (!text.empty() && !nlohmann::json::accept(text))
-    fail(source, fmt::format("{} is not valid JSON", what), side);
 }
 
 void check_counter(int64_t v, const char* what, const std::string& source, Side side) {
@@ -326,59 +286,6 @@ void validate(const AgentCheckpoint& c, const std::string& source, Side side) {
   check_json(c.table_config_json, "table_config_json", source, side);
 }
 
-void validate(const LeagueCheckpoint& l, const std::string& source, Side side) {
-  if (l.iteration < 0) fail(source, fmt::format("iteration = {} is negative", l.iteration), side);
-  if (l.episodes_per_pair < 0)
-    fail(source, fmt::format("episodes_per_pair = {} is negative", l.episodes_per_pair), side);
-  if (l.strikers.empty() || l.goalkeepers.empty())
-    fail(source,
-         fmt::format("the league has {} strikers and {} goalkeepers, expected at least one each",
-                     l.strikers.size(), l.goalkeepers.size()),
-         side);
-  for (const auto* list : {&l.strikers, &l.goalkeepers}) {
-    for (const auto& m : *list) {
-      uint8_t bytes[32];
-      if (m.path.empty()) fail(source, "a league member has an empty path", side);
-      if (m.path.front() == '/')
-        fail(source, fmt::format("league member path '{}' is absolute, expected relative", m.path),
-             side);
-      if (!from_hex(m.sha256, bytes))
-        fail(source,
-             fmt::format("league member '{}' has sha256 '{}', expected 64 lowercase hex digits",
-                         m.path, m.sha256),
-             side);
-    }
-  }
-  const size_t ns = l.strikers.size(), ng = l.goalkeepers.size();
-  for (auto [v, name] :
-       {std::pair{&l.striker_return, "striker_return"}, std::pair{&l.goal_rate, "goal_rate"},
-        std::pair{&l.behind_striker_rate, "behind_striker_rate"}}) {
-    if (!v->empty() && v->size() != ns * ng)
-      fail(source,
-           fmt::format("{} has {} entries, expected {} strikers x {} goalkeepers = {}", name,
-                       v->size(), ns, ng, ns * ng),
-           side);
-    check_finite(*v, name, source, side);
-  }
-  for (auto [v, name] : {std::pair{&l.goal_rate, "goal_rate"},
-                         std::pair{&l.behind_striker_rate, "behind_striker_rate"}})
-    for (size_t i = 0; i < v->size(); ++i)
-      if ((*v)[i] < 0 || (*v)[i] > 1)
-        fail(source, fmt::format("{}[{}] = {} is not a rate in [0, 1]", name, i, (*v)[i]), side);
-  auto check_opponents = [&](const std::vector<int32_t>& o, size_t n_self, size_t n_other,
-                             const char* name) {
-    if (!o.empty() && o.size() != n_self)
-      fail(source, fmt::format("{} has {} entries, expected {}", name, o.size(), n_self), side);
-    for (size_t i = 0; i < o.size(); ++i)
-      if (o[i] < 0 || static_cast<size_t>(o[i]) >= n_other)
-        fail(source, fmt::format("{}[{}] = {} is not an index in [0, {})", name, i, o[i], n_other),
-             side);
-  };
-  check_opponents(l.striker_opponents, ns, ng, "striker_opponents");
-  check_opponents(l.goalkeeper_opponents, ng, ns, "goalkeeper_opponents");
-  check_json(l.config_json, "config_json", source, side);
-}
-
 // ---- Agent: struct <-> FlatBuffer -----------------------------------------------------
 
 flatbuffers::Offset<flatbuffers::Vector<flatbuffers::Offset<fb::Tensor>>> build_tensors(
@@ -393,12 +300,6 @@ flatbuffers::Offset<flatbuffers::Vector<flatbuffers::Offset<fb::Tensor>>> build_
 flatbuffers::Offset<fb::Normalizer> build_normalizer(flatbuffers::FlatBufferBuilder& b,
                                                      const NormalizerStats& n) {
   return fb::CreateNormalizerDirect(b, n.enabled, n.count, &n.mean, &n.var);
-}
-
-std::vector<uint8_t> finish(flatbuffers::FlatBufferBuilder& b) {
-  std::vector<uint8_t> bytes(b.GetBufferPointer(), b.GetBufferPointer() + b.GetSize());
-  detail::seal_checksum(bytes.data(), bytes.size());
-  return bytes;
 }
 
 size_t tensor_bytes(const std::vector<Tensor>& ts) {
@@ -470,7 +371,8 @@ AgentCheckpoint parse_agent(const uint8_t* raw, size_t size, const std::string& 
   check_container(a.data, size, source, CheckpointKind::agent,
                   [](flatbuffers::Verifier& v) { return fb::VerifyAgentCheckpointBuffer(v); });
   const auto* r = fb::GetAgentCheckpoint(a.data);
-  check_checksum_and_version(a.data, size, r, source, kAgentCheckpointVersion, check_sum);
+  if (check_sum) check_checksum(a.data, size, r->checksum(), source);
+  check_version(r->schema_version(), source, kAgentCheckpointVersion);
   AgentCheckpoint c;
   c.role = r->role()->str();
   for (const auto* ch : *r->observation()->channels()) c.channels.push_back(ch->str());
@@ -494,98 +396,6 @@ AgentCheckpoint parse_agent(const uint8_t* raw, size_t size, const std::string& 
   c.trainer_state_json = copy_str(r->trainer_state_json());
   validate(c, source, Side::load);
   return c;
-}
-
-// ---- League: struct <-> FlatBuffer ----------------------------------------------------
-
-std::vector<uint8_t> serialize_league(const LeagueCheckpoint& l, const std::string& source) {
-  validate(l, source, Side::save);
-  flatbuffers::FlatBufferBuilder b(4096);
-  b.ForceDefaults(true);
-  auto members = [&](const std::vector<LeagueMember>& ms) {
-    std::vector<flatbuffers::Offset<fb::LeagueMember>> out;
-    for (const auto& m : ms) {
-      uint8_t bytes[32];
-      from_hex(m.sha256, bytes);  // validated above
-      fb::Sha256 h(flatbuffers::span<const uint8_t, 32>(bytes, 32));
-      out.push_back(fb::CreateLeagueMemberDirect(b, m.path.c_str(), &h));
-    }
-    return b.CreateVector(out);
-  };
-  const int32_t ns = static_cast<int32_t>(l.strikers.size());
-  const int32_t ng = static_cast<int32_t>(l.goalkeepers.size());
-  auto matrix = [&](const std::vector<double>& v) {
-    int32_t rows = v.empty() ? 0 : ns, cols = v.empty() ? 0 : ng;
-    return fb::CreateMatrixDirect(b, rows, cols, &v);
-  };
-  auto strikers = members(l.strikers);
-  auto goalkeepers = members(l.goalkeepers);
-  auto ret = matrix(l.striker_return);
-  auto goal = matrix(l.goal_rate);
-  auto behind = matrix(l.behind_striker_rate);
-  auto so = b.CreateVector(l.striker_opponents);
-  auto go = b.CreateVector(l.goalkeeper_opponents);
-  auto rng = b.CreateVector(l.rng_state);
-  auto config = b.CreateString(l.config_json);
-  fb::Sha256 zero;
-  auto root = fb::CreateLeagueCheckpoint(b, kLeagueCheckpointVersion, &zero, l.iteration, strikers,
-                                         goalkeepers, ret, goal, behind, l.episodes_per_pair, so,
-                                         go, rng, config);
-  fb::FinishLeagueCheckpointBuffer(b, root);
-  return finish(b);
-}
-
-LeagueCheckpoint parse_league(const uint8_t* raw, size_t size, const std::string& source,
-                              bool check_sum) {
-  if (!raw) size = 0;
-  static constexpr uint8_t kEmpty[8] = {};
-  Aligned a(raw ? raw : kEmpty, size);
-  check_container(a.data, size, source, CheckpointKind::league,
-                  [](flatbuffers::Verifier& v) { return fb::VerifyLeagueCheckpointBuffer(v); });
-  const auto* r = fb::GetLeagueCheckpoint(a.data);
-  check_checksum_and_version(a.data, size, r, source, kLeagueCheckpointVersion, check_sum);
-  LeagueCheckpoint l;
-  l.iteration = r->iteration();
-  auto members = [](const flatbuffers::Vector<flatbuffers::Offset<fb::LeagueMember>>* v) {
-    std::vector<LeagueMember> out;
-    for (const auto* m : *v)
-      out.push_back({m->path()->str(), hex_string(m->sha256()->bytes()->Data(), 32)});
-    return out;
-  };
-  l.strikers = members(r->strikers());
-  l.goalkeepers = members(r->goalkeepers());
-  const size_t ns = l.strikers.size(), ng = l.goalkeepers.size();
-  auto matrix = [&](const fb::Matrix* m, const char* name) {
-    std::vector<double> v;
-    if (!m) return v;
-    v = copy_vec(m->data());
-    bool shape_ok =
-        v.empty() ? (m->rows() == 0 && m->cols() == 0)
-                  : (m->rows() >= 0 && m->cols() >= 0 && static_cast<size_t>(m->rows()) == ns &&
-                     static_cast<size_t>(m->cols()) == ng);
-    if (!shape_ok)
-      fail(source,
-           fmt::format("{} is a {} x {} matrix with {} entries, expected {} strikers x {} "
-                       "goalkeepers",
-                       name, m->rows(), m->cols(), v.size(), ns, ng),
-           Side::load);
-    return v;
-  };
-  l.striker_return = matrix(r->striker_return(), "striker_return");
-  l.goal_rate = matrix(r->goal_rate(), "goal_rate");
-  l.behind_striker_rate = matrix(r->behind_striker_rate(), "behind_striker_rate");
-  l.episodes_per_pair = r->episodes_per_pair();
-  l.striker_opponents = copy_vec(r->striker_opponents());
-  l.goalkeeper_opponents = copy_vec(r->goalkeeper_opponents());
-  l.rng_state = copy_vec(r->rng_state());
-  l.config_json = copy_str(r->config_json());
-  validate(l, source, Side::load);
-  return l;
-}
-
-fs::path folder_of(const std::string& path) {
-  fs::path dir = fs::path(path).parent_path();
-  return dir.empty() ? fs::path(".") : dir;
 }
 
 }  // namespace
@@ -652,57 +462,7 @@ void expect_action_spec(const AgentCheckpoint& ckpt, const std::string& action_s
       shape_str(action_nvec)));
 }
 
-// ---- League ---------------------------------------------------------------------------
-
-std::vector<uint8_t> serialize_league_checkpoint(const LeagueCheckpoint& league) {
-  return serialize_league(league, "league checkpoint");
-}
-
-LeagueCheckpoint parse_league_checkpoint(const uint8_t* data, size_t size,
-                                         const std::string& source) {
-  return parse_league(data, size, source, true);
-}
-
-void save_league_checkpoint(const LeagueCheckpoint& league, const std::string& path) {
-  auto bytes = serialize_league(league, path);
-  write_file_atomic(path, bytes.data(), bytes.size());
-}
-
-LeagueCheckpoint load_league_checkpoint(const std::string& path) {
-  auto bytes = read_file_bytes(path);
-  return parse_league(bytes.data(), bytes.size(), path, true);
-}
-
-LeagueMember make_league_member(const std::string& league_path, const std::string& agent_path) {
-  std::error_code ec;
-  fs::path base = fs::absolute(folder_of(league_path), ec);
-  fs::path agent = fs::absolute(agent_path, ec);
-  if (ec)
-    throw CheckpointError(fmt::format("{}: cannot resolve the path: {}", agent_path, ec.message()));
-  fs::path rel = agent.lexically_normal().lexically_relative(base.lexically_normal());
-  if (rel.empty())
-    throw CheckpointError(fmt::format("{}: cannot be expressed relative to the folder of {}",
-                                      agent_path, league_path));
-  return {rel.generic_string(), sha256_file_hex(agent_path)};
-}
-
-std::string league_member_path(const std::string& league_path, const LeagueMember& member) {
-  return (folder_of(league_path) / fs::path(member.path)).string();
-}
-
-AgentCheckpoint load_league_member(const std::string& league_path, const LeagueMember& member) {
-  const std::string path = league_member_path(league_path, member);
-  auto bytes = read_file_bytes(path);
-  std::string got = sha256_hex(bytes.data(), bytes.size());
-  if (got != member.sha256)
-    throw CheckpointError(fmt::format(
-        "{}: league member {} has SHA-256 {} but the league recorded {}: the agent file was "
-        "replaced or modified after the league was saved; restore it or re-save the league",
-        league_path, path, got, member.sha256));
-  return parse_agent(bytes.data(), bytes.size(), path, true);
-}
-
-// ---- Kinds and rotation ---------------------------------------------------------------
+// ---- Kinds ----------------------------------------------------------------------------
 
 CheckpointKind detect_checkpoint_kind(const uint8_t* data, size_t size) {
   if (!data || size < 8) return CheckpointKind::unknown;
@@ -733,11 +493,6 @@ void seal_checksum(uint8_t* data, size_t size) {
 AgentCheckpoint parse_agent_checkpoint_unchecked(const uint8_t* data, size_t size,
                                                  const std::string& source) {
   return parse_agent(data, size, source, false);
-}
-
-LeagueCheckpoint parse_league_checkpoint_unchecked(const uint8_t* data, size_t size,
-                                                   const std::string& source) {
-  return parse_league(data, size, source, false);
 }
 
 }  // namespace detail

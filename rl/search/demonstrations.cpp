@@ -118,91 +118,112 @@ std::vector<uint8_t> serialize_demonstrations(const Demonstrations& d) {
   return {b.GetBufferPointer(), b.GetBufferPointer() + b.GetSize()};
 }
 
-Demonstrations parse_demonstrations(const uint8_t* data, size_t size, const std::string& source) {
-  auto fail = [&](const std::string& what) {
-    throw FileError(fmt::format("{}: {}", source, what));
-  };
+namespace {
+
+[[noreturn]] void fail(const std::string& source, const std::string& what) {
+  throw FileError(fmt::format("{}: {}", source, what));
+}
+
+// The identifier, the FlatBuffers verifier and the schema version; the root after them.
+const fb::Demonstrations* checked_root(const uint8_t* data, size_t size,
+                                       const std::string& source) {
   if (size < 8 || !flatbuffers::BufferHasIdentifier(data, fb::DemonstrationsIdentifier()))
-    fail(
-        fmt::format("not a foos demonstrations file (expected FlatBuffers file identifier "
-                    "\"{}\"); write one with foos plan --demos FILE",
-                    fb::DemonstrationsIdentifier()));
+    fail(source, fmt::format("not a foos demonstrations file (expected FlatBuffers file identifier "
+                             "\"{}\"); write one with foos plan --demos FILE",
+                             fb::DemonstrationsIdentifier()));
   flatbuffers::Verifier v(data, size);
   if (!fb::VerifyDemonstrationsBuffer(v))
-    fail(
-        fmt::format("damaged or truncated demonstrations file ({} bytes failed the FlatBuffers "
-                    "verifier); write it again with foos plan --demos",
-                    size));
+    fail(source,
+         fmt::format("damaged or truncated demonstrations file ({} bytes failed the FlatBuffers "
+                     "verifier); write it again with foos plan --demos",
+                     size));
   const fb::Demonstrations* r = fb::GetDemonstrations(data);
   if (r->schema_version() == 0 || r->schema_version() > kDemoVersion)
-    fail(
-        fmt::format("schema_version {} is not supported (this foos reads 1 to {}); use the foos "
-                    "that wrote it",
-                    r->schema_version(), kDemoVersion));
+    fail(source,
+         fmt::format("schema_version {} is not supported (this foos reads 1 to {}); use the foos "
+                     "that wrote it",
+                     r->schema_version(), kDemoVersion));
+  return r;
+}
+
+// Everything but the episodes: the role, the observation and action spaces, provenance.
+Demonstrations read_header(const fb::Demonstrations* r, const std::string& source) {
   Demonstrations d;
   d.role = r->role()->str();
   if (d.role != "striker")
-    fail(fmt::format("role \"{}\": only striker demonstrations exist (foos plan)", d.role));
+    fail(source, fmt::format("role \"{}\": only striker demonstrations exist (foos plan)", d.role));
   for (const auto* c : *r->channels()) d.channels.push_back(c->str());
   d.obs_dim = r->obs_dim();
-  if (d.obs_dim < 1) fail(fmt::format("obs_dim {} must be at least 1", d.obs_dim));
+  if (d.obs_dim < 1) fail(source, fmt::format("obs_dim {} must be at least 1", d.obs_dim));
   try {
     d.action_space = action_space_from_name(r->action_space()->str());
   } catch (const ConfigError&) {
-    fail(fmt::format("action_space \"{}\" is neither multi_discrete nor continuous",
-                     r->action_space()->str()));
+    fail(source, fmt::format("action_space \"{}\" is neither multi_discrete nor continuous",
+                             r->action_space()->str()));
   }
   d.action_bins = r->action_bins();
-  const bool md = d.action_space == ActionSpace::multi_discrete;
-  if (md && d.action_bins < 3)
-    fail(fmt::format("action_bins {} must be at least 3", d.action_bins));
+  if (d.action_space == ActionSpace::multi_discrete && d.action_bins < 3)
+    fail(source, fmt::format("action_bins {} must be at least 3", d.action_bins));
   if (r->table_config_json()) d.table_config_json = r->table_config_json()->str();
   if (r->opponent()) d.opponent = r->opponent()->str();
   if (r->created_by()) d.created_by = r->created_by()->str();
-  int k = 0;
-  for (const fb::DemoEpisode* e : *r->episodes()) {
-    const int n = e->steps();
-    auto where = [&](const char* field) { return fmt::format("episode {} field {}", k, field); };
-    if (n < 1) fail(fmt::format("{}: steps {} must be at least 1", where("steps"), n));
-    if (e->ball_start()->size() != 6)
-      fail(fmt::format("{}: {} values where 6 are expected", where("ball_start"),
-                       e->ball_start()->size()));
-    if (e->obs()->size() != size_t(n) * size_t(d.obs_dim))
-      fail(fmt::format("{}: {} values where steps x obs_dim = {} are expected", where("obs"),
-                       e->obs()->size(), size_t(n) * size_t(d.obs_dim)));
-    if (e->rewards()->size() != size_t(n))
-      fail(fmt::format("{}: {} values where {} are expected", where("rewards"),
-                       e->rewards()->size(), n));
-    DemoEpisode ep;
-    for (int a = 0; a < 3; ++a)
-      ep.start.pos[a] = e->ball_start()->Get(a), ep.start.vel[a] = e->ball_start()->Get(3 + a);
-    ep.obs.assign(e->obs()->begin(), e->obs()->end());
-    ep.rewards.assign(e->rewards()->begin(), e->rewards()->end());
-    ep.events = e->events();
-    if (md) {
-      if (!e->bins() || e->bins()->size() != size_t(n) * 2)
-        fail(fmt::format("{}: {} values where steps x 2 = {} are expected", where("bins"),
-                         e->bins() ? e->bins()->size() : 0, n * 2));
-      ep.bins.assign(e->bins()->begin(), e->bins()->end());
-      for (int32_t b : ep.bins)
-        if (b < 0 || b >= d.action_bins)
-          fail(fmt::format("{}: bin {} outside [0, {})", where("bins"), b, d.action_bins));
-    } else {
-      if (!e->actions() || e->actions()->size() != size_t(n) * 2)
-        fail(fmt::format("{}: {} values where steps x 2 = {} are expected", where("actions"),
-                         e->actions() ? e->actions()->size() : 0, n * 2));
-      ep.actions.assign(e->actions()->begin(), e->actions()->end());
-      for (float a : ep.actions)
-        if (!(std::abs(a) <= 1.0f))
-          fail(fmt::format("{}: {} outside [-1, 1]", where("actions"), a));
-    }
-    for (float x : ep.obs)
-      if (!std::isfinite(x)) fail(fmt::format("{}: a non-finite value", where("obs")));
-    for (float x : ep.rewards)
-      if (!std::isfinite(x)) fail(fmt::format("{}: a non-finite value", where("rewards")));
-    d.episodes.push_back(std::move(ep));
-    ++k;
+  return d;
+}
+
+// Episode k, every size checked against its steps, obs_dim and the action space, and every
+// value finite (and in range for the actions).
+DemoEpisode read_episode(const fb::DemoEpisode* e, int k, const Demonstrations& d,
+                         const std::string& source) {
+  const int n = e->steps();
+  auto where = [&](const char* field) { return fmt::format("episode {} field {}", k, field); };
+  if (n < 1) fail(source, fmt::format("{}: steps {} must be at least 1", where("steps"), n));
+  if (e->ball_start()->size() != 6)
+    fail(source, fmt::format("{}: {} values where 6 are expected", where("ball_start"),
+                             e->ball_start()->size()));
+  if (e->obs()->size() != size_t(n) * size_t(d.obs_dim))
+    fail(source, fmt::format("{}: {} values where steps x obs_dim = {} are expected", where("obs"),
+                             e->obs()->size(), size_t(n) * size_t(d.obs_dim)));
+  if (e->rewards()->size() != size_t(n))
+    fail(source, fmt::format("{}: {} values where {} are expected", where("rewards"),
+                             e->rewards()->size(), n));
+  DemoEpisode ep;
+  for (int a = 0; a < 3; ++a)
+    ep.start.pos[a] = e->ball_start()->Get(a), ep.start.vel[a] = e->ball_start()->Get(3 + a);
+  ep.obs.assign(e->obs()->begin(), e->obs()->end());
+  ep.rewards.assign(e->rewards()->begin(), e->rewards()->end());
+  ep.events = e->events();
+  if (d.action_space == ActionSpace::multi_discrete) {
+    if (!e->bins() || e->bins()->size() != size_t(n) * 2)
+      fail(source, fmt::format("{}: {} values where steps x 2 = {} are expected", where("bins"),
+                               e->bins() ? e->bins()->size() : 0, n * 2));
+    ep.bins.assign(e->bins()->begin(), e->bins()->end());
+    for (int32_t b : ep.bins)
+      if (b < 0 || b >= d.action_bins)
+        fail(source, fmt::format("{}: bin {} outside [0, {})", where("bins"), b, d.action_bins));
+  } else {
+    if (!e->actions() || e->actions()->size() != size_t(n) * 2)
+      fail(source, fmt::format("{}: {} values where steps x 2 = {} are expected", where("actions"),
+                               e->actions() ? e->actions()->size() : 0, n * 2));
+    ep.actions.assign(e->actions()->begin(), e->actions()->end());
+    for (float a : ep.actions)
+      if (!(std::abs(a) <= 1.0f))
+        fail(source, fmt::format("{}: {} outside [-1, 1]", where("actions"), a));
   }
+  for (float x : ep.obs)
+    if (!std::isfinite(x)) fail(source, fmt::format("{}: a non-finite value", where("obs")));
+  for (float x : ep.rewards)
+    if (!std::isfinite(x)) fail(source, fmt::format("{}: a non-finite value", where("rewards")));
+  return ep;
+}
+
+}  // namespace
+
+Demonstrations parse_demonstrations(const uint8_t* data, size_t size, const std::string& source) {
+  const fb::Demonstrations* r = checked_root(data, size, source);
+  Demonstrations d = read_header(r, source);
+  int k = 0;
+  for (const fb::DemoEpisode* e : *r->episodes())
+    d.episodes.push_back(read_episode(e, k++, d, source));
   return d;
 }
 
