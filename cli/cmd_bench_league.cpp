@@ -41,10 +41,10 @@ void run_bench_tournament(const BenchTournamentArgs& a) {
   for (Role role : {Role::striker, Role::goalkeeper})
     for (int i = 0; i < a.ensemble; ++i) {
       TrainConfig t = lc.train;
-      t.task = role_name(role);
+      t.role = role_name(role);
       t.opponent = "tracker";
       const AgentSpec spec =
-          make_agent_spec(t, resolve_task(t), observation_dim(cfg, role), channels);
+          make_agent_spec(t, resolve_setup(t), observation_dim(cfg, role), channels);
       owned.push_back(std::make_unique<AgentPolicy>(Agent(spec, uint64_t(100 + int(role) * 10 + i)),
                                                     fmt::format("{}-{}", role_name(role), i), 0,
                                                     true));

@@ -43,7 +43,7 @@ namespace {
 namespace fs = std::filesystem;
 
 struct TrainArgs {
-  std::string task, opponent, preset = "paper", config, out, resume;
+  std::string role, opponent, preset = "paper", config, out, resume;
   int64_t samples = 0;
   uint64_t seed = 0;
   int threads = 0, checkpoint_every = -1;
@@ -103,7 +103,8 @@ Run resolve_run(const TrainArgs& a, const CLI::App& cmd) {
   run.out = a.out;
   if (!a.resume.empty()) {
     // The resumed run keeps its own config; only --samples, --threads and --out may change.
-    for (const char* opt : {"--task", "--opponent", "--preset", "--config", "--seed", "--pretrain"})
+    for (const char* opt :
+         {"--role", "--task", "--opponent", "--preset", "--config", "--seed", "--pretrain"})
       if (cmd.count(opt))
         throw std::runtime_error(
             fmt::format("--resume {}: {} cannot change on resume (the run keeps its config.json); "
@@ -119,7 +120,9 @@ Run resolve_run(const TrainArgs& a, const CLI::App& cmd) {
     cfg = train_preset(a.preset);
     if (!a.config.empty()) cfg = load_train_config(a.config, cfg);
   }
-  if (cmd.count("--task")) cfg.task = a.task;
+  if (cmd.count("--task"))  // the old name of --role
+    fmt::print(stderr, "foos train: --task is now called --role; read as --role {}\n", a.role);
+  if (cmd.count("--role") || cmd.count("--task")) cfg.role = a.role;
   if (cmd.count("--opponent")) cfg.opponent = a.opponent;
   if (cmd.count("--samples")) cfg.samples = a.samples;
   if (cmd.count("--seed")) cfg.seed = a.seed;
@@ -137,7 +140,7 @@ Run resolve_run(const TrainArgs& a, const CLI::App& cmd) {
   if (a.record_every > 0)
     throw std::runtime_error("--record-every: this foos was built without view/ (Embree)");
 #endif
-  PolicySpec os = resolve_task(cfg).opponent;
+  PolicySpec os = resolve_setup(cfg).opponent;
   os.load_checkpoint("--opponent");
   if (os.loaded) run.opponent = *os.loaded;
   return run;
@@ -322,8 +325,12 @@ Registrar reg("", [](CLI::App& app) {
   auto a = std::make_shared<TrainArgs>();
   CLI::App* c =
       app.add_subcommand("train", "Train a striker or goalkeeper with PPO (docs/training.md)");
-  c->add_option("--task", a->task, "striker (section 4, single agent) or goalkeeper (game task)")
-      ->check(CLI::IsMember({"striker", "goalkeeper"}));
+  CLI::Option* role = c->add_option("--role", a->role, "The rod trained: striker or goalkeeper")
+                          ->check(CLI::IsMember({"striker", "goalkeeper"}));
+  c->add_option("--task", a->role, "The old name of --role (read as --role, with a notice)")
+      ->check(CLI::IsMember({"striker", "goalkeeper"}))
+      ->excludes(role)
+      ->group("");  // hidden from --help
   c->add_option(
       "--opponent", a->opponent,
       "none (empty goal), idle, random, tracker, a mixture such as tracker+random (one per "

@@ -15,7 +15,9 @@
 #include <functional>
 #include <limits>
 #include <map>
+#include <mutex>
 #include <nlohmann/json.hpp>
+#include <set>
 #include <string>
 #include <type_traits>
 #include <utility>
@@ -392,6 +394,19 @@ class ConfigSchema {
     for (const std::string& x : v) r += (r.empty() ? "" : ", ") + x;
     return r;
   }
+  // The one-line notice of an old key name, once per process and name (a tournament of old
+  // checkpoints says it once, not once per checkpoint).
+  static void notice_rename(const std::string& source, const std::string& old_name,
+                            const std::string& name) {
+    static std::mutex m;
+    static std::set<std::string> told;
+    std::lock_guard<std::mutex> lock(m);
+    if (!told.insert(old_name).second) return;
+    std::fprintf(stderr,
+                 "foos: %s: key '%s' is now called '%s'; read as '%s' (as in every other file "
+                 "that has it)\n",
+                 source.c_str(), old_name.c_str(), name.c_str(), name.c_str());
+  }
   // "key 'x' must be ...", or for an element ("[1] must be ...") "key 'x[1]' must be ...".
   static std::string key_clause(const std::string& name, const std::string& why) {
     if (why[0] != '[') return fmt::format("key '{}' {}", name, why);
@@ -419,8 +434,7 @@ class ConfigSchema {
       std::string name = given;
       if (auto r = renamed_.find(given); r != renamed_.end()) {
         name = r->second;
-        std::fprintf(stderr, "foos: %s: key '%s' is now '%s'; read as '%s'\n", source.c_str(),
-                     given.c_str(), name.c_str(), name.c_str());
+        notice_rename(source, given, name);
       }
       if (const ConfigKey<C>* k = find(name)) {
         if (!k->read) continue;  // the parser's own key

@@ -234,43 +234,43 @@ const Schema& env_config_schema() {
 
 }  // namespace
 
+namespace {
+
+// The value of an enum written by name (names[i] is E(i)); `what` names it in the error.
+template <class E, size_t N>
+E from_name(const char* (&names)[N], const std::string& name, const char* what,
+            const char* use = "one") {
+  const int i = index_of(names, name);
+  if (i < 0)
+    throw ConfigError(fmt::format("unknown {} '{}'; use {} of {}", what, name, use, joined(names)));
+  return E(i);
+}
+
+}  // namespace
+
 const char* role_name(Role r) {
   return kRoleNames[int(r)];
 }
 Role role_from_name(const std::string& name) {
-  int i = index_of(kRoleNames, name);
-  if (i < 0)
-    throw ConfigError(fmt::format("unknown role '{}'; use one of {}", name, joined(kRoleNames)));
-  return Role(i);
+  return from_name<Role>(kRoleNames, name, "role");
 }
 const char* task_name(Task t) {
   return kTaskNames[int(t)];
 }
 Task task_from_name(const std::string& name) {
-  int i = index_of(kTaskNames, name);
-  if (i < 0)
-    throw ConfigError(fmt::format("unknown task '{}'; use one of {}", name, joined(kTaskNames)));
-  return Task(i);
+  return from_name<Task>(kTaskNames, name, "task");
 }
 const char* action_space_name(ActionSpace a) {
   return kActionSpaceNames[int(a)];
 }
 ActionSpace action_space_from_name(const std::string& name) {
-  int i = index_of(kActionSpaceNames, name);
-  if (i < 0)
-    throw ConfigError(
-        fmt::format("unknown action space '{}'; use one of {}", name, joined(kActionSpaceNames)));
-  return ActionSpace(i);
+  return from_name<ActionSpace>(kActionSpaceNames, name, "action space");
 }
 const char* channel_name(Channel c) {
   return kChannelNames[int(c)];
 }
 Channel channel_from_name(const std::string& name) {
-  int i = index_of(kChannelNames, name);
-  if (i < 0)
-    throw ConfigError(fmt::format("unknown observation channel '{}'; use any of {}", name,
-                                  joined(kChannelNames)));
-  return Channel(i);
+  return from_name<Channel>(kChannelNames, name, "observation channel", "any");
 }
 
 int TableDesc::max_episode_steps() const {

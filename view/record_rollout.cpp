@@ -20,7 +20,7 @@ Replay record_rollout(const Trainer& tr, const std::optional<AgentCheckpoint>& o
   BatchEnv env(tr.env_config(), envs, seed, 1);
   const std::string me_name = fmt::format("{} (rollout {})", role_name(role), rollout);
   AgentPolicy me(tr.agent(), me_name, seed, true);
-  PolicySpec os = resolve_task(cfg).opponent;
+  PolicySpec os = resolve_setup(cfg).opponent;
   if (opponent_ckpt) os.loaded = std::make_shared<const AgentCheckpoint>(*opponent_ckpt);
   std::unique_ptr<Policy> them = make_policy(os, orole, tr.env_config(), seed);
   const std::string them_name = them ? them->name() : "none";

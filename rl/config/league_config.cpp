@@ -47,7 +47,7 @@ ConfigSchema<L> make_league_schema() {
       .handled("train", "an object", "training-config keys",
                "every agent's `foos train` config keys (docs/training.md): PPO settings, "
                "networks, `num_envs`, `n_steps_per_env`, `table`, `opponent_deterministic`; "
-               "`task`, `opponent` and `env_task` are the league's");
+               "`role`, `opponent` and `env_task` are the league's");
   return s;
 }
 
@@ -96,7 +96,7 @@ void validate(const LeagueConfig& c, const std::string& source) {
        "2 x ensemble x num_envs environments must fit one batch (<= 4194304)");
   try {
     TrainConfig t = c.train;
-    t.task = "striker";
+    t.role = "striker";
     foos::validate(t, source + " (train)");
   } catch (const TrainConfigError& e) {
     throw LeagueConfigError(e.what());

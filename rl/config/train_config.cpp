@@ -18,17 +18,15 @@ namespace {
 
 using T = TrainConfig;
 
-// Every key of the training config: parsing, the JSON a run's config.json and its
-// checkpoints hold, validation of each value and docs/training.md's table come from it.
-// What relates several keys stays in validate().
-// What is trained against what, on which table.
+// Which rod is trained against what, on which table.
 void add_task_keys(ConfigSchema<T>& s) {
-  s.text("task", &T::task, {"striker", "goalkeeper"},
-         "`striker` (section 4 single-agent task) or `goalkeeper` (the game task from the "
-         "keeper's side)")
+  s.text("role", &T::role, {"striker", "goalkeeper"},
+         "the rod trained: `striker` (alone in section 4's task, or in the game) or "
+         "`goalkeeper` (always in the game); read under its old name `task` too")
+      .renamed("task", "role")
       .text("opponent", &T::opponent, {},
-            "`default` (striker task: `none`; goalkeeper task: `tracker`), `none` (empty goal, "
-            "striker task only), `idle`, `random`, `tracker`, a mixture of those joined by `+` "
+            "`default` (the striker: `none`; the goalkeeper: `tracker`), `none` (empty goal, "
+            "the striker only), `idle`, `random`, `tracker`, a mixture of those joined by `+` "
             "(`tracker+random`: environment i plays the (i mod k)-th), or the path of an agent "
             "checkpoint played frozen")
       .boolean("opponent_deterministic", &T::opponent_deterministic,
@@ -136,6 +134,9 @@ void add_run_keys(ConfigSchema<T>& s) {
       .hint("batch_size", "the minibatch size is minibatch_size");
 }
 
+// Every key of the training config: parsing, the JSON a run's config.json and its
+// checkpoints hold, validation of each value and docs/training.md's table come from it.
+// What relates several keys stays in validate().
 ConfigSchema<T> make_train_schema() {
   ConfigSchema<T> s;
   add_task_keys(s);
@@ -238,9 +239,9 @@ void validate(const TrainConfig& c, const std::string& source) {
   };
   need(!c.opponent.empty(), "opponent",
        "use default, none, idle, random, tracker or a checkpoint path");
-  need(!(c.task == "goalkeeper" && c.opponent == "none"), "opponent",
-       "the goalkeeper task needs a striker opponent (idle, random, tracker or a checkpoint)");
-  need(!(c.task == "goalkeeper" && c.env_task == "striker"), "env_task",
+  need(!(c.role == "goalkeeper" && c.opponent == "none"), "opponent",
+       "the goalkeeper needs a striker opponent (idle, random, tracker or a checkpoint)");
+  need(!(c.role == "goalkeeper" && c.env_task == "striker"), "env_task",
        "the goalkeeper trains in the game task (use auto or game)");
   need(c.action_bins % 2 == 1, "action_bins",
        "must be odd (bin (k-c)/c, c = (bins-1)/2), got " + std::to_string(c.action_bins));
@@ -249,7 +250,7 @@ void validate(const TrainConfig& c, const std::string& source) {
   need(c.minibatch_size <= c.rollout_transitions(), "minibatch_size",
        fmt::format("{} exceeds the rollout's {} transitions", c.minibatch_size,
                    c.rollout_transitions()));
-  need(c.pretrain.empty() || c.task == "striker", "pretrain",
+  need(c.pretrain.empty() || c.role == "striker", "pretrain",
        "demonstrations exist for the striker only (foos plan); remove it for the goalkeeper");
 }
 

@@ -24,7 +24,7 @@ class TrainConfigError : public std::runtime_error {
 struct TrainConfig {
   std::string preset = "paper";  // which preset the values started from (informational)
   // task
-  std::string task = "striker";      // striker | goalkeeper
+  std::string role = "striker";      // striker | goalkeeper: the rod trained
   std::string opponent = "default";  // default | none | idle | random | tracker | path.ckpt
   bool opponent_deterministic = false;
   std::string env_task = "auto";  // auto | striker | game: the engine's task (see docs)  // frozen

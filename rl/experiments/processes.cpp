@@ -114,37 +114,19 @@ const char* state_name(ExperimentRun::State s) {
 
 std::vector<std::string> train_args(const std::string& exe, const ExperimentRun& r,
                                     const ExperimentPlan& plan, int threads) {
-  const std::string t = std::to_string(threads), e = std::to_string(plan.eval_episodes);
-  switch (r.state) {
-    case ExperimentRun::State::resume:
-      return {exe,
-              "train",
-              "--resume",
-              r.rel_dir,
-              "--samples",
-              std::to_string(plan.samples),
-              "--threads",
-              t,
-              "--quiet",
-              "--eval-episodes",
-              e};
-    case ExperimentRun::State::evaluate:
-      return {exe, "train", "--resume", r.rel_dir, "--eval-only", "--eval-episodes", e};
-    default:
-      return {exe,
-              "train",
-              "--config",
-              r.rel_config,
-              "--seed",
-              std::to_string(r.seed),
-              "--threads",
-              t,
-              "--out",
-              r.rel_dir,
-              "--quiet",
-              "--eval-episodes",
-              e};
-  }
+  const std::string episodes = std::to_string(plan.eval_episodes);
+  if (r.state == ExperimentRun::State::evaluate)
+    return {exe, "train", "--resume", r.rel_dir, "--eval-only", "--eval-episodes", episodes};
+  std::vector<std::string> args =
+      r.state == ExperimentRun::State::resume
+          ? std::vector<std::string>{exe,       "train",     "--resume",
+                                     r.rel_dir, "--samples", std::to_string(plan.samples)}
+          : std::vector<std::string>{exe,          "train",  "--config",
+                                     r.rel_config, "--seed", std::to_string(r.seed)};
+  args.insert(args.end(), {"--threads", std::to_string(threads)});
+  if (r.state != ExperimentRun::State::resume) args.insert(args.end(), {"--out", r.rel_dir});
+  args.insert(args.end(), {"--quiet", "--eval-episodes", episodes});
+  return args;
 }
 
 }  // namespace foos

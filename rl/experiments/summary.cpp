@@ -363,7 +363,7 @@ ImportanceSummary run_importance_test(const std::string& dir, const ExperimentPl
     o.threads = threads;
     try {
       per.push_back(
-          permutation_importance(make_env_config(cfg), resolve_task(cfg).role, agent, hist, o));
+          permutation_importance(make_env_config(cfg), resolve_setup(cfg).role, agent, hist, o));
     } catch (const std::invalid_argument& e) {
       throw ExperimentError(fmt::format("{}: {}", run.string(), e.what()));
     }

@@ -25,7 +25,7 @@ namespace fs = std::filesystem;
 
 EnvConfig league_env_config(const LeagueConfig& cfg) {
   TrainConfig t = cfg.train;
-  t.task = "goalkeeper";  // the game with both rods and the opponent channel
+  t.role = "goalkeeper";  // the game with both rods and the opponent channel
   t.opponent = "tracker";
   t.env_task = "game";
   return make_env_config(t);
@@ -69,7 +69,7 @@ void LeagueRun::report(const std::string& phase, int iteration, int agents) {
 
 TrainConfig LeagueRun::agent_train_config(Role role, const std::string& opponent) const {
   TrainConfig t = cfg_.train;
-  t.task = role_name(role);
+  t.role = role_name(role);
   t.opponent = opponent.empty() ? "tracker" : opponent;
   t.env_task = "game";
   t.seed = cfg_.seed;
@@ -79,8 +79,8 @@ TrainConfig LeagueRun::agent_train_config(Role role, const std::string& opponent
 
 Agent LeagueRun::fresh_agent(Role role, int index) const {
   TrainConfig t = agent_train_config(role, "");
-  const TrainTask task = resolve_task(t);
-  const AgentSpec spec = make_agent_spec(t, task, obs_dim_[int(role)], channels_);
+  const TrainSetup setup = resolve_setup(t);
+  const AgentSpec spec = make_agent_spec(t, setup, obs_dim_[int(role)], channels_);
   return Agent(spec,
                derive_seed(cfg_.seed, SeedUse::league_agent, uint64_t(int(role) * 1000 + index)));
 }

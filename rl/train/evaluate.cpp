@@ -45,7 +45,7 @@ EvalResult evaluate(const EnvConfig& cfg, Role role, const PolicySpec& player,
 nlohmann::json evaluate_run(const TrainConfig& cfg, const Agent& agent, int episodes,
                             const std::function<void(const std::string&)>& log) {
   nlohmann::json j;
-  const Role role = resolve_task(cfg).role;
+  const Role role = resolve_setup(cfg).role;
   const std::vector<std::string> opponents = role == Role::striker
                                                  ? std::vector<std::string>{"none", "tracker"}
                                                  : std::vector<std::string>{"tracker"};

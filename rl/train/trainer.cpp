@@ -25,10 +25,10 @@ class ArenaHolder {
   tbb::task_arena arena;
 };
 
-TrainTask resolve_task(const TrainConfig& cfg) {
+TrainSetup resolve_setup(const TrainConfig& cfg) {
   validate(cfg, "training config");
-  TrainTask t;
-  t.role = role_from_name(cfg.task);
+  TrainSetup t;
+  t.role = role_from_name(cfg.role);
   std::string name = cfg.opponent;
   if (name == "default") name = t.role == Role::striker ? "none" : "tracker";
   try {
@@ -50,7 +50,7 @@ TrainTask resolve_task(const TrainConfig& cfg) {
 
 EnvConfig make_env_config(const TrainConfig& cfg) {
   EnvConfig e = cfg.table.empty() ? EnvConfig{} : load_config(cfg.table);
-  const TrainTask t = resolve_task(cfg);
+  const TrainSetup t = resolve_setup(cfg);
   e.task = t.env_task;
   e.action_space = t.action_space;
   e.action_bins = cfg.action_bins;
@@ -61,14 +61,14 @@ EnvConfig make_env_config(const TrainConfig& cfg) {
   return e;
 }
 
-AgentSpec make_agent_spec(const TrainConfig& cfg, const TrainTask& task, int obs_dim,
+AgentSpec make_agent_spec(const TrainConfig& cfg, const TrainSetup& setup, int obs_dim,
                           const std::vector<std::string>& channels) {
   AgentSpec spec;
-  spec.role = role_name(task.role);
+  spec.role = role_name(setup.role);
   spec.channels = channels;
   spec.net.obs_dim = obs_dim;
-  spec.net.head = task.action_space == ActionSpace::continuous ? HeadKind::continuous
-                                                               : HeadKind::multi_discrete;
+  spec.net.head = setup.action_space == ActionSpace::continuous ? HeadKind::continuous
+                                                                : HeadKind::multi_discrete;
   spec.net.nvec = {cfg.action_bins, cfg.action_bins};
   spec.net.action_dim = 2;
   spec.net.actor_layers = cfg.actor_layers;
@@ -115,16 +115,16 @@ Trainer::~Trainer() = default;
 
 void Trainer::init(const std::optional<AgentCheckpoint>& opponent_ckpt,
                    std::optional<Agent> agent) {
-  task_ = resolve_task(cfg_);
+  setup_ = resolve_setup(cfg_);
   env_cfg_ = make_env_config(cfg_);
   const int E = cfg_.num_envs;
-  const Role role = task_.role, orole = other(role);
+  const Role role = setup_.role, orole = other(role);
   env_ = std::make_unique<BatchEnv>(env_cfg_, E, cfg_.seed, cfg_.threads);
   arena_ = std::make_unique<ArenaHolder>(cfg_.threads);
 
   std::vector<std::string> channels;
   for (Channel c : env_cfg_.effective_channels()) channels.push_back(channel_name(c));
-  const AgentSpec spec = make_agent_spec(cfg_, task_, env_->obs_dim(role), channels);
+  const AgentSpec spec = make_agent_spec(cfg_, setup_, env_->obs_dim(role), channels);
   Agent fresh(spec, cfg_.seed);
   if (agent && (agent->net.num_params() != fresh.net.num_params() ||
                 agent->spec().net.obs_dim != spec.net.obs_dim))
@@ -135,7 +135,7 @@ void Trainer::init(const std::optional<AgentCheckpoint>& opponent_ckpt,
     obs_hist_ = std::make_unique<ObsHistograms>(spec.net.obs_dim);
     learner_->set_obs_histograms(obs_hist_.get());
   }
-  PolicySpec opponent = task_.opponent;
+  PolicySpec opponent = setup_.opponent;
   if (opponent_ckpt) opponent.loaded = std::make_shared<const AgentCheckpoint>(*opponent_ckpt);
   opponent_ =
       make_policy(opponent, orole, env_cfg_, derive_seed(cfg_.seed, SeedUse::trainer_opponent));

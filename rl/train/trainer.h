@@ -32,17 +32,17 @@ class ArenaHolder;
 // The training config's choices as the types the code works with, parsed once here (the
 // config itself keeps the strings of its JSON file): the learner's rod, its opponent, the
 // engine's task and the action space.
-struct TrainTask {
+struct TrainSetup {
   Role role = Role::striker;
   PolicySpec opponent;            // "default" resolved per role
   Task env_task = Task::striker;  // env_task, with auto resolved
   ActionSpace action_space = ActionSpace::multi_discrete;
 };
 // Throws TrainConfigError for a config that validate() would refuse.
-TrainTask resolve_task(const TrainConfig& cfg);
+TrainSetup resolve_setup(const TrainConfig& cfg);
 
 // The learner's agent (networks, normalisers) from the config.
-AgentSpec make_agent_spec(const TrainConfig& cfg, const TrainTask& task, int obs_dim,
+AgentSpec make_agent_spec(const TrainConfig& cfg, const TrainSetup& setup, int obs_dim,
                           const std::vector<std::string>& channels);
 
 // The engine config of a training run: the table (cfg.table or the default), the task's
@@ -72,8 +72,8 @@ class Trainer {
   const EnvConfig& env_config() const { return env_cfg_; }
   Agent& agent() { return learner_->agent(); }
   const Agent& agent() const { return learner_->agent(); }
-  Role role() const { return task_.role; }
-  const TrainTask& task() const { return task_; }
+  Role role() const { return setup_.role; }
+  const TrainSetup& setup() const { return setup_; }
   BatchEnv& env() { return *env_; }
   const RolloutBuffer& buffer() const { return learner_->buffer(); }
   const Learner& learner() const { return *learner_; }
@@ -97,7 +97,7 @@ class Trainer {
 
   TrainConfig cfg_;
   EnvConfig env_cfg_;
-  TrainTask task_;
+  TrainSetup setup_;
   std::unique_ptr<BatchEnv> env_;
   std::unique_ptr<Learner> learner_;
   std::unique_ptr<Policy> opponent_;

@@ -263,7 +263,7 @@ TEST(FoosPlan, PlansWritesDemonstrationsAndTrainPretrainsOnThem) {
   EXPECT_GE(d.episodes.size(), 1u);
 
   const std::string run_dir = (dir / "run").string();
-  ASSERT_EQ(run("train --task striker --preset throughput --samples 8192 --threads 1 --quiet "
+  ASSERT_EQ(run("train --role striker --preset throughput --samples 8192 --threads 1 --quiet "
                 "--pretrain " +
                     demos + " --out " + run_dir,
                 &out),
@@ -286,7 +286,7 @@ TEST(FoosPlan, PlansWritesDemonstrationsAndTrainPretrainsOnThem) {
   EXPECT_EQ(run("plan --spawns 1 --opponent random", &out), 2) << out;
   EXPECT_NE(out.find("random"), std::string::npos) << out;
   std::ofstream(dir / "junk.demos") << "not flatbuffers at all";
-  EXPECT_NE(run("train --task striker --samples 8192 --pretrain " + (dir / "junk.demos").string() +
+  EXPECT_NE(run("train --role striker --samples 8192 --pretrain " + (dir / "junk.demos").string() +
                     " --out " + (dir / "run2").string(),
                 &out),
             0);

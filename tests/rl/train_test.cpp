@@ -75,7 +75,14 @@ TEST(TrainConfig, BadKeysAndValuesNameTheFileAndTheKey) {
   EXPECT_NE(message(R"({"n_steps": 64})").find("n_steps_per_env"), std::string::npos);
   EXPECT_NE(message(R"({"gamma": "high"})").find("'gamma' must be a number"), std::string::npos);
   EXPECT_NE(message(R"({"minibatch_size": 0})").find("'minibatch_size'"), std::string::npos);
-  EXPECT_NE(message(R"({"task": "midfield"})").find("'task'"), std::string::npos);
+  EXPECT_NE(message(R"({"role": "midfield"})").find("'role'"), std::string::npos);
+  // the old name of role is still read (with a notice on stderr), and so is its error
+  EXPECT_EQ(parse_train_config(R"({"task": "goalkeeper", "opponent": "tracker"})", "old.json",
+                               TrainConfig{})
+                .role,
+            "goalkeeper");
+  EXPECT_NE(message(R"({"task": "midfield"})").find("key 'task' must be one of striker"),
+            std::string::npos);
   EXPECT_NE(message(R"({"preset": "fast"})").find("unknown training preset 'fast'"),
             std::string::npos);
   EXPECT_NE(message("[1, 2]").find("must be a JSON object"), std::string::npos);
@@ -115,8 +122,8 @@ TEST(TrainConfig, ValidateChecksTheSchemasRangesOfAConfigBuiltInCode) {
   c.gamma = 1.5;
   EXPECT_EQ(message(c), "--flags: key 'gamma' must be in (0, 1], got 1.5");
   c = TrainConfig{};
-  c.task = "midfield";
-  EXPECT_EQ(message(c), "--flags: key 'task' must be one of striker, goalkeeper, got \"midfield\"");
+  c.role = "midfield";
+  EXPECT_EQ(message(c), "--flags: key 'role' must be one of striker, goalkeeper, got \"midfield\"");
   c = TrainConfig{};
   c.critic_layers = {128, 0};
   EXPECT_EQ(message(c), "--flags: key 'critic_layers[1]' must be in [1, 65536], got 0");
@@ -164,7 +171,7 @@ TEST(MixedScriptedPolicy, EachEnvironmentPlaysItsKindsCommands) {
 TEST(TrainConfig, AnOpponentMixtureIsParsedAndABadPartIsNamed) {
   TrainConfig c;
   c.opponent = "tracker+random";
-  const PolicySpec s = resolve_task(c).opponent;
+  const PolicySpec s = resolve_setup(c).opponent;
   EXPECT_EQ(s.kind, PolicySpec::Kind::mixture);
   ASSERT_EQ(s.scripted.size(), 2u);
   EXPECT_EQ(s.scripted[0], ScriptedKind::tracker);
@@ -173,7 +180,7 @@ TEST(TrainConfig, AnOpponentMixtureIsParsedAndABadPartIsNamed) {
   EXPECT_TRUE(make_env_config(c).goalkeeper_present);
   c.opponent = "tracker+foo.ckpt";
   try {
-    resolve_task(c);
+    resolve_setup(c);
     ADD_FAILURE() << "a mixture with a checkpoint part was accepted";
   } catch (const TrainConfigError& e) {
     EXPECT_NE(std::string(e.what()).find("'foo.ckpt' is not a scripted policy"), std::string::npos)
@@ -190,11 +197,11 @@ TEST(TrainConfig, EnvConfigUsesThePpoGammaForShaping) {
   EXPECT_FALSE(e.goalkeeper_present);  // striker default opponent: none (empty goal)
   c.opponent = "tracker";
   EXPECT_TRUE(make_env_config(c).goalkeeper_present);
-  c.task = "goalkeeper";
+  c.role = "goalkeeper";
   c.opponent = "default";
   EXPECT_EQ(make_env_config(c).task, Task::game);
-  EXPECT_EQ(resolve_task(c).opponent.kind, PolicySpec::Kind::scripted);
-  EXPECT_EQ(resolve_task(c).opponent.scripted, std::vector<ScriptedKind>{ScriptedKind::tracker});
+  EXPECT_EQ(resolve_setup(c).opponent.kind, PolicySpec::Kind::scripted);
+  EXPECT_EQ(resolve_setup(c).opponent.scripted, std::vector<ScriptedKind>{ScriptedKind::tracker});
   c.opponent = "none";
   EXPECT_THROW(validate(c, "cli"), TrainConfigError);
 }
@@ -329,7 +336,7 @@ TEST(Trainer, SelfImitationResumesExactlyAndChangesTheUpdate) {
 
 TEST(Trainer, GoalkeeperAgainstAFrozenStrikerCheckpoint) {
   TrainConfig g = tiny_config(2);
-  g.task = "goalkeeper";
+  g.role = "goalkeeper";
   g.opponent = "striker_under_test.ckpt";
   // a striker agent for the game task's striker observations
   EnvConfig e = make_env_config(g);
@@ -382,7 +389,7 @@ TEST(FoosTrain, ShortStrikerRunWritesProgressAndACheckpoint) {
   const fs::path dir = fs::temp_directory_path() / "foos_rl_train_e2e";
   fs::remove_all(dir);
   std::string out;
-  ASSERT_EQ(run("train --task striker --preset paper --samples 6144 --seed 1 --checkpoint-every 2 "
+  ASSERT_EQ(run("train --role striker --preset paper --samples 6144 --seed 1 --checkpoint-every 2 "
                 "--out " +
                     dir.string(),
                 &out),
@@ -422,13 +429,19 @@ TEST(FoosTrain, ShortStrikerRunWritesProgressAndACheckpoint) {
   EXPECT_EQ(k.rollouts, 3);
   EXPECT_TRUE(fs::exists(dir / "checkpoints" / "ckpt-000000002.ckpt"));
   EXPECT_TRUE(fs::exists(dir / "config.json"));
-  // --resume continues bit-identically: same rows as one uninterrupted run
+  // --resume continues bit-identically: same rows as one uninterrupted run (this one given
+  // --role under its old name --task, which is read the same way after a notice)
   const fs::path one = fs::temp_directory_path() / "foos_rl_train_one";
   fs::remove_all(one);
   ASSERT_EQ(
       run("train --task striker --samples 10240 --seed 1 --checkpoint-every 2 --quiet --out " +
-          one.string()),
-      0);
+              one.string(),
+          &out),
+      0)
+      << out;
+  EXPECT_NE(out.find("--task is now called --role"), std::string::npos) << out;
+  std::ifstream config(one / "config.json");
+  EXPECT_EQ(nlohmann::json::parse(config)["role"], "striker");
   ASSERT_EQ(run("train --resume " + dir.string() + " --samples 10240 --quiet", &out), 0) << out;
   const auto a = read_csv((one / "progress.csv").string()),
              b = read_csv((dir / "progress.csv").string());

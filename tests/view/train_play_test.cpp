@@ -86,7 +86,7 @@ class TrainPlay : public ::testing::Test {
     fs::remove_all(*dir_);
     fs::create_directories(*dir_);
     set_up_ = new CmdResult(run_foos(fmt::format(
-        "train --task striker --samples 6144 --seed 5 --threads 2 --quiet --record-every 1 "
+        "train --role striker --samples 6144 --seed 5 --threads 2 --quiet --record-every 1 "
         "--out {}",
         (*dir_ / "striker").string())));
   }
@@ -151,7 +151,7 @@ TEST_F(TrainPlay, WritesTheReportWithChartsAndRecordedEpisodes) {
 TEST_F(TrainPlay, RecordingDoesNotChangeTraining) {
   const fs::path plain = *dir_ / "plain";
   const CmdResult r = run_foos(fmt::format(
-      "train --task striker --samples 6144 --seed 5 --threads 2 --quiet --out {}", plain.string()));
+      "train --role striker --samples 6144 --seed 5 --threads 2 --quiet --out {}", plain.string()));
   ASSERT_EQ(r.rc, 0) << r.out;
   EXPECT_FALSE(fs::exists(plain / "replays"));
   const auto a = training_columns(run_dir() / "progress.csv");
@@ -230,7 +230,7 @@ TEST_F(TrainPlay, PlaysOnTheTableTheCheckpointWasTrainedOn) {
   std::ofstream(train) << nlohmann::json{{"table", table.string()}}.dump();
   const fs::path run = *dir_ / "small_ball";
   const CmdResult t = run_foos(fmt::format(
-      "train --task goalkeeper --config {} --samples 2048 --seed 3 --threads 2 --quiet --out {}",
+      "train --role goalkeeper --config {} --samples 2048 --seed 3 --threads 2 --quiet --out {}",
       train.string(), run.string()));
   ASSERT_EQ(t.rc, 0) << t.out;
   const std::string keeper = (run / "agent.ckpt").string();
@@ -264,7 +264,7 @@ TEST_F(TrainPlay, CheckpointsThatCannotShareABatchFailClearly) {
   // does not: both rods of one batch get the same channels, so they cannot play each other
   const fs::path keeper = *dir_ / "keeper";
   const CmdResult t = run_foos(
-      fmt::format("train --task goalkeeper --samples 2048 --seed 2 --threads 2 --quiet --out {}",
+      fmt::format("train --role goalkeeper --samples 2048 --seed 2 --threads 2 --quiet --out {}",
                   keeper.string()));
   ASSERT_EQ(t.rc, 0) << t.out;
   const std::string s = (run_dir() / "agent.ckpt").string(), g = (keeper / "agent.ckpt").string();
