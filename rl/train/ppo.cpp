@@ -20,6 +20,66 @@ PpoLossConfig ppo_loss_config(const TrainConfig& cfg) {
   return l;
 }
 
+namespace {
+
+// The sums over an update's minibatches that its metrics are the means of.
+struct UpdateSums {
+  double pg = 0, vl = 0, el = 0, cf = 0, gn = 0;
+  int count = 0;
+  double kl_epoch = 0;  // SB3 resets approx_kl_divs every epoch and logs the last epoch's mean
+  int kl_count = 0;
+};
+
+// One Adam step on the gradient clipped to max_grad_norm (clip_grad_norm_ folded into
+// Adam: g *= min(1, max_norm / (||g|| + 1e-6))), the actor's and the critic's parameters as
+// two tasks when parallel. Returns ||g||.
+double clipped_step(ActorCritic<float>& net, Adam& adam, const TrainConfig& cfg, double grad_sq_sum,
+                    bool parallel) {
+  const double norm = std::sqrt(grad_sq_sum);
+  const double scale = std::min(1.0, cfg.max_grad_norm / (norm + 1e-6));
+  adam.advance();
+  const size_t split = size_t(net.critic().param_begin());
+  auto lo = [&] {
+    adam.step_range(net.params.data(), net.grads.data(), cfg.learning_rate, scale, 0, split);
+  };
+  auto hi = [&] {
+    adam.step_range(net.params.data(), net.grads.data(), cfg.learning_rate, scale, split,
+                    net.grads.size());
+  };
+  if (parallel)
+    tbb::parallel_invoke(lo, hi);
+  else
+    lo(), hi();
+  return norm;
+}
+
+// The metrics SB3 logs, from the sums of the minibatches run.
+void finish_metrics(const UpdateSums& u, const ActorCritic<float>& net, const RolloutData& data,
+                    const TrainConfig& cfg, PpoMetrics* m) {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  m->policy_gradient_loss = u.count ? u.pg / u.count : nan;
+  m->value_loss = u.count ? u.vl / u.count : nan;
+  m->entropy_loss = u.count ? u.el / u.count : nan;
+  m->clip_fraction = u.count ? u.cf / u.count : nan;
+  m->approx_kl = u.kl_count ? u.kl_epoch / u.kl_count : nan;
+  m->grad_norm = m->minibatches ? u.gn / m->minibatches : nan;
+  m->explained_variance = explained_variance(data.values, data.returns, data.N);
+  m->learning_rate = cfg.learning_rate;
+  m->clip_range = cfg.clip_range;
+  m->clip_range_vf = cfg.clip_range_vf > 0 ? cfg.clip_range_vf : nan;
+  const NetSpec& spec = net.spec();
+  if (spec.head != HeadKind::multi_discrete) {
+    const int K = spec.action_components();
+    double sd = 0;
+    for (int d = 0; d < K; ++d) sd += std::exp(double(net.params[net.log_std_offset() + d]));
+    m->std = sd / K;
+  } else {
+    m->std = nan;
+  }
+}
+
+}  // namespace
+
 PpoMetrics ppo_update(ActorCritic<float>& net, Adam& adam, Rng& rng, const RolloutData& data,
                       const TrainConfig& cfg, PpoScratch& s, int64_t& n_updates) {
   const PpoLossConfig loss = ppo_loss_config(cfg);
@@ -38,29 +98,25 @@ PpoMetrics ppo_update(ActorCritic<float>& net, Adam& adam, Rng& rng, const Rollo
   rows.returns = data.returns;
 
   PpoMetrics m;
-  double pg = 0, vl = 0, el = 0, cf = 0, gn = 0;
-  int count = 0;
-  double kl_epoch = 0;
-  int kl_count = 0;
+  UpdateSums u;
   bool stop = false;
   for (int epoch = 0; epoch < cfg.n_epochs && !stop; ++epoch) {
     // Fisher-Yates with the learner's stream: a fresh permutation per epoch.
     for (int i = 0; i < N; ++i) s.perm[i] = uint32_t(i);
     for (int i = N - 1; i > 0; --i) std::swap(s.perm[i], s.perm[rng.below(uint64_t(i) + 1)]);
-    kl_epoch = 0;  // SB3 resets approx_kl_divs every epoch and logs the last epoch's mean
-    kl_count = 0;
+    u.kl_epoch = 0;
+    u.kl_count = 0;
     for (int start = 0; start < N; start += mbs) {
       const int M = std::min(mbs, N - start);
       s.mb.gather(rows, &s.perm[size_t(start)], M);
-      const MinibatchView<float> mb = s.mb.view(M);
-      const PpoLossTerms t = net.ppo_loss(mb, loss, true, parallel);
-      pg += t.policy_loss;
-      vl += t.value_loss;
-      el += t.entropy_loss;
-      cf += t.clip_fraction;
-      ++count;
-      kl_epoch += t.approx_kl;
-      ++kl_count;
+      const PpoLossTerms t = net.ppo_loss(s.mb.view(M), loss, true, parallel);
+      u.pg += t.policy_loss;
+      u.vl += t.value_loss;
+      u.el += t.entropy_loss;
+      u.cf += t.clip_fraction;
+      ++u.count;
+      u.kl_epoch += t.approx_kl;
+      ++u.kl_count;
       m.loss = t.loss;
       // Early stop before the step that would exceed the KL target (SB3 2.x).
       if (cfg.target_kl > 0 && t.approx_kl > 1.5 * cfg.target_kl) {
@@ -68,46 +124,13 @@ PpoMetrics ppo_update(ActorCritic<float>& net, Adam& adam, Rng& rng, const Rollo
         m.early_stopped = true;
         break;
       }
-      // clip_grad_norm_ folded into Adam: g *= min(1, max_norm / (||g|| + 1e-6))
-      const double norm = std::sqrt(t.grad_sq_sum);
-      gn += norm;
-      const double scale = std::min(1.0, cfg.max_grad_norm / (norm + 1e-6));
-      adam.advance();
-      const size_t split = size_t(net.critic().param_begin());
-      auto lo = [&] {
-        adam.step_range(net.params.data(), net.grads.data(), cfg.learning_rate, scale, 0, split);
-      };
-      auto hi = [&] {
-        adam.step_range(net.params.data(), net.grads.data(), cfg.learning_rate, scale, split,
-                        net.grads.size());
-      };
-      if (parallel)
-        tbb::parallel_invoke(lo, hi);
-      else
-        lo(), hi();
+      u.gn += clipped_step(net, adam, cfg, t.grad_sq_sum, parallel);
       ++m.minibatches;
     }
     ++n_updates;
     ++m.epochs_run;
   }
-  const double nan = std::numeric_limits<double>::quiet_NaN();
-  m.policy_gradient_loss = count ? pg / count : nan;
-  m.value_loss = count ? vl / count : nan;
-  m.entropy_loss = count ? el / count : nan;
-  m.clip_fraction = count ? cf / count : nan;
-  m.approx_kl = kl_count ? kl_epoch / kl_count : nan;
-  m.grad_norm = m.minibatches ? gn / m.minibatches : nan;
-  m.explained_variance = explained_variance(data.values, data.returns, N);
-  m.learning_rate = cfg.learning_rate;
-  m.clip_range = cfg.clip_range;
-  m.clip_range_vf = cfg.clip_range_vf > 0 ? cfg.clip_range_vf : nan;
-  if (!discrete) {
-    double sd = 0;
-    for (int d = 0; d < K; ++d) sd += std::exp(double(net.params[net.log_std_offset() + d]));
-    m.std = sd / K;
-  } else {
-    m.std = nan;
-  }
+  finish_metrics(u, net, data, cfg, &m);
   m.n_updates = n_updates;
   return m;
 }
