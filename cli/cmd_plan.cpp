@@ -77,7 +77,8 @@ void record_plans(const EnvConfig& cfg, const std::vector<SpawnPlan>& plans,
     RunnerOptions opt;
     opt.final_snapshots = true;
     opt.episodes_per_env = 1;
-    EpisodeRunner runner(env, {Match{0, 1, &me, them.get()}}, opt);
+    EpisodeRunner runner(
+        env, {Match(0, 1).set(Role::striker, &me).set(Role::goalkeeper, them.get())}, opt);
     runner.reset();
     ReplayRecorder rec(env, {0}, 1, "plan", opponent_name, 0);
     rec.record(env);

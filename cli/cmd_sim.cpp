@@ -155,7 +155,9 @@ int run_sim(const SimArgs& a) {
   const int E = a.envs;
   RunnerOptions ropt;
   ropt.final_snapshots = a.trace_env >= 0 || !a.record.empty();
-  EpisodeRunner runner(env, {Match{0, E, striker.get(), keeper.get()}}, ropt);
+  EpisodeRunner runner(
+      env, {Match(0, E).set(Role::striker, striker.get()).set(Role::goalkeeper, keeper.get())},
+      ropt);
   std::FILE* trace = open_trace(a, env);
 #ifdef FOOS_HAVE_VIEW
   std::unique_ptr<ReplayRecorder> recorder = start_recorder(a, env);

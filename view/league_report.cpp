@@ -99,7 +99,8 @@ void record_final_matches(const fs::path& dir, const LeagueConfig& cfg,
     BatchEnv env(env_cfg, 1, cfg.seed, 1);
     RunnerOptions ropt;
     ropt.final_snapshots = true;
-    EpisodeRunner runner(env, {Match{0, 1, s.get(), g.get()}}, ropt);
+    EpisodeRunner runner(
+        env, {Match(0, 1).set(Role::striker, s.get()).set(Role::goalkeeper, g.get())}, ropt);
     runner.write_observations();
     ReplayRecorder rec(env, {0}, 2, sp, gp, 0);
     rec.record(env);

@@ -24,9 +24,9 @@ Replay record_rollout(const Trainer& tr, const std::optional<AgentCheckpoint>& o
   if (opponent_ckpt) os.loaded = std::make_shared<const AgentCheckpoint>(*opponent_ckpt);
   std::unique_ptr<Policy> them = make_policy(os, orole, tr.env_config(), seed);
   const std::string them_name = them ? them->name() : "none";
-  Match m{0, envs, nullptr, nullptr};
-  (role == Role::striker ? m.striker : m.goalkeeper) = &me;
-  (role == Role::striker ? m.goalkeeper : m.striker) = them.get();
+  Match m(0, envs);
+  m.set(role, &me);
+  m.set(other(role), them.get());
   RunnerOptions opt;
   opt.final_snapshots = true;
   EpisodeRunner runner(env, {m}, opt);

@@ -35,7 +35,7 @@ EpisodeRunner::EpisodeRunner(BatchEnv& env, std::vector<Match> matches, RunnerOp
     }
     // group the slices of each (policy, rod), in match order
     for (Role r : {Role::striker, Role::goalkeeper}) {
-      Policy* p = r == Role::striker ? mt.striker : mt.goalkeeper;
+      Policy* p = mt.of(r);
       if (!p) continue;
       auto g = std::find_if(groups_.begin(), groups_.end(),
                             [&](const Group& x) { return x.policy == p && x.role == r; });

@@ -28,10 +28,19 @@ namespace foos {
 // Environments [begin, begin + count) played by these policies (not owned; null: no policy
 // drives that rod, which holds its last command, or is absent as the config says: an
 // empty goal).
+// The policies are indexed by Role, in the engine's order (goalkeeper, striker) that
+// reset() and act() take too; a match is built by naming each rod:
+//   Match(0, E).set(Role::striker, s).set(Role::goalkeeper, g)
 struct Match {
+  Match(int begin, int count) : begin(begin), count(count) {}
+  Match& set(Role r, Policy* p) {
+    policy[int(r)] = p;
+    return *this;
+  }
+  Policy* of(Role r) const { return policy[int(r)]; }
+
   int begin = 0, count = 0;
-  Policy* striker = nullptr;
-  Policy* goalkeeper = nullptr;
+  Policy* policy[kNumRoles] = {nullptr, nullptr};
 };
 
 // An episode that ended in the last step.

@@ -158,7 +158,9 @@ PlayResult run_play(const PlayOptions& o, const PlayWatcher& watch) {
   const int E = o.envs;
   RunnerOptions ropt;
   ropt.final_snapshots = bool(watch);
-  EpisodeRunner runner(env, {Match{0, E, striker.get(), keeper.get()}}, ropt);
+  EpisodeRunner runner(
+      env, {Match(0, E).set(Role::striker, striker.get()).set(Role::goalkeeper, keeper.get())},
+      ropt);
   runner.write_observations();
   if (watch) watch(env, nullptr);
 

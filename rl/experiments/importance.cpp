@@ -55,8 +55,8 @@ double mean_policy_return(const EnvConfig& cfg, Role role, Policy& player, int e
   if (episodes < 1) throw std::invalid_argument("mean_policy_return: episodes must be >= 1");
   const int E = std::min(episodes, 256);
   BatchEnv env(cfg, E, seed, threads);
-  Match m{0, E, nullptr, nullptr};
-  (role == Role::striker ? m.striker : m.goalkeeper) = &player;
+  Match m(0, E);
+  m.set(role, &player);
   RunnerOptions opt;
   opt.episodes_per_env = (episodes + E - 1) / E;
   EpisodeRunner runner(env, {m}, opt);

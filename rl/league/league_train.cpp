@@ -42,9 +42,9 @@ LeagueRun::Learners LeagueRun::learners(int iteration, const OpponentChoice& cho
                           ens_.paths[int(opp_role)][size_t(o)], cfg_.train.opponent_deterministic),
         opp_role, env_cfg_,
         derive_seed(cfg_.seed, SeedUse::league_frozen, uint64_t(iteration) * 1000 + uint64_t(k))));
-    Match m{j * E, E, nullptr, nullptr};
-    (role == Role::striker ? m.striker : m.goalkeeper) = out.learners.back()->policy();
-    (role == Role::striker ? m.goalkeeper : m.striker) = out.opponents.back().get();
+    Match m(j * E, E);
+    m.set(role, out.learners.back()->policy());
+    m.set(other(role), out.opponents.back().get());
     out.matches.push_back(m);
   }
   return out;

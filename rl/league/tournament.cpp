@@ -104,10 +104,13 @@ TournamentResult play_pairs(const EnvConfig& cfg, const std::vector<Policy*>& st
     for (int j = 0; j < G; ++j) {
       const int first = (i * G + j) * P;
       if (one_batch)
-        matches.push_back({first, P, strikers[i], goalkeepers[j]});
+        matches.push_back(
+            Match(first, P).set(Role::striker, strikers[i]).set(Role::goalkeeper, goalkeepers[j]));
       else
-        r.pairs.push_back(
-            play(cfg, P, first, {Match{0, P, strikers[i], goalkeepers[j]}}, opt, &r.env_steps)[0]);
+        r.pairs.push_back(play(
+            cfg, P, first,
+            {Match(0, P).set(Role::striker, strikers[i]).set(Role::goalkeeper, goalkeepers[j])},
+            opt, &r.env_steps)[0]);
     }
   if (one_batch) r.pairs = play(cfg, S * G * P, 0, std::move(matches), opt, &r.env_steps);
   r.seconds = seconds_since(start);
@@ -143,8 +146,9 @@ TournamentResult run_tournament_slice(const EnvConfig& cfg, const std::vector<Po
   if (pair_begin == pair_end) return r;
   std::vector<Match> matches;
   for (int k = pair_begin; k < pair_end; ++k)
-    matches.push_back(
-        {(k - pair_begin) * P, P, strikers[size_t(k / G)], goalkeepers[size_t(k % G)]});
+    matches.push_back(Match((k - pair_begin) * P, P)
+                          .set(Role::striker, strikers[size_t(k / G)])
+                          .set(Role::goalkeeper, goalkeepers[size_t(k % G)]));
   r.pairs =
       play(cfg, (pair_end - pair_begin) * P, pair_begin * P, std::move(matches), opt, &r.env_steps);
   r.seconds = seconds_since(start);

@@ -46,7 +46,8 @@ Demonstrations record_demonstrations(const EnvConfig& cfg, const std::vector<Spa
     std::unique_ptr<Policy> them = opponent ? opponent() : nullptr;
     RunnerOptions opt;
     opt.episodes_per_env = 1;
-    EpisodeRunner runner(env, {Match{0, G, &me, them.get()}}, opt);
+    EpisodeRunner runner(
+        env, {Match(0, G).set(Role::striker, &me).set(Role::goalkeeper, them.get())}, opt);
     runner.reset();
     std::vector<DemoEpisode> eps(static_cast<size_t>(G));
     std::vector<uint8_t> ok(static_cast<size_t>(G), 0);

@@ -132,7 +132,7 @@ std::vector<Outcome> play(BatchEnv& env, SequencePolicy& me, Policy* them,
   me.set_sequences(&pop);
   RunnerOptions opt;
   opt.episodes_per_env = 1;
-  EpisodeRunner runner(env, {Match{0, P, &me, them}}, opt);
+  EpisodeRunner runner(env, {Match(0, P).set(Role::striker, &me).set(Role::goalkeeper, them)}, opt);
   runner.reset();
   std::vector<Outcome> out(static_cast<size_t>(P));
   std::vector<uint8_t> ended(size_t(P), 0);

@@ -24,9 +24,9 @@ EvalResult evaluate(const EnvConfig& cfg, Role role, const PolicySpec& player,
       make_policy(player, role, cfg, derive_seed(seed, SeedUse::evaluation_player));
   std::unique_ptr<Policy> opp =
       make_policy(opponent, other(role), cfg, derive_seed(seed, SeedUse::evaluation_opponent));
-  Match m{0, E, nullptr, nullptr};
-  (role == Role::striker ? m.striker : m.goalkeeper) = me.get();
-  (role == Role::striker ? m.goalkeeper : m.striker) = opp.get();
+  Match m(0, E);
+  m.set(role, me.get());
+  m.set(other(role), opp.get());
   RunnerOptions opt;
   opt.episodes_per_env = per_env;
   EpisodeRunner runner(env, {m}, opt);

@@ -139,9 +139,9 @@ void Trainer::init(const std::optional<AgentCheckpoint>& opponent_ckpt,
   if (opponent_ckpt) opponent.loaded = std::make_shared<const AgentCheckpoint>(*opponent_ckpt);
   opponent_ =
       make_policy(opponent, orole, env_cfg_, derive_seed(cfg_.seed, SeedUse::trainer_opponent));
-  Match m{0, E, nullptr, nullptr};
-  (role == Role::striker ? m.striker : m.goalkeeper) = learner_->policy();
-  (role == Role::striker ? m.goalkeeper : m.striker) = opponent_.get();
+  Match m(0, E);
+  m.set(role, learner_->policy());
+  m.set(other(role), opponent_.get());
   runner_ = std::make_unique<EpisodeRunner>(*env_, std::vector<Match>{m});
   collection_ = std::make_unique<Collection>(*runner_, std::vector<Learner*>{learner_.get()});
 }

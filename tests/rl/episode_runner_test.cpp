@@ -51,7 +51,9 @@ struct League {
         std::make_unique<Counting>(std::make_unique<ScriptedPolicy>(ScriptedKind::random, 5));
   }
   Match match(int k) const {
-    return Match{10 * k, 10, strikers[k / 2].get(), keepers[k % 2].get()};
+    return Match(10 * k, 10)
+        .set(Role::striker, strikers[k / 2].get())
+        .set(Role::goalkeeper, keepers[k % 2].get());
   }
 };
 
@@ -114,7 +116,8 @@ TEST(EpisodeRunner, QuotaCountsTheFirstEpisodesOfEveryEnvironment) {
   BatchEnv env(game(), 16, 5, 1);
   RunnerOptions opt;
   opt.episodes_per_env = 3;
-  EpisodeRunner runner(env, {Match{0, 16, &striker, &keeper}}, opt);
+  EpisodeRunner runner(
+      env, {Match(0, 16).set(Role::striker, &striker).set(Role::goalkeeper, &keeper)}, opt);
   runner.reset();
   std::vector<int> ended(16, 0);
   int64_t steps_sum = 0;
@@ -138,13 +141,16 @@ TEST(EpisodeRunner, BadMatchesFailClearly) {
   ScriptedPolicy p(ScriptedKind::idle, 1);
   BatchEnv env(game(), 8, 1, 1);
   try {
-    EpisodeRunner r(env, {Match{0, 5, &p, &p}, Match{4, 4, &p, &p}});
+    EpisodeRunner r(env, {Match(0, 5).set(Role::striker, &p).set(Role::goalkeeper, &p),
+                          Match(4, 4).set(Role::striker, &p).set(Role::goalkeeper, &p)});
     ADD_FAILURE();
   } catch (const std::invalid_argument& e) {
     EXPECT_THAT(e.what(), HasSubstr("environment 4 is in matches 0 and 1"));
   }
-  EXPECT_THROW(EpisodeRunner(env, {Match{6, 4, &p, &p}}), std::invalid_argument);
-  EXPECT_THROW(EpisodeRunner(env, {Match{0, 0, &p, &p}}), std::invalid_argument);
+  EXPECT_THROW(EpisodeRunner(env, {Match(6, 4).set(Role::striker, &p).set(Role::goalkeeper, &p)}),
+               std::invalid_argument);
+  EXPECT_THROW(EpisodeRunner(env, {Match(0, 0).set(Role::striker, &p).set(Role::goalkeeper, &p)}),
+               std::invalid_argument);
 }
 
 }  // namespace

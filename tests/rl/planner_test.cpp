@@ -50,7 +50,7 @@ EndedEpisode replay(const EnvConfig& cfg, const BallStart& start, const ActionSe
   me.set_sequences(&v);
   RunnerOptions opt;
   opt.episodes_per_env = 1;
-  EpisodeRunner runner(env, {Match{0, 1, &me, nullptr}}, opt);
+  EpisodeRunner runner(env, {Match(0, 1).set(Role::striker, &me)}, opt);
   runner.reset();
   for (int t = 0; t < 600 && !runner.quota_met(); ++t) {
     runner.play_step();

@@ -25,7 +25,7 @@ inline EnvConfig striker_env() {
 inline ObsHistograms random_play_histograms(const EnvConfig& cfg, int steps) {
   BatchEnv env(cfg, 16, 3, 1);
   ScriptedPolicy random(ScriptedKind::random, 3);
-  EpisodeRunner runner(env, {Match{0, 16, &random, nullptr}});
+  EpisodeRunner runner(env, {Match(0, 16).set(Role::striker, &random)});
   runner.reset();
   ObsHistograms h(env.obs_dim(Role::striker));
   std::vector<float> obs(size_t(16) * size_t(h.dims));
