@@ -17,6 +17,7 @@
 #include "rl/experiments/experiment.h"
 #include "rl/files/checkpoint_io.h"
 #include "rl/files/file_io.h"
+#include "tests/rl/foos_cli.h"
 
 namespace foos {
 namespace {
@@ -136,19 +137,9 @@ TEST(ExperimentDefs, VariantsBudgetsAndNames) {
 // ---- foos experiment, end to end ------------------------------------------------------------
 
 int run(const std::string& args, std::string* output = nullptr) {
-  const std::string log =
-      (fs::temp_directory_path() /
-       (std::string("foos_rl_experiment_") +
-        ::testing::UnitTest::GetInstance()->current_test_info()->name() + ".log"))
-          .string();
-  const int rc = std::system((std::string(FOOS_BIN) + " " + args + " > " + log + " 2>&1").c_str());
-  if (output) {
-    std::ifstream f(log);
-    std::stringstream ss;
-    ss << f.rdbuf();
-    *output = ss.str();
-  }
-  return WEXITSTATUS(rc);
+  return test::run_foos(args, output,
+                        std::string("foos_rl_experiment_") +
+                            ::testing::UnitTest::GetInstance()->current_test_info()->name());
 }
 
 std::string read_text(const fs::path& p) {
