@@ -461,4 +461,32 @@ class ConfigSchema {
   std::map<std::string, std::string> renamed_, hints_;
 };
 
+// The JSON object a config file's text holds; throws E naming `source`: not JSON, or not an
+// object ("the <what> must be a JSON object").
+template <class E>
+nlohmann::json parse_config_object(const std::string& text, const std::string& source,
+                                   const std::string& what) {
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(text);
+  } catch (const nlohmann::json::parse_error& e) {
+    throw E(fmt::format("{}: not valid JSON: {}", source, e.what()));
+  }
+  if (!j.is_object()) throw E(fmt::format("{}: the {} must be a JSON object", source, what));
+  return j;
+}
+
+// Where a config file's keys apply: the preset its "preset" key names (`preset(name)`, which
+// throws E for an unknown one), else `base`.
+template <class E, class C, class Preset>
+C config_start(const nlohmann::json& j, const C& base, const std::string& source, Preset preset) {
+  if (!j.contains("preset")) return base;
+  if (!j["preset"].is_string()) throw E(fmt::format("{}: key 'preset' must be a string", source));
+  try {
+    return preset(j["preset"].template get<std::string>());
+  } catch (const E& e) {
+    throw E(fmt::format("{}: key 'preset': {}", source, e.what()));
+  }
+}
+
 }  // namespace foos

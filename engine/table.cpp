@@ -285,12 +285,7 @@ std::vector<Channel> EnvConfig::effective_channels() const {
 }
 
 EnvConfig parse_config(const std::string& text, const std::string& source) {
-  json j;
-  try {
-    j = json::parse(text);
-  } catch (const json::parse_error& e) {
-    throw ConfigError(fmt::format("{}: not valid JSON: {}", source, e.what()));
-  }
+  const json j = parse_config_object<ConfigError>(text, source, "config");
   EnvConfig cfg;
   env_config_schema().read<ConfigError>(j, cfg, source);
   validate(cfg, source);

@@ -105,24 +105,9 @@ void validate(const LeagueConfig& c, const std::string& source) {
 
 LeagueConfig parse_league_config(const std::string& text, const std::string& source,
                                  const LeagueConfig& base) {
-  json j;
-  try {
-    j = json::parse(text);
-  } catch (const json::parse_error& e) {
-    throw LeagueConfigError(fmt::format("{}: not valid JSON: {}", source, e.what()));
-  }
-  if (!j.is_object())
-    throw LeagueConfigError(fmt::format("{}: the league config must be a JSON object", source));
-  LeagueConfig c = base;
-  if (j.contains("preset")) {
-    if (!j["preset"].is_string())
-      throw LeagueConfigError(fmt::format("{}: key 'preset' must be a string", source));
-    try {
-      c = league_preset(j["preset"].get<std::string>());
-    } catch (const LeagueConfigError& e) {
-      throw LeagueConfigError(fmt::format("{}: key 'preset': {}", source, e.what()));
-    }
-  }
+  const json j = parse_config_object<LeagueConfigError>(text, source, "league config");
+  LeagueConfig c = config_start<LeagueConfigError>(
+      j, base, source, [](const std::string& n) { return league_preset(n); });
   league_config_schema().read<LeagueConfigError>(j, c, source);
   if (j.contains("train")) {
     if (!j["train"].is_object())

@@ -179,24 +179,9 @@ TrainConfig train_preset(const std::string& name) {
 
 TrainConfig parse_train_config(const std::string& text, const std::string& source,
                                const TrainConfig& base) {
-  json j;
-  try {
-    j = json::parse(text);
-  } catch (const json::parse_error& e) {
-    throw TrainConfigError(fmt::format("{}: not valid JSON: {}", source, e.what()));
-  }
-  if (!j.is_object())
-    throw TrainConfigError(fmt::format("{}: the training config must be a JSON object", source));
-  TrainConfig c = base;
-  if (j.contains("preset")) {
-    if (!j["preset"].is_string())
-      throw TrainConfigError(fmt::format("{}: key 'preset' must be a string", source));
-    try {
-      c = train_preset(j["preset"].get<std::string>());
-    } catch (const TrainConfigError& e) {
-      throw TrainConfigError(fmt::format("{}: key 'preset': {}", source, e.what()));
-    }
-  }
+  const json j = parse_config_object<TrainConfigError>(text, source, "training config");
+  TrainConfig c = config_start<TrainConfigError>(
+      j, base, source, [](const std::string& n) { return train_preset(n); });
   train_config_schema().read<TrainConfigError>(j, c, source);
   if (j.contains("rollout_transitions")) {
     if (!j["rollout_transitions"].is_number_integer())
