@@ -172,7 +172,7 @@ void run_tournament_command(const TournamentArgs& a) {
   j["seconds"] = r.seconds;
   for (int i = 0; i < r.strikers; ++i)
     for (int k = 0; k < r.goalkeepers; ++k) {
-      nlohmann::json p = pair_summary(r.at(i, k));
+      nlohmann::json p = pair_summary(r.at(i, k), r.reward);
       p["striker"] = a.strikers[size_t(i)];
       p["goalkeeper"] = a.goalkeepers[size_t(k)];
       j["pairs"].push_back(p);

@@ -120,6 +120,8 @@ nlohmann::json sim_summary(const SimArgs& a, const EpisodeRunner& runner) {
   j["behind_striker"] = t.behind_striker;
   j["stopped"] = t.stopped;
   j["timeouts"] = t.timeouts;
+  j["striker_fouls"] = t.fouls[int(Role::striker)];
+  j["goalkeeper_fouls"] = t.fouls[int(Role::goalkeeper)];
   j["goal_rate"] = t.episodes ? t.goal_rate() : 0.0;
   j["mean_episode_steps"] = t.episodes ? t.mean_episode_steps() : 0.0;
   j["striker_reward_per_env_step"] = runner.reward_sum(0, Role::striker) / (double(E) * a.steps);

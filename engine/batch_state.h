@@ -24,6 +24,7 @@ struct RodState {
   LaneF cmd_lateral;  // command in [-1, 1] (fraction of lateral_speed)
   LaneF cmd_angular;  // command in [-1, 1] (fraction of angular_speed)
   LaneF contact;      // 1 if a figure of this rod touched the ball during the last step
+  LaneF possession;   // s the ball has stayed within this rod's reach (the possession rule)
   void resize(int n);
 
   // Calls f(name, array) for every array above, in this order: the one list of the rod's
@@ -33,8 +34,9 @@ struct RodState {
     f("lateral", rod.lateral), f("lateral_vel", rod.lateral_vel), f("angle", rod.angle);
     f("angular_vel", rod.angular_vel), f("cmd_lateral", rod.cmd_lateral);
     f("cmd_angular", rod.cmd_angular), f("contact", rod.contact);
+    f("possession", rod.possession);
   }
-  static constexpr int kFields = 7;
+  static constexpr int kFields = 8;
 };
 // A field added to the struct but not to visit() and kFields fails here, at compile time.
 static_assert(sizeof(RodState) == RodState::kFields * sizeof(LaneF),

@@ -164,7 +164,7 @@ static void spawn(const EnvConfig& cfg, uint64_t seed, BatchState& s, int lane, 
   bool keeper_side = cfg.task == Task::game && (s.episode[lane] % 2 == 1);
   if (keeper_side) {
     x = t.goalkeeper.x + t.goalkeeper_spawn_distance;
-    z = (2.0f * kernels::u01(u[0]) - 1.0f) * t.goalkeeper_spawn_half_width;
+    z = (2.0f * kernels::u01(u[0]) - 1.0f) * t.goalkeeper_spawn_line();
   } else {
     int nfig = int(t.striker.figure_offsets.size());
     int f = std::min(nfig - 1, int(kernels::u01(u[0]) * float(nfig)));
@@ -188,7 +188,7 @@ static void spawn(const EnvConfig& cfg, uint64_t seed, BatchState& s, int lane, 
   s.wx[lane] = s.wy[lane] = s.wz[lane] = 0.0f;
   for (auto& r : s.rod) {
     r.lateral[lane] = r.lateral_vel[lane] = r.angle[lane] = r.angular_vel[lane] = 0.0f;
-    r.cmd_lateral[lane] = r.cmd_angular[lane] = r.contact[lane] = 0.0f;
+    r.cmd_lateral[lane] = r.cmd_angular[lane] = r.contact[lane] = r.possession[lane] = 0.0f;
   }
   s.episode_step[lane] = 0;
   s.rest_time[lane] = 0.0f;
@@ -320,28 +320,25 @@ static void write_flags(uint8_t* dst, int base, int rows, I m) {
   write_bytes(dst, base, rows, I(m & 1));  // a mask lane is -1 or 0
 }
 
-// Can any present rod reach the ball where it lies? Within a rod's x reach (foot tip plus
-// both radii) and laterally within some figure's span of travel.
+// Can rod r reach the ball where it lies? Within its x reach (foot tip plus both radii) and
+// laterally within some figure's span of travel; never when the rod is absent.
 template <class F>
-static lanes::Mask<F> ball_reachable(const StepParams& p, F px, F pz) {
+static lanes::Mask<F> rod_reaches(const StepParams& p, int r, F px, F pz) {
   using lanes::mand;
   using lanes::mor;
   using lanes::vabs;
+  lanes::Mask<F> lateral = lanes::Mask<F>{} != 0;  // all false
   const float reach = p.reach + p.figure_radius + p.r;
-  lanes::Mask<F> any = lanes::Mask<F>{} != 0;  // all false
-  for (int r = 0; r < kernels::kRods; ++r) {
-    if (p.figures[r] == 0) continue;
-    lanes::Mask<F> lateral = any;
-    for (int f = 0; f < p.figures[r]; ++f)
-      lateral = mor(lateral, vabs(pz - p.figure_z[r][f]) <= p.travel[r] + p.figure_radius + p.r);
-    any = mor(any, mand(vabs(px - p.rod_x[r]) <= reach, lateral));
-  }
-  return any;
+  for (int f = 0; f < p.figures[r]; ++f)
+    lateral = mor(lateral, vabs(pz - p.figure_z[r][f]) <= p.travel[r] + p.figure_radius + p.r);
+  return mand(vabs(px - p.rod_x[r]) <= reach, lateral);
 }
 
 // Events and the striker's reward of a chunk after its physics (paper eq. 5), lane-parallel:
-// +goal, behind_striker, or the shaping F = gamma psi(s') - psi(s). Updates the chunk's
-// bookkeeping (rest time, episode step, potential, event bits) and returns the reward.
+// the shaping F = gamma psi(s') - psi(s) on a live step; on a terminal one the event's reward
+// in its place (TerminalShaping::paper) or the event's reward - psi(s) (invariant). Updates
+// the chunk's bookkeeping (rest time, possession times, episode step, potential, event bits)
+// and returns the reward.
 template <int N>
 static typename lanes::Vec<N>::F chunk_events(const EnvConfig& cfg, const StepParams& p,
                                               int max_steps, BatchState& s, int base) {
@@ -349,6 +346,7 @@ static typename lanes::Vec<N>::F chunk_events(const EnvConfig& cfg, const StepPa
   using I = typename lanes::Vec<N>::I;
   using lanes::mand;
   using lanes::mnot;
+  using lanes::mor;
   using lanes::select;
   using lanes::splat;
   using lanes::store;
@@ -360,22 +358,44 @@ static typename lanes::Vec<N>::F chunk_events(const EnvConfig& cfg, const StepPa
          bit_if(I(load(s.rod[int(Role::goalkeeper)].contact) > 0.0f), kEventContactGoalkeeper);
   I goal = px < -t.ball_radius;
   I behind = px > t.striker.x + t.behind_margin;
+  I live = mand(mnot(goal), mnot(behind));
+  // possession: the time the ball has stayed within each rod's reach; past the limit the rod
+  // that holds it fouls (the rods' reaches do not overlap: validate())
+  I reachable = I{} != 0;  // all false
+  I foul[kNumRoles];
+  for (int r = 0; r < kNumRoles; ++r) {
+    const I in_reach = rod_reaches(p, r, px, pz);
+    reachable = mor(reachable, in_reach);
+    const F held = select(in_reach, load(s.rod[r].possession) + t.dt(), splat<F>(0.0f));
+    store(&s.rod[r].possession[base], held);
+    foul[r] = t.possession_limit > 0.0f ? mand(live, I(held >= t.possession_limit)) : I{} != 0;
+  }
+  const I fouled = mor(foul[0], foul[1]);
   F speed = lanes::vsqrt(vx * vx + vy * vy + vz * vz);
-  I still = mand(I(speed < t.rest_speed), mnot(ball_reachable(p, px, pz)));
+  I still = mand(I(speed < t.rest_speed), mnot(reachable));
   F rest_time = select(still, load(s.rest_time) + t.dt(), splat<F>(0.0f));
   store(&s.rest_time[base], rest_time);
-  I live = mand(mnot(goal), mnot(behind));
-  I stopped = mand(live, I(rest_time >= t.rest_time));
+  I stopped = mand(live, I(rest_time >= t.rest_time));  // out of reach: never with a foul
   I step = lanes::load<I>(&s.episode_step[base]) + 1;
   lanes::store(&s.episode_step[base], step);
-  I timeout = mand(mand(live, mnot(stopped)), I(step >= max_steps));
+  I timeout = mand(mand(mand(live, mnot(stopped)), mnot(fouled)), I(step >= max_steps));
   const RewardDesc& rw = cfg.reward;
   F psi_next = striker_potential(t, rw, cfg.task, px, pz);
-  F reward = rw.shaping_gamma * psi_next - load(s.potential);
-  reward = select(goal, splat<F>(rw.goal), reward);
-  reward = select(behind, splat<F>(rw.behind_striker), reward);
+  F shaping = rw.shaping_gamma * psi_next - load(s.potential);
+  F event = splat<F>(0.0f);  // the terminal event's reward (a stop's is 0)
+  event = select(goal, splat<F>(rw.goal), event);
+  event = select(behind, splat<F>(rw.behind_striker), event);
+  event = select(foul[int(Role::striker)], splat<F>(rw.striker_foul), event);
+  event = select(foul[int(Role::goalkeeper)], splat<F>(rw.goalkeeper_foul), event);
+  F reward;
+  if (rw.terminal_shaping == TerminalShaping::invariant)  // psi(terminal) = 0
+    reward = select(mor(mnot(live), mor(stopped, fouled)), event - load(s.potential), shaping);
+  else  // eq. 5: the event replaces F; a stop keeps it
+    reward = select(mor(mnot(live), fouled), event, shaping);
   ev = ev | bit_if(goal, kEventGoal) | bit_if(behind, kEventBehindStriker) |
-       bit_if(stopped, kEventStopped) | bit_if(timeout, kEventTimeout);
+       bit_if(stopped, kEventStopped) | bit_if(timeout, kEventTimeout) |
+       bit_if(foul[int(Role::striker)], kEventStrikerFoul) |
+       bit_if(foul[int(Role::goalkeeper)], kEventGoalkeeperFoul);
   store(&s.potential[base], psi_next);
   lanes::store(&s.events[base], ev);
   return reward;
@@ -396,8 +416,6 @@ void BatchEnv::step_chunks(const StepOutputs& out) {
   const int nchunks = padded_ / N;
   const int substeps = cfg_.table.substeps;
   const int max_steps = cfg_.table.max_episode_steps();
-  constexpr int kEnded = kEventGoal | kEventBehindStriker | kEventStopped | kEventTimeout;
-  constexpr int kTerminal = kEventGoal | kEventBehindStriker | kEventStopped;
   auto chunks = [&](const tbb::blocked_range<int>& range) {
     for (int chunk = range.begin(); chunk != range.end(); ++chunk) {
       const int base = chunk * N;
@@ -408,14 +426,14 @@ void BatchEnv::step_chunks(const StepOutputs& out) {
       write_chunk(out.reward[int(Role::striker)], base, rows, reward);
       // zero-sum: the goalkeeper's reward is exactly the negative, terminal events included
       write_chunk(out.reward[int(Role::goalkeeper)], base, rows, F(-reward));
-      write_flags(out.terminated, base, rows, I((ev & kTerminal) != 0));
+      write_flags(out.terminated, base, rows, I((ev & kTerminalEvents) != 0));
       write_flags(out.truncated, base, rows, I((ev & int(kEventTimeout)) != 0));
       write_bytes(out.events, base, rows, ev);
       // Ended episodes (a few lanes per step): final snapshot and observation, then the
       // auto-reset. Padding lanes reset too (kept alive and finite) but are never reported.
-      if (lanes::any_lane(I((ev & kEnded) != 0)))
+      if (lanes::any_lane(I((ev & kEndEvents) != 0)))
         for (int l = 0; l < N; ++l) {
-          if (!(ev[l] & kEnded)) continue;
+          if (!(ev[l] & kEndEvents)) continue;
           const int i = base + l;
           if (l < rows) {
             if (out.final_snapshots) out.final_snapshots[i] = snapshot(i);

@@ -26,7 +26,13 @@ enum Event : uint8_t {
   kEventTimeout = 8,          // truncation: the time limit
   kEventContactStriker = 16,  // a striker figure touched the ball during the step
   kEventContactGoalkeeper = 32,
+  kEventStrikerFoul = 64,      // terminal: the striker rod held the ball past the possession limit
+  kEventGoalkeeperFoul = 128,  // terminal: the goalkeeper rod did
 };
+// The events that end an episode: those that terminate it, and all of them.
+inline constexpr int kTerminalEvents =
+    kEventGoal | kEventBehindStriker | kEventStopped | kEventStrikerFoul | kEventGoalkeeperFoul;
+inline constexpr int kEndEvents = kTerminalEvents | kEventTimeout;
 
 // Outputs of one step. Any pointer may be null (not written). Rows are per environment:
 // obs[r] is [E][obs_dim(r)] row-major, reward[r], terminated, truncated and events are [E].
@@ -49,6 +55,7 @@ struct StepOutputs {
 struct EpisodeTally {
   int64_t episodes = 0;  // ended episodes (terminated or truncated)
   int64_t goals = 0, behind_striker = 0, stopped = 0, timeouts = 0;  // by Event bit
+  int64_t fouls[kNumRoles] = {0, 0};      // possession fouls by the rod that held the ball
   double return_sum[kNumRoles] = {0, 0};  // raw (unshaped by training) returns per rod
   int64_t steps_sum = 0;                  // control steps of the ended episodes
 
@@ -58,19 +65,28 @@ struct EpisodeTally {
     behind_striker += (events & kEventBehindStriker) != 0;
     stopped += (events & kEventStopped) != 0;
     timeouts += (events & kEventTimeout) != 0;
+    fouls[int(Role::striker)] += (events & kEventStrikerFoul) != 0;
+    fouls[int(Role::goalkeeper)] += (events & kEventGoalkeeperFoul) != 0;
     for (int r = 0; r < kNumRoles; ++r) return_sum[r] += returns[r];
     steps_sum += steps;
   }
   void add(const EpisodeTally& o) {
     episodes += o.episodes, goals += o.goals, behind_striker += o.behind_striker;
     stopped += o.stopped, timeouts += o.timeouts, steps_sum += o.steps_sum;
-    for (int r = 0; r < kNumRoles; ++r) return_sum[r] += o.return_sum[r];
+    for (int r = 0; r < kNumRoles; ++r) return_sum[r] += o.return_sum[r], fouls[r] += o.fouls[r];
   }
   // Per ended episode; NaN when none ended.
   double mean_return(Role r) const { return ratio(return_sum[int(r)]); }
   double goal_rate() const { return ratio(double(goals)); }
   double behind_striker_rate() const { return ratio(double(behind_striker)); }
   double mean_episode_steps() const { return ratio(double(steps_sum)); }
+  double foul_rate(Role r) const { return ratio(double(fouls[int(r)])); }
+  // The striker's mean return of the events alone, without the shaping: what wins games.
+  double event_return(const RewardDesc& w) const {
+    return ratio(w.goal * double(goals) + w.behind_striker * double(behind_striker) +
+                 w.striker_foul * double(fouls[int(Role::striker)]) +
+                 w.goalkeeper_foul * double(fouls[int(Role::goalkeeper)]));
+  }
 
  private:
   double ratio(double x) const { return episodes ? x / double(episodes) : __builtin_nan(""); }

@@ -54,9 +54,16 @@ std::vector<StateField> BatchEnv::export_state() const {
 
 void BatchEnv::import_state(const std::vector<StateField>& fields, const std::string& source) {
   // check every field first, so that a bad export leaves the state untouched
+  // fields that versions before them did not write, and the value they start from
+  // (possession: the rule did not exist, no ball was held)
+  auto added_later = [](const std::string& name) {
+    return name.size() > 11 && name.compare(name.size() - 11, 11, ".possession") == 0;
+  };
+  static const StateField kNone{};
   auto find = [&](const char* name) -> const StateField& {
     for (const StateField& f : fields)
       if (f.name == name) return f;
+    if (added_later(name)) return kNone;
     throw std::invalid_argument(
         fmt::format("{}: the batch state has no field '{}'; it was written by another version "
                     "of foos (start the run afresh)",
@@ -65,6 +72,7 @@ void BatchEnv::import_state(const std::vector<StateField>& fields, const std::st
   auto check = [&](const char* name, const auto& a) {
     using V = LaneVector<std::decay_t<decltype(a)>>;
     const StateField& f = find(name);
+    if (&f == &kNone) return;
     const V* v = std::get_if<V>(&f.lanes);
     if (!v)
       throw std::invalid_argument(fmt::format("{}: field '{}' has the wrong type", source, name));
@@ -74,7 +82,12 @@ void BatchEnv::import_state(const std::vector<StateField>& fields, const std::st
   };
   BatchState::visit(state_, check);
   BatchState::visit(state_, [&](const char* name, auto& a) {
-    const auto& v = std::get<LaneVector<std::decay_t<decltype(a)>>>(find(name).lanes);
+    const StateField& f = find(name);
+    if (&f == &kNone) {
+      a.setZero();
+      return;
+    }
+    const auto& v = std::get<LaneVector<std::decay_t<decltype(a)>>>(f.lanes);
     std::copy(v.begin(), v.begin() + num_envs_, a.data());
   });
 }

@@ -19,6 +19,7 @@ namespace {
 const char* kRoleNames[] = {"goalkeeper", "striker"};
 const char* kTaskNames[] = {"striker", "game"};
 const char* kActionSpaceNames[] = {"multi_discrete", "continuous"};
+const char* kTerminalShapingNames[] = {"paper", "invariant"};
 const char* kChannelNames[] = {"own_rod", "player_positions", "ball",
                                "contact", "in_range",         "opponent"};
 
@@ -142,8 +143,16 @@ void add_simulation_and_episode_keys(ConfigSchema<T>& s) {
               "half length of the spawn line at each striker figure")
       .number("episode.goalkeeper_spawn_distance", &T::goalkeeper_spawn_distance, 0, 1, "m",
               "spawn line distance in front of the goalkeeper rod")
+      .boolean("episode.goalkeeper_spawn_reach", &T::goalkeeper_spawn_reach,
+               "`true`: the goalkeeper's spawn line spans the keeper's reach (travel + the "
+               "outermost figure's offset: 0.128 m), so the keeper can play every ball spawned "
+               "there; `false`: `goalkeeper_spawn_half_width`")
       .number("episode.goalkeeper_spawn_half_width", &T::goalkeeper_spawn_half_width, 0, 1, "m",
-              "half length of the goalkeeper's spawn line");
+              "half length of the goalkeeper's spawn line when `goalkeeper_spawn_reach` is "
+              "`false`")
+      .number("episode.possession_limit", &T::possession_limit, 0, 3600, "s",
+              "a rod that keeps the ball within its reach this long fouls and the episode ends "
+              "(ITSF: 15 s; 0: no rule, the paper)");
   s.number("observation.ball_velocity_clip", &T::ball_velocity_clip, 0.01, 1000, "m/s",
            "ball velocity clip before scaling to [-1, 1]");
 }
@@ -169,7 +178,16 @@ ConfigSchema<RewardDesc> reward_schema() {
               "gamma of the shaping F = gamma psi(s') - psi(s); foos train sets it to the PPO "
               "gamma")
       .number("psi_z_slope", &R::psi_z_slope, 0, 100, "-",
-              "slope of psi_z = min(-k |Z| + k, 1) (paper eq. 3: 1.36)");
+              "slope of psi_z = min(-k |Z| + k, 1) (paper eq. 3: 1.36)")
+      .number("striker_foul", &R::striker_foul, Range::any(), "-",
+              "striker's reward when the striker rod breaks the possession rule")
+      .number("goalkeeper_foul", &R::goalkeeper_foul, Range::any(), "-",
+              "striker's reward when the goalkeeper rod breaks the possession rule")
+      .enumeration("terminal_shaping", &R::terminal_shaping, name_list(kTerminalShapingNames),
+                   "the last step's reward: `paper` (eq. 5: a goal, a ball behind the striker "
+                   "or a foul pays its reward in place of F, a stop pays F) or `invariant` "
+                   "(psi of a terminal state is 0: the event's reward - psi(s), so the "
+                   "discounted return is the events' minus psi(s_0); docs/engine.md)");
   return s;
 }
 
@@ -273,6 +291,17 @@ Channel channel_from_name(const std::string& name) {
   return from_name<Channel>(kChannelNames, name, "observation channel", "any");
 }
 
+float TableDesc::goalkeeper_spawn_line() const {
+  if (!goalkeeper_spawn_reach) return goalkeeper_spawn_half_width;
+  float outer = 0.0f;
+  for (float z : goalkeeper.figure_offsets) outer = std::max(outer, std::abs(z));
+  return goalkeeper.travel + outer;
+}
+
+const char* terminal_shaping_name(TerminalShaping t) {
+  return kTerminalShapingNames[int(t)];
+}
+
 int TableDesc::max_episode_steps() const {
   return std::max(1, int(std::lround(time_limit * control_hz)));
 }
@@ -284,12 +313,16 @@ std::vector<Channel> EnvConfig::effective_channels() const {
   return c;
 }
 
-EnvConfig parse_config(const std::string& text, const std::string& source) {
+EnvConfig parse_config(const std::string& text, const std::string& source, const EnvConfig& base) {
   const json j = parse_config_object<ConfigError>(text, source, "config");
-  EnvConfig cfg;
+  EnvConfig cfg = base;
   env_config_schema().read<ConfigError>(j, cfg, source);
   validate(cfg, source);
   return cfg;
+}
+
+EnvConfig parse_config(const std::string& text, const std::string& source) {
+  return parse_config(text, source, EnvConfig{});
 }
 
 EnvConfig load_config(const std::string& path) {
@@ -349,7 +382,8 @@ void validate(const EnvConfig& cfg, const std::string& source) {
   need(t.striker.x - t.striker_spawn_distance > t.goalkeeper.x + t.figure_radius + t.ball_radius,
        "episode.striker_spawn_distance", "the striker spawn line is behind the goalkeeper",
        "shorten it");
-  need(t.goalkeeper_spawn_half_width + t.ball_radius <= 0.5f * t.field_width,
+  need(t.goalkeeper_spawn_reach ||
+           t.goalkeeper_spawn_half_width + t.ball_radius <= 0.5f * t.field_width,
        "episode.goalkeeper_spawn_half_width", "the goalkeeper's spawn line leaves the field",
        "make it at most field_width / 2 - ball radius");
   for (size_t c = 0; c < cfg.channels.size(); ++c)

@@ -101,10 +101,20 @@ struct TableDesc {
   float rest_time = 0.25f;      // s, at rest this long out of every rod's reach ends the episode
   float behind_margin = 0.03f;  // m, ball centre this far past the striker rod: "behind striker"
   // Spawn lines (paper Fig. 2 and 9): the ball is placed at rest on a line parallel to the rod.
-  float striker_spawn_distance = 0.045f;      // m, in front of (goal side of) the striker rod
-  float striker_spawn_half_length = 0.03f;    // m, half length of the line in front of each figure
-  float goalkeeper_spawn_distance = 0.05f;    // m, in front of (striker side of) the goalkeeper rod
-  float goalkeeper_spawn_half_width = 0.25f;  // m, half length of the keeper's (much wider) line
+  float striker_spawn_distance = 0.045f;    // m, in front of (goal side of) the striker rod
+  float striker_spawn_half_length = 0.03f;  // m, half length of the line in front of each figure
+  float goalkeeper_spawn_distance = 0.05f;  // m, in front of (striker side of) the goalkeeper rod
+  // m, half length of the keeper's (much wider) line when goalkeeper_spawn_reach is false
+  float goalkeeper_spawn_half_width = 0.25f;
+  // true: the keeper's line spans its reach, travel + the outermost figure's offset, so that
+  // every ball spawned there is one the keeper's figure can meet squarely (0.128 m on the
+  // default table). With 0.25 m about 37 % of the keeper's spawns lie at rest where no rod
+  // reaches and end `stopped` (docs/league.md, "The goalkeeper's spawn line").
+  bool goalkeeper_spawn_reach = true;
+  // s, the possession rule (ITSF: a rod may hold the ball only so long): a rod that keeps
+  // the ball within its reach this long without a break fouls, and the episode ends with
+  // the foul's event and reward. 0: no rule (the paper).
+  float possession_limit = 0.0f;
 
   // --- observation encoding ---
   float ball_velocity_clip =
@@ -116,14 +126,33 @@ struct TableDesc {
   int max_episode_steps() const;
   const RodDesc& rod(Role r) const { return r == Role::striker ? striker : goalkeeper; }
   float half_width() const { return 0.5f * field_width; }
+  // m, half length of the goalkeeper's spawn line in use (goalkeeper_spawn_reach)
+  float goalkeeper_spawn_line() const;
 };
 
+// What the reward of an episode's last step is (docs/engine.md, "Rewards").
+//   paper: eq. 5 as the paper writes it: a goal, a ball behind the striker or a foul pays
+//     its event reward in place of the shaping term; a stop pays the shaping term.
+//   invariant: policy-invariant shaping (Ng, Harada and Russell 1999): the potential of
+//     every terminal state is 0, so the last step pays event - psi(s_{T-1}) (a stop's event
+//     is 0). The discounted shaped return of an episode that ends is then its event reward
+//     gamma^{T-1} r_T minus psi(s_0). A truncation keeps F and the bootstrap in both.
+enum class TerminalShaping : int { paper = 0, invariant = 1 };
+const char* terminal_shaping_name(TerminalShaping t);
+
 // The game's rewards (paper eqs. 1 to 8; engine/rewards.h), apart from the physical table:
-// the striker's reward for a goal and for the ball behind it, and the potential shaping
-// F = gamma psi(s') - psi(s) between them.
+// the striker's reward for a goal, for the ball behind it and for a foul of either rod, and
+// the potential shaping F = gamma psi(s') - psi(s) between them. The goalkeeper's reward is
+// the negative of the striker's (zero-sum).
 struct RewardDesc {
   float goal = 1.0f;
   float behind_striker = -0.1f;
+  // the striker's reward when the striker rod / the goalkeeper rod breaks the possession
+  // rule (episode.possession_limit): losing the ball costs the holder what a ball behind
+  // the striker costs the striker
+  float striker_foul = -0.1f;
+  float goalkeeper_foul = 0.1f;
+  TerminalShaping terminal_shaping = TerminalShaping::paper;
   float shaping_gamma = 0.99f;  // gamma of the shaping; match the PPO gamma
   float psi_z_slope = 1.36f;    // psi_z = min(-slope |Z| + slope, 1)
 };
@@ -157,6 +186,9 @@ class ConfigError : public std::exception {
 // Parses a config JSON text. `source` names the file in error messages. Unknown keys,
 // wrong types and impossible values throw ConfigError naming the key and the fix.
 EnvConfig parse_config(const std::string& json_text, const std::string& source);
+// The keys of a config JSON text over `base` (the keys it does not name keep base's values).
+EnvConfig parse_config(const std::string& json_text, const std::string& source,
+                       const EnvConfig& base);
 EnvConfig load_config(const std::string& path);
 // The effective configuration as JSON (every key, defaults filled in).
 std::string config_to_json(const EnvConfig& cfg);

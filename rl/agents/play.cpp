@@ -177,6 +177,7 @@ PlayResult run_play(const PlayOptions& o, const PlayWatcher& watch) {
   r.behind_striker = long(t.behind_striker);
   r.stopped = long(t.stopped);
   r.timeouts = long(t.timeouts);
+  for (int k = 0; k < kNumRoles; ++k) r.fouls[k] = long(t.fouls[k]);
   r.mean_return = t.mean_return(Role::striker);
   r.mean_episode_steps = t.mean_episode_steps();
   r.goal_rate = t.goal_rate();

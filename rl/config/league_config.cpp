@@ -1,6 +1,7 @@
 #include "rl/config/league_config.h"
 
 #include "engine/config_schema.h"
+#include "engine/table.h"
 
 #include <fmt/format.h>
 
@@ -36,10 +37,29 @@ ConfigSchema<L> make_league_schema() {
       .integer("cross_episodes_per_pair", &L::cross_episodes_per_pair, Range::at_least(0),
                "episodes per pair of the cross-iteration tournament after the last iteration "
                "(0: none)")
-      .text("selection", &L::selection, {"return", "goal_rate"},
+      .text("selection", &L::selection, {"return", "goal_rate", "event_return"},
             "what makes an opponent the strongest in the sweep: `return` (the paper: the "
-            "striker's mean return) or `goal_rate` (goals alone, so that the zero-sum shaping's "
-            "reward for a stalled ball cannot make a striker look strong; docs/league.md)")
+            "striker's mean return, shaping included), `goal_rate` (goals alone) or "
+            "`event_return` (the events' rewards alone: goals, balls behind the striker, "
+            "fouls), so that the zero-sum shaping's reward for a stalled ball cannot make a "
+            "striker look strong (docs/league.md)")
+      .boolean("warm_start", &L::warm_start,
+               "before iteration 1: clone the strikers on the search's demonstrations against "
+               "a tracker goalkeeper, then train every agent against a scripted opponent "
+               "(docs/league.md, \"Warm start\"); iteration 0 is that ensemble")
+      .integer("warm_start_rollouts", &L::warm_start_rollouts, Range::at_least(0),
+               "rollouts each agent trains in the warm start (of train.num_envs * "
+               "train.n_steps_per_env transitions)")
+      .integer("warm_start_spawns", &L::warm_start_spawns, Range::in(1, 100000),
+               "striker spawns the warm start's search plans from (foos plan --spawns)")
+      .integer("warm_start_demos_per_spawn", &L::warm_start_demos_per_spawn, Range::in(1, 4096),
+               "scoring sequences kept per spawn as demonstrations (foos plan "
+               "--demos-per-spawn)")
+      .text("warm_start_striker_opponent", &L::warm_start_striker_opponent, {},
+            "the goalkeeper the strikers train against in the warm start: a scripted kind or "
+            "mixture (`tracker+random`), or a checkpoint")
+      .text("warm_start_goalkeeper_opponent", &L::warm_start_goalkeeper_opponent, {},
+            "the striker the goalkeepers train against in the warm start")
       .integer("seed", &L::seed, Range::at_least(0),
                "seed of the agents' initialisation, the sweeps and the training batches")
       .integer("threads", &L::threads, Range::in(1, 1024),
@@ -47,7 +67,11 @@ ConfigSchema<L> make_league_schema() {
       .handled("train", "an object", "training-config keys",
                "every agent's `foos train` config keys (docs/training.md): PPO settings, "
                "networks, `num_envs`, `n_steps_per_env`, `table`, `opponent_deterministic`; "
-               "`role`, `opponent` and `env_task` are the league's");
+               "`role`, `opponent` and `env_task` are the league's")
+      .handled("game", "an object", "table-config keys",
+               "the game's rules over the agents' table (`train.table`): table-config keys "
+               "(docs/config.md), e.g. `{\"reward\": {\"terminal_shaping\": \"invariant\"}, "
+               "\"episode\": {\"possession_limit\": 3}}`; `{}`: the table's own");
   return s;
 }
 
@@ -101,6 +125,11 @@ void validate(const LeagueConfig& c, const std::string& source) {
   } catch (const TrainConfigError& e) {
     throw LeagueConfigError(e.what());
   }
+  try {
+    parse_config(c.game, source + " (game)", EnvConfig{});
+  } catch (const ConfigError& e) {
+    throw LeagueConfigError(e.what());
+  }
 }
 
 LeagueConfig parse_league_config(const std::string& text, const std::string& source,
@@ -119,6 +148,12 @@ LeagueConfig parse_league_config(const std::string& text, const std::string& sou
       throw LeagueConfigError(e.what());
     }
   }
+  if (j.contains("game")) {
+    if (!j["game"].is_object())
+      throw LeagueConfigError(fmt::format(
+          "{}: key 'game' must be an object of table-config keys (docs/config.md)", source));
+    c.game = j["game"].dump();
+  }
   validate(c, source);
   return c;
 }
@@ -135,6 +170,7 @@ std::string league_config_to_json(const LeagueConfig& cfg) {
   json j = league_config_schema().write(cfg);
   j["preset"] = cfg.preset;
   j["train"] = json::parse(train_config_to_json(cfg.train));
+  j["game"] = json::parse(cfg.game);
   return j.dump(2);
 }
 

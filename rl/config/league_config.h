@@ -28,12 +28,29 @@ struct LeagueConfig {
   // goalkeeper) or the highest (a striker): "return", the paper's. "goal_rate" ranks by
   // goals alone: the zero-sum shaping pays a striker that keeps the ball in front of its
   // own rod (docs/league.md, "What the ensembles learned"), which "return" then rewards.
+  // "event_return" ranks by the events' return alone (goals, balls behind the striker,
+  // fouls), without the shaping.
   std::string selection = "return";
   uint64_t seed = 1;
   int threads = 2;
   // Every agent's PPO settings, networks and table (task, opponent and env_task are the
   // league's: each agent plays its rod of the game against a frozen opponent).
   TrainConfig train;
+  // The game's rules over the agents' table (train.table): a JSON object of table-config
+  // keys (docs/config.md), e.g. {"reward": {"terminal_shaping": "invariant"}}; "{}": the
+  // table's own.
+  std::string game = "{}";
+  // The warm start (docs/league.md, "Warm start"): before iteration 1, the strikers are
+  // cloned on demonstrations that foos plan's search finds against a tracker goalkeeper
+  // (warm_start_spawns striker spawns, up to warm_start_demos_per_spawn scoring sequences
+  // each, train.pretrain_epochs passes), then every agent trains warm_start_rollouts
+  // rollouts against a scripted opponent. Iteration 0 is the warm-started ensemble.
+  bool warm_start = false;
+  int warm_start_rollouts = 50;
+  int warm_start_spawns = 300;
+  int warm_start_demos_per_spawn = 16;
+  std::string warm_start_striker_opponent = "tracker+random";  // the strikers' goalkeeper
+  std::string warm_start_goalkeeper_opponent = "tracker";      // the goalkeepers' striker
 };
 
 // "quick" (the default: a league that means something in minutes here), "fast" (the

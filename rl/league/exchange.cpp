@@ -11,14 +11,15 @@ namespace {
 
 // The fields of a tally in a message.
 void put(ByteWriter& w, const EpisodeTally& t) {
-  for (int64_t v : {t.episodes, t.goals, t.behind_striker, t.stopped, t.timeouts, t.steps_sum})
+  for (int64_t v : {t.episodes, t.goals, t.behind_striker, t.stopped, t.timeouts, t.steps_sum,
+                    t.fouls[0], t.fouls[1]})
     w.u64(uint64_t(v));
   for (double v : t.return_sum) w.f64(v);
 }
 EpisodeTally get_tally(ByteReader& r) {
   EpisodeTally t;
-  for (int64_t* v :
-       {&t.episodes, &t.goals, &t.behind_striker, &t.stopped, &t.timeouts, &t.steps_sum})
+  for (int64_t* v : {&t.episodes, &t.goals, &t.behind_striker, &t.stopped, &t.timeouts,
+                     &t.steps_sum, &t.fouls[0], &t.fouls[1]})
     *v = int64_t(r.u64());
   for (double& v : t.return_sum) v = r.f64();
   return t;
@@ -77,7 +78,7 @@ class RanksExchange : public LeagueExchange {
       w.u64(uint64_t(s.done));
       w.u64(s.swept ? 1 : 0);
       if (s.swept) put(w, *s.swept, n);
-      w.u64(s.final_done), w.u64(s.cross_done);
+      w.u64(s.final_done), w.u64(s.cross_done), w.u64(s.warm_done);
       for (Role role : {Role::striker, Role::goalkeeper})
         for (int i = 0; i < n; ++i) {
           w.str(ens.paths[int(role)][size_t(i)]);
@@ -92,6 +93,7 @@ class RanksExchange : public LeagueExchange {
     if (in.u64()) s.swept = get_choice(in, n);
     s.final_done = in.u64() != 0;
     s.cross_done = in.u64() != 0;
+    s.warm_done = in.u64() != 0;
     for (Role role : {Role::striker, Role::goalkeeper}) {
       ens.agents[int(role)].clear();
       ens.paths[int(role)].clear();

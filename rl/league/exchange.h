@@ -30,6 +30,7 @@ struct LeagueState {
   int done = 0;
   std::optional<OpponentChoice> swept;
   bool final_done = false, cross_done = false;
+  bool warm_done = false;  // the warm start's report is written (LeagueConfig::warm_start)
 };
 
 // An agent as bytes between ranks (its checkpoint file's bytes) and back.

@@ -8,6 +8,7 @@
 #include <cmath>
 #include <filesystem>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <utility>
 
 #include "rl/agents/agent_checkpoint.h"
@@ -28,7 +29,7 @@ EnvConfig league_env_config(const LeagueConfig& cfg) {
   t.role = "goalkeeper";  // the game with both rods and the opponent channel
   t.opponent = "tracker";
   t.env_task = "game";
-  return make_env_config(t);
+  return parse_config(cfg.game, "the league config's game", make_env_config(t));
 }
 
 LeagueRun::LeagueRun(LeagueConfig cfg, std::string dir, std::unique_ptr<LeagueExchange> ranks,
@@ -45,7 +46,9 @@ LeagueRun::LeagueRun(LeagueConfig cfg, std::string dir, std::unique_ptr<LeagueEx
       arena_(cfg_.threads) {
   for (Channel c : env_cfg_.effective_channels()) channels_.push_back(channel_name(c));
   for (Role r : {Role::goalkeeper, Role::striker}) obs_dim_[int(r)] = observation_dim(env_cfg_, r);
-  samples_total_ = int64_t(2) * cfg_.ensemble * cfg_.iterations * cfg_.rollouts_per_iteration *
+  samples_total_ = int64_t(2) * cfg_.ensemble *
+                   (cfg_.iterations * cfg_.rollouts_per_iteration +
+                    (cfg_.warm_start ? cfg_.warm_start_rollouts : 0)) *
                    cfg_.train.rollout_transitions();
 }
 
@@ -146,6 +149,14 @@ TournamentResult LeagueRun::sweep(int iteration, const std::string& phase, int e
   return r;
 }
 
+// The matrix the strongest opponents are chosen on (the `selection` key): higher is better
+// for the striker.
+std::vector<double> LeagueRun::selection_matrix(const TournamentResult& r) const {
+  if (cfg_.selection == "goal_rate") return r.goal_rate();
+  if (cfg_.selection == "event_return") return r.event_return();
+  return r.striker_return();
+}
+
 // The sweep that opens iteration k, its matrix and every agent's strongest opponent
 // (rank 0's choice, for every rank).
 OpponentChoice LeagueRun::select(int k) {
@@ -154,8 +165,7 @@ OpponentChoice LeagueRun::select(int k) {
       sweep(k, "sweep", cfg_.episodes_per_pair, frozen(Role::striker), frozen(Role::goalkeeper));
   OpponentChoice c;
   if (root()) {
-    c = strongest_opponents(cfg_.selection == "goal_rate" ? r.goal_rate() : r.striker_return(), n,
-                            n);
+    c = strongest_opponents(selection_matrix(r), n, n);
     write_matrix(fmt::format("iter-{}", k), k, r, ens_.paths[int(Role::striker)],
                  ens_.paths[int(Role::goalkeeper)]);
     write_opponents(k, c);
@@ -195,6 +205,7 @@ LeagueState LeagueRun::start(bool resume) {
     }
     st.final_done = fs::exists(path("final/matrix.json"));
     st.cross_done = fs::exists(path("cross/ratings.json"));
+    st.warm_done = fs::exists(path("warm-start/report.json"));
   }
   ranks_->set_phase("start (the league state from rank 0)");
   ranks_->share_state(st, ens_, n, codec());
@@ -255,15 +266,23 @@ void LeagueRun::cross_iteration() {
 
 LeagueTiming LeagueRun::run(bool resume) {
   LeagueState st = start(resume);  // st.swept: the sweep of iteration done + 1, when completed
-  samples_done_ = samples_at_start_ = int64_t(2) * cfg_.ensemble * st.done *
-                                      cfg_.rollouts_per_iteration *
-                                      cfg_.train.rollout_transitions();
+  const int64_t per_rollout = int64_t(2) * cfg_.ensemble * cfg_.train.rollout_transitions();
+  samples_done_ = samples_at_start_ =
+      per_rollout * (st.done * cfg_.rollouts_per_iteration +
+                     (cfg_.warm_start && st.warm_done ? cfg_.warm_start_rollouts : 0));
+  if (cfg_.warm_start && !st.warm_done) {
+    // from the fresh agents, whatever a warm start stopped half way left in iter-0/
+    for (Role role : {Role::striker, Role::goalkeeper})
+      for (int i = 0; i < cfg_.ensemble; ++i)
+        ens_.agents[int(role)][size_t(i)] = fresh_agent(role, i);
+    if (!warm_start() || stopped()) return timing_;
+  }
   for (int k = st.done + 1; k <= cfg_.iterations; ++k) {
     if (!st.swept) {
       st.swept = select(k);
       if (stopped()) return timing_;
     }
-    if (!train(k, *st.swept)) return timing_;
+    if (!train(k, chosen_opponents(*st.swept), cfg_.rollouts_per_iteration)) return timing_;
     if (root()) save_league(k, nullptr, nullptr);
     st.swept.reset();
     if (stopped()) return timing_;
@@ -288,6 +307,9 @@ LeagueTiming run_league(const LeagueConfig& cfg, const std::string& dir, bool re
         throw LeagueConfigError(
             fmt::format("--resume {}: no config.json there; is it a league folder?", dir));
       c = load_league_config(p, league_preset("quick"));
+      // a folder from before the game's rules were a key played the table's own
+      const std::vector<uint8_t> text = read_file_bytes(p);
+      if (!nlohmann::json::parse(text.begin(), text.end()).contains("game")) c.game = "{}";
     }
     validate(c, resume ? dir + "/config.json" : "league config");
   }

@@ -99,7 +99,7 @@ void LeagueRun::write_matrix(const std::string& folder, int iteration, const Tou
     json rr = json::array(), gr = json::array();
     for (int k = 0; k < r.goalkeepers; ++k) {
       const EpisodeTally& t = r.at(i, k);
-      json p = pair_summary(t);
+      json p = pair_summary(t, r.reward);
       const double lo = p["goal_rate_ci95"][0], hi = p["goal_rate_ci95"][1];
       p["striker"] = i;
       p["goalkeeper"] = k;

@@ -16,12 +16,14 @@
 
 #include "rl/agents/agent.h"
 #include "rl/agents/policy.h"
+#include "rl/agents/policy_spec.h"
 #include "rl/files/checkpoint.h"
 #include "rl/files/checkpoint_io.h"
 #include "rl/files/clock.h"
 #include "rl/league/exchange.h"
 #include "rl/league/league.h"
 #include "rl/league/tournament.h"
+#include "rl/search/demonstrations.h"
 #include "rl/train/learner.h"
 
 namespace foos {
@@ -37,16 +39,22 @@ class LeagueRun {
   // phases (league.cpp)
   LeagueState start(bool resume);
   OpponentChoice select(int iteration);
+  std::vector<double> selection_matrix(const TournamentResult& r) const;
   // the training phase (league_train.cpp)
   struct Learners {
     std::vector<std::unique_ptr<Policy>> opponents;
     std::vector<std::unique_ptr<Learner>> learners;
     std::vector<Match> matches;
   };
-  bool train(int iteration, const OpponentChoice& choice);
-  Learners learners(int iteration, const OpponentChoice& choice, int b, int e) const;
-  void keep_trained(int iteration, const OpponentChoice& choice, const Learners& batch,
+  // `opponents`: one per learner, strikers' first; `rollouts` per learner
+  bool train(int iteration, const std::vector<PolicySpec>& opponents, int rollouts);
+  std::vector<PolicySpec> chosen_opponents(const OpponentChoice& choice) const;
+  Learners learners(int iteration, const std::vector<PolicySpec>& opponents, int b, int e) const;
+  void keep_trained(int iteration, const std::vector<PolicySpec>& opponents, const Learners& batch,
                     std::vector<std::string>& csv, double samples_per_s);
+  // the warm start (warm_start.cpp): iteration 0's agents trained before the league
+  bool warm_start();
+  Demonstrations warm_start_demonstrations();
   void final_sweep();
   void cross_iteration();
   TournamentResult sweep(int iteration, const std::string& phase, int episodes,

@@ -21,10 +21,25 @@
 
 namespace foos {
 
-// This rank's learners (matches [b, e) of the whole batch), each with its opponent as it
-// entered the iteration, frozen (sampled unless opponent_deterministic).
-LeagueRun::Learners LeagueRun::learners(int iteration, const OpponentChoice& choice, int b,
-                                        int e) const {
+// Every learner's opponent as it entered the iteration, frozen (sampled unless
+// opponent_deterministic), strikers' first.
+std::vector<PolicySpec> LeagueRun::chosen_opponents(const OpponentChoice& choice) const {
+  std::vector<PolicySpec> out;
+  for (Role role : {Role::striker, Role::goalkeeper}) {
+    const Role opp = other(role);
+    const auto& index =
+        role == Role::striker ? choice.striker_opponents : choice.goalkeeper_opponents;
+    for (int o : index)
+      out.push_back(agent_policy_spec(ens_.agents[int(opp)][size_t(o)],
+                                      ens_.paths[int(opp)][size_t(o)],
+                                      cfg_.train.opponent_deterministic));
+  }
+  return out;
+}
+
+// This rank's learners (matches [b, e) of the whole batch), each against its opponent.
+LeagueRun::Learners LeagueRun::learners(int iteration, const std::vector<PolicySpec>& opponents,
+                                        int b, int e) const {
   const int n = cfg_.ensemble, E = cfg_.train.num_envs;
   const TrainConfig train = agent_train_config(Role::striker, "");
   Learners out;
@@ -34,13 +49,8 @@ LeagueRun::Learners LeagueRun::learners(int iteration, const OpponentChoice& cho
     const int i = k < n ? k : k - n;
     out.learners.push_back(
         std::make_unique<Learner>(ens_.agents[int(role)][size_t(i)], role, j, j * E, train));
-    const Role opp_role = role == Role::striker ? Role::goalkeeper : Role::striker;
-    const int o = role == Role::striker ? choice.striker_opponents[size_t(i)]
-                                        : choice.goalkeeper_opponents[size_t(i)];
     out.opponents.push_back(make_policy(
-        agent_policy_spec(ens_.agents[int(opp_role)][size_t(o)],
-                          ens_.paths[int(opp_role)][size_t(o)], cfg_.train.opponent_deterministic),
-        opp_role, env_cfg_,
+        opponents[size_t(k)], other(role), env_cfg_,
         derive_seed(cfg_.seed, SeedUse::league_frozen, uint64_t(iteration) * 1000 + uint64_t(k))));
     Match m(j * E, E);
     m.set(role, out.learners.back()->policy());
@@ -50,7 +60,7 @@ LeagueRun::Learners LeagueRun::learners(int iteration, const OpponentChoice& cho
   return out;
 }
 
-bool LeagueRun::train(int iteration, const OpponentChoice& choice) {
+bool LeagueRun::train(int iteration, const std::vector<PolicySpec>& opponents, int rollouts) {
   const int n = cfg_.ensemble, E = cfg_.train.num_envs, T = cfg_.train.n_steps_per_env;
   const int L = 2 * n;
   report("train", iteration, L);
@@ -61,7 +71,7 @@ bool LeagueRun::train(int iteration, const OpponentChoice& choice) {
                  iteration, s);
   const auto train_start = Clock::now();
   const int M = e - b;
-  Learners batch = learners(iteration, choice, b, e);
+  Learners batch = learners(iteration, opponents, b, e);
   std::vector<std::string> csv(size_t(M), kProgressCsvHeader);
   if (M > 0) {
     BatchEnv env(env_cfg_, M * E,
@@ -81,7 +91,7 @@ bool LeagueRun::train(int iteration, const OpponentChoice& choice) {
       arena_.execute(
           [&] { tbb::parallel_for(0, M, [&](int j) { f(*each_learner[size_t(j)], j); }); });
     };
-    for (int rollout = 0; rollout < cfg_.rollouts_per_iteration; ++rollout) {
+    for (int rollout = 0; rollout < rollouts; ++rollout) {
       if (stopped()) return false;
       fault_point(fmt::format("train:{}:{}", iteration, rollout), ranks_->rank());
       slow_point(ranks_->rank());
@@ -108,16 +118,16 @@ bool LeagueRun::train(int iteration, const OpponentChoice& choice) {
   }
   if (ranks_->distributed()) report("train results", iteration, L);
   const double train_s = seconds_since(train_start);
-  const double speed =
-      M > 0 ? double(M) * cfg_.rollouts_per_iteration * T * E / std::max(train_s, 1e-9) : 0.0;
-  keep_trained(iteration, choice, batch, csv, speed);
+  const double speed = M > 0 ? double(M) * rollouts * T * E / std::max(train_s, 1e-9) : 0.0;
+  keep_trained(iteration, opponents, batch, csv, speed);
   return true;
 }
 
 // The iteration's agents and their progress: from every rank to rank 0, and the agents from
 // rank 0 to every rank; saved with the opponents they trained against.
-void LeagueRun::keep_trained(int iteration, const OpponentChoice& choice, const Learners& batch,
-                             std::vector<std::string>& csv, double samples_per_s) {
+void LeagueRun::keep_trained(int iteration, const std::vector<PolicySpec>& opponents,
+                             const Learners& batch, std::vector<std::string>& csv,
+                             double samples_per_s) {
   const int n = cfg_.ensemble, L = 2 * n;
   std::vector<Agent> agents;
   std::vector<Role> roles;
@@ -127,12 +137,8 @@ void LeagueRun::keep_trained(int iteration, const OpponentChoice& choice, const 
     ens_.agents[k < n ? int(Role::striker) : int(Role::goalkeeper)][size_t(k < n ? k : k - n)] =
         std::move(agents[size_t(k)]);
   std::vector<std::string> opp[kNumRoles];
-  for (int i = 0; i < n; ++i) {
-    opp[int(Role::striker)].push_back(
-        ens_.paths[int(Role::goalkeeper)][size_t(choice.striker_opponents[size_t(i)])]);
-    opp[int(Role::goalkeeper)].push_back(
-        ens_.paths[int(Role::striker)][size_t(choice.goalkeeper_opponents[size_t(i)])]);
-  }
+  for (int k = 0; k < L; ++k)
+    opp[k < n ? int(Role::striker) : int(Role::goalkeeper)].push_back(opponents[size_t(k)].name());
   save_agents(iteration, opp);
   if (root()) write_progress(iteration, csv);
 }

@@ -75,14 +75,22 @@ std::vector<double> TournamentResult::goal_rate() const {
 std::vector<double> TournamentResult::behind_striker_rate() const {
   return per_pair(*this, &EpisodeTally::behind_striker_rate);
 }
+std::vector<double> TournamentResult::event_return() const {
+  std::vector<double> v;
+  for (const EpisodeTally& t : pairs) v.push_back(t.event_return(reward));
+  return v;
+}
 
-nlohmann::json pair_summary(const EpisodeTally& t) {
+nlohmann::json pair_summary(const EpisodeTally& t, const RewardDesc& reward) {
   double lo, hi;
   wilson_interval(long(t.goals), long(t.episodes), &lo, &hi);
   return {{"mean_return", t.mean_return(Role::striker)},
+          {"event_return", t.event_return(reward)},
           {"goal_rate", t.goal_rate()},
           {"goal_rate_ci95", {lo, hi}},
           {"behind_striker_rate", t.behind_striker_rate()},
+          {"striker_foul_rate", t.foul_rate(Role::striker)},
+          {"goalkeeper_foul_rate", t.foul_rate(Role::goalkeeper)},
           {"mean_episode_steps", t.mean_episode_steps()},
           {"episodes", t.episodes}};
 }
@@ -98,7 +106,7 @@ TournamentResult play_pairs(const EnvConfig& cfg, const std::vector<Policy*>& st
   const int S = int(strikers.size()), G = int(goalkeepers.size());
   const int P = envs_per_pair(opt.episodes_per_pair);
   TournamentResult r;
-  r.strikers = S, r.goalkeepers = G, r.episodes_per_pair = 2 * P;
+  r.strikers = S, r.goalkeepers = G, r.episodes_per_pair = 2 * P, r.reward = cfg.reward;
   std::vector<Match> matches;
   for (int i = 0; i < S; ++i)
     for (int j = 0; j < G; ++j) {
@@ -142,7 +150,7 @@ TournamentResult run_tournament_slice(const EnvConfig& cfg, const std::vector<Po
   const auto start = std::chrono::steady_clock::now();
   const int P = envs_per_pair(opt.episodes_per_pair);
   TournamentResult r;
-  r.strikers = S, r.goalkeepers = G, r.episodes_per_pair = 2 * P;
+  r.strikers = S, r.goalkeepers = G, r.episodes_per_pair = 2 * P, r.reward = cfg.reward;
   if (pair_begin == pair_end) return r;
   std::vector<Match> matches;
   for (int k = pair_begin; k < pair_end; ++k)

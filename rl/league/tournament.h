@@ -27,6 +27,7 @@ struct TournamentResult {
   int episodes_per_pair = 0;        // as played (m rounded up to even)
   std::vector<EpisodeTally> pairs;  // [strikers][goalkeepers], row-major
   int64_t env_steps = 0;            // environment steps simulated, padding excluded
+  RewardDesc reward;                // the game's rewards, for the event returns
   double seconds = 0;               // wall time of the sweep
 
   const EpisodeTally& at(int striker, int goalkeeper) const {
@@ -37,12 +38,15 @@ struct TournamentResult {
   std::vector<double> striker_return() const;
   std::vector<double> goal_rate() const;
   std::vector<double> behind_striker_rate() const;
+  // the striker's mean return of the events alone (goals, balls behind it, fouls)
+  std::vector<double> event_return() const;
 };
 
 // One pair's result as matrix.json and foos tournament --json give it: mean_return (the
-// striker's), goal_rate with goal_rate_ci95 (Wilson), behind_striker_rate,
-// mean_episode_steps, episodes.
-nlohmann::json pair_summary(const EpisodeTally& t);
+// striker's, shaping included), event_return (the events' alone), goal_rate with
+// goal_rate_ci95 (Wilson), behind_striker_rate, the foul rates by rod, mean_episode_steps,
+// episodes.
+nlohmann::json pair_summary(const EpisodeTally& t, const RewardDesc& reward);
 
 // The sweep: all pairs in lockstep in one batch. Policies are not owned; null goalkeepers
 // are refused (the game needs both rods). Throws std::invalid_argument for an empty side

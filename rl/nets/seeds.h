@@ -24,6 +24,8 @@ enum class SeedUse {
   league_train,          // the training batch of iteration `index`
   league_cross,          // the cross-iteration tournament
   league_frozen,         // the frozen opponent of match `index` (iteration 1000 + match)
+  league_plan,           // the warm start's spawns and search
+  league_clone,          // the warm start's cloning of striker `index`
 };
 
 // SplitMix64's finaliser (Steele, Lea, Flood 2014).
@@ -73,6 +75,10 @@ inline uint64_t derive_seed(uint64_t seed, SeedUse use, uint64_t index = 0) {
       return league(4);
     case SeedUse::league_frozen:
       return league(5);
+    case SeedUse::league_plan:
+      return league(6);
+    case SeedUse::league_clone:
+      return league(7);
   }
   return seed;
 }

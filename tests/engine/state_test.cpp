@@ -108,7 +108,10 @@ TEST(State, GoldenHashOfAFixedScenario) {
   const uint64_t hash = env.state_hash();
   std::printf("state hash after the golden scenario: 0x%016" PRIx64 "\n", hash);
 #if defined(__clang__) && defined(__FMA__)
-  constexpr uint64_t kGolden = 0xb5e6598f8f46eb9full;
+  // 2026-12-17: the rods' possession times joined the state, and the goalkeeper's spawn line
+  // spans its reach (0.128 m, was 0.25 m). With the old line and the possession arrays left
+  // out of the hash, the scenario still gives the hash before, 0xb5e6598f8f46eb9f.
+  constexpr uint64_t kGolden = 0x3e63c01855696448ull;
   EXPECT_EQ(hash, kGolden) << "the simulation's numbers changed; if that is intended, pin the "
                               "new hash in tests/engine/state_test.cpp and say why in the commit";
 #else

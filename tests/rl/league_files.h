@@ -37,14 +37,16 @@ inline std::string without_timings(const std::string& csv) {
 }
 
 // Every file a league writes that must not depend on interruptions or on the number of
-// ranks (report and GIFs aside).
+// ranks (report, GIFs and the warm start's report with its timings aside).
 inline std::vector<std::string> league_files(const std::filesystem::path& dir) {
   std::vector<std::string> files;
   for (const auto& e : std::filesystem::recursive_directory_iterator(dir))
     if (e.is_regular_file()) {
       const std::string ext = e.path().extension().string();
-      if (ext == ".ckpt" || ext == ".json" || ext == ".csv" || ext == ".league")
-        files.push_back(std::filesystem::relative(e.path(), dir).string());
+      const std::string rel = std::filesystem::relative(e.path(), dir).string();
+      if (rel == "warm-start/report.json") continue;
+      if (ext == ".ckpt" || ext == ".json" || ext == ".csv" || ext == ".league" || ext == ".demos")
+        files.push_back(rel);
     }
   std::sort(files.begin(), files.end());
   return files;

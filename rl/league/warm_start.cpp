@@ -1,0 +1,116 @@
+// The league's warm start (LeagueConfig::warm_start, docs/league.md "Warm start"): the
+// iteration-0 ensemble is trained before the league instead of starting from scratch.
+//   demonstrations  foos plan's search from warm_start_spawns striker spawns of the game
+//                   against the tracker goalkeeper (deterministic, so every plan replays),
+//                   up to warm_start_demos_per_spawn scoring sequences each; made once and
+//                   kept in warm-start/striker.demos (a resumed league reads them back)
+//   cloning         every striker is behaviour-cloned on them (rl/train/pretrain.h), each
+//                   with its own minibatch stream
+//   training        every agent trains warm_start_rollouts rollouts against a scripted
+//                   opponent (the strikers against warm_start_striker_opponent, the
+//                   goalkeepers against warm_start_goalkeeper_opponent) in one batch, as an
+//                   iteration of the league does
+// The result replaces iteration 0's agents; warm-start/report.json marks it done. Every
+// step is a function of the fresh agents and seeds derived from the league seed, so a
+// league stopped during its warm start does it again on resume with the same numbers.
+#include <fmt/format.h>
+
+#include <filesystem>
+#include <nlohmann/json.hpp>
+
+#include "rl/league/league_run.h"
+#include "rl/nets/seeds.h"
+#include "rl/search/demonstrations.h"
+#include "rl/search/planner.h"
+#include "rl/train/pretrain.h"
+
+namespace foos {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+PolicySpec warm_start_opponent(const std::string& text, const char* key) {
+  try {
+    PolicySpec s = parse_policy_spec(text);
+    s.load_checkpoint(key);
+    if (s.kind == PolicySpec::Kind::none)
+      throw std::invalid_argument("the game needs both rods; use a scripted kind or a checkpoint");
+    return s;
+  } catch (const std::invalid_argument& e) {
+    throw LeagueConfigError(fmt::format("league config: key '{}': {}", key, e.what()));
+  }
+}
+
+}  // namespace
+
+Demonstrations LeagueRun::warm_start_demonstrations() {
+  const std::string file = path("warm-start/striker.demos");
+  if (root() && fs::exists(file)) return load_demonstrations(file);
+  report("warm start: search", 0, cfg_.ensemble);
+  const PolicySpec keeper = scripted_policy_spec(ScriptedKind::tracker);
+  const OpponentFactory opponent = [&]() -> std::unique_ptr<Policy> {
+    return make_policy(keeper, Role::goalkeeper, env_cfg_, 0);
+  };
+  PlanConfig pc;
+  pc.goals_kept = cfg_.warm_start_demos_per_spawn;
+  pc.seed = derive_seed(cfg_.seed, SeedUse::league_plan);
+  pc.threads = cfg_.threads;
+  // the first episodes of a game batch: all of them in front of the striker
+  const std::vector<BallStart> starts =
+      sample_spawns(env_cfg_, cfg_.warm_start_spawns, derive_seed(cfg_.seed, SeedUse::league_plan));
+  const std::vector<SpawnPlan> plans = plan_spawns(env_cfg_, starts, opponent, pc);
+  Demonstrations d = record_demonstrations(env_cfg_, plans, opponent, "tracker");
+  d.created_by = "foos league (warm start)";
+  if (root()) {
+    fs::create_directories(path("warm-start"));
+    save_demonstrations(file, d);
+  }
+  return d;
+}
+
+bool LeagueRun::warm_start() {
+  const int n = cfg_.ensemble;
+  const auto start = Clock::now();
+  const PolicySpec keeper =
+      warm_start_opponent(cfg_.warm_start_striker_opponent, "warm_start_striker_opponent");
+  const PolicySpec striker =
+      warm_start_opponent(cfg_.warm_start_goalkeeper_opponent, "warm_start_goalkeeper_opponent");
+  const Demonstrations demos = warm_start_demonstrations();
+  const double search_s = seconds_since(start);
+  report("warm start: cloning", 0, n);
+  nlohmann::json clones = nlohmann::json::array();
+  for (int i = 0; i < n; ++i) {
+    Agent& a = ens_.agents[int(Role::striker)][size_t(i)];
+    check_demonstrations(demos, a, path("warm-start/striker.demos"));
+    TrainConfig t = agent_train_config(Role::striker, "");
+    t.seed = derive_seed(cfg_.seed, SeedUse::league_clone, uint64_t(i));
+    const PretrainReport p = pretrain_agent(a, demos, t);
+    clones.push_back({{"striker", i},
+                      {"first_nll", p.first_nll},
+                      {"final_nll", p.final_nll},
+                      {"accuracy", p.accuracy}});
+  }
+  const double clone_s = seconds_since(start) - search_s;
+  std::vector<PolicySpec> opponents(size_t(n), keeper);
+  opponents.insert(opponents.end(), size_t(n), striker);
+  if (!train(0, opponents, cfg_.warm_start_rollouts)) return false;
+  if (!root()) return true;
+  save_league(0, nullptr, nullptr);
+  int64_t episodes = int64_t(demos.episodes.size());
+  nlohmann::json j = {{"spawns", cfg_.warm_start_spawns},
+                      {"demonstration_episodes", episodes},
+                      {"demonstration_steps", demos.total_steps()},
+                      {"cloning_epochs", cfg_.train.pretrain_epochs},
+                      {"clones", clones},
+                      {"rollouts", cfg_.warm_start_rollouts},
+                      {"striker_opponent", keeper.name()},
+                      {"goalkeeper_opponent", striker.name()},
+                      {"search_s", search_s},
+                      {"cloning_s", clone_s},
+                      {"total_s", seconds_since(start)}};
+  write_text_atomic(path("warm-start/report.json"), j.dump(2) + "\n");
+  return true;
+}
+
+}  // namespace foos

@@ -1,0 +1,152 @@
+// The league's options end to end: the warm start (its files, its opponents, a resume from a
+// kill inside it), the game's rules as a key of the league config, and selection by the
+// events' return.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "rl/league/league.h"
+#include "tests/rl/league_files.h"
+
+namespace foos {
+namespace {
+
+namespace fs = std::filesystem;
+using ::testing::HasSubstr;
+
+fs::path test_dir() {
+  const auto* t = ::testing::UnitTest::GetInstance()->current_test_info();
+  return fs::temp_directory_path() /
+         (std::string("foos_") + t->test_suite_name() + "_" + t->name());
+}
+
+struct Cmd {
+  int rc = 0;
+  bool killed = false;
+  std::string out;
+};
+
+Cmd run(const std::string& args, const std::string& env = "") {
+  const std::string log = (test_dir() / "foos.log").string();
+  const int rc =
+      std::system((env + " " + std::string(FOOS_BIN) + " " + args + " > " + log + " 2>&1").c_str());
+  Cmd c;
+  c.killed = WIFSIGNALED(rc) || (WIFEXITED(rc) && WEXITSTATUS(rc) == 128 + 9);
+  c.rc = WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
+  c.out = test::read_file_text(log);
+  return c;
+}
+
+nlohmann::json read_json(const fs::path& p) {
+  return nlohmann::json::parse(test::read_file_text(p));
+}
+
+// A tiny league with every option of the issue on: the warm start, policy-invariant
+// terminal shaping, the possession rule and selection by the events' return.
+const char* kWarm = R"({"ensemble": 2, "iterations": 1, "rollouts_per_iteration": 2,
+  "episodes_per_pair": 8, "cross_episodes_per_pair": 4, "selection": "event_return",
+  "warm_start": true, "warm_start_rollouts": 3, "warm_start_spawns": 3,
+  "warm_start_demos_per_spawn": 4,
+  "game": {"reward": {"terminal_shaping": "invariant"}, "episode": {"possession_limit": 2}},
+  "train": {"num_envs": 8, "n_steps_per_env": 32, "minibatch_size": 64, "n_epochs": 2,
+            "pretrain_epochs": 2, "actor_layers": [16], "critic_layers": [16]}})";
+
+TEST(LeagueOptions, AWarmStartedLeagueResumesFromAKillInItsWarmStart) {
+  const fs::path base = test_dir();
+  fs::remove_all(base);
+  fs::create_directories(base);
+  const fs::path cfg = base / "warm.json";
+  std::ofstream(cfg) << kWarm;
+  const fs::path whole = base / "whole", killed = base / "killed";
+  Cmd c = run("league --no-report --config " + cfg.string() + " --out " + whole.string());
+  ASSERT_EQ(c.rc, 0) << c.out;
+  EXPECT_THAT(c.out, HasSubstr("warm start"));
+  for (const char* f : {"warm-start/striker.demos", "warm-start/report.json",
+                        "iter-0/strikers/striker-1.ckpt", "cross/ratings.json"})
+    EXPECT_TRUE(fs::exists(whole / f)) << f;
+  const nlohmann::json w = read_json(whole / "warm-start/report.json");
+  EXPECT_GT(w["demonstration_steps"].get<int>(), 0);
+  EXPECT_EQ(w["striker_opponent"], "tracker+random");
+  EXPECT_EQ(w["goalkeeper_opponent"], "tracker");
+  ASSERT_EQ(w["clones"].size(), 2u);
+  EXPECT_LT(w["clones"][0]["final_nll"].get<double>(), w["clones"][0]["first_nll"].get<double>())
+      << "cloning lowers the demonstrations' negative log-likelihood";
+  // iteration 0 is the warm-started ensemble: trained 3 rollouts against its scripted
+  // opponent, its progress written like an iteration's
+  EXPECT_TRUE(fs::exists(whole / "iter-0/progress/striker-0.csv"));
+  EXPECT_TRUE(fs::exists(whole / "iter-0/progress/goalkeeper-1.csv"));
+  // the config keeps the game's rules, and a sweep ranks by the events' return
+  const nlohmann::json config = read_json(whole / "config.json");
+  EXPECT_EQ(config["game"]["reward"]["terminal_shaping"], "invariant");
+  const nlohmann::json m = read_json(whole / "iter-1/matrix.json");
+  EXPECT_TRUE(m["pairs"][0].contains("event_return"));
+  EXPECT_TRUE(m["pairs"][0].contains("striker_foul_rate"));
+  // killed in the warm start's training, before its second rollout: the resume starts the
+  // warm start again from the fresh agents and ends with the same files
+  c = run("league --no-report --config " + cfg.string() + " --out " + killed.string(),
+          "FOOS_LEAGUE_KILL_AT=train:0:1");
+  EXPECT_TRUE(c.killed) << c.out;
+  EXPECT_FALSE(fs::exists(killed / "warm-start/report.json"));
+  c = run("league --no-report --resume " + killed.string());
+  ASSERT_EQ(c.rc, 0) << c.out;
+  test::expect_same_league(whole, killed);
+}
+
+TEST(LeagueOptions, TheGamesRulesAreAKeyOfTheLeagueConfig) {
+  const LeagueConfig c = parse_league_config(
+      R"({"game": {"reward": {"terminal_shaping": "invariant"},
+                   "episode": {"possession_limit": 4, "goalkeeper_spawn_reach": false}}})",
+      "my.json", league_preset("quick"));
+  const EnvConfig e = league_env_config(c);
+  EXPECT_EQ(e.reward.terminal_shaping, TerminalShaping::invariant);
+  EXPECT_EQ(e.table.possession_limit, 4.0f);
+  EXPECT_FALSE(e.table.goalkeeper_spawn_reach);
+  EXPECT_EQ(e.task, Task::game);
+  EXPECT_FLOAT_EQ(e.reward.shaping_gamma, float(c.train.gamma)) << "the agents' gamma stays";
+  auto message = [](const std::string& text) {
+    try {
+      parse_league_config(text, "my.json", league_preset("quick"));
+    } catch (const LeagueConfigError& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  EXPECT_THAT(message(R"({"game": {"reward": {"terminal_shapin": "invariant"}}})"),
+              HasSubstr("unknown key 'reward.terminal_shapin'"));
+  EXPECT_THAT(message(R"({"game": {"reward": {"terminal_shaping": "ng"}}})"),
+              HasSubstr("my.json (game)"));
+  EXPECT_THAT(message(R"({"game": 3})"), HasSubstr("key 'game' must be an object"));
+  EXPECT_THAT(message(R"({"warm_start_rollouts": -1})"), HasSubstr("key 'warm_start_rollouts'"));
+}
+
+TEST(LeagueOptions, TheEventReturnCountsTheEventsAtTheirRewards) {
+  EpisodeTally t;
+  const double none[kNumRoles] = {0, 0};
+  for (uint8_t e : {uint8_t(kEventGoal), uint8_t(kEventGoal), uint8_t(kEventBehindStriker),
+                    uint8_t(kEventStrikerFoul), uint8_t(kEventGoalkeeperFoul),
+                    uint8_t(kEventStopped), uint8_t(kEventTimeout), uint8_t(kEventGoal)})
+    t.add(e, none, 10);
+  RewardDesc w;
+  w.goal = 1.0f, w.behind_striker = -0.1f, w.striker_foul = -0.3f, w.goalkeeper_foul = 0.2f;
+  EXPECT_NEAR(t.event_return(w), (3 * 1.0 - 0.1 - 0.3 + 0.2) / 8, 1e-7);
+  EXPECT_EQ(t.fouls[int(Role::striker)], 1);
+  EXPECT_EQ(t.fouls[int(Role::goalkeeper)], 1);
+  TournamentResult r;
+  r.strikers = 1, r.goalkeepers = 2, r.reward = w;
+  r.pairs = {t, EpisodeTally{}};
+  r.pairs[1].add(kEventGoal, none, 5);
+  const std::vector<double> m = r.event_return();
+  ASSERT_EQ(m.size(), 2u);
+  EXPECT_NEAR(m[1], 1.0, 1e-7);
+  // striker 0 did worse against goalkeeper 0: its strongest opponent
+  EXPECT_EQ(strongest_opponents(m, 1, 2).striker_opponents[0], 0);
+}
+
+}  // namespace
+}  // namespace foos
