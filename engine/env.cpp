@@ -161,7 +161,10 @@ static void spawn(const EnvConfig& cfg, uint64_t seed, BatchState& s, int lane, 
   const TableDesc& t = cfg.table;
   auto u = kernels::philox(seed, kernels::kStreamSpawn, id, s.episode[lane], 0);
   float x, z;
-  bool keeper_side = cfg.task == Task::game && (s.episode[lane] % 2 == 1);
+  const bool keeper_side =
+      cfg.task == Task::game &&
+      (t.game_spawns == GameSpawns::alternate ? s.episode[lane] % 2 == 1
+                                              : t.game_spawns == GameSpawns::goalkeeper);
   if (keeper_side) {
     x = t.goalkeeper.x + t.goalkeeper_spawn_distance;
     z = (2.0f * kernels::u01(u[0]) - 1.0f) * t.goalkeeper_spawn_line();

@@ -20,6 +20,7 @@ const char* kRoleNames[] = {"goalkeeper", "striker"};
 const char* kTaskNames[] = {"striker", "game"};
 const char* kActionSpaceNames[] = {"multi_discrete", "continuous"};
 const char* kTerminalShapingNames[] = {"paper", "invariant"};
+const char* kGameSpawnNames[] = {"alternate", "striker", "goalkeeper"};
 const char* kChannelNames[] = {"own_rod", "player_positions", "ball",
                                "contact", "in_range",         "opponent"};
 
@@ -150,6 +151,10 @@ void add_simulation_and_episode_keys(ConfigSchema<T>& s) {
       .number("episode.goalkeeper_spawn_half_width", &T::goalkeeper_spawn_half_width, 0, 1, "m",
               "half length of the goalkeeper's spawn line when `goalkeeper_spawn_reach` is "
               "`false`")
+      .enumeration("episode.game_spawns", &T::game_spawns, name_list(kGameSpawnNames),
+                   "where the game's episodes start: `alternate` (Fig. 9: even episodes in front "
+                   "of the striker, odd ones in front of the goalkeeper), `striker` or "
+                   "`goalkeeper` (every episode on that side: an evaluation per spawn class)")
       .number("episode.possession_limit", &T::possession_limit, 0, 3600, "s",
               "a rod that keeps the ball within its reach this long fouls and the episode ends "
               "(ITSF: 15 s; 0: no rule, the paper)");

@@ -49,6 +49,11 @@ struct RodDesc {
   std::vector<float> figure_offsets;  // m, z of each figure when the rod is centred
 };
 
+// Where the game's episodes start (Fig. 9): alternating with the episode number (even in
+// front of the striker, odd in front of the goalkeeper), or always on one side (an
+// evaluation per spawn class).
+enum class GameSpawns : int { alternate = 0, striker = 1, goalkeeper = 2 };
+
 struct TableDesc {
   // --- geometry ---
   float field_length =
@@ -111,6 +116,7 @@ struct TableDesc {
   // default table). With 0.25 m about 37 % of the keeper's spawns lie at rest where no rod
   // reaches and end `stopped` (docs/league.md, "The goalkeeper's spawn line").
   bool goalkeeper_spawn_reach = true;
+  GameSpawns game_spawns = GameSpawns::alternate;
   // s, the possession rule (ITSF: a rod may hold the ball only so long): a rod that keeps
   // the ball within its reach this long without a break fouls, and the episode ends with
   // the foul's event and reward. 0: no rule (the paper).

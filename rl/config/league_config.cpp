@@ -101,6 +101,13 @@ LeagueConfig league_preset(const std::string& name) {
     // samples per agent and iteration; quick trains half of that (3.5 minutes here).
     c.train = train_preset("throughput");
     c.rollouts_per_iteration = name == "fast" ? 300 : 150;
+    // What measured best (docs/league.md, "The game's rules and the warm start"): the
+    // policy-invariant terminal, a 3 s possession rule, selection by the events' return and
+    // the warm start. The paper preset keeps the paper's reward, start and selection.
+    c.selection = "event_return";
+    c.game = R"({"episode":{"possession_limit":3},"reward":{"terminal_shaping":"invariant"}})";
+    c.warm_start = true;
+    c.warm_start_rollouts = 100;
   } else {
     std::string all;
     for (const auto& n : league_preset_names()) all += (all.empty() ? "" : ", ") + n;

@@ -270,7 +270,7 @@ LeagueTiming LeagueRun::run(bool resume) {
   samples_done_ = samples_at_start_ =
       per_rollout * (st.done * cfg_.rollouts_per_iteration +
                      (cfg_.warm_start && st.warm_done ? cfg_.warm_start_rollouts : 0));
-  if (cfg_.warm_start && !st.warm_done) {
+  if (cfg_.warm_start && !st.warm_done && st.done == 0) {
     // from the fresh agents, whatever a warm start stopped half way left in iter-0/
     for (Role role : {Role::striker, Role::goalkeeper})
       for (int i = 0; i < cfg_.ensemble; ++i)
@@ -307,9 +307,12 @@ LeagueTiming run_league(const LeagueConfig& cfg, const std::string& dir, bool re
         throw LeagueConfigError(
             fmt::format("--resume {}: no config.json there; is it a league folder?", dir));
       c = load_league_config(p, league_preset("quick"));
-      // a folder from before the game's rules were a key played the table's own
+      // a folder from before these keys were written played the table's own rules and
+      // started from scratch, whatever its preset does now
       const std::vector<uint8_t> text = read_file_bytes(p);
-      if (!nlohmann::json::parse(text.begin(), text.end()).contains("game")) c.game = "{}";
+      const nlohmann::json written = nlohmann::json::parse(text.begin(), text.end());
+      if (!written.contains("game")) c.game = "{}";
+      if (!written.contains("warm_start")) c.warm_start = false;
     }
     validate(c, resume ? dir + "/config.json" : "league config");
   }

@@ -241,6 +241,35 @@ TEST(Spawns, EveryBallOnTheKeepersLineIsOneItCanPlay) {
   EXPECT_GT(wide.widest, 0.9f * t.goalkeeper_spawn_half_width);
 }
 
+TEST(Spawns, AGameCanStartEveryEpisodeOnOneSide) {
+  for (GameSpawns side : {GameSpawns::striker, GameSpawns::goalkeeper, GameSpawns::alternate}) {
+    EnvConfig cfg;
+    cfg.task = Task::game;
+    cfg.table.time_limit = 0.1f;  // 6 steps an episode
+    cfg.table.game_spawns = side;
+    const TableDesc& t = cfg.table;
+    const float striker_x = t.striker.x - t.striker_spawn_distance;
+    const float keeper_x = t.goalkeeper.x + t.goalkeeper_spawn_distance;
+    BatchEnv env(cfg, 16, 4);
+    env.reset(nullptr, nullptr);
+    StepOutputs o;
+    int sides[2] = {0, 0};  // episodes started in front of the striker, the goalkeeper
+    for (int k = 0; k < 60; ++k) {
+      env.step(o);
+      for (int i = 0; i < 16; ++i)
+        if (env.state().episode_step[i] == 0) {
+          const float x = env.state().px[i];
+          ASSERT_TRUE(x == striker_x || x == keeper_x) << x;
+          sides[x == keeper_x] += 1;
+        }
+    }
+    EXPECT_EQ(sides[0] + sides[1], 16 * 10);
+    EXPECT_EQ(sides[1], side == GameSpawns::striker      ? 0
+                        : side == GameSpawns::goalkeeper ? 160
+                                                         : 80);
+  }
+}
+
 // A batch state exported before the possession rule existed has no possession arrays; it
 // imports with no ball held.
 TEST(Possession, AnExportFromBeforeTheRuleImports) {

@@ -98,6 +98,36 @@ TEST(LeagueOptions, AWarmStartedLeagueResumesFromAKillInItsWarmStart) {
   test::expect_same_league(whole, killed);
 }
 
+// A league folder written before the game's rules and the warm start were keys: its
+// config.json has neither, and it resumes as it was run (the table's own rules, from
+// scratch), whatever the preset does now.
+TEST(LeagueOptions, AFolderFromBeforeTheOptionsResumesAsItWasRun) {
+  const fs::path base = test_dir();
+  fs::remove_all(base);
+  fs::create_directories(base);
+  const fs::path cfg = base / "old.json";
+  std::ofstream(cfg) << R"({"ensemble": 2, "iterations": 2, "rollouts_per_iteration": 2,
+    "episodes_per_pair": 4, "cross_episodes_per_pair": 2, "warm_start": false, "game": {},
+    "selection": "return",
+    "train": {"num_envs": 8, "n_steps_per_env": 32, "minibatch_size": 64, "n_epochs": 1,
+              "actor_layers": [8], "critic_layers": [8]}})";
+  const fs::path whole = base / "whole", old = base / "old";
+  Cmd c = run("league --no-report --config " + cfg.string() + " --out " + whole.string());
+  ASSERT_EQ(c.rc, 0) << c.out;
+  c = run("league --no-report --config " + cfg.string() + " --out " + old.string(),
+          "FOOS_LEAGUE_KILL_AT=train:2:1");
+  ASSERT_TRUE(c.killed) << c.out;
+  nlohmann::json written = read_json(old / "config.json");
+  written.erase("game");
+  written.erase("warm_start");
+  std::ofstream(old / "config.json") << written.dump(2) << "\n";
+  c = run("league --no-report --resume " + old.string());
+  ASSERT_EQ(c.rc, 0) << c.out;
+  EXPECT_FALSE(fs::exists(old / "warm-start"));
+  fs::copy_file(whole / "config.json", old / "config.json", fs::copy_options::overwrite_existing);
+  test::expect_same_league(whole, old);
+}
+
 TEST(LeagueOptions, TheGamesRulesAreAKeyOfTheLeagueConfig) {
   const LeagueConfig c = parse_league_config(
       R"({"game": {"reward": {"terminal_shaping": "invariant"},

@@ -56,7 +56,9 @@ std::string read(const fs::path& p) {
   return test::read_file_text(p);
 }
 
+// the preset's options on, the warm start at a tiny size
 const char* kTiny = R"({"ensemble": 2, "iterations": 2, "rollouts_per_iteration": 3,
+  "warm_start_rollouts": 2, "warm_start_spawns": 2, "warm_start_demos_per_spawn": 2,
   "episodes_per_pair": 8, "cross_episodes_per_pair": 4,
   "train": {"num_envs": 8, "n_steps_per_env": 32, "minibatch_size": 64, "n_epochs": 2,
             "actor_layers": [16], "critic_layers": [16]}})";
