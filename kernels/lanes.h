@@ -57,21 +57,16 @@ using FloatW = Vec<kLanes>::F;
 using MaskW = Vec<kLanes>::I;
 using IntW = Vec<kLanes>::I;
 
-// Lane count of a vector type (float or int32 lanes); 0 for anything else.
+// Lane count of a vector type (float or int32 lanes) of the widths the kernels use (8, 16
+// or 32); 0 for anything else.
+template <class V, int N>
+inline constexpr bool is_vec_of =
+    std::is_same_v<V, typename Vec<N>::F> || std::is_same_v<V, typename Vec<N>::I>;
 template <class V>
-inline constexpr int lanes_of = 0;
-template <>
-inline constexpr int lanes_of<Vec<8>::F> = 8;
-template <>
-inline constexpr int lanes_of<Vec<8>::I> = 8;
-template <>
-inline constexpr int lanes_of<Vec<16>::F> = 16;
-template <>
-inline constexpr int lanes_of<Vec<16>::I> = 16;
-template <>
-inline constexpr int lanes_of<Vec<32>::F> = 32;
-template <>
-inline constexpr int lanes_of<Vec<32>::I> = 32;
+inline constexpr int lanes_of = is_vec_of<V, 8>    ? 8
+                                : is_vec_of<V, 16> ? 16
+                                : is_vec_of<V, 32> ? 32
+                                                   : 0;
 static_assert(lanes_of<FloatW> == kLanes && lanes_of<Vec<kNarrowLanes>::F> == kNarrowLanes,
               "kLanes and kNarrowLanes are 8, 16 or 32");
 

@@ -34,25 +34,49 @@ inline void tile_to_rows_reference(const float* tile, int dim, int rows, float* 
     for (int k = 0; k < dim; ++k) dst[l * dim + k] = tile[k * N + l];
 }
 
+// One register of floats and its view as doubles, at the width this build compiles the
+// transpose for; FOOS_MM(op) names that width's intrinsic (_mm512_op or _mm256_op).
+#if defined(__AVX512F__)
+using FloatReg = __m512;
+using DoubleReg = __m512d;
+#define FOOS_MM(op) _mm512_##op
+#elif defined(__AVX2__)
+using FloatReg = __m256;
+using DoubleReg = __m256d;
+#define FOOS_MM(op) _mm256_##op
+#endif
+
+#if defined(__AVX2__)
+// Floats of a register: the transpose's block is kRegFloats x kRegFloats.
+inline constexpr int kRegFloats = int(sizeof(FloatReg) / sizeof(float));
+
+// The first two rounds of the transpose of r[0..kRegFloats), the same at both widths: a 4 x 4
+// transpose inside every 128-bit lane of each group of four rows. Afterwards u[4i + j],
+// 128-bit lane q, holds rows 4i..4i+3 of column 4q + j.
+inline void transpose_in_lanes(const FloatReg r[kRegFloats], FloatReg u[kRegFloats]) {
+  // rows 2i, 2i+1 interleaved: lane q of t[2i] = (a[4q], b[4q], a[4q+1], b[4q+1])
+  FloatReg t[kRegFloats];
+  for (int i = 0; i < kRegFloats / 2; ++i) {
+    t[2 * i] = FOOS_MM(unpacklo_ps)(r[2 * i], r[2 * i + 1]);
+    t[2 * i + 1] = FOOS_MM(unpackhi_ps)(r[2 * i], r[2 * i + 1]);
+  }
+  // pairs of those interleaved as doubles: the four rows of a group, column by column
+  for (int i = 0; i < kRegFloats / 4; ++i) {
+    DoubleReg a = FOOS_MM(castps_pd)(t[4 * i]), b = FOOS_MM(castps_pd)(t[4 * i + 1]);
+    DoubleReg c = FOOS_MM(castps_pd)(t[4 * i + 2]), d = FOOS_MM(castps_pd)(t[4 * i + 3]);
+    u[4 * i + 0] = FOOS_MM(castpd_ps)(FOOS_MM(unpacklo_pd)(a, c));
+    u[4 * i + 1] = FOOS_MM(castpd_ps)(FOOS_MM(unpackhi_pd)(a, c));
+    u[4 * i + 2] = FOOS_MM(castpd_ps)(FOOS_MM(unpacklo_pd)(b, d));
+    u[4 * i + 3] = FOOS_MM(castpd_ps)(FOOS_MM(unpackhi_pd)(b, d));
+  }
+}
+#endif
+
 #if defined(__AVX512F__)
 // In place: r[i] element j becomes r[j] element i.
 inline void transpose16x16(__m512 r[16]) {
-  __m512 t[16];
-  // rows 2i, 2i+1 interleaved: lane q of t[2i] = (a[4q], b[4q], a[4q+1], b[4q+1])
-  for (int i = 0; i < 8; ++i) {
-    t[2 * i] = _mm512_unpacklo_ps(r[2 * i], r[2 * i + 1]);
-    t[2 * i + 1] = _mm512_unpackhi_ps(r[2 * i], r[2 * i + 1]);
-  }
-  // u[4i + j], 128-bit lane q: rows 4i..4i+3 of column 4q + j
   __m512 u[16];
-  for (int i = 0; i < 4; ++i) {
-    __m512d a = _mm512_castps_pd(t[4 * i]), b = _mm512_castps_pd(t[4 * i + 1]);
-    __m512d c = _mm512_castps_pd(t[4 * i + 2]), d = _mm512_castps_pd(t[4 * i + 3]);
-    u[4 * i + 0] = _mm512_castpd_ps(_mm512_unpacklo_pd(a, c));
-    u[4 * i + 1] = _mm512_castpd_ps(_mm512_unpackhi_pd(a, c));
-    u[4 * i + 2] = _mm512_castpd_ps(_mm512_unpacklo_pd(b, d));
-    u[4 * i + 3] = _mm512_castpd_ps(_mm512_unpackhi_pd(b, d));
-  }
+  transpose_in_lanes(r, u);
   // column 4q + j = (u[j][q], u[4 + j][q], u[8 + j][q], u[12 + j][q]) by 128-bit lanes
   for (int j = 0; j < 4; ++j) {
     __m512 lo01 = _mm512_shuffle_f32x4(u[j], u[4 + j], _MM_SHUFFLE(1, 0, 1, 0));
@@ -65,27 +89,11 @@ inline void transpose16x16(__m512 r[16]) {
     r[12 + j] = _mm512_shuffle_f32x4(lo23, hi23, _MM_SHUFFLE(3, 1, 3, 1));
   }
 }
-#endif
-
-#if defined(__AVX2__) && !defined(__AVX512F__)
+#elif defined(__AVX2__)
 // In place: r[i] element j becomes r[j] element i.
 inline void transpose8x8(__m256 r[8]) {
-  // lane q (of 2) of t[2i], t[2i+1]: rows 2i, 2i+1 interleaved
-  __m256 t[8];
-  for (int i = 0; i < 4; ++i) {
-    t[2 * i] = _mm256_unpacklo_ps(r[2 * i], r[2 * i + 1]);
-    t[2 * i + 1] = _mm256_unpackhi_ps(r[2 * i], r[2 * i + 1]);
-  }
-  // u[4i + j], 128-bit lane q: rows 4i..4i+3 of column 4q + j
   __m256 u[8];
-  for (int i = 0; i < 2; ++i) {
-    __m256d a = _mm256_castps_pd(t[4 * i]), b = _mm256_castps_pd(t[4 * i + 1]);
-    __m256d c = _mm256_castps_pd(t[4 * i + 2]), d = _mm256_castps_pd(t[4 * i + 3]);
-    u[4 * i + 0] = _mm256_castpd_ps(_mm256_unpacklo_pd(a, c));
-    u[4 * i + 1] = _mm256_castpd_ps(_mm256_unpackhi_pd(a, c));
-    u[4 * i + 2] = _mm256_castpd_ps(_mm256_unpacklo_pd(b, d));
-    u[4 * i + 3] = _mm256_castpd_ps(_mm256_unpackhi_pd(b, d));
-  }
+  transpose_in_lanes(r, u);
   // column 4q + j = (u[j] lane q, u[4 + j] lane q)
   for (int j = 0; j < 4; ++j) {
     r[j] = _mm256_permute2f128_ps(u[j], u[4 + j], 0x20);
@@ -93,6 +101,8 @@ inline void transpose8x8(__m256 r[8]) {
   }
 }
 #endif
+
+#undef FOOS_MM
 
 // dst[l * dim + k] = tile[k * N + l] for l < rows <= N, k < dim.
 template <int N>
