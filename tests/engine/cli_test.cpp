@@ -9,6 +9,7 @@
 #include <sstream>
 #include <string>
 #include "kernels/lanes.h"
+#include "tests/file_text.h"
 
 namespace {
 
@@ -145,10 +146,9 @@ TEST(Cli, ConfigReferenceIsDocumented) {
   // and meaning come from the one schema that also parses the file
   auto r = run("config --reference");
   ASSERT_EQ(r.code, 0);
-  std::ifstream in(std::string(FOOS_SOURCE_DIR) + "/docs/config.md");
-  std::stringstream doc;
-  doc << in.rdbuf();
-  EXPECT_NE(doc.str().find(r.out), std::string::npos)
+  const std::string doc =
+      foos::test::read_file_text(std::string(FOOS_SOURCE_DIR) + "/docs/config.md");
+  EXPECT_NE(doc.find(r.out), std::string::npos)
       << "docs/config.md does not hold the output of foos config --reference; paste it:\n"
       << r.out;
   int keys = 0;

@@ -10,6 +10,7 @@
 
 #include "checkpoint_fixtures.h"
 #include "rl/files/checkpoint_io.h"
+#include "tests/file_text.h"
 
 namespace foos {
 namespace {
@@ -32,10 +33,7 @@ CliResult run_foos(const std::string& args, const std::string& dir) {
   while ((n = std::fread(buf, 1, sizeof buf, p)) > 0) r.out.append(buf, n);
   int status = ::pclose(p);
   r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  std::ifstream e(err_path);
-  std::stringstream ss;
-  ss << e.rdbuf();
-  r.err = ss.str();
+  r.err = test::read_file_text(err_path);
   return r;
 }
 

@@ -142,12 +142,7 @@ int run(const std::string& args, std::string* output = nullptr) {
                             ::testing::UnitTest::GetInstance()->current_test_info()->name());
 }
 
-std::string read_text(const fs::path& p) {
-  std::ifstream f(p);
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return ss.str();
-}
+using test::read_file_text;
 
 // SHA-256 and mtime of every file of the runs, keyed by path.
 std::map<std::string, std::pair<std::string, fs::file_time_type>> snapshot(const fs::path& dir) {
@@ -180,11 +175,11 @@ TEST(FoosExperiment, RunsEndToEndResumesAndRefusesAnotherExperiment) {
                 std::string(v) == "initial"
                     ? (std::vector<std::string>{"own_rod", "ball"})
                     : (std::vector<std::string>{"own_rod", "player_positions", "ball"}));
-      const auto cfg = nlohmann::json::parse(read_text(r / "config.json"));
+      const auto cfg = nlohmann::json::parse(read_file_text(r / "config.json"));
       EXPECT_EQ(cfg.at("seed").get<int>(), s);
       EXPECT_EQ(cfg.at("threads").get<int>(), 1);
     }
-  const auto summary = nlohmann::json::parse(read_text(dir / "summary.json"));
+  const auto summary = nlohmann::json::parse(read_file_text(dir / "summary.json"));
   EXPECT_EQ(summary.at("experiment"), "obs-players");
   ASSERT_EQ(summary.at("variants").size(), 2u);
   for (const auto& v : summary.at("variants")) {
@@ -200,10 +195,10 @@ TEST(FoosExperiment, RunsEndToEndResumesAndRefusesAnotherExperiment) {
     EXPECT_GE(g.at("mean").get<double>(), g.at("min").get<double>());
     EXPECT_LE(g.at("mean").get<double>(), g.at("max").get<double>());
   }
-  const std::string csv = read_text(dir / "summary.csv");
+  const std::string csv = read_file_text(dir / "summary.csv");
   EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 5);  // header + 2 variants x 2 metrics
   EXPECT_EQ(csv.rfind("experiment,budget,samples,variant,label,group,metric,seeds,", 0), 0u);
-  const std::string html = read_text(dir / "report.html");
+  const std::string html = read_file_text(dir / "report.html");
   EXPECT_NE(html.find("<svg"), std::string::npos);
   EXPECT_NE(html.find("class=\"band\""), std::string::npos);
   EXPECT_NE(html.find("initial (own_rod, ball)"), std::string::npos);
@@ -211,9 +206,9 @@ TEST(FoosExperiment, RunsEndToEndResumesAndRefusesAnotherExperiment) {
   // Resume: one run lost its agent.ckpt, its eval.json and its last checkpoint (as if it
   // was killed after rollout 1), another run is gone. The re-run skips the others.
   const auto before = snapshot(dir);
-  const std::string summary_before = read_text(dir / "summary.json");
+  const std::string summary_before = read_file_text(dir / "summary.json");
   const fs::path cut = dir / "initial" / "seed-2", gone = dir / "players" / "seed-1";
-  const std::string cut_csv = read_text(cut / "progress.csv");
+  const std::string cut_csv = read_file_text(cut / "progress.csv");
   const auto cut_params = load_agent_checkpoint((cut / "agent.ckpt").string()).params;
   const auto gone_params = load_agent_checkpoint((gone / "agent.ckpt").string()).params;
   fs::remove(cut / "agent.ckpt");
@@ -243,21 +238,21 @@ TEST(FoosExperiment, RunsEndToEndResumesAndRefusesAnotherExperiment) {
   };
   EXPECT_TRUE(same(resumed.params, cut_params));
   EXPECT_TRUE(same(retrained.params, gone_params));
-  const std::string cut_csv_after = read_text(cut / "progress.csv");
+  const std::string cut_csv_after = read_file_text(cut / "progress.csv");
   EXPECT_EQ(std::count(cut_csv.begin(), cut_csv.end(), '\n'),
             std::count(cut_csv_after.begin(), cut_csv_after.end(), '\n'));
-  EXPECT_EQ(read_text(dir / "summary.json"), summary_before);
+  EXPECT_EQ(read_file_text(dir / "summary.json"), summary_before);
 
   // A third run with everything done trains nothing.
   ASSERT_EQ(run(cmd, &out), 0) << out;
   EXPECT_NE(out.find("4 done, 0 to resume, 0 to evaluate, 0 fresh"), std::string::npos) << out;
   // A finished run without its eval.json is only evaluated (deterministically: the same file).
   const fs::path ev = dir / "players" / "seed-2" / "eval.json";
-  const std::string eval_before = read_text(ev);
+  const std::string eval_before = read_file_text(ev);
   fs::remove(ev);
   ASSERT_EQ(run(cmd, &out), 0) << out;
   EXPECT_NE(out.find("3 done, 0 to resume, 1 to evaluate, 0 fresh"), std::string::npos) << out;
-  EXPECT_EQ(read_text(ev), eval_before);
+  EXPECT_EQ(read_file_text(ev), eval_before);
   // One killed after its final checkpoint and evaluation, before its report.html, gets the
   // report (and the same eval.json) on the next run.
   const fs::path rep = dir / "initial" / "seed-1" / "report.html";
@@ -265,7 +260,7 @@ TEST(FoosExperiment, RunsEndToEndResumesAndRefusesAnotherExperiment) {
   ASSERT_EQ(run(cmd, &out), 0) << out;
   EXPECT_NE(out.find("3 done, 0 to resume, 1 to evaluate, 0 fresh"), std::string::npos) << out;
   EXPECT_TRUE(fs::exists(rep));
-  EXPECT_EQ(read_text(ev), eval_before);
+  EXPECT_EQ(read_file_text(ev), eval_before);
 
   // Another experiment, seed set or budget in the same folder: refused, naming DIR and key.
   EXPECT_EQ(run("experiment obs-binary --seeds 2 --samples 4096 --out " + dir.string(), &out), 2);

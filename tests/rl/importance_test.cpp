@@ -33,12 +33,7 @@ using test::striker_env;
 
 namespace fs = std::filesystem;
 
-std::string read_text(const fs::path& p) {
-  std::ifstream f(p);
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return ss.str();
-}
+using test::read_file_text;
 
 int run(const std::string& args, std::string* out) {
   return test::run_foos(args, out,
@@ -122,12 +117,12 @@ TEST(FoosExperiment, ObsImportanceRunsEndToEndAndResumesThenDropWorstRetrains) {
   ASSERT_EQ(run(cmd, &out), 0) << out;
   for (int s : {1, 2}) {
     const fs::path r = dir / "players" / ("seed-" + std::to_string(s));
-    const auto h = nlohmann::json::parse(read_text(r / "obs_histograms.json"));
+    const auto h = nlohmann::json::parse(read_file_text(r / "obs_histograms.json"));
     EXPECT_EQ(h.at("rows").get<int64_t>(), 4096 + 1);  // every observation the learner saw
     EXPECT_EQ(h.at("dims").get<int>(), 11);
     EXPECT_EQ(h.at("channels"), (std::vector<std::string>{"own_rod", "player_positions", "ball"}));
   }
-  const auto imp = nlohmann::json::parse(read_text(dir / "importance.json"));
+  const auto imp = nlohmann::json::parse(read_file_text(dir / "importance.json"));
   EXPECT_EQ(imp.at("experiment"), "obs-importance");
   EXPECT_EQ(imp.at("episodes_per_perturbation").get<int>(), 4);
   ASSERT_EQ(imp.at("channels").size(), 3u);
@@ -142,10 +137,10 @@ TEST(FoosExperiment, ObsImportanceRunsEndToEndAndResumesThenDropWorstRetrains) {
     if (m > worst) worst = m, worst_name = c.at("name");
   }
   EXPECT_EQ(imp.at("worst_channel"), worst_name);
-  const std::string csv = read_text(dir / "importance.csv");
+  const std::string csv = read_file_text(dir / "importance.csv");
   EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 1 + 3 + 11);
   EXPECT_EQ(csv.rfind("experiment,budget,samples,episodes,level,name,agents,score_mean,", 0), 0u);
-  const std::string html = read_text(dir / "report.html");
+  const std::string html = read_file_text(dir / "report.html");
   EXPECT_NE(html.find("Importance scores (Fig. 4)"), std::string::npos);
   size_t bars = 0, dots = 0;
   for (size_t p = 0; (p = html.find("class=\"bar\"", p)) != std::string::npos; ++p) ++bars;
@@ -154,21 +149,21 @@ TEST(FoosExperiment, ObsImportanceRunsEndToEndAndResumesThenDropWorstRetrains) {
   EXPECT_EQ(dots, 6u);  // 3 channels x 2 agents
 
   // interrupted: a run lost its agent.ckpt, its last checkpoint, its histograms and eval.json
-  const std::string imp_before = read_text(dir / "importance.json");
+  const std::string imp_before = read_file_text(dir / "importance.json");
   const fs::path cut = dir / "players" / "seed-2";
-  const std::string hist_before = read_text(cut / "obs_histograms.json");
+  const std::string hist_before = read_file_text(cut / "obs_histograms.json");
   fs::remove(cut / "agent.ckpt");
   fs::remove(cut / "eval.json");
   fs::remove(cut / "obs_histograms.json");
   ASSERT_TRUE(fs::remove(cut / "checkpoints" / "ckpt-000000002.ckpt"));
   ASSERT_EQ(run(cmd, &out), 0) << out;
   EXPECT_NE(out.find("1 done, 1 to resume, 0 to evaluate, 0 fresh"), std::string::npos) << out;
-  EXPECT_EQ(read_text(cut / "obs_histograms.json"), hist_before);  // from the trainer state
-  EXPECT_EQ(read_text(dir / "importance.json"), imp_before);
+  EXPECT_EQ(read_file_text(cut / "obs_histograms.json"), hist_before);  // from the trainer state
+  EXPECT_EQ(read_file_text(dir / "importance.json"), imp_before);
   // the histograms file gone from a finished run: the checkpoint's trainer state has them
   fs::remove(cut / "obs_histograms.json");
   ASSERT_EQ(run(cmd, &out), 0) << out;
-  EXPECT_EQ(read_text(dir / "importance.json"), imp_before);
+  EXPECT_EQ(read_file_text(dir / "importance.json"), imp_before);
 
   // obs-drop-worst: without --importance, or with a folder holding no result: clear errors
   const std::string dcmd =
@@ -201,17 +196,17 @@ TEST(FoosExperiment, ObsImportanceRunsEndToEndAndResumesThenDropWorstRetrains) {
   // with it: the full space against the space without the worst channel
   ASSERT_EQ(run(dcmd + " --importance " + dir.string(), &out), 0) << out;
   EXPECT_NE(out.find("dropping '" + worst_name + "'"), std::string::npos) << out;
-  const auto plan = nlohmann::json::parse(read_text(drop / "experiment.json"));
+  const auto plan = nlohmann::json::parse(read_file_text(drop / "experiment.json"));
   EXPECT_EQ(plan.at("drop_channel"), worst_name);
   const auto table =
-      nlohmann::json::parse(read_text(drop / ("without-" + worst_name) / "table-config.json"));
+      nlohmann::json::parse(read_file_text(drop / ("without-" + worst_name) / "table-config.json"));
   const auto ch = table.at("observation").at("channels").get<std::vector<std::string>>();
   EXPECT_EQ(ch.size(), 2u);
   EXPECT_EQ(std::find(ch.begin(), ch.end(), worst_name), ch.end());
   const auto k =
       load_agent_checkpoint((drop / ("without-" + worst_name) / "seed-1" / "agent.ckpt").string());
   EXPECT_EQ(k.channels, ch);
-  const auto summary = nlohmann::json::parse(read_text(drop / "summary.json"));
+  const auto summary = nlohmann::json::parse(read_file_text(drop / "summary.json"));
   ASSERT_EQ(summary.at("variants").size(), 2u);
   EXPECT_EQ(summary.at("variants")[0].at("variant"), "full");
   fs::remove_all(dir);

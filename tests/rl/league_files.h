@@ -10,14 +10,9 @@
 #include <string>
 #include <vector>
 
-namespace foos::test {
+#include "tests/file_text.h"
 
-inline std::string read_file_text(const std::filesystem::path& p) {
-  std::ifstream f(p, std::ios::binary);
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return ss.str();
-}
+namespace foos::test {
 
 // progress.csv without its timing columns (wall_s, time/fps, sim_s, inference_s, update_s)
 inline std::string without_timings(const std::string& csv) {

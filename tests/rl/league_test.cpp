@@ -42,10 +42,7 @@ Cmd run(const std::string& args, const std::string& env = "") {
   Cmd c;
   c.killed = WIFSIGNALED(rc) || (WIFEXITED(rc) && WEXITSTATUS(rc) == 128 + 9);
   c.rc = WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
-  std::ifstream f(log);
-  std::stringstream ss;
-  ss << f.rdbuf();
-  c.out = ss.str();
+  c.out = test::read_file_text(log);
   return c;
 }
 
@@ -108,11 +105,9 @@ TEST(League, TinyLeagueResumesAfterKillsWithTheFilesOfAnUninterruptedRun) {
 }
 
 TEST(League, EveryKeyIsDocumentedInLeagueMd) {
-  std::ifstream f(std::string(FOOS_SOURCE_DIR) + "/docs/league.md");
-  std::stringstream ss;
-  ss << f.rdbuf();
+  const std::string doc = read(std::string(FOOS_SOURCE_DIR) + "/docs/league.md");
   const std::string ref = league_config_reference_markdown();
-  EXPECT_NE(ss.str().find(ref), std::string::npos)
+  EXPECT_NE(doc.find(ref), std::string::npos)
       << "docs/league.md lacks foos config --reference league:\n"
       << ref;
   const auto j = nlohmann::json::parse(league_config_to_json(league_preset("quick")));

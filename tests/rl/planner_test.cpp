@@ -276,10 +276,8 @@ TEST(FoosPlan, PlansWritesDemonstrationsAndTrainPretrainsOnThem) {
   const nlohmann::json c = nlohmann::json::parse(std::ifstream(fs::path(run_dir) / "config.json"));
   EXPECT_EQ(c["pretrain"], demos);
   if (fs::exists(fs::path(run_dir) / "report.html")) {  // builds with view/ write the report
-    std::ifstream f(fs::path(run_dir) / "report.html");
-    std::stringstream ss;
-    ss << f.rdbuf();
-    EXPECT_NE(ss.str().find("Imitation warm start"), std::string::npos);
+    EXPECT_NE(test::read_file_text(fs::path(run_dir) / "report.html").find("Imitation warm start"),
+              std::string::npos);
   }
 
   // a random goalkeeper is refused (its sequences would not replay), a bad file is named

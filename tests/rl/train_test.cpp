@@ -93,10 +93,8 @@ TEST(TrainConfig, BadKeysAndValuesNameTheFileAndTheKey) {
 TEST(TrainConfig, EveryKeyIsDocumentedInTrainingMd) {
   // docs/training.md holds the schema's reference verbatim, and the schema covers every key
   // a run's config.json holds
-  std::ifstream f(std::string(FOOS_SOURCE_DIR) + "/docs/training.md");
-  std::stringstream ss;
-  ss << f.rdbuf();
-  const std::string doc = ss.str(), ref = train_config_reference_markdown();
+  const std::string doc = test::read_file_text(std::string(FOOS_SOURCE_DIR) + "/docs/training.md");
+  const std::string ref = train_config_reference_markdown();
   ASSERT_FALSE(doc.empty());
   EXPECT_NE(doc.find(ref), std::string::npos)
       << "docs/training.md lacks foos config --reference train:\n"

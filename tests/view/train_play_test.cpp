@@ -18,6 +18,7 @@
 
 #include "rl/agents/play.h"
 #include "rl/files/checkpoint_io.h"
+#include "tests/file_text.h"
 #include "view/replay.h"
 
 namespace foos {
@@ -41,12 +42,7 @@ CmdResult run_foos(const std::string& args) {
   return r;
 }
 
-std::string read_text(const fs::path& p) {
-  std::ifstream f(p);
-  std::stringstream s;
-  s << f.rdbuf();
-  return s.str();
-}
+using test::read_file_text;
 
 // The columns of progress.csv that do not measure time: they must not depend on recording.
 std::vector<std::vector<std::string>> training_columns(const fs::path& csv) {
@@ -140,7 +136,7 @@ TEST_F(TrainPlay, RecordsReplaysOfEveryKthRolloutThatReplayExactly) {
 TEST_F(TrainPlay, WritesTheReportWithChartsAndRecordedEpisodes) {
   const fs::path html = run_dir() / "report.html";
   ASSERT_TRUE(fs::exists(html));
-  const std::string s = read_text(html);
+  const std::string s = read_file_text(html);
   EXPECT_NE(s.find("<svg"), std::string::npos);
   EXPECT_NE(s.find("data:image/gif;base64,"), std::string::npos);
   // every recorded rollout got its GIF (the report renders all replays of the folder)
