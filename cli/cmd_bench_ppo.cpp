@@ -124,8 +124,8 @@ Measure measure_update(int obs_dim, const Case& c, int threads, int repeats) {
     adv[i] = float(rng.normal());
     ret[i] = val[i] + adv[i];
   }
-  RolloutData data{N,           obs.data(), bins.data(), nullptr,
-                   logp.data(), val.data(), adv.data(),  ret.data()};
+  StepRows data{N,       obs_dim,     K,          obs.data(), bins.data(),
+                nullptr, logp.data(), val.data(), adv.data(), ret.data()};
   TrainConfig cfg;  // the PPO keys at their defaults, ent_coef 0.01
   cfg.n_epochs = c.epochs;
   cfg.minibatch_size = c.minibatch;

@@ -12,11 +12,11 @@
 
 namespace foos {
 
-// Steps as row-major arrays: observations [N][D], actions [N][K] (multi-discrete bins or
+// N steps as row-major arrays: observations [N][D], actions [N][K] (multi-discrete bins or
 // continuous values), and per step the old log-probability, value, advantage and return
 // (those not given are left out of the minibatch).
 struct StepRows {
-  int D = 0, K = 0;
+  int N = 0, D = 0, K = 0;
   const float* obs = nullptr;
   const int32_t* bins = nullptr;
   const float* values = nullptr;

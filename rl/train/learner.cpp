@@ -28,17 +28,15 @@ void RolloutBuffer::allocate(int T_, int E_, int D_, int K_, bool discrete_) {
   last_values.assign(E, 0.0f);
 }
 
-RolloutData RolloutBuffer::data() const {
-  RolloutData d;
-  d.N = T * E;
-  d.obs = obs.data();
-  d.act_bins = discrete ? bins.data() : nullptr;
-  d.act_values = discrete ? nullptr : actions.data();
-  d.logp = logp.data();
-  d.values = values.data();
-  d.advantages = advantages.data();
-  d.returns = returns.data();
-  return d;
+StepRows RolloutBuffer::data() const {
+  StepRows r;
+  r.N = T * E, r.D = D, r.K = K;
+  r.obs = obs.data();
+  r.bins = discrete ? bins.data() : nullptr;
+  r.values = discrete ? nullptr : actions.data();
+  r.logp = logp.data(), r.old_values = values.data();
+  r.advantages = advantages.data(), r.returns = returns.data();
+  return r;
 }
 
 Learner::Learner(Agent agent, Role role, int match, int begin, const TrainConfig& cfg)

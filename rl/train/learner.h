@@ -38,7 +38,7 @@ struct RolloutBuffer {
   std::vector<uint8_t> terminated, truncated, done, events;         // [T][E]
   AlignedVector<float> last_values;                                 // [E]
   void allocate(int T, int E, int D, int K, bool discrete);
-  RolloutData data() const;
+  StepRows data() const;  // the rollout as ppo_update reads it
 };
 
 class Learner {

@@ -54,7 +54,7 @@ double clipped_step(ActorCritic<float>& net, Adam& adam, const TrainConfig& cfg,
 }
 
 // The metrics SB3 logs, from the sums of the minibatches run.
-void finish_metrics(const UpdateSums& u, const ActorCritic<float>& net, const RolloutData& data,
+void finish_metrics(const UpdateSums& u, const ActorCritic<float>& net, const StepRows& rollout,
                     const TrainConfig& cfg, PpoMetrics* m) {
   const double nan = std::numeric_limits<double>::quiet_NaN();
   m->policy_gradient_loss = u.count ? u.pg / u.count : nan;
@@ -63,7 +63,7 @@ void finish_metrics(const UpdateSums& u, const ActorCritic<float>& net, const Ro
   m->clip_fraction = u.count ? u.cf / u.count : nan;
   m->approx_kl = u.kl_count ? u.kl_epoch / u.kl_count : nan;
   m->grad_norm = m->minibatches ? u.gn / m->minibatches : nan;
-  m->explained_variance = explained_variance(data.values, data.returns, data.N);
+  m->explained_variance = explained_variance(rollout.old_values, rollout.returns, rollout.N);
   m->learning_rate = cfg.learning_rate;
   m->clip_range = cfg.clip_range;
   m->clip_range_vf = cfg.clip_range_vf > 0 ? cfg.clip_range_vf : nan;
@@ -80,22 +80,17 @@ void finish_metrics(const UpdateSums& u, const ActorCritic<float>& net, const Ro
 
 }  // namespace
 
-PpoMetrics ppo_update(ActorCritic<float>& net, Adam& adam, Rng& rng, const RolloutData& data,
+PpoMetrics ppo_update(ActorCritic<float>& net, Adam& adam, Rng& rng, const StepRows& rollout,
                       const TrainConfig& cfg, PpoScratch& s, int64_t& n_updates) {
   const PpoLossConfig loss = ppo_loss_config(cfg);
   const bool parallel = cfg.threads > 1;
   const NetSpec& spec = net.spec();
-  const int N = data.N, D = spec.obs_dim, K = spec.action_components();
+  const int N = rollout.N, D = spec.obs_dim, K = spec.action_components();
   const bool discrete = spec.head == HeadKind::multi_discrete;
   const int mbs = std::max(1, std::min(cfg.minibatch_size, N));
   net.reserve(mbs);
   s.mb.resize(mbs, D, K, discrete);
   s.perm.resize(N);
-  StepRows rows;
-  rows.D = D, rows.K = K;
-  rows.obs = data.obs, rows.bins = data.act_bins, rows.values = data.act_values;
-  rows.logp = data.logp, rows.old_values = data.values, rows.advantages = data.advantages;
-  rows.returns = data.returns;
 
   PpoMetrics m;
   UpdateSums u;
@@ -108,7 +103,7 @@ PpoMetrics ppo_update(ActorCritic<float>& net, Adam& adam, Rng& rng, const Rollo
     u.kl_count = 0;
     for (int start = 0; start < N; start += mbs) {
       const int M = std::min(mbs, N - start);
-      s.mb.gather(rows, &s.perm[size_t(start)], M);
+      s.mb.gather(rollout, &s.perm[size_t(start)], M);
       const PpoLossTerms t = net.ppo_loss(s.mb.view(M), loss, true, parallel);
       u.pg += t.policy_loss;
       u.vl += t.value_loss;
@@ -130,7 +125,7 @@ PpoMetrics ppo_update(ActorCritic<float>& net, Adam& adam, Rng& rng, const Rollo
     ++n_updates;
     ++m.epochs_run;
   }
-  finish_metrics(u, net, data, cfg, &m);
+  finish_metrics(u, net, rollout, cfg, &m);
   m.n_updates = n_updates;
   return m;
 }

@@ -15,18 +15,6 @@
 
 namespace foos {
 
-// A full rollout, flattened in [n_steps][num_envs] order: N = n_steps * num_envs samples.
-struct RolloutData {
-  int N = 0;
-  const float* obs = nullptr;         // [N][obs_dim], normalised as the policy saw them
-  const int32_t* act_bins = nullptr;  // [N][k] (multi_discrete)
-  const float* act_values = nullptr;  // [N][dim] (continuous, unclipped)
-  const float* logp = nullptr;        // [N]
-  const float* values = nullptr;      // [N]
-  const float* advantages = nullptr;  // [N]
-  const float* returns = nullptr;     // [N]
-};
-
 // Logged per update, under SB3's names (train/...).
 struct PpoMetrics {
   double policy_gradient_loss = 0, value_loss = 0, entropy_loss = 0;
@@ -45,11 +33,13 @@ struct PpoScratch {
   std::vector<uint32_t> perm;
 };
 
-// n_epochs passes over the rollout, each with a fresh permutation and contiguous
-// minibatches (the last one shorter when minibatch_size does not divide N). n_updates is
-// the running total, incremented once per epoch as SB3 does. The actor and the critic update
-// as two TBB tasks when cfg.threads > 1.
-PpoMetrics ppo_update(ActorCritic<float>& net, Adam& adam, Rng& rng, const RolloutData& data,
+// n_epochs passes over the rollout, each with a fresh permutation and contiguous minibatches
+// (the last one shorter when minibatch_size does not divide N). The rollout is flattened in
+// [n_steps][num_envs] order (N = n_steps * num_envs steps), its observations normalised as
+// the policy saw them, continuous actions unclipped, every per-step array given. n_updates
+// is the running total, incremented once per epoch as SB3 does. The actor and the critic
+// update as two TBB tasks when cfg.threads > 1.
+PpoMetrics ppo_update(ActorCritic<float>& net, Adam& adam, Rng& rng, const StepRows& rollout,
                       const TrainConfig& cfg, PpoScratch& scratch, int64_t& n_updates);
 // The loss's settings of a training config (clip ranges, coefficients, normalisation).
 PpoLossConfig ppo_loss_config(const TrainConfig& cfg);

@@ -517,8 +517,8 @@ double run_tiny_task(HeadKind head, uint64_t seed, int iterations,
     }
     compute_gae(T, E, rew.data(), val.data(), done.data(), last.data(), 0.99, 0.95, adv.data(),
                 ret.data());
-    RolloutData data{N,           obs.data(), bins.data(), act_v.data(),
-                     logp.data(), val.data(), adv.data(),  ret.data()};
+    StepRows data{N,           3,          1,          obs.data(), bins.data(), act_v.data(),
+                  logp.data(), val.data(), adv.data(), ret.data()};
     ppo_update(net, adam, rng, data, cfg, scratch, n_updates);
   }
   if (final_params) *final_params = net.params;
@@ -566,8 +566,8 @@ TEST(PpoUpdate, TargetKlStopsEarlyAndCountsEpochs) {
     adv[i] = float(bins[i] == 0 ? 5 : -1);
     ret[i] = val[i] + adv[i];
   }
-  RolloutData data{N,           obs.data(), bins.data(), nullptr,
-                   logp.data(), val.data(), adv.data(),  ret.data()};
+  StepRows data{N,       2,           1,          obs.data(), bins.data(),
+                nullptr, logp.data(), val.data(), adv.data(), ret.data()};
   TrainConfig cfg;
   cfg.learning_rate = 0.05;
   cfg.minibatch_size = 32;
