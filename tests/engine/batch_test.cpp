@@ -333,12 +333,19 @@ TEST(Rewards, GoalAndBehindStrikerAndExactZeroSum) {
   EXPECT_GT(behind, 10);
 }
 
+// The default table in `task` with the observation channels `channels`, in that order.
+EnvConfig with_channels(Task task, std::vector<Channel> channels) {
+  EnvConfig cfg;
+  cfg.task = task;
+  cfg.channels = std::move(channels);
+  return cfg;
+}
+
 TEST(Observations, StayWithinTheirEncodings) {
   for (Task task : {Task::striker, Task::game}) {
-    EnvConfig cfg;
-    cfg.task = task;
-    cfg.channels = {Channel::own_rod, Channel::player_positions, Channel::ball,
-                    Channel::contact, Channel::in_range,         Channel::opponent};
+    const EnvConfig cfg =
+        with_channels(task, {Channel::own_rod, Channel::player_positions, Channel::ball,
+                             Channel::contact, Channel::in_range, Channel::opponent});
     const int E = 128;
     BatchEnv env(cfg, E, 4);
     ASSERT_EQ(env.obs_dim(Role::striker), 4 + 3 + 4 + 1 + 1 + 4);
@@ -390,10 +397,9 @@ TEST(Observations, StayWithinTheirEncodings) {
 // and it writes nothing past the last environment's row.
 TEST(Observations, ChunkWriterEqualsRowWriter) {
   for (Task task : {Task::striker, Task::game}) {
-    EnvConfig cfg;
-    cfg.task = task;
-    cfg.channels = {Channel::ball,     Channel::in_range,         Channel::own_rod,
-                    Channel::opponent, Channel::player_positions, Channel::contact};
+    const EnvConfig cfg =
+        with_channels(task, {Channel::ball, Channel::in_range, Channel::own_rod, Channel::opponent,
+                             Channel::player_positions, Channel::contact});
     const int E = 2 * lanes::kLanes + 5;
     BatchEnv env(cfg, E, 8);
     std::vector<float> obs[2];
