@@ -31,13 +31,9 @@ EnvConfig striker_task() {
   return cfg;
 }
 
+// A search small enough for a test: 512 sequences, 4 iterations, one thread.
 PlanConfig small_plan() {
-  PlanConfig pc;
-  pc.population = 512;
-  pc.iterations = 4;
-  pc.threads = 1;
-  pc.seed = 3;
-  return pc;
+  return {.population = 512, .iterations = 4, .seed = 3, .threads = 1};
 }
 
 // Plays `seq` from `start` in a batch of one environment; the first episode's events and

@@ -80,17 +80,19 @@ ActorCritic<double> check_net(HeadKind head, Rng& rng) {
   return net;
 }
 
+// The loss over `b`, its gradient accumulated into net.grads from zero.
+PpoLossTerms loss_and_gradient(ActorCritic<double>& net, const Batch& b, const PpoLossConfig& cfg) {
+  std::fill(net.grads.begin(), net.grads.end(), 0.0);
+  return net.ppo_loss(b.view(), cfg, true, false);
+}
+
 void gradient_check(HeadKind head) {
   Rng rng(7);
   ActorCritic<double> net = check_net(head, rng);
   Batch b = make_batch(net, 9, rng);
-  PpoLossConfig cfg;
-  cfg.ent_coef = 0.05;
-  cfg.vf_coef = 0.7;
-  cfg.clip_range = 0.2;
-  cfg.clip_range_vf = 0.2;
-  std::fill(net.grads.begin(), net.grads.end(), 0.0);
-  const PpoLossTerms t0 = net.ppo_loss(b.view(), cfg, true, false);
+  const PpoLossConfig cfg{
+      .clip_range = 0.2, .clip_range_vf = 0.2, .ent_coef = 0.05, .vf_coef = 0.7};
+  const PpoLossTerms t0 = loss_and_gradient(net, b, cfg);
   ASSERT_GT(t0.clip_fraction, 0.0);  // the clipped branch is exercised
   ASSERT_LT(t0.clip_fraction, 1.0);
   const auto analytic = net.grads;
@@ -221,13 +223,8 @@ TEST(PpoLoss, HandDerivedValuesOnATinyBatch) {
   b.old_values = {0.0, 0.4};  // V - old = 0.5 (clipped to 0.2) and 0.1
   b.adv = {1.0, 3.0};         // normalised: mean 2, unbiased std sqrt(2)
   b.ret = {1.0, 0.0};
-  PpoLossConfig cfg;
-  cfg.clip_range = 0.2;
-  cfg.clip_range_vf = 0.2;
-  cfg.ent_coef = 0.01;
-  cfg.vf_coef = 0.5;
-  std::fill(net.grads.begin(), net.grads.end(), 0.0);
-  const PpoLossTerms t = net.ppo_loss(b.view(), cfg, true, false);
+  PpoLossConfig cfg{.clip_range = 0.2, .clip_range_vf = 0.2, .ent_coef = 0.01, .vf_coef = 0.5};
+  const PpoLossTerms t = loss_and_gradient(net, b, cfg);
   const double a0 = -1.0 / (std::sqrt(2.0) + 1e-8), a1 = -a0;
   // sample 0: min(a0 1.5, a0 1.2) = 1.5 a0; sample 1: a1
   const double pg = -(1.5 * a0 + a1) / 2;
@@ -250,8 +247,7 @@ TEST(PpoLoss, HandDerivedValuesOnATinyBatch) {
   // the weights see obs * the bias gradient of each sample; without value clipping sample 0
   // contributes to the value weight too
   cfg.clip_range_vf = 0;
-  std::fill(net.grads.begin(), net.grads.end(), 0.0);
-  const PpoLossTerms u = net.ppo_loss(b.view(), cfg, true, false);
+  const PpoLossTerms u = loss_and_gradient(net, b, cfg);
   EXPECT_NEAR(u.value_loss, (0.25 + 0.25) / 2, 1e-12);
   EXPECT_NEAR(net.grads[cl.w], 0.5 * (-2 * 0.5 * 0.3 - 2 * -0.5 * -0.7) / 2, 1e-12);
 }
