@@ -11,13 +11,11 @@
 namespace foos {
 
 PpoLossConfig ppo_loss_config(const TrainConfig& cfg) {
-  PpoLossConfig l;
-  l.clip_range = cfg.clip_range;
-  l.clip_range_vf = cfg.clip_range_vf;
-  l.ent_coef = cfg.ent_coef;
-  l.vf_coef = cfg.vf_coef;
-  l.normalize_advantage = cfg.normalize_advantage;
-  return l;
+  return {.clip_range = cfg.clip_range,
+          .clip_range_vf = cfg.clip_range_vf,
+          .ent_coef = cfg.ent_coef,
+          .vf_coef = cfg.vf_coef,
+          .normalize_advantage = cfg.normalize_advantage};
 }
 
 namespace {
