@@ -147,16 +147,15 @@ std::string build_experiment_report(const ExperimentSummary& s, const Importance
   std::string body = "<div class=\"charts\">";
   for (size_t m = 0; m < s.metrics.size(); ++m)
     for (const auto& g : groups) {
-      ChartSpec c;
-      c.title = fmt::format("{}{}",
-                            s.metrics[m] == std::string(kPrimaryMetric)
-                                ? "Average cumulative reward per rollout"
-                                : "Mean return of the episodes ended in the rollout",
-                            g.empty() ? "" : " - " + g);
-      c.x_label = "rollout (2048 samples)";
-      c.y_label = s.metrics[m];
-      c.width = 640;
-      c.height = 340;
+      ChartSpec c{.title = fmt::format("{}{}",
+                                       s.metrics[m] == std::string(kPrimaryMetric)
+                                           ? "Average cumulative reward per rollout"
+                                           : "Mean return of the episodes ended in the rollout",
+                                       g.empty() ? "" : " - " + g),
+                  .x_label = "rollout (2048 samples)",
+                  .y_label = s.metrics[m],
+                  .width = 640,
+                  .height = 340};
       for (const auto& v : s.variants) {
         if (v.group != g) continue;
         std::vector<Series> runs;

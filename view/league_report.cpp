@@ -124,12 +124,11 @@ void record_final_matches(const fs::path& dir, const LeagueConfig& cfg,
 // Fig. 10: both roles' bands, with the game boundaries marked.
 std::string training_curves(const fs::path& dir, const LeagueConfig& cfg) {
   const int n = cfg.ensemble, N = cfg.iterations;
-  ChartSpec c;
-  c.title = "Average cumulative reward per rollout (Fig. 10)";
-  c.x_label = "rollout";
-  c.y_label = "mean episode return";
-  c.width = 900;
-  c.height = 360;
+  ChartSpec c{.title = "Average cumulative reward per rollout (Fig. 10)",
+              .x_label = "rollout",
+              .y_label = "mean episode return",
+              .width = 900,
+              .height = 360};
   const Band keepers = role_band(dir, Role::goalkeeper, n, N);
   const Band strikers = role_band(dir, Role::striker, n, N);
   // the paper's colours: strikers blue, goalkeepers red (the palette's first two)

@@ -35,11 +35,13 @@ struct Band {
 };
 Band bootstrap_band(const std::vector<Series>& runs, int resamples = 1000, uint64_t seed = 1);
 
+// Built with designated initialisers ({.title = ..., .width = ...}): a member left out is
+// empty, or the default size; the {} keep -Wmissing-field-initializers quiet about them.
 struct ChartSpec {
-  std::string title, x_label, y_label;
-  std::vector<Series> lines;
-  std::vector<Band> bands;  // drawn under the lines, with their mean as a line
-  std::vector<std::string> band_labels;
+  std::string title{}, x_label{}, y_label{};
+  std::vector<Series> lines{};
+  std::vector<Band> bands{};  // drawn under the lines, with their mean as a line
+  std::vector<std::string> band_labels{};
   int width = 600, height = 300;  // SVG viewBox
 };
 std::string svg_line_chart(const ChartSpec& spec);

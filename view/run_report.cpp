@@ -110,10 +110,7 @@ std::string pretrain_table(const std::vector<Run>& runs) {
 // runs, their mean with its band over the runs drawn faintly. "" when no run has it.
 std::string curves(const std::vector<Run>& runs, const std::string& col, const std::string& title,
                    const std::string& ylabel) {
-  ChartSpec c;
-  c.title = title;
-  c.x_label = "samples";
-  c.y_label = ylabel;
+  ChartSpec c{.title = title, .x_label = "samples", .y_label = ylabel};
   std::vector<Series> all;
   for (const auto& r : runs) {
     if (r.csv.column(col) < 0) continue;
@@ -153,10 +150,7 @@ std::string ppo_metrics(const std::vector<Run>& runs) {
 
 // Samples per second of wall time between consecutive rows.
 std::string throughput_chart(const std::vector<Run>& runs) {
-  ChartSpec c;
-  c.title = "Throughput";
-  c.x_label = "samples";
-  c.y_label = "samples per second";
+  ChartSpec c{.title = "Throughput", .x_label = "samples", .y_label = "samples per second"};
   for (const auto& r : runs) {
     const auto samples = r.csv.values("samples"), wall = r.csv.values("wall_s");
     Series s;
