@@ -5,6 +5,7 @@
 #include <nlohmann/json.hpp>
 
 #include "cli/command.h"
+#include "cli/episode_json.h"
 #include "rl/agents/play.h"
 #include "view/replay.h"
 
@@ -52,6 +53,7 @@ Registrar reg("", [](CLI::App& app) {
   c->callback([o, json, record, record_envs] {
     const PlayResult r =
         record->empty() ? run_play(*o) : run_recorded_play(*o, *record, *record_envs).result;
+    const EpisodeTally& t = r.tally;
     if (*json) {
       nlohmann::json j;
       j["task"] = r.task;
@@ -60,30 +62,26 @@ Registrar reg("", [](CLI::App& app) {
       j["envs"] = o->envs;
       j["seed"] = o->seed;
       j["steps"] = r.steps;
-      j["episodes"] = r.episodes;
-      j["goals"] = r.goals;
-      j["behind_striker"] = r.behind_striker;
-      j["stopped"] = r.stopped;
-      j["timeouts"] = r.timeouts;
-      j["goal_rate"] = r.goal_rate;
+      put_episode_counts(j, t);
+      j["goal_rate"] = t.goal_rate();
       j["goal_rate_ci95"] = {r.goal_rate_lo, r.goal_rate_hi};
-      j["behind_striker_rate"] = r.behind_striker_rate;
-      j["mean_return"] = r.mean_return;
-      j["mean_episode_steps"] = r.mean_episode_steps;
+      j["behind_striker_rate"] = t.behind_striker_rate();
+      j["mean_return"] = t.mean_return(Role::striker);
+      j["mean_episode_steps"] = t.mean_episode_steps();
       if (!record->empty()) j["record"] = *record;
       fmt::print("{}\n", j.dump());
       return;
     }
     fmt::print(
         "striker {} vs goalkeeper {} ({} task), {} episodes in {} steps of {} envs, seed {}\n",
-        o->striker, o->goalkeeper, r.task, r.episodes, r.steps, o->envs, o->seed);
+        o->striker, o->goalkeeper, r.task, t.episodes, r.steps, o->envs, o->seed);
     fmt::print("  goal rate            {:.3f}  (95% Wilson interval {:.3f} to {:.3f})\n",
-               r.goal_rate, r.goal_rate_lo, r.goal_rate_hi);
-    fmt::print("  behind-striker rate  {:.3f}\n", r.behind_striker_rate);
-    fmt::print("  stopped / timeouts   {} / {}\n", r.stopped, r.timeouts);
-    fmt::print("  mean return          {:.4f}\n", r.mean_return);
-    fmt::print("  mean episode length  {:.1f} steps ({:.2f} s)\n", r.mean_episode_steps,
-               r.mean_episode_steps / 60.0);
+               t.goal_rate(), r.goal_rate_lo, r.goal_rate_hi);
+    fmt::print("  behind-striker rate  {:.3f}\n", t.behind_striker_rate());
+    fmt::print("  stopped / timeouts   {} / {}\n", t.stopped, t.timeouts);
+    fmt::print("  mean return          {:.4f}\n", t.mean_return(Role::striker));
+    fmt::print("  mean episode length  {:.1f} steps ({:.2f} s)\n", t.mean_episode_steps(),
+               t.mean_episode_steps() / 60.0);
     if (!record->empty()) fmt::print("  replay               {}\n", *record);
   });
 });

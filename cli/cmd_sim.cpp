@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "cli/command.h"
+#include "cli/episode_json.h"
 #include "cli/parse.h"
 #include "engine/env.h"
 #include "rl/agents/episode_runner.h"
@@ -115,11 +116,7 @@ nlohmann::json sim_summary(const SimArgs& a, const EpisodeRunner& runner) {
   j["steps"] = a.steps;
   j["seed"] = a.seed;
   const EpisodeTally& t = runner.tally(0);
-  j["episodes"] = t.episodes;
-  j["goals"] = t.goals;
-  j["behind_striker"] = t.behind_striker;
-  j["stopped"] = t.stopped;
-  j["timeouts"] = t.timeouts;
+  put_episode_counts(j, t);
   j["goal_rate"] = t.episodes ? t.goal_rate() : 0.0;
   j["mean_episode_steps"] = t.episodes ? t.mean_episode_steps() : 0.0;
   j["striker_reward_per_env_step"] = runner.reward_sum(0, Role::striker) / (double(E) * a.steps);

@@ -170,18 +170,9 @@ PlayResult run_play(const PlayOptions& o, const PlayWatcher& watch) {
     runner.play_step();
     if (watch) watch(env, runner.final_snapshots());
   }
-  const EpisodeTally& t = runner.tally(0);
   r.steps = long(runner.steps());
-  r.episodes = long(t.episodes);
-  r.goals = long(t.goals);
-  r.behind_striker = long(t.behind_striker);
-  r.stopped = long(t.stopped);
-  r.timeouts = long(t.timeouts);
-  r.mean_return = t.mean_return(Role::striker);
-  r.mean_episode_steps = t.mean_episode_steps();
-  r.goal_rate = t.goal_rate();
-  r.behind_striker_rate = t.behind_striker_rate();
-  wilson_interval(r.goals, r.episodes, &r.goal_rate_lo, &r.goal_rate_hi);
+  r.tally = runner.tally(0);
+  wilson_interval(long(r.tally.goals), long(r.tally.episodes), &r.goal_rate_lo, &r.goal_rate_hi);
   return r;
 }
 

@@ -31,13 +31,10 @@ struct PlayOptions {
 };
 
 struct PlayResult {
-  std::string task;  // the task played (after resolving "")
-  long episodes = 0, goals = 0, behind_striker = 0, stopped = 0, timeouts = 0;
-  long steps = 0;          // lockstep batch steps taken
-  double mean_return = 0;  // striker's raw return per ended episode
-  double mean_episode_steps = 0;
-  double goal_rate = 0, goal_rate_lo = 0, goal_rate_hi = 0;  // Wilson 95% interval
-  double behind_striker_rate = 0;
+  std::string task;                           // the task played (after resolving "")
+  long steps = 0;                             // lockstep batch steps taken
+  EpisodeTally tally;                         // the ended episodes: outcomes, returns, lengths
+  double goal_rate_lo = 0, goal_rate_hi = 0;  // Wilson 95% interval of tally.goal_rate()
 };
 
 // Called after the reset (final_snapshots null) and after every step with the step's

@@ -200,7 +200,7 @@ TEST_F(TrainPlay, PlaysTheTrainedStrikerAndRecordsIt) {
   EXPECT_EQ(cfg.task, Task::game);
   const std::vector<Channel> want{Channel::own_rod, Channel::player_positions, Channel::ball};
   EXPECT_EQ(cfg.effective_channels(), want);
-  EXPECT_GE(run_play(o).episodes, 8);
+  EXPECT_GE(run_play(o).tally.episodes, 8);
 }
 
 TEST_F(TrainPlay, StrikerCheckpointAsGoalkeeperFailsClearly) {
