@@ -187,10 +187,8 @@ Registrar reg("bench", [](CLI::App& bench) {
 
   auto l = std::make_shared<BenchLeagueArgs>();
   CLI::App* lc = bench.add_subcommand("league", "Wall time of a whole league and where it goes");
-  lc->add_option("--preset", l->preset, "quick, fast or paper")
-      ->check(CLI::IsMember(league_preset_names()))
-      ->capture_default_str();
-  lc->add_option("--config", l->config, "League config JSON over the preset");
+  add_preset_and_config(lc, l->preset, "quick, fast or paper", l->config,
+                        "League config JSON over the preset", league_preset_names());
   lc->add_option("--threads", l->threads, "Threads")
       ->check(CLI::Range(1, 1024))
       ->capture_default_str();

@@ -195,10 +195,8 @@ Registrar reg("", [](CLI::App& app) {
       "league",
       "The multi-agent league: strikers and goalkeepers trained against each other's "
       "strongest (docs/league.md)");
-  c->add_option("--preset", a->preset, "quick (minutes), fast or paper")
-      ->check(CLI::IsMember(league_preset_names()))
-      ->capture_default_str();
-  c->add_option("--config", a->config, "League config JSON applied over the preset");
+  add_preset_and_config(c, a->preset, "quick (minutes), fast or paper", a->config,
+                        "League config JSON applied over the preset", league_preset_names());
   c->add_option("--seed", a->seed, "Seed")->capture_default_str();
   c->add_option("--threads", a->threads, "Worker threads")->check(CLI::Range(1, 1024));
   c->add_option("--out", a->out, "Output folder (new or empty)");

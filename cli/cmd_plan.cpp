@@ -289,10 +289,9 @@ Registrar reg("", [](CLI::App& app) {
       "plan",
       "Open-loop search (cross-entropy method) for scoring striker action sequences: the "
       "ceiling for learned strikers, and demonstrations for foos train --pretrain");
-  c->add_option("--preset", a->preset, "Training preset whose table and action space to use")
-      ->capture_default_str();
-  c->add_option("--config", a->config,
-                "Training config JSON (docs/training.md: table, action_space, channels)");
+  add_preset_and_config(c, a->preset, "Training preset whose table and action space to use",
+                        a->config,
+                        "Training config JSON (docs/training.md: table, action_space, channels)");
   c->add_option("--opponent", a->opponent,
                 "Goalkeeper: none (empty goal), idle, tracker, or an agent checkpoint (played "
                 "deterministically)")

@@ -336,11 +336,9 @@ Registrar reg("", [](CLI::App& app) {
       "none (empty goal), idle, random, tracker, a mixture such as tracker+random (one per "
       "environment in turn), or an agent checkpoint played frozen; default: none for "
       "the striker, tracker for the goalkeeper");
-  c->add_option("--preset", a->preset, "paper or throughput")
-      ->check(CLI::IsMember({"paper", "throughput"}))
-      ->capture_default_str();
-  c->add_option("--config", a->config,
-                "Training config JSON applied over the preset (docs/training.md)");
+  add_preset_and_config(c, a->preset, "paper or throughput", a->config,
+                        "Training config JSON applied over the preset (docs/training.md)",
+                        {"paper", "throughput"});
   c->add_option("--samples", a->samples, "Learner transitions to train for")
       ->check(CLI::PositiveNumber);
   c->add_option("--seed", a->seed, "Seed");

@@ -26,6 +26,17 @@ struct Registrar {
   }
 };
 
+// --preset NAME and --config FILE, a config file applied over a named preset. `presets`:
+// the names --preset takes (empty: any, checked where the preset is read).
+inline void add_preset_and_config(CLI::App* c, std::string& preset, const std::string& preset_help,
+                                  std::string& config, const std::string& config_help,
+                                  const std::vector<std::string>& presets = {}) {
+  CLI::Option* p = c->add_option("--preset", preset, preset_help);
+  if (!presets.empty()) p->check(CLI::IsMember(presets));
+  p->capture_default_str();
+  c->add_option("--config", config, config_help);
+}
+
 // Exit code for a command that failed with a user-facing error (bad input, missing file).
 inline constexpr int kExitUserError = 2;
 
