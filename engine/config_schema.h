@@ -461,6 +461,14 @@ class ConfigSchema {
   std::map<std::string, std::string> renamed_, hints_;
 };
 
+// A schema built in groups of keys: each group adds its keys, in the order given.
+template <class C, class... Group>
+ConfigSchema<C> schema_of_groups(Group... add_keys) {
+  ConfigSchema<C> s;
+  (add_keys(s), ...);
+  return s;
+}
+
 // The JSON object a config file's text holds; throws E naming `source`: not JSON, or not an
 // object ("the <what> must be a JSON object").
 template <class E>

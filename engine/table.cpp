@@ -151,11 +151,8 @@ void add_simulation_and_episode_keys(ConfigSchema<T>& s) {
 // The physical table: geometry, ball, materials, motors, simulation, episode rules and the
 // observation encoding.
 ConfigSchema<TableDesc> table_schema() {
-  ConfigSchema<T> s;
-  add_geometry_keys(s);
-  add_material_and_motor_keys(s);
-  add_simulation_and_episode_keys(s);
-  return s;
+  return schema_of_groups<T>(add_geometry_keys, add_material_and_motor_keys,
+                             add_simulation_and_episode_keys);
 }
 
 // The game's rewards (reward.*).

@@ -138,11 +138,7 @@ void add_run_keys(ConfigSchema<T>& s) {
 // checkpoints hold, validation of each value and docs/training.md's table come from it.
 // What relates several keys stays in validate().
 ConfigSchema<T> make_train_schema() {
-  ConfigSchema<T> s;
-  add_task_keys(s);
-  add_ppo_keys(s);
-  add_run_keys(s);
-  return s;
+  return schema_of_groups<T>(add_task_keys, add_ppo_keys, add_run_keys);
 }
 
 }  // namespace
