@@ -31,13 +31,9 @@ EnvConfig striker_task() {
   return cfg;
 }
 
+// A search small enough for a test: 512 sequences, 4 iterations, one thread.
 PlanConfig small_plan() {
-  PlanConfig pc;
-  pc.population = 512;
-  pc.iterations = 4;
-  pc.threads = 1;
-  pc.seed = 3;
-  return pc;
+  return {.population = 512, .iterations = 4, .seed = 3, .threads = 1};
 }
 
 // Plays `seq` from `start` in a batch of one environment; the first episode's events and
@@ -276,10 +272,8 @@ TEST(FoosPlan, PlansWritesDemonstrationsAndTrainPretrainsOnThem) {
   const nlohmann::json c = nlohmann::json::parse(std::ifstream(fs::path(run_dir) / "config.json"));
   EXPECT_EQ(c["pretrain"], demos);
   if (fs::exists(fs::path(run_dir) / "report.html")) {  // builds with view/ write the report
-    std::ifstream f(fs::path(run_dir) / "report.html");
-    std::stringstream ss;
-    ss << f.rdbuf();
-    EXPECT_NE(ss.str().find("Imitation warm start"), std::string::npos);
+    EXPECT_NE(test::read_file_text(fs::path(run_dir) / "report.html").find("Imitation warm start"),
+              std::string::npos);
   }
 
   // a random goalkeeper is refused (its sequences would not replay), a bad file is named
