@@ -135,19 +135,26 @@ void add_simulation_and_episode_keys(ConfigSchema<T>& s) {
       .number("episode.rest_speed", &T::rest_speed, 0, 10, "m/s",
               "ball speed below which it counts as at rest")
       .number("episode.rest_time", &T::rest_time, 0, 3600, "s",
-              "time at rest out of reach that ends the episode")
-      .number("episode.behind_margin", &T::behind_margin, 0, 1, "m",
-              "ball centre this far past the striker rod is behind the striker")
-      .number("episode.striker_spawn_distance", &T::striker_spawn_distance, 0, 1, "m",
-              "spawn line distance in front of the striker rod")
-      .number("episode.striker_spawn_half_length", &T::striker_spawn_half_length, 0, 1, "m",
-              "half length of the spawn line at each striker figure")
-      .number("episode.goalkeeper_spawn_distance", &T::goalkeeper_spawn_distance, 0, 1, "m",
-              "spawn line distance in front of the goalkeeper rod")
-      .boolean("episode.goalkeeper_spawn_reach", &T::goalkeeper_spawn_reach,
-               "`true`: the goalkeeper's spawn line spans the keeper's reach (travel + the "
-               "outermost figure's offset: 0.128 m), so the keeper can play every ball spawned "
-               "there; `false`: `goalkeeper_spawn_half_width`")
+              "time at rest out of reach that ends the episode");
+  // the lines of the episode rules, each a length in [0, 1] m
+  struct Line {
+    const char* key;
+    float T::*member;
+    const char* doc;
+  };
+  for (const Line& l : {Line{"episode.behind_margin", &T::behind_margin,
+                             "ball centre this far past the striker rod is behind the striker"},
+                        Line{"episode.striker_spawn_distance", &T::striker_spawn_distance,
+                             "spawn line distance in front of the striker rod"},
+                        Line{"episode.striker_spawn_half_length", &T::striker_spawn_half_length,
+                             "half length of the spawn line at each striker figure"},
+                        Line{"episode.goalkeeper_spawn_distance", &T::goalkeeper_spawn_distance,
+                             "spawn line distance in front of the goalkeeper rod"}})
+    s.number(l.key, l.member, 0, 1, "m", l.doc);
+  s.boolean("episode.goalkeeper_spawn_reach", &T::goalkeeper_spawn_reach,
+            "`true`: the goalkeeper's spawn line spans the keeper's reach (travel + the "
+            "outermost figure's offset: 0.128 m), so the keeper can play every ball spawned "
+            "there; `false`: `goalkeeper_spawn_half_width`")
       .number("episode.goalkeeper_spawn_half_width", &T::goalkeeper_spawn_half_width, 0, 1, "m",
               "half length of the goalkeeper's spawn line when `goalkeeper_spawn_reach` is "
               "`false`")

@@ -23,4 +23,22 @@ inline int run_foos(const std::string& args, std::string* output = nullptr,
   return WEXITSTATUS(rc);
 }
 
+// `ENV foos ARGS` (ENV: variable assignments, e.g. a fault point) into the log `log`: its
+// exit status, whether it was killed (SIGKILL, as the fault points do) and what it printed.
+struct FoosRun {
+  int rc = 0;
+  bool killed = false;
+  std::string out;
+};
+inline FoosRun run_foos_killable(const std::string& args, const std::string& env,
+                                 const std::string& log) {
+  const int rc =
+      std::system((env + " " + std::string(FOOS_BIN) + " " + args + " > " + log + " 2>&1").c_str());
+  FoosRun c;
+  c.killed = WIFSIGNALED(rc) || (WIFEXITED(rc) && WEXITSTATUS(rc) == 128 + 9);
+  c.rc = WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
+  c.out = read_file_text(log);
+  return c;
+}
+
 }  // namespace foos::test

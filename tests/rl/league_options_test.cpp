@@ -12,6 +12,7 @@
 #include <string>
 
 #include "rl/league/league.h"
+#include "tests/rl/foos_cli.h"
 #include "tests/rl/league_files.h"
 
 namespace foos {
@@ -26,21 +27,8 @@ fs::path test_dir() {
          (std::string("foos_") + t->test_suite_name() + "_" + t->name());
 }
 
-struct Cmd {
-  int rc = 0;
-  bool killed = false;
-  std::string out;
-};
-
-Cmd run(const std::string& args, const std::string& env = "") {
-  const std::string log = (test_dir() / "foos.log").string();
-  const int rc =
-      std::system((env + " " + std::string(FOOS_BIN) + " " + args + " > " + log + " 2>&1").c_str());
-  Cmd c;
-  c.killed = WIFSIGNALED(rc) || (WIFEXITED(rc) && WEXITSTATUS(rc) == 128 + 9);
-  c.rc = WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
-  c.out = test::read_file_text(log);
-  return c;
+test::FoosRun run(const std::string& args, const std::string& env = "") {
+  return test::run_foos_killable(args, env, (test_dir() / "foos.log").string());
 }
 
 nlohmann::json read_json(const fs::path& p) {
@@ -64,7 +52,7 @@ TEST(LeagueOptions, AWarmStartedLeagueResumesFromAKillInItsWarmStart) {
   const fs::path cfg = base / "warm.json";
   std::ofstream(cfg) << kWarm;
   const fs::path whole = base / "whole", killed = base / "killed";
-  Cmd c = run("league --no-report --config " + cfg.string() + " --out " + whole.string());
+  test::FoosRun c = run("league --no-report --config " + cfg.string() + " --out " + whole.string());
   ASSERT_EQ(c.rc, 0) << c.out;
   EXPECT_THAT(c.out, HasSubstr("warm start"));
   for (const char* f : {"warm-start/striker.demos", "warm-start/report.json",
@@ -112,7 +100,7 @@ TEST(LeagueOptions, AFolderFromBeforeTheOptionsResumesAsItWasRun) {
     "train": {"num_envs": 8, "n_steps_per_env": 32, "minibatch_size": 64, "n_epochs": 1,
               "actor_layers": [8], "critic_layers": [8]}})";
   const fs::path whole = base / "whole", old = base / "old";
-  Cmd c = run("league --no-report --config " + cfg.string() + " --out " + whole.string());
+  test::FoosRun c = run("league --no-report --config " + cfg.string() + " --out " + whole.string());
   ASSERT_EQ(c.rc, 0) << c.out;
   c = run("league --no-report --config " + cfg.string() + " --out " + old.string(),
           "FOOS_LEAGUE_KILL_AT=train:2:1");
@@ -139,20 +127,6 @@ TEST(LeagueOptions, TheGamesRulesAreAKeyOfTheLeagueConfig) {
   EXPECT_FALSE(e.table.goalkeeper_spawn_reach);
   EXPECT_EQ(e.task, Task::game);
   EXPECT_FLOAT_EQ(e.reward.shaping_gamma, float(c.train.gamma)) << "the agents' gamma stays";
-  auto message = [](const std::string& text) {
-    try {
-      parse_league_config(text, "my.json", league_preset("quick"));
-    } catch (const LeagueConfigError& e) {
-      return std::string(e.what());
-    }
-    return std::string();
-  };
-  EXPECT_THAT(message(R"({"game": {"reward": {"terminal_shapin": "invariant"}}})"),
-              HasSubstr("unknown key 'reward.terminal_shapin'"));
-  EXPECT_THAT(message(R"({"game": {"reward": {"terminal_shaping": "ng"}}})"),
-              HasSubstr("my.json (game)"));
-  EXPECT_THAT(message(R"({"game": 3})"), HasSubstr("key 'game' must be an object"));
-  EXPECT_THAT(message(R"({"warm_start_rollouts": -1})"), HasSubstr("key 'warm_start_rollouts'"));
 }
 
 TEST(LeagueOptions, TheEventReturnCountsTheEventsAtTheirRewards) {

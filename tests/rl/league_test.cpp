@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "rl/league/league.h"
+#include "tests/rl/foos_cli.h"
 #include "tests/rl/league_files.h"
 
 namespace foos {
@@ -22,11 +23,7 @@ namespace {
 namespace fs = std::filesystem;
 using ::testing::HasSubstr;
 
-struct Cmd {
-  int rc = 0;
-  bool killed = false;
-  std::string out;
-};
+using Cmd = test::FoosRun;
 
 // Files of the running test only: ctest runs the tests of this file in parallel processes.
 fs::path test_file(const std::string& suffix) {
@@ -36,14 +33,7 @@ fs::path test_file(const std::string& suffix) {
 }
 
 Cmd run(const std::string& args, const std::string& env = "") {
-  const std::string log = test_file(".log").string();
-  const int rc =
-      std::system((env + " " + std::string(FOOS_BIN) + " " + args + " > " + log + " 2>&1").c_str());
-  Cmd c;
-  c.killed = WIFSIGNALED(rc) || (WIFEXITED(rc) && WEXITSTATUS(rc) == 128 + 9);
-  c.rc = WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
-  c.out = test::read_file_text(log);
-  return c;
+  return test::run_foos_killable(args, env, test_file(".log").string());
 }
 
 using test::expect_same_league;
@@ -127,6 +117,12 @@ TEST(League, BadConfigsNameTheKey) {
     return std::string();
   };
   EXPECT_THAT(message(R"({"ensemble": 0})"), HasSubstr("my.json: key 'ensemble'"));
+  EXPECT_THAT(message(R"({"game": {"reward": {"terminal_shapin": "invariant"}}})"),
+              HasSubstr("unknown key 'reward.terminal_shapin'"));
+  EXPECT_THAT(message(R"({"game": {"reward": {"terminal_shaping": "ng"}}})"),
+              HasSubstr("my.json (game)"));
+  EXPECT_THAT(message(R"({"game": 3})"), HasSubstr("key 'game' must be an object"));
+  EXPECT_THAT(message(R"({"warm_start_rollouts": -1})"), HasSubstr("key 'warm_start_rollouts'"));
   EXPECT_THAT(message(R"({"episodes_per_pair": 0})"), HasSubstr("key 'episodes_per_pair'"));
   EXPECT_THAT(message(R"({"ensembel": 4})"), HasSubstr("unknown key 'ensembel'"));
   EXPECT_THAT(message(R"({"iterations": "3"})"), HasSubstr("key 'iterations' must be an integer"));
