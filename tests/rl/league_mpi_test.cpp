@@ -81,12 +81,15 @@ TEST_F(LeagueMpi, ASlowerRankGetsFewerLearnersAndTheFilesStayTheSame) {
   ASSERT_EQ(c.rc, 0) << c.out;
   c = run(2, league(dir_ / "slow"), {"FOOS_LEAGUE_SLOW_RANK=1:0.4"});
   ASSERT_EQ(c.rc, 0) << c.out;
-  EXPECT_THAT(c.out, HasSubstr("iteration 1, learners per rank by measured speed: rank 0: 2 "
+  // the first training phase is the warm start's (iteration 0)
+  EXPECT_THAT(c.out, HasSubstr("iteration 0, learners per rank by measured speed: rank 0: 2 "
                                "(not measured yet), rank 1: 2 (not measured yet)"));
   // 4 learners: rank 1 measured at least 1.5 times slower gets at most 1
-  EXPECT_THAT(c.out, ::testing::ContainsRegex("iteration 2, learners per rank by measured "
-                                              "speed: rank 0: [34] \\([0-9]+ samples/s\\), "
-                                              "rank 1: [01] "));
+  for (const char* k : {"1", "2"})
+    EXPECT_THAT(c.out, ::testing::ContainsRegex(std::string("iteration ") + k +
+                                                ", learners per rank by measured "
+                                                "speed: rank 0: [34] \\([0-9]+ samples/s\\), "
+                                                "rank 1: [01] "));
   expect_same_league(dir_ / "one", dir_ / "slow");
 }
 
