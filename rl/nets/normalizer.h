@@ -50,6 +50,10 @@ class ObsNormalizer {
   const RunningMeanStd& stats() const { return rms_; }
   void set_stats(std::vector<double> mean, std::vector<double> var, double count);
   double clip() const { return clip_; }
+  // What normalize() applies, in float: shift = float(mean), scale = float(1 / sqrt(var + eps))
+  // (the inverse square root in double); an exported policy reproduces it bit for bit.
+  const std::vector<float>& shift() const { return shift_; }
+  const std::vector<float>& scale() const { return scale_; }
 
  private:
   void refresh();
