@@ -1,7 +1,8 @@
 // foos export end to end: the C header compiled as C99 (cc) and as C++ (c++) acts as the foos
 // policy on 10 000 observations of episodes the agent plays (foos export --test-vectors), the
-// errors name the file and the fix. The ONNX model is checked in tests/python/test_export.py
-// (onnx.checker and a NumPy evaluator of its nodes).
+// errors name the file and the fix, and foos bench export runs and checks its driver's
+// actions. The ONNX model is checked in tests/python/test_export.py (onnx.checker and a NumPy
+// evaluator of its nodes).
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -424,6 +425,19 @@ TEST(Export, OnnxFileIsAModelProto) {
   EXPECT_EQ(uint8_t(b[2]), 0x12);
   // every weight is in it as raw little-endian floats (about 4 bytes per parameter)
   EXPECT_GT(b.size(), size_t(4 * (128 * 128 + 128 * 22)));
+}
+
+// ---- foos bench export ----------------------------------------------------------------------
+
+TEST(Export, BenchCompilesTheHeaderAndChecksItsActions) {
+  TmpDir dir("bench");
+  std::string out;
+  ASSERT_EQ(run_foos("bench export --calls 2000 --observations 200 --json", &out, dir), 0) << out;
+  const nlohmann::json j = nlohmann::json::parse(out.substr(out.find('{')));
+  EXPECT_EQ(j["observations"], 200);
+  EXPECT_EQ(j["agree"], 200);
+  EXPECT_EQ(j["calls"], 2000);
+  EXPECT_GT(j["median_us"].get<double>(), 0);
 }
 
 }  // namespace
