@@ -3,6 +3,8 @@ add_library(foos_engine STATIC
   batch_state.cpp
   env.cpp
   env_state.cpp
+  randomize.cpp
+  sensors.cpp
   scripted_policy.cpp
 )
 target_include_directories(foos_engine PUBLIC ${PROJECT_SOURCE_DIR})

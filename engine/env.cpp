@@ -19,7 +19,9 @@
 #include <cstring>
 #include <stdexcept>
 
+#include "engine/randomize.h"
 #include "engine/rewards.h"
+#include "engine/sensors.h"
 #include "engine/step_params.h"
 #include "kernels/physics.h"
 #include "kernels/rng.h"
@@ -46,7 +48,6 @@ StepParams make_step_params(const EnvConfig& cfg) {
   p.gravity = t.gravity;
   p.drag_factor = 1.0f - t.linear_damping * p.h;
   p.spin_factor = std::max(0.0f, 1.0f - t.spin_damping * p.h);
-  p.roll_dv = t.rolling_deceleration * p.h;
   p.half_width = t.half_width();
   p.field_length = t.field_length;
   p.ceiling = t.wall_height;
@@ -59,19 +60,22 @@ StepParams make_step_params(const EnvConfig& cfg) {
   p.rod_height = t.rod_height;
   p.reach = t.figure_reach;
   p.figure_radius = t.figure_radius;
-  p.wall_e = t.wall_restitution;
-  p.wall_mu = t.wall_friction;
-  p.field_mu = t.field_friction;
-  p.field_mu_static = t.field_static_friction;
-  p.figure_e = t.figure_restitution;
-  p.figure_mu = t.figure_friction;
+  // the constants a lane may have of its own (randomize): one derivation for both
+  const kernels::LaneParams<float> k = lane_params(physics_values(t), p.h);
+  p.roll_dv = k.roll_dv;
+  p.wall_e = k.wall_e;
+  p.wall_mu = k.wall_mu;
+  p.field_mu = k.field_mu;
+  p.field_mu_static = k.field_mu_static;
+  p.figure_e = k.figure_e;
+  p.figure_mu = k.figure_mu;
   p.restitution_threshold = t.restitution_threshold;
   p.slop = t.contact_slop;
   p.baumgarte = t.contact_baumgarte;
   p.rest_speed = t.rest_speed;
-  p.nip_cos = std::cos(2.0f * std::atan(std::min(t.field_static_friction, t.figure_friction)));
-  p.nip_cos_wall = std::cos(2.0f * std::atan(std::min(t.wall_friction, t.figure_friction)));
-  p.pinch_mu = std::min({t.field_static_friction, t.wall_friction, t.figure_friction});
+  p.nip_cos = k.nip_cos;
+  p.nip_cos_wall = k.nip_cos_wall;
+  p.pinch_mu = k.pinch_mu;
   p.iterations = t.solver_iterations;
   p.lever_pad = 1.41421357f * t.ball_radius;
   p.cull_contacts = true;
@@ -84,10 +88,10 @@ StepParams make_step_params(const EnvConfig& cfg) {
     p.figures[i] = present ? int(rod.figure_offsets.size()) : 0;
     for (size_t f = 0; f < rod.figure_offsets.size(); ++f) p.figure_z[i][f] = rod.figure_offsets[f];
   }
-  p.lat_speed = t.lateral_speed;
-  p.lat_dv = t.lateral_accel * p.h;
-  p.ang_speed = t.angular_speed;
-  p.ang_dv = t.angular_accel * p.h;
+  p.lat_speed = k.lat_speed;
+  p.lat_dv = k.lat_dv;
+  p.ang_speed = k.ang_speed;
+  p.ang_dv = k.ang_dv;
   return p;
 }
 
@@ -114,6 +118,8 @@ struct BatchEnv::Impl {
   StepParams params;
   tbb::task_arena arena;
   std::vector<Channel> channels;
+  bool randomized = false;  // some lane may have parameters of its own (cfg.randomize)
+  bool sensors = false;     // the camera and actuator pipeline runs (cfg.sensors)
   explicit Impl(int threads) : arena(threads > 0 ? threads : tbb::task_arena::automatic) {}
 };
 
@@ -141,8 +147,11 @@ BatchEnv::BatchEnv(const EnvConfig& cfg, int num_envs, uint64_t seed, int thread
   impl_ = std::make_unique<Impl>(threads);
   impl_->params = make_step_params(cfg_);
   impl_->channels = cfg_.effective_channels();
+  impl_->randomized = cfg_.randomize.any();
+  impl_->sensors = cfg_.sensors.any();
   for (Role r : {Role::goalkeeper, Role::striker}) obs_dim_[int(r)] = observation_dim(cfg_, r);
   state_.resize(padded_);
+  if (impl_->sensors) state_.sensor.resize(padded_);
   reset(nullptr, nullptr);
 }
 
@@ -154,7 +163,8 @@ int BatchEnv::threads() const {
 
 // Start state of environment `lane` (numbered `id` for its random stream) for its current
 // episode number (domain.md, "Episodes"): at rest on a spawn line, rods centred and
-// upright. In the game the side alternates with the episode number: even episodes in front
+// upright; the episode's own parameters drawn (randomize, sensors) and the camera's first
+// frame taken. In the game the side alternates with the episode number: even episodes in front
 // of the striker (Fig. 2), odd ones in front of the goalkeeper on its wider line (Fig. 9).
 static void spawn(const EnvConfig& cfg, uint64_t seed, BatchState& s, int lane, uint32_t id,
                   const BallStart* fixed) {
@@ -196,6 +206,8 @@ static void spawn(const EnvConfig& cfg, uint64_t seed, BatchState& s, int lane, 
   s.episode_step[lane] = 0;
   s.rest_time[lane] = 0.0f;
   s.potential[lane] = striker_potential(t, cfg.reward, cfg.task, s.px[lane], s.pz[lane]);
+  draw_episode(cfg, seed, id, s.episode[lane], s.params, lane);
+  if (cfg.sensors.any()) sensor_spawn(cfg, seed, id, s, lane);
 }
 
 void BatchEnv::reset(float* obs_goalkeeper, float* obs_striker) {
@@ -270,8 +282,11 @@ void BatchEnv::set_commands(Role r, int begin, int count, const float* commands)
 
 // --- physics of one chunk ---------------------------------------------------------------
 
+// randomized: the lanes' own parameters (s.params), else the table's; sensors: the commands
+// acting now (s.sensor.acting, action latency), else those given.
 template <int N>
-static void simulate_chunk(const StepParams& p, int substeps, BatchState& s, int base) {
+static void simulate_chunk(const StepParams& p, int substeps, bool randomized, bool sensors,
+                           BatchState& s, int base) {
   using F = typename lanes::Vec<N>::F;
   auto load = [base](const LaneF& a) { return lanes::load<F>(&a[base]); };
   using lanes::store;
@@ -280,11 +295,22 @@ static void simulate_chunk(const StepParams& p, int substeps, BatchState& s, int
   RodLanes<F> rods[kernels::kRods];
   for (int r = 0; r < kernels::kRods; ++r) {
     const RodState& rs = s.rod[r];
-    rods[r] = {load(rs.lateral),     load(rs.lateral_vel), load(rs.angle),
-               load(rs.angular_vel), load(rs.cmd_lateral), load(rs.cmd_angular),
-               lanes::splat<F>(0.0f)};
+    const LaneF& cmd_lat = sensors ? s.sensor.acting[r][0] : rs.cmd_lateral;
+    const LaneF& cmd_ang = sensors ? s.sensor.acting[r][1] : rs.cmd_angular;
+    rods[r] = {load(rs.lateral), load(rs.lateral_vel), load(rs.angle),       load(rs.angular_vel),
+               load(cmd_lat),    load(cmd_ang),        lanes::splat<F>(0.0f)};
   }
-  for (int k = 0; k < substeps; ++k) kernels::substep(p, b, rods);
+  kernels::LaneParams<F> k;
+  if (randomized) {
+    const EpisodeParams& e = s.params;
+    k = {load(e.field_mu),     load(e.field_mu_static), load(e.wall_e),    load(e.wall_mu),
+         load(e.figure_e),     load(e.figure_mu),       load(e.roll_dv),   load(e.nip_cos),
+         load(e.nip_cos_wall), load(e.pinch_mu),        load(e.lat_speed), load(e.lat_dv),
+         load(e.ang_speed),    load(e.ang_dv)};
+  } else {
+    k = kernels::LaneParams<F>::of_table(p);
+  }
+  for (int i = 0; i < substeps; ++i) kernels::substep(p, k, b, rods);
   store(&s.px[base], b.px), store(&s.py[base], b.py), store(&s.pz[base], b.pz);
   store(&s.vx[base], b.vx), store(&s.vy[base], b.vy), store(&s.vz[base], b.vz);
   store(&s.wx[base], b.wx), store(&s.wy[base], b.wy), store(&s.wz[base], b.wz);
@@ -419,12 +445,15 @@ void BatchEnv::step_chunks(const StepOutputs& out) {
   const int nchunks = padded_ / N;
   const int substeps = cfg_.table.substeps;
   const int max_steps = cfg_.table.max_episode_steps();
+  const bool randomized = impl_->randomized, sensors = impl_->sensors;
   auto chunks = [&](const tbb::blocked_range<int>& range) {
     for (int chunk = range.begin(); chunk != range.end(); ++chunk) {
       const int base = chunk * N;
       const int rows = std::min(N, num_envs_ - base);  // the rest is padding
-      simulate_chunk<N>(p, substeps, state_, base);
+      if (sensors) sensor_commands(state_, base, N);
+      simulate_chunk<N>(p, substeps, randomized, sensors, state_, base);
       F reward = chunk_events<N>(cfg_, p, max_steps, state_, base);
+      if (sensors) sensor_frames(cfg_, seed_, first_env_, state_, base, N);
       I ev = lanes::load<I>(&state_.events[base]);
       write_chunk(out.reward[int(Role::striker)], base, rows, reward);
       // zero-sum: the goalkeeper's reward is exactly the negative, terminal events included
@@ -473,8 +502,9 @@ constexpr int kMaxObsDim = 4 + kMaxFigures + 4 + 1 + 1 + 4;
 // "Observations"), for one environment (F = float) or a chunk (F = FloatW): `get` reads a
 // state array at the environment or the chunk, `emit` takes the next feature. One
 // definition serves both, so a chunk's rows equal the rows written one by one, bit for bit.
+// With sensors the ball is the camera's frame (s.sensor.seen), else the simulator's.
 template <class F, class Get, class Emit>
-static void observation_features(const EnvConfig& cfg, const StepParams& p,
+static void observation_features(const EnvConfig& cfg, const StepParams& p, bool sensors,
                                  const std::vector<Channel>& channels, const BatchState& s,
                                  Role role, Get get, Emit emit) {
   using lanes::select;
@@ -495,6 +525,10 @@ static void observation_features(const EnvConfig& cfg, const StepParams& p,
     emit(get(rs.angular_vel) / t.angular_speed);
   };
   const RodState& own = s.rod[int(role)];
+  const LaneF& ball_x = sensors ? s.sensor.seen[0] : s.px;
+  const LaneF& ball_z = sensors ? s.sensor.seen[1] : s.pz;
+  const LaneF& ball_vx = sensors ? s.sensor.seen[2] : s.vx;
+  const LaneF& ball_vz = sensors ? s.sensor.seen[3] : s.vz;
   for (Channel c : channels) {
     switch (c) {
       case Channel::own_rod:
@@ -507,18 +541,18 @@ static void observation_features(const EnvConfig& cfg, const StepParams& p,
       }
       case Channel::ball: {
         const float vc = t.ball_velocity_clip;
-        emit(encode_ball_x(t, get(s.px)));
-        emit(encode_ball_z(t, get(s.pz)));
-        emit(lanes::vclamp(get(s.vx), -vc, vc) / vc);
-        emit(lanes::vclamp(get(s.vz), -vc, vc) / vc);
+        emit(encode_ball_x(t, get(ball_x)));
+        emit(encode_ball_z(t, get(ball_z)));
+        emit(lanes::vclamp(get(ball_vx), -vc, vc) / vc);
+        emit(lanes::vclamp(get(ball_vz), -vc, vc) / vc);
         break;
       }
       case Channel::contact:
         emit(select(get(own.contact) > 0.0f, one, zero));
         break;
       case Channel::in_range:
-        emit(select(lanes::vabs(get(s.px) - t.rod(role).x) <= p.reach + p.figure_radius + p.r, one,
-                    zero));
+        emit(select(lanes::vabs(get(ball_x) - t.rod(role).x) <= p.reach + p.figure_radius + p.r,
+                    one, zero));
         break;
       case Channel::opponent:
         rod_values(other(role));
@@ -529,8 +563,8 @@ static void observation_features(const EnvConfig& cfg, const StepParams& p,
 
 void BatchEnv::write_observation_row(Role role, int i, float* o) const {
   observation_features<float>(
-      cfg_, impl_->params, impl_->channels, state_, role, [i](const LaneF& a) { return a[i]; },
-      [&o](float v) { *o++ = v; });
+      cfg_, impl_->params, impl_->sensors, impl_->channels, state_, role,
+      [i](const LaneF& a) { return a[i]; }, [&o](float v) { *o++ = v; });
 }
 
 // Rows [base, base + rows) of role's observations: the features of the chunk lane-parallel,
@@ -542,7 +576,7 @@ void BatchEnv::write_observation_chunk(Role role, int base, int rows, float* obs
   alignas(64) float features[kMaxObsDim][N];
   int k = 0;
   observation_features<F>(
-      cfg_, impl_->params, impl_->channels, state_, role,
+      cfg_, impl_->params, impl_->sensors, impl_->channels, state_, role,
       [base](const LaneF& a) { return lanes::load<F>(&a[base]); },
       [&](F v) { lanes::store(features[k++], v); });
   kernels::tile_to_rows<N>(&features[0][0], dim, rows, obs + size_t(base) * dim);

@@ -7,6 +7,7 @@
 #include <variant>
 
 #include "engine/env.h"
+#include "engine/randomize.h"
 
 namespace foos {
 
@@ -41,11 +42,19 @@ EnvSnapshot BatchEnv::snapshot(int i) const {
 namespace {
 template <class A>
 using LaneVector = std::vector<typename A::Scalar>;
+
+// The whole state: the batch state's arrays, and the sensors' when the config has them.
+// (The episode parameters are not state: they are drawn again from the episode counters.)
+template <class S, class F>
+void visit_state(S& s, bool sensors, F&& f) {
+  BatchState::visit(s, f);
+  if (sensors) SensorState::visit(s.sensor, f);
+}
 }  // namespace
 
 std::vector<StateField> BatchEnv::export_state() const {
   std::vector<StateField> out;
-  BatchState::visit(state_, [&](const char* name, const auto& a) {
+  visit_state(state_, cfg_.sensors.any(), [&](const char* name, const auto& a) {
     using A = std::decay_t<decltype(a)>;
     out.push_back({name, LaneVector<A>(a.data(), a.data() + num_envs_)});
   });
@@ -80,8 +89,9 @@ void BatchEnv::import_state(const std::vector<StateField>& fields, const std::st
       throw std::invalid_argument(fmt::format("{}: field '{}' has {} lanes, expected {}", source,
                                               name, v->size(), num_envs_));
   };
-  BatchState::visit(state_, check);
-  BatchState::visit(state_, [&](const char* name, auto& a) {
+  const bool sensors = cfg_.sensors.any();
+  visit_state(state_, sensors, check);
+  visit_state(state_, sensors, [&](const char* name, auto& a) {
     const StateField& f = find(name);
     if (&f == &kNone) {
       a.setZero();
@@ -90,11 +100,13 @@ void BatchEnv::import_state(const std::vector<StateField>& fields, const std::st
     const auto& v = std::get<LaneVector<std::decay_t<decltype(a)>>>(f.lanes);
     std::copy(v.begin(), v.begin() + num_envs_, a.data());
   });
+  for (int i = 0; i < num_envs_; ++i)
+    draw_episode(cfg_, seed_, uint32_t(first_env_ + i), state_.episode[i], state_.params, i);
 }
 
 uint64_t BatchEnv::state_hash() const {
   uint64_t h = 0xcbf29ce484222325ull;  // FNV-1a 64 offset basis
-  BatchState::visit(state_, [&](const char*, const auto& a) {
+  visit_state(state_, cfg_.sensors.any(), [&](const char*, const auto& a) {
     const auto* bytes = reinterpret_cast<const unsigned char*>(a.data());
     for (size_t i = 0; i < size_t(num_envs_) * sizeof(*a.data()); ++i)
       h = (h ^ bytes[i]) * 0x100000001b3ull;  // FNV prime

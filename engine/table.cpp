@@ -231,12 +231,153 @@ ConfigKey<EnvConfig> channels_key() {
           nullptr};
 }
 
+// A parameter drawn per episode: a number (that value) or [lo, hi]. A `randomize` key
+// (`on` given) also takes [], the table's own value; that is its default.
+ConfigKey<EnvConfig> interval_key(std::string name, std::function<DrawRange&(EnvConfig&)> field,
+                                  std::function<bool&(EnvConfig&)> on, Range range, bool integers,
+                                  std::string unit, std::string doc) {
+  const std::string what = integers ? "an integer" : "a number";
+  auto ok = [range, integers](const json& v) {
+    return v.is_number() && range.has(v.get<double>()) &&
+           (!integers || v.get<double>() == std::floor(v.get<double>()));
+  };
+  auto read = [=](const json& v, EnvConfig& c) -> std::string {
+    const std::string form = fmt::format("must be {} in {}, or [lo, hi] with lo <= hi{}", what,
+                                         range.text(), on ? ", or []" : "");
+    DrawRange x;
+    if (v.is_array() && v.empty() && on) {
+      on(c) = false;
+      field(c) = {};
+      return "";
+    }
+    if (ok(v)) {
+      x = {v.get<float>(), v.get<float>()};
+    } else if (v.is_array() && v.size() == 2 && ok(v[0]) && ok(v[1]) &&
+               v[0].get<double>() <= v[1].get<double>()) {
+      x = {v[0].get<float>(), v[1].get<float>()};
+    } else {
+      return form + ", got " + v.dump();
+    }
+    field(c) = x;
+    if (on) on(c) = true;
+    return "";
+  };
+  auto write = [=](const EnvConfig& c) -> json {
+    EnvConfig& m = const_cast<EnvConfig&>(c);
+    if (on && !on(m)) return json::array();
+    const DrawRange& x = field(m);
+    auto value = [integers](float v) -> json {
+      if (integers) return int(v);
+      return shortest_decimal(v);
+    };
+    if (x.fixed()) return value(x.lo);
+    return json::array({value(x.lo), value(x.hi)});
+  };
+  auto check = [=](const EnvConfig& c) -> std::string {
+    EnvConfig& m = const_cast<EnvConfig&>(c);
+    if (on && !on(m)) return "";
+    const DrawRange& x = field(m);
+    for (float v : {x.lo, x.hi}) {
+      if (std::string why = range.why_not(v, fmt::format("{}", v)); !why.empty()) return why;
+      if (integers && v != std::floor(v)) return fmt::format("must be whole numbers, got {}", v);
+    }
+    if (!(x.lo <= x.hi)) return fmt::format("must have lo <= hi, got [{}, {}]", x.lo, x.hi);
+    return "";
+  };
+  return {std::move(name),
+          on ? "[lo, hi], a number or []" : "a number or [lo, hi]",
+          (integers ? "integers in " : "") + range.text(),
+          std::move(unit),
+          std::move(doc),
+          read,
+          write,
+          check};
+}
+
+// The key ranges of the randomised parameters: those of their table keys (materials.*,
+// motors.*), so a drawn table is always one the config could name.
+Range random_param_range(RandomParam p) {
+  switch (p) {
+    case RandomParam::wall_restitution:
+    case RandomParam::figure_restitution:
+      return Range::in(0, 1);
+    case RandomParam::rolling_deceleration:
+      return Range::in(0, 50);
+    case RandomParam::lateral_speed:
+      return Range::in(0.01, 100);
+    case RandomParam::lateral_accel:
+      return Range::in(0.01, 1e5);
+    case RandomParam::angular_speed:
+      return Range::in(0.01, 1e4);
+    case RandomParam::angular_accel:
+      return Range::in(0.01, 1e7);
+    default:
+      return Range::in(0, 5);  // friction coefficients
+  }
+}
+
+void add_randomize_and_sensor_keys(Schema& s) {
+  s.handled("randomize.preset", "a string", "none, real_table",
+            "`real_table`: every parameter below over its default range (docs/sim-to-real.md); "
+            "keys given next to it replace single ranges");
+  for (int k = 0; k < kNumRandomParams; ++k) {
+    const RandomParam p = RandomParam(k);
+    const std::string name = random_param_name(p);
+    s.add(interval_key(
+        "randomize." + name, [k](EnvConfig& c) -> DrawRange& { return c.randomize.range[k]; },
+        [k](EnvConfig& c) -> bool& { return c.randomize.on[k]; }, random_param_range(p), false,
+        random_param_unit(p),
+        fmt::format("per environment and episode, `{}` drawn uniformly from [lo, hi]; []: the "
+                    "table's value",
+                    name)));
+  }
+  s.handled("sensors.preset", "a string", "none, camera",
+            "`camera`: the sensors of a camera-tracked table (docs/sim-to-real.md); keys given "
+            "next to it replace single values");
+  using SD = SensorDesc;
+  struct Row {
+    const char* key;
+    DrawRange SD::*member;
+    Range range;
+    bool integers;
+    const char* unit;
+    const char* doc;
+  };
+  for (const Row& r :
+       {Row{"observation_latency", &SD::observation_latency, Range::in(0, kMaxLatency), true,
+            "steps",
+            "control steps between a camera frame and the observation that shows it (the ball "
+            "and in_range channels)"},
+        Row{"action_latency", &SD::action_latency, Range::in(0, kMaxLatency), true, "steps",
+            "control steps between an action and the step it drives the rod in (0 until then)"},
+        Row{"position_noise", &SD::position_noise, Range::in(0, 0.1), false, "m",
+            "standard deviation of the Gaussian noise on each ball coordinate the camera sees"},
+        Row{"velocity_noise", &SD::velocity_noise, Range::in(0, 10), false, "m/s",
+            "standard deviation of the Gaussian noise on each exact velocity component (with "
+            "`velocity` `exact`)"},
+        Row{"frame_drop", &SD::frame_drop, Range::in(0, 0.9), false, "-",
+            "probability that a camera frame is lost; the observation then holds the last "
+            "frame"}}) {
+    auto member = r.member;
+    s.add(interval_key(
+        std::string("sensors.") + r.key,
+        [member](EnvConfig& c) -> DrawRange& { return c.sensors.*member; }, nullptr, r.range,
+        r.integers, r.unit, r.doc));
+  }
+  s.enumeration<VelocityEstimate>(
+      "sensors.velocity", [](EnvConfig& c) -> VelocityEstimate& { return c.sensors.velocity; },
+      {"exact", "difference"},
+      "the ball velocity observed: `exact` (the simulator's, the paper) or "
+      "`difference` (of the last two camera positions over the time between them)");
+}
+
 const Schema& env_config_schema() {
   static const Schema schema = [] {
     Schema s;
     s.nest("", table_schema(), [](EnvConfig& c) -> TableDesc& { return c.table; });
     s.add(channels_key());
     s.nest("reward.", reward_schema(), [](EnvConfig& c) -> RewardDesc& { return c.reward; });
+    add_randomize_and_sensor_keys(s);
     s.enumeration("task.mode", &EnvConfig::task, name_list(kTaskNames),
                   "`striker` (paper section 4: striker spawns, eqs. 1 to 5) or `game` (section "
                   "5: alternating spawns, the zero-sum eqs. 6 to 8); the CLI's `--task` "
@@ -307,6 +448,92 @@ float TableDesc::goalkeeper_spawn_line() const {
   return goalkeeper.travel + outer;
 }
 
+namespace {
+struct RandomParamInfo {
+  const char* name;
+  float TableDesc::*member;
+  const char* unit;
+};
+const RandomParamInfo kRandomParams[kNumRandomParams] = {
+    {"field_friction", &TableDesc::field_friction, "-"},
+    {"field_static_friction", &TableDesc::field_static_friction, "-"},
+    {"rolling_deceleration", &TableDesc::rolling_deceleration, "m/s^2"},
+    {"wall_restitution", &TableDesc::wall_restitution, "-"},
+    {"wall_friction", &TableDesc::wall_friction, "-"},
+    {"figure_restitution", &TableDesc::figure_restitution, "-"},
+    {"figure_friction", &TableDesc::figure_friction, "-"},
+    {"lateral_speed", &TableDesc::lateral_speed, "m/s"},
+    {"lateral_accel", &TableDesc::lateral_accel, "m/s^2"},
+    {"angular_speed", &TableDesc::angular_speed, "rad/s"},
+    {"angular_accel", &TableDesc::angular_accel, "rad/s^2"},
+};
+}  // namespace
+
+const char* random_param_name(RandomParam p) {
+  return kRandomParams[int(p)].name;
+}
+float TableDesc::*random_param_member(RandomParam p) {
+  return kRandomParams[int(p)].member;
+}
+const char* random_param_unit(RandomParam p) {
+  return kRandomParams[int(p)].unit;
+}
+RandomParam random_param_from_name(const std::string& name) {
+  std::string all;
+  for (int k = 0; k < kNumRandomParams; ++k) {
+    if (name == kRandomParams[k].name) return RandomParam(k);
+    all += std::string(k ? ", " : "") + kRandomParams[k].name;
+  }
+  throw ConfigError(fmt::format("unknown randomised parameter '{}'; use one of {}", name, all));
+}
+
+bool RandomizeDesc::any() const {
+  for (bool b : on)
+    if (b) return true;
+  return false;
+}
+
+// The default randomised table. Each range spans what tables and balls in play plausibly
+// differ by around the nominal values (docs/sim-to-real.md gives the reasons).
+RandomizeDesc RandomizeDesc::real_table() {
+  RandomizeDesc d;
+  auto set = [&](RandomParam p, float lo, float hi) {
+    d.on[int(p)] = true;
+    d.range[int(p)] = {lo, hi};
+  };
+  set(RandomParam::field_friction, 0.06f, 0.15f);
+  set(RandomParam::field_static_friction, 0.15f, 0.3f);
+  set(RandomParam::rolling_deceleration, 0.15f, 0.5f);
+  set(RandomParam::wall_restitution, 0.55f, 0.85f);
+  set(RandomParam::wall_friction, 0.05f, 0.2f);
+  set(RandomParam::figure_restitution, 0.35f, 0.65f);
+  set(RandomParam::figure_friction, 0.1f, 0.3f);
+  set(RandomParam::lateral_speed, 3.0f, 4.0f);
+  set(RandomParam::lateral_accel, 60.0f, 120.0f);
+  set(RandomParam::angular_speed, 120.0f, 170.0f);
+  set(RandomParam::angular_accel, 6000.0f, 11000.0f);
+  return d;
+}
+
+bool SensorDesc::any() const {
+  const DrawRange zero{};
+  return !(observation_latency == zero && action_latency == zero && position_noise == zero &&
+           velocity_noise == zero && frame_drop == zero && velocity == VelocityEstimate::exact);
+}
+
+// A camera-tracked table (Moos et al. 2024; KIcker): frames up to 2 control steps old, about
+// 1 mm of position noise, the velocity from successive frames, a few lost frames and up to
+// one step before a command acts.
+SensorDesc SensorDesc::camera() {
+  SensorDesc d;
+  d.observation_latency = {0, 2};
+  d.action_latency = {0, 1};
+  d.position_noise = {0.0f, 0.001f};
+  d.frame_drop = {0.0f, 0.05f};
+  d.velocity = VelocityEstimate::difference;
+  return d;
+}
+
 const char* terminal_shaping_name(TerminalShaping t) {
   return kTerminalShapingNames[int(t)];
 }
@@ -325,6 +552,21 @@ std::vector<Channel> EnvConfig::effective_channels() const {
 EnvConfig parse_config(const std::string& text, const std::string& source, const EnvConfig& base) {
   const json j = parse_config_object<ConfigError>(text, source, "config");
   EnvConfig cfg = base;
+  // the sections' presets first: the keys beside them replace single values
+  for (const char* section : {"randomize", "sensors"}) {
+    if (!j.contains(section) || !j[section].is_object() || !j[section].contains("preset")) continue;
+    const json& v = j[section]["preset"];
+    const std::string key = std::string(section) + ".preset";
+    const std::string name = v.is_string() ? v.get<std::string>() : "";
+    if (section == std::string("randomize") && (name == "none" || name == "real_table"))
+      cfg.randomize = name == "none" ? RandomizeDesc{} : RandomizeDesc::real_table();
+    else if (section == std::string("sensors") && (name == "none" || name == "camera"))
+      cfg.sensors = name == "none" ? SensorDesc{} : SensorDesc::camera();
+    else
+      fail(source, key, "unknown preset " + v.dump(),
+           section == std::string("randomize") ? "use \"none\" or \"real_table\""
+                                               : "use \"none\" or \"camera\"");
+  }
   env_config_schema().read<ConfigError>(j, cfg, source);
   validate(cfg, source);
   return cfg;

@@ -163,11 +163,76 @@ struct RewardDesc {
   float psi_z_slope = 1.36f;    // psi_z = min(-slope |Z| + slope, 1)
 };
 
+// A value drawn per episode, uniformly from [lo, hi] (lo == hi: that value in every episode).
+struct DrawRange {
+  float lo = 0.0f, hi = 0.0f;
+  bool fixed() const { return lo == hi; }
+  bool operator==(const DrawRange&) const = default;
+};
+
+// The table's parameters that `randomize` draws per environment and episode (docs/sim-to-real.md).
+// The ball's mass is not one of them: with kinematic rods and a rigid table every impulse
+// on the ball scales with its mass, so no trajectory depends on it (tests/engine).
+enum class RandomParam : int {
+  field_friction = 0,
+  field_static_friction,
+  rolling_deceleration,
+  wall_restitution,
+  wall_friction,
+  figure_restitution,
+  figure_friction,
+  lateral_speed,
+  lateral_accel,
+  angular_speed,
+  angular_accel,
+};
+inline constexpr int kNumRandomParams = 11;
+const char* random_param_name(RandomParam p);
+RandomParam random_param_from_name(const std::string& name);  // throws ConfigError
+float TableDesc::*random_param_member(RandomParam p);         // its key in the table description
+const char* random_param_unit(RandomParam p);
+
+// Per-environment physics (the `randomize` section): each parameter that is `on` is drawn
+// per episode from its range; the others keep the table's value.
+struct RandomizeDesc {
+  std::array<bool, kNumRandomParams> on{};
+  std::array<DrawRange, kNumRandomParams> range{};
+  bool any() const;
+  // The default randomised table (`"randomize": {"preset": "real_table"}`): every parameter
+  // over the range docs/sim-to-real.md argues for.
+  static RandomizeDesc real_table();
+};
+
+// How the observed ball velocity is made: the simulator's (`exact`, the paper) or the
+// difference of the last two camera positions over the time between them (`difference`, as a
+// camera pipeline estimates it).
+enum class VelocityEstimate : int { exact = 0, difference = 1 };
+inline constexpr int kMaxLatency = 8;  // control steps, observation and action latency
+
+// The sensors and actuators of a real table (the `sensors` section). The camera sees the
+// ball: the `ball` and `in_range` channels show its frames; the rods' own encoders (own_rod,
+// player_positions, opponent, contact) stay exact. Every value is drawn per episode from
+// its interval (integers for the latencies). All zero with `exact`: the paper's perfect,
+// instant sensors, and the engine skips this pipeline entirely.
+struct SensorDesc {
+  DrawRange observation_latency;  // control steps: the ball as the camera saw it this long ago
+  DrawRange action_latency;       // control steps: a command acts this long after it is given
+  DrawRange position_noise;       // m, standard deviation of each ball coordinate seen
+  DrawRange velocity_noise;       // m/s, standard deviation added to the exact velocity
+  DrawRange frame_drop;           // probability that a camera frame is lost (the last is held)
+  VelocityEstimate velocity = VelocityEstimate::exact;
+  bool any() const;
+  // A camera-level table (`"sensors": {"preset": "camera"}`): docs/sim-to-real.md.
+  static SensorDesc camera();
+};
+
 // The whole configuration the engine is built from: the table, the rewards and the task's
 // choices.
 struct EnvConfig {
   TableDesc table;
   RewardDesc reward;
+  RandomizeDesc randomize;
+  SensorDesc sensors;
   Task task = Task::striker;
   ActionSpace action_space = ActionSpace::multi_discrete;
   int action_bins =

@@ -69,6 +69,26 @@ struct StepParams {
   float lat_speed, lat_dv, ang_speed, ang_dv;  // limits and per-sub-step velocity steps
 };
 
+// The constants that may differ from one environment to the next, lane by lane: the
+// materials' coefficients and the rods' limits, drawn per episode from the config's
+// `randomize` ranges (engine/randomize.cpp). A fixed table gives every lane StepParams'
+// values (of_table). The kernels do the same arithmetic either way, so a lane's result
+// depends only on its own values, never on whether its neighbours share them.
+template <class F>
+struct LaneParams {
+  F field_mu, field_mu_static, wall_e, wall_mu, figure_e, figure_mu;
+  F roll_dv;                          // m/s, rolling_deceleration h
+  F nip_cos, nip_cos_wall, pinch_mu;  // derived from the frictions as in StepParams
+  F lat_speed, lat_dv, ang_speed, ang_dv;
+
+  static LaneParams of_table(const StepParams& p) {
+    auto s = [](float x) { return splat<F>(x); };
+    return {s(p.field_mu),  s(p.field_mu_static), s(p.wall_e),    s(p.wall_mu),      s(p.figure_e),
+            s(p.figure_mu), s(p.roll_dv),         s(p.nip_cos),   s(p.nip_cos_wall), s(p.pinch_mu),
+            s(p.lat_speed), s(p.lat_dv),          s(p.ang_speed), s(p.ang_dv)};
+  }
+};
+
 template <class F>
 struct BallLanes {
   F px, py, pz, vx, vy, vz, wx, wy, wz;
@@ -84,13 +104,14 @@ struct RodLanes {
 // The geometry of one contact in one sub-step (computed where it is solved, never stored).
 template <class F>
 struct Contact {
-  F nx, ny, nz;  // unit normal from the surface towards the ball centre
-  F s;           // separation (m): distance from surface to ball surface, < 0 when overlapping
-  F ux, uy, uz;  // velocity of the surface at the contact point (m/s)
-  F target;      // lower bound on the relative normal velocity after the solve (m/s)
-  F vn0;         // relative normal velocity before this sub-step's forces (m/s)
-  float e;       // restitution
-  float mu, mu_static;  // sliding and static friction coefficients
+  F nx, ny, nz;     // unit normal from the surface towards the ball centre
+  F s;              // separation (m): distance from surface to ball surface, < 0 when overlapping
+  F ux, uy, uz;     // velocity of the surface at the contact point (m/s)
+  F target;         // lower bound on the relative normal velocity after the solve (m/s)
+  F vn0;            // relative normal velocity before this sub-step's forces (m/s)
+  F e;              // restitution
+  F mu, mu_static;  // sliding and static friction coefficients
+  bool two_mu = false;  // mu_static applies below the slip speed (the field and ramps)
 };
 
 // What the restitution pass needs of a contact that was solved (ContactSolver::restitute).
@@ -101,7 +122,7 @@ struct Bounce {
   F loaded;  // 1 where it carried normal impulse (one iteration; kMulti reads the accumulator)
   F may;     // 1 where it also approached faster than the threshold before the sub-step
   F t_hit;   // time of impact where it bounced from s > 0, else -1 (restitute)
-  float e;   // restitution
+  F e;       // restitution
 };
 
 // The impulses a contact has accumulated in this sub-step's solve.
@@ -129,15 +150,16 @@ struct Pinch {
 // Rod servo (domain.md, "Motor model"): v <- v + clamp(cmd vmax - v, -a h, a h);
 // x <- x + v h with the travel stops zeroing the velocity; the angle wraps to [-pi, pi).
 template <class F>
-FOOS_INLINE void motor_substep(const StepParams& p, int rod, RodLanes<F>& r) {
-  F dv = vclamp(r.cmd_lat * p.lat_speed - r.latv, -p.lat_dv, p.lat_dv);
+FOOS_INLINE void motor_substep(const StepParams& p, const LaneParams<F>& k, int rod,
+                               RodLanes<F>& r) {
+  F dv = vclamp(r.cmd_lat * k.lat_speed - r.latv, -k.lat_dv, k.lat_dv);
   r.latv = r.latv + dv;
   F lat = r.lat + r.latv * p.h;
   F travel = splat<F>(p.travel[rod]);
   auto at_stop = vabs(lat) >= travel;
   r.lat = vclamp(lat, -travel, travel);
   r.latv = select(at_stop, splat<F>(0.0f), r.latv);
-  F dw = vclamp(r.cmd_ang * p.ang_speed - r.angv, -p.ang_dv, p.ang_dv);
+  F dw = vclamp(r.cmd_ang * k.ang_speed - r.angv, -k.ang_dv, k.ang_dv);
   r.angv = r.angv + dw;
   r.ang = wrap_angle(r.ang + r.angv * p.h);
 }
@@ -252,9 +274,9 @@ FOOS_INLINE void solve_contact(const StepParams& p, BallLanes<F>& b, const Conta
   // static friction holds a contact that barely slips (only the field's two coefficients
   // differ; figures and walls skip the slip speed)
   F limit = c.mu * acc.lambda;
-  if (c.mu_static != c.mu) {
+  if (c.two_mu) {
     F slip = vsqrt(tx * tx + ty * ty + tz * tz);
-    limit = select(slip < p.rest_speed, splat<F>(c.mu_static), splat<F>(c.mu)) * acc.lambda;
+    limit = select(slip < p.rest_speed, c.mu_static, c.mu) * acc.lambda;
   }
   F ax = acc.ptx - p.mass_t * tx, ay = acc.pty - p.mass_t * ty, az = acc.ptz - p.mass_t * tz;
   F mag = vsqrt(ax * ax + ay * ay + az * az);
@@ -322,8 +344,18 @@ template <class F, bool kMulti>
 class ContactSolver {
  public:
   // v0: the ball's velocity before this sub-step's forces (apply_ball_forces)
-  ContactSolver(const StepParams& p, BallLanes<F>& b, RodLanes<F>* rods, F v0x, F v0y, F v0z)
-      : p_(p), b_(b), rods_(rods), v0x_(v0x), v0y_(v0y), v0z_(v0z), ax_(v0x), ay_(v0y), az_(v0z) {
+  ContactSolver(const StepParams& p, const LaneParams<F>& k, BallLanes<F>& b, RodLanes<F>* rods,
+                F v0x, F v0y, F v0z)
+      : p_(p),
+        k_(k),
+        b_(b),
+        rods_(rods),
+        v0x_(v0x),
+        v0y_(v0y),
+        v0z_(v0z),
+        ax_(v0x),
+        ay_(v0y),
+        az_(v0z) {
     for (bool& t : touched_) t = false;
     for (bool& t : kept_) t = false;
     for (bool& t : have_trig_) t = false;
@@ -505,7 +537,8 @@ class ContactSolver {
   }
 
   // A static surface through the ball's contact point with normal n and separation s.
-  FOOS_INLINE void static_surface(int i, F nx, F ny, F nz, F s, float mu, float mu_static) {
+  FOOS_INLINE void static_surface(int i, F nx, F ny, F nz, F s, const F& mu, const F& mu_static,
+                                  bool two_mu) {
     if (in_last_word_) {
       F vn = b_.vx * nx + b_.vy * ny + b_.vz * nz;
       F dl = select(last_word_ > 0.0f, vmax(contact_target(p_, s) - vn, zero()), zero());
@@ -519,14 +552,15 @@ class ContactSolver {
     c.ux = c.uy = c.uz = zero();
     c.target = contact_target(p_, s);
     c.vn0 = v0x_ * nx + v0y_ * ny + v0z_ * nz;
-    c.e = p_.wall_e;
-    c.mu = mu, c.mu_static = mu_static;
+    c.e = k_.wall_e;
+    c.mu = mu, c.mu_static = mu_static, c.two_mu = two_mu;
     solve(i, c);
   }
   // A plane: the separation is exact and cheap, so it is its own bound.
-  FOOS_INLINE void plane(int i, float nx, float ny, float nz, F s, float mu, float mu_static) {
+  FOOS_INLINE void plane(int i, float nx, float ny, float nz, F s, const F& mu, const F& mu_static,
+                         bool two_mu = false) {
     if (may_act(i, s, zero()))
-      static_surface(i, splat<F>(nx), splat<F>(ny), splat<F>(nz), s, mu, mu_static);
+      static_surface(i, splat<F>(nx), splat<F>(ny), splat<F>(nz), s, mu, mu_static, two_mu);
   }
 
   // Capsule of one figure: segment from the rod axis point A = (x_rod, rod_height, z) along
@@ -578,7 +612,7 @@ class ContactSolver {
           // out of reach at that speed is the nearest one solved alone.
           const Contact<F> c = figure_contact(r, ax, ay, dz_near);
           F vn = (b_.vx - c.ux) * c.nx + (b_.vy - c.uy) * c.ny + (b_.vz - c.uz) * c.nz;
-          F dv = vmax(c.target - vn, splat<F>(0.0f)) * (1.7321f * (1.0f + p_.figure_mu) * 1.001f);
+          F dv = vmax(c.target - vn, splat<F>(0.0f)) * (1.7321f * (1.0f + k_.figure_mu) * 1.001f);
           F speed = speed_l1(b_) + dv;
           if (!any_lane(gap_second < (speed + u) * (p_.h * 1.001f) + 1e-6f)) {
             solve(figure_slot(r, 0), c);
@@ -759,8 +793,8 @@ class ContactSolver {
     // a squeezed ball does not bounce off J / |J|, which is no surface's normal
     c.vn0 =
         select(held, zero(), (v0x_ - c.ux) * c.nx + (v0y_ - c.uy) * c.ny + (v0z_ - c.uz) * c.nz);
-    c.e = p_.figure_e;
-    c.mu = c.mu_static = p_.figure_mu;
+    c.e = k_.figure_e;
+    c.mu = c.mu_static = k_.figure_mu;
     return c;
   }
 
@@ -855,28 +889,28 @@ class ContactSolver {
   template <class InRange>
   FOOS_INLINE Pinch<F> opposing_plane(F nx, F ny, F nz, InRange in_range) const {
     const F far = splat<F>(kFar);
-    const Plane<F> none{zero(), zero(), zero(), far, splat<F>(2.0f), splat<F>(p_.nip_cos)};
+    const Plane<F> none{zero(), zero(), zero(), far, splat<F>(2.0f), k_.nip_cos};
     Pinch<F> best{none, none};
-    auto consider = [&](F mx, F my, F mz, F s_k, F cm_k, F vm_k, float nip_cos) {
+    auto consider = [&](F mx, F my, F mz, F s_k, F cm_k, F vm_k, const F& nip_cos) {
       const auto in = in_range(s_k, cm_k, vm_k);
       if (!any_lane(in)) return;  // most planes are out of range in every lane
       const auto first = mand(in, cm_k < best.first.cm);
       const auto second = mand(mand(in, mnot(first)), cm_k < best.second.cm);
-      const Plane<F> k{mx, my, mz, s_k, cm_k, splat<F>(nip_cos)};
+      const Plane<F> k{mx, my, mz, s_k, cm_k, nip_cos};
       best.second = pick(first, best.first, pick(second, k, best.second));
       best.first = pick(first, k, best.first);
     };
     const BallLanes<F>& b = b_;
     const F o = zero(), one = splat<F>(1.0f);
-    consider(o, one, o, field_separation(), ny, b.vy, p_.nip_cos);
+    consider(o, one, o, field_separation(), ny, b.vy, k_.nip_cos);
     auto in_mouth_z = vabs(b.pz) < p_.goal_half_width;
     auto in_mouth = mand(in_mouth_z, b.py < p_.goal_height);
-    consider(one, o, o, select(in_mouth, far, b.px - p_.r), nx, b.vx, p_.nip_cos_wall);
-    consider(o, o, -one, (p_.half_width - b.pz) - p_.r, -nz, -b.vz, p_.nip_cos_wall);
-    consider(o, o, one, (b.pz + p_.half_width) - p_.r, nz, b.vz, p_.nip_cos_wall);
+    consider(one, o, o, select(in_mouth, far, b.px - p_.r), nx, b.vx, k_.nip_cos_wall);
+    consider(o, o, -one, (p_.half_width - b.pz) - p_.r, -nz, -b.vz, k_.nip_cos_wall);
+    consider(o, o, one, (b.pz + p_.half_width) - p_.r, nz, b.vz, k_.nip_cos_wall);
     // the lid at wall height that closes the table's volume (a foot turning up reaches
     // above it)
-    consider(o, -one, o, (p_.ceiling - b.py) - p_.r, -ny, -b.vy, p_.nip_cos_wall);
+    consider(o, -one, o, (p_.ceiling - b.py) - p_.r, -ny, -b.vy, k_.nip_cos_wall);
     // the crossbar (the edge x = 0, y = goal_height across the mouth): its tangent plane
     // at the ball, normal from the edge towards the ball centre
     if (any_lane(mand(in_mouth_z, b.px < p_.reach + p_.figure_radius + 2.0f * p_.r))) {
@@ -885,7 +919,7 @@ class ContactSolver {
       F inv = 1.0f / vmax(dist, splat<F>(1e-9f));
       F mx = ex * inv, my = ey * inv;
       consider(mx, my, o, select(in_mouth_z, dist - p_.r, far), nx * mx + ny * my,
-               b.vx * mx + b.vy * my, p_.nip_cos_wall);
+               b.vx * mx + b.vy * my, k_.nip_cos_wall);
     }
     return best;
   }
@@ -930,7 +964,7 @@ class ContactSolver {
     const F el = vsqrt(ex * ex + ey * ey + ez * ez);
     const F ne = (nx * ex + ny * ey + nz * ez) / vmax(el, splat<F>(1e-6f));
     const F rest = vsqrt(vmax(1.0f - ne * ne, zero()));
-    auto corner = mand(mand(ca < 0.0f, cb < 0.0f), mand(el > 0.1f, vabs(ne) <= p_.pinch_mu * rest));
+    auto corner = mand(mand(ca < 0.0f, cb < 0.0f), mand(el > 0.1f, vabs(ne) <= k_.pinch_mu * rest));
     return mor(mand(ca < 0.0f, -ca >= a.nip_cos), corner);
   }
 
@@ -986,7 +1020,7 @@ class ContactSolver {
   void statics() {
     const BallLanes<F>& b = b_;
     const F far = splat<F>(kFar);
-    const float wmu = p_.wall_mu;
+    const F& wmu = k_.wall_mu;
     // corner ramps at (0, +-w/2): plane y = H - slope d, d = (x + w/2 -+ z) / sqrt 2 the
     // distance from the corner along the diagonal into the field. Its normal is
     // (slope ux, 1, slope uz) / sqrt(1 + slope^2) with u the diagonal direction.
@@ -994,7 +1028,7 @@ class ContactSolver {
     const float k = 0.70710678f;
     F d_pos = (b.px + (p_.half_width - b.pz)) * k;  // corner z = +w/2, u = (k, 0, -k)
     F d_neg = (b.px + (p_.half_width + b.pz)) * k;  // corner z = -w/2, u = (k, 0, +k)
-    plane(0, 0, 1, 0, field_separation(), p_.field_mu, p_.field_mu_static);
+    plane(0, 0, 1, 0, field_separation(), k_.field_mu, k_.field_mu_static, true);
     F s_pos = (b.py - p_.ramp_height + p_.ramp_slope * d_pos) * p_.ramp_inv_norm - p_.r;
     F s_neg = (b.py - p_.ramp_height + p_.ramp_slope * d_neg) * p_.ramp_inv_norm - p_.r;
     // Most sub-steps the ball is clear of everything but the field in every lane: one
@@ -1012,8 +1046,8 @@ class ContactSolver {
     }
     if (ramps) {
       float nxz = p_.ramp_slope * k * p_.ramp_inv_norm, ny = p_.ramp_inv_norm;
-      plane(1, nxz, ny, -nxz, s_pos, p_.field_mu, p_.field_mu_static);
-      plane(2, nxz, ny, nxz, s_neg, p_.field_mu, p_.field_mu_static);
+      plane(1, nxz, ny, -nxz, s_pos, k_.field_mu, k_.field_mu_static, true);
+      plane(2, nxz, ny, nxz, s_neg, k_.field_mu, k_.field_mu_static, true);
     }
     // side walls z = +-w/2
     plane(3, 0, 0, -1, (p_.half_width - b.pz) - p_.r, wmu, wmu);
@@ -1032,7 +1066,7 @@ class ContactSolver {
       if (!may_act(8 + side, vmax(vabs(dx), vabs(dz)) - p_.r, zero())) continue;
       F dist = vsqrt(dx * dx + dz * dz);
       F inv = 1.0f / vmax(dist, splat<F>(1e-9f));
-      static_surface(8 + side, dx * inv, zero(), dz * inv, dist - p_.r, wmu, wmu);
+      static_surface(8 + side, dx * inv, zero(), dz * inv, dist - p_.r, wmu, wmu, false);
     }
     // crossbar: horizontal edge (x = 0, y = goal_height) across the mouth
     {
@@ -1041,7 +1075,7 @@ class ContactSolver {
         F dist = vsqrt(dx * dx + dy * dy);
         F inv = 1.0f / vmax(dist, splat<F>(1e-9f));
         static_surface(10, dx * inv, dy * inv, zero(), select(in_mouth_z, dist - p_.r, far), wmu,
-                       wmu);
+                       wmu, false);
       }
     }
     // inside the goal (ball centre behind the goal line): its sides z = +-g and roof y = h
@@ -1053,6 +1087,7 @@ class ContactSolver {
   }
 
   const StepParams& p_;
+  const LaneParams<F>& k_;
   BallLanes<F>& b_;
   RodLanes<F>* rods_;
   const F v0x_, v0y_, v0z_;  // ball velocity before this sub-step's forces (restitution)
@@ -1073,10 +1108,11 @@ class ContactSolver {
 // rolling_deceleration h in magnitude, and the horizontal spin is scaled by the same factor
 // so a rolling ball stays rolling (v = w x r n). Spin about the vertical decays.
 template <class F>
-FOOS_INLINE void roll_resist(const StepParams& p, BallLanes<F>& b, F field_lambda) {
+FOOS_INLINE void roll_resist(const StepParams& p, const LaneParams<F>& lp, BallLanes<F>& b,
+                             F field_lambda) {
   auto loaded = field_lambda > 0.0f;
   F speed = vsqrt(b.vx * b.vx + b.vz * b.vz);
-  F k = vmax(speed - p.roll_dv, splat<F>(0.0f)) / vmax(speed, splat<F>(1e-12f));
+  F k = vmax(speed - lp.roll_dv, splat<F>(0.0f)) / vmax(speed, splat<F>(1e-12f));
   k = select(loaded, k, splat<F>(1.0f));
   b.vx = b.vx * k;
   b.vz = b.vz * k;
@@ -1100,34 +1136,41 @@ FOOS_INLINE void canonical_zeros(BallLanes<F>& b) {
   for (F* x : {&b.px, &b.py, &b.pz, &b.vx, &b.vy, &b.vz, &b.wx, &b.wy, &b.wz}) *x = *x + 0.0f;
 }
 
-// One full sub-step of the ball and both rods.
+// One full sub-step of the ball and both rods, with each lane's own parameters k.
 template <class F>
-FOOS_INLINE void substep(const StepParams& p, BallLanes<F>& b, RodLanes<F>* rods) {
+FOOS_INLINE void substep(const StepParams& p, const LaneParams<F>& k, BallLanes<F>& b,
+                         RodLanes<F>* rods) {
   for (int r = 0; r < kRods; ++r)
-    if (p.figures[r] > 0) motor_substep(p, r, rods[r]);
+    if (p.figures[r] > 0) motor_substep(p, k, r, rods[r]);
   const F v0x = b.vx, v0y = b.vy, v0z = b.vz;  // before gravity: the approach restitution sees
   apply_ball_forces(p, b);
   F field_lambda, dpx, dpy, dpz;
   if (p.iterations == 1) {
-    ContactSolver<F, false> solver(p, b, rods, v0x, v0y, v0z);
+    ContactSolver<F, false> solver(p, k, b, rods, v0x, v0y, v0z);
     solver.pass();
     solver.restitute();
     field_lambda = solver.field_lambda;
     dpx = solver.dpx, dpy = solver.dpy, dpz = solver.dpz;
   } else {
-    ContactSolver<F, true> solver(p, b, rods, v0x, v0y, v0z);
+    ContactSolver<F, true> solver(p, k, b, rods, v0x, v0y, v0z);
     for (int it = 0; it < p.iterations; ++it) solver.pass();
     solver.finish();
     solver.restitute();
     field_lambda = solver.field_lambda;
     dpx = solver.dpx, dpy = solver.dpy, dpz = solver.dpz;
   }
-  roll_resist(p, b, field_lambda);
+  roll_resist(p, k, b, field_lambda);
   integrate_ball(p, b);
   b.px = b.px + dpx;
   b.py = b.py + dpy;
   b.pz = b.pz + dpz;
   canonical_zeros(b);
+}
+
+// The same on a fixed table (every lane has the table's parameters).
+template <class F>
+FOOS_INLINE void substep(const StepParams& p, BallLanes<F>& b, RodLanes<F>* rods) {
+  substep(p, LaneParams<F>::of_table(p), b, rods);
 }
 
 }  // namespace foos::kernels

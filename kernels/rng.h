@@ -11,8 +11,11 @@
 namespace foos::kernels {
 
 enum RngStream : uint32_t {
-  kStreamSpawn = 1,         // episode start states
-  kStreamScriptedBase = 16  // + role: the random scripted policy
+  kStreamSpawn = 1,           // episode start states
+  kStreamRandomize = 2,       // an episode's physics and sensor parameters (engine/randomize.cpp)
+  kStreamCamera = 3,          // camera noise and lost frames, per step (engine/sensors.cpp)
+  kStreamCameraVelocity = 4,  // noise on the exact velocity, per step
+  kStreamScriptedBase = 16    // + role: the random scripted policy
 };
 
 inline std::array<uint32_t, 4> philox(uint64_t seed, uint32_t stream, uint32_t a, uint32_t b,
