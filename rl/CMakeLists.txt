@@ -1,6 +1,6 @@
 # PPO, rollouts, policies (sees the engine only through engine/env.h).
 # One folder per concern (README's layout table), each using only the ones listed before
-# it: nets, files, distributed, config, agents, search, train, league, experiments.
+# it: nets, files, distributed, config, agents, search, train, league, experiments, sim2real.
 file(GLOB FOOS_RL_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*/*.cpp)
 if(FOOS_ENGINE_ONLY)
   # the simulator's own callers (foos sim) need only the policy interface and the runner

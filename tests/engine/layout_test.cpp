@@ -15,9 +15,9 @@ namespace fs = std::filesystem;
 
 // A folder's rank: a file may include only files of a lower or its own rank.
 int rank_of(const std::string& rel) {
-  static const std::vector<std::string> rl_rooms = {"nets",   "files",  "distributed",
-                                                    "config", "agents", "search",
-                                                    "train",  "league", "experiments"};
+  static const std::vector<std::string> rl_rooms = {
+      "nets",   "files", "distributed", "config",      "agents",
+      "search", "train", "league",      "experiments", "sim2real"};
   if (rel.rfind("kernels/", 0) == 0) return 0;
   if (rel.rfind("engine/", 0) == 0) return 1;
   if (rel.rfind("schemas/", 0) == 0) return 1;
