@@ -592,6 +592,21 @@ void BatchEnv::write_observations(Role r, float* obs) const {
   }
 }
 
+void BatchEnv::set_physics(int env, const std::array<float, kNumRandomParams>& values) {
+  if (env < 0 || env >= num_envs_)
+    throw std::invalid_argument(
+        fmt::format("set_physics: environment {} outside the batch of {}", env, num_envs_));
+  // the values as a config would give them, checked by the keys' own ranges
+  EnvConfig probe = cfg_;
+  for (int k = 0; k < kNumRandomParams; ++k) {
+    probe.randomize.on[k] = true;
+    probe.randomize.range[k] = {values[k], values[k]};
+  }
+  validate(probe, "set_physics");
+  store_lane_params(lane_params(values, cfg_.table.substep_dt()), state_.params, env);
+  impl_->randomized = true;  // the chunks read every lane's own values from now on
+}
+
 void BatchEnv::set_ball_start(const BallStart& start) {
   for (int k = 0; k < 3; ++k)
     for (auto [what, v] : {std::pair{"position", start.pos[k]}, {"velocity", start.vel[k]}})

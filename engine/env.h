@@ -7,6 +7,7 @@
 // a thread's block, or on the number of threads.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <memory>
 #include <string>
@@ -164,6 +165,13 @@ class BatchEnv {
   // from the next reset() (call reset() right after to apply it to the current episodes).
   // Throws std::invalid_argument for a non-finite component.
   void set_ball_start(const BallStart& start);
+
+  // Environment `env` plays the rest of its current episode with these values of the
+  // randomisable parameters (RandomParam order; engine/randomize.h), whatever the config
+  // draws; its next episode draws again. For fitting parameters, one candidate per
+  // environment (foos calibrate). Throws std::invalid_argument for a value outside its key's
+  // range.
+  void set_physics(int env, const std::array<float, kNumRandomParams>& values);
 
   EnvSnapshot snapshot(int env) const;
   // Read access to the arrays, for scripted policies, traces and checkpoints.

@@ -74,10 +74,7 @@ PhysicsValues draw_physics(const EnvConfig& cfg, uint64_t seed, uint32_t id, uin
   return v;
 }
 
-void draw_episode(const EnvConfig& cfg, uint64_t seed, uint32_t id, uint32_t episode,
-                  EpisodeParams& out, int lane) {
-  const kernels::LaneParams<float> k =
-      lane_params(draw_physics(cfg, seed, id, episode), cfg.table.substep_dt());
+void store_lane_params(const kernels::LaneParams<float>& k, EpisodeParams& out, int lane) {
   out.field_mu[lane] = k.field_mu, out.field_mu_static[lane] = k.field_mu_static;
   out.wall_e[lane] = k.wall_e, out.wall_mu[lane] = k.wall_mu;
   out.figure_e[lane] = k.figure_e, out.figure_mu[lane] = k.figure_mu;
@@ -86,6 +83,12 @@ void draw_episode(const EnvConfig& cfg, uint64_t seed, uint32_t id, uint32_t epi
   out.pinch_mu[lane] = k.pinch_mu;
   out.lat_speed[lane] = k.lat_speed, out.lat_dv[lane] = k.lat_dv;
   out.ang_speed[lane] = k.ang_speed, out.ang_dv[lane] = k.ang_dv;
+}
+
+void draw_episode(const EnvConfig& cfg, uint64_t seed, uint32_t id, uint32_t episode,
+                  EpisodeParams& out, int lane) {
+  store_lane_params(lane_params(draw_physics(cfg, seed, id, episode), cfg.table.substep_dt()), out,
+                    lane);
   const SensorDesc& d = cfg.sensors;
   if (!d.any()) {
     out.obs_latency[lane] = out.act_latency[lane] = 0;

@@ -23,6 +23,9 @@ kernels::LaneParams<float> lane_params(const PhysicsValues& v, float h);
 // uniformly from its range, the others the table's. A pure function of its arguments.
 PhysicsValues draw_physics(const EnvConfig& cfg, uint64_t seed, uint32_t id, uint32_t episode);
 
+// Lane `lane` of `out` gets the kernels' constants k.
+void store_lane_params(const kernels::LaneParams<float>& k, EpisodeParams& out, int lane);
+
 // Writes lane `lane` of `out`: the physics of draw_physics and the sensors' draws.
 void draw_episode(const EnvConfig& cfg, uint64_t seed, uint32_t id, uint32_t episode,
                   EpisodeParams& out, int lane);
