@@ -52,7 +52,7 @@ void camera_frame(const EnvConfig& cfg, uint64_t seed, uint32_t id, BatchState& 
       const float elapsed = float(t - c.last_step[i]) * cfg.table.dt();
       vx = (x - c.last_x[i]) / elapsed;
       vz = (z - c.last_z[i]) / elapsed;
-    } else if (sv > 0.0f) {
+    } else if (sv > 0.0f && cfg.sensors.velocity == VelocityEstimate::exact) {
       auto w = kernels::philox(seed, kernels::kStreamCameraVelocity, id, episode, uint32_t(t));
       float g0, g1;
       gaussian_pair(w[0], w[1], g0, g1);

@@ -278,7 +278,10 @@ ConfigKey<EnvConfig> interval_key(std::string name, std::function<DrawRange&(Env
     if (on && !on(m)) return "";
     const DrawRange& x = field(m);
     for (float v : {x.lo, x.hi}) {
-      if (std::string why = range.why_not(v, fmt::format("{}", v)); !why.empty()) return why;
+      // a limit itself, as the float the config holds (0.1 reads as 0.1f > 0.1)
+      const bool at_limit = v == float(range.lo) || v == float(range.hi);
+      if (std::string why = range.why_not(v, fmt::format("{}", v)); !why.empty() && !at_limit)
+        return why;
       if (integers && v != std::floor(v)) return fmt::format("must be whole numbers, got {}", v);
     }
     if (!(x.lo <= x.hi)) return fmt::format("must have lo <= hi, got [{}, {}]", x.lo, x.hi);

@@ -48,6 +48,8 @@ std::vector<Track> read_tracks_csv(const std::string& path, float control_hz) {
     if (!std::getline(ss, id, ',') || !std::getline(ss, ts, ',') || !std::getline(ss, xs, ',') ||
         !std::getline(ss, zs, ','))
       fail(n, "needs 4 columns track,t,x,z");
+    if (ss.peek() != std::char_traits<char>::eof())
+      fail(n, fmt::format("'{}' has more than the 4 columns track,t,x,z", line));
     double t, x, z;
     try {
       size_t a, b, c;
@@ -270,6 +272,10 @@ json calibrate(const EnvConfig& cfg, const std::vector<Track>& tracks, const Cal
   if (o.params.empty())
     for (int k = 0; k < kNumRandomParams; ++k) add(k);
   for (const std::string& name : o.params) {
+    for (const Axis& a : axes)
+      if (random_param_name(RandomParam(a.param)) == name)
+        throw std::invalid_argument(
+            fmt::format("--params: '{}' is named twice; name it once", name));
     try {
       add(int(random_param_from_name(name)));
     } catch (const ConfigError& e) {

@@ -36,8 +36,8 @@ const SensorAxis kSensorAxes[] = {
     {"velocity_noise", &SensorDesc::velocity_noise, false, 10},
 };
 
-// The key limits of the table's randomisable parameters (their materials.* and motors.*
-// keys).
+// The key limits of the table's randomisable parameters: those of their materials.* and
+// motors.* keys (engine/table.cpp), so that no setting leaves them.
 std::pair<double, double> physics_limits(RandomParam p) {
   switch (p) {
     case RandomParam::wall_restitution:
@@ -46,8 +46,11 @@ std::pair<double, double> physics_limits(RandomParam p) {
     case RandomParam::rolling_deceleration:
       return {0, 50};
     case RandomParam::lateral_speed:
+      return {0.01, 100};
     case RandomParam::lateral_accel:
+      return {0.01, 1e5};
     case RandomParam::angular_speed:
+      return {0.01, 1e4};
     case RandomParam::angular_accel:
       return {0.01, 1e7};
     default:
@@ -112,6 +115,9 @@ std::vector<RobustnessAxis> robustness_axes(const EnvConfig& cfg,
   if (names.empty()) return all;
   std::vector<RobustnessAxis> chosen;
   for (const std::string& n : names) {
+    for (const RobustnessAxis& c : chosen)
+      if (c.name == n)
+        throw std::invalid_argument(fmt::format("--params: '{}' is named twice; name it once", n));
     auto it = std::find_if(all.begin(), all.end(), [&](const auto& a) { return a.name == n; });
     if (it == all.end()) {
       std::string known;
@@ -222,6 +228,12 @@ json run_robustness(const RobustnessOptions& o, const RobustnessProgress& progre
   (role == Role::striker ? po.goalkeeper : po.striker) = o.opponent;
   const EnvConfig trained = play_env_config(po);
   const std::vector<RobustnessAxis> axes = robustness_axes(trained, o.params);
+  for (const RobustnessAxis& a : axes)
+    if (a.name == "velocity_noise" && trained.sensors.velocity == VelocityEstimate::difference)
+      throw std::invalid_argument(
+          "--params velocity_noise: the agent sees the velocity from camera frames "
+          "(sensors.velocity difference), which velocity_noise does not touch; sweep "
+          "position_noise instead");
   // each setting: the nominal table, perfect sensors (the velocity as the agent saw it),
   // the striker's spawns in the game (the shots a keeper must stop)
   EnvConfig nominal = trained;

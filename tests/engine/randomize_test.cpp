@@ -390,6 +390,10 @@ TEST(Randomize, ConfigKeysParseAndFailClearly) {
   EXPECT_THAT(error(R"({"sensors": {"action_latency": [0, 9]}})"),
               HasSubstr("sensors.action_latency"));
   EXPECT_THAT(error(R"({"sensors": {"velocity": "kalman"}})"), HasSubstr("exact, difference"));
+  // a key's limits themselves are accepted (0.1 is above 0.1f's double)
+  EXPECT_EQ(
+      error(R"({"sensors": {"position_noise": 0.1}, "randomize": {"lateral_speed": [0.01, 100]}})"),
+      "no error");
 }
 
 }  // namespace

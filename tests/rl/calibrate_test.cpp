@@ -44,6 +44,7 @@ TEST(Calibrate, TracksCsvRoundTripsAndFailsClearly) {
   EXPECT_THAT(csv_error("track,t,x,z\n0,0,0.1,0\n1,0,0.1,0\n0,0.0166667,0.1,0\n"),
               HasSubstr(":4: track '0' continues after track '1'"));
   EXPECT_THAT(csv_error("track,t,x,z\n0,0,abc,0\n"), HasSubstr(":2: '0,0,abc,0' is not three"));
+  EXPECT_THAT(csv_error("track,t,x,z\n0,0,0.1,0.2,junk\n"), HasSubstr("more than the 4 columns"));
 }
 
 TEST(Calibrate, RecoversHiddenParametersAndSaysWhichTheTracksCannotIdentify) {
@@ -70,8 +71,8 @@ TEST(Calibrate, RecoversHiddenParametersAndSaysWhichTheTracksCannotIdentify) {
       nlohmann::json::parse(read_file_text(dir / "fit" / "calibration.json"));
   std::map<std::string, nlohmann::json> p;
   for (const auto& x : fit["params"]) p[x["param"]] = x;
-  // identified, within the tolerances docs/sim-to-real.md states (6 track seeds: wall
-  // restitution within 0.015, rolling deceleration within 0.07 m/s^2)
+  // identified, within the tolerances docs/sim-to-real.md states (over 6 track seeds the
+  // fits fell within 0.015 and 0.07 m/s^2 of the truth; asserted: 0.03 and 0.08 m/s^2)
   EXPECT_TRUE(p["wall_restitution"]["identified"].get<bool>());
   EXPECT_NEAR(p["wall_restitution"]["value"].get<double>(), 0.62, 0.03);
   EXPECT_TRUE(p["rolling_deceleration"]["identified"].get<bool>());
