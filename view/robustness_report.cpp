@@ -35,12 +35,14 @@ std::string robustness_report_html(const json& m) {
       m.at("wall_s").get<double>());
   if (m.contains("worst_inside_ranges") && !m["worst_inside_ranges"].is_null()) {
     const json& w = m["worst_inside_ranges"];
+    const bool striker = m.at("metric").get<std::string>() == "goal_rate";
     intro += fmt::format(
         "<p>Worst setting inside the ranges, one parameter at a time: {} = {} with {} "
-        "{:.3f}, {:.0f} % of the nominal rate's {} (higher is better).</p>",
+        "{:.3f}; {} {:.0f} %.</p>",
         html_escape(w.at("param").get<std::string>()), value_text(w.at("value").get<double>()),
-        metric, w.at("rate").get<double>(), 100 * w.at("ratio").get<double>(),
-        m.at("metric").get<std::string>() == "goal_rate" ? "share" : "inverse share");
+        metric, w.at("rate").get<double>(),
+        striker ? "as a share of the nominal rate," : "the nominal conceded rate as a share of it,",
+        100 * w.at("ratio").get<double>());
   }
   report.add_section("Summary", intro);
 
@@ -59,13 +61,14 @@ std::string robustness_report_html(const json& m) {
     Series at_nominal{.label = "nominal table", .x = {}, .y = {}, .color = "#888"};
     for (double x : rate.x) at_nominal.x.push_back(x), at_nominal.y.push_back(nominal["rate"]);
     const std::string name = s.at("param").get<std::string>();
-    const std::string title = fmt::format(
-        "{} ({}): nominal {}, {} [{}, {}]", name, s.at("unit").get<std::string>(),
-        value_text(s.at("nominal").get<double>()),
+    // the title short enough for the chart's width; the ranges go under the axis
+    const std::string title = fmt::format("{} ({})", name, s.at("unit").get<std::string>());
+    const std::string x_label = fmt::format(
+        "nominal {}, {} [{}, {}]", value_text(s.at("nominal").get<double>()),
         s.at("randomized_in_config").get<bool>() ? "trained on" : "default range",
         value_text(s.at("range")[0].get<double>()), value_text(s.at("range")[1].get<double>()));
     charts += svg_line_chart({.title = title,
-                              .x_label = name,
+                              .x_label = x_label,
                               .y_label = metric,
                               .lines = {at_nominal},
                               .bands = {band},
