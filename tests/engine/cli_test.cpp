@@ -106,7 +106,7 @@ TEST(Cli, AnUnknownCommandIsNamedWithTheCommands) {
   for (const std::string args : {"nosuch", "nosuch --help"}) {
     const Result r = run(args);
     EXPECT_EQ(r.code, 2) << args;
-    EXPECT_NE(r.out.find("'nosuch' is not a foos command; the commands are: bench, config,"),
+    EXPECT_NE(r.out.find("'nosuch' is not a foos command; the commands are: bench, calibrate, config,"),
               std::string::npos)
         << r.out;
   }
