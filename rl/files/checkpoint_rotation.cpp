@@ -55,15 +55,19 @@ std::string CheckpointRotation::save(const AgentCheckpoint& ckpt, std::optional<
     throw CheckpointError(fmt::format("{}: best score {} is not finite", dir_, *score));
   const std::string path = (fs::path(dir_) / file_name(ckpt.rollouts)).string();
   auto bytes = serialize_agent_checkpoint(ckpt, path);
-  write_file_atomic(path, bytes.data(), bytes.size());
+  // The best first, the periodic checkpoint last: a resume starts from the last periodic
+  // checkpoint, so whatever a kill interrupts here is computed again, bit for bit, with the
+  // best of the rollouts before it on record. (Written the other way round, a kill after
+  // ckpt-N but before best.json lost rollout N's score, and the resumed run could name
+  // another best than a run that was never killed.) best.ckpt before its score: a kill in
+  // between leaves a best.ckpt at least as good as best.json says.
   if (score && (!best_score_ || *score > *best_score_)) {
-    // best.ckpt first, then its score: a kill in between leaves a best.ckpt at least as good
-    // as best.json says.
     write_file_atomic(best_path(), bytes.data(), bytes.size());
     std::string j = nlohmann::json{{"score", *score}, {"rollouts", ckpt.rollouts}}.dump() + "\n";
     write_file_atomic((fs::path(dir_) / "best.json").string(), j.data(), j.size());
     best_score_ = score;
   }
+  write_file_atomic(path, bytes.data(), bytes.size());
   prune(path);
   return path;
 }
