@@ -596,13 +596,14 @@ void BatchEnv::set_physics(int env, const std::array<float, kNumRandomParams>& v
   if (env < 0 || env >= num_envs_)
     throw std::invalid_argument(
         fmt::format("set_physics: environment {} outside the batch of {}", env, num_envs_));
-  // the values as a config would give them, checked by the keys' own ranges
-  EnvConfig probe = cfg_;
+  // each value inside its key's limits (a limit itself as the float it reads as)
   for (int k = 0; k < kNumRandomParams; ++k) {
-    probe.randomize.on[k] = true;
-    probe.randomize.range[k] = {values[k], values[k]};
+    const auto [lo, hi] = random_param_limits(RandomParam(k));
+    const float v = values[k];
+    if (!(v >= float(lo) && v <= float(hi)))
+      throw std::invalid_argument(fmt::format("set_physics: {} = {} outside its key's [{}, {}]",
+                                              random_param_name(RandomParam(k)), v, lo, hi));
   }
-  validate(probe, "set_physics");
   store_lane_params(lane_params(values, cfg_.table.substep_dt()), state_.params, env);
   impl_->randomized = true;  // the chunks read every lane's own values from now on
 }

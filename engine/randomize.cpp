@@ -7,6 +7,26 @@
 
 namespace foos {
 
+std::pair<double, double> random_param_limits(RandomParam p) {
+  switch (p) {
+    case RandomParam::wall_restitution:
+    case RandomParam::figure_restitution:
+      return {0, 1};
+    case RandomParam::rolling_deceleration:
+      return {0, 50};
+    case RandomParam::lateral_speed:
+      return {0.01, 100};
+    case RandomParam::lateral_accel:
+      return {0.01, 1e5};
+    case RandomParam::angular_speed:
+      return {0.01, 1e4};
+    case RandomParam::angular_accel:
+      return {0.01, 1e7};
+    default:
+      return {0, 5};  // friction coefficients
+  }
+}
+
 PhysicsValues physics_values(const TableDesc& t) {
   PhysicsValues v;
   for (int k = 0; k < kNumRandomParams; ++k) v[k] = t.*random_param_member(RandomParam(k));

@@ -4,12 +4,17 @@
 
 #include <array>
 #include <cstdint>
+#include <utility>
 
 #include "engine/batch_state.h"
 #include "engine/table.h"
 #include "kernels/physics.h"
 
 namespace foos {
+
+// The limits [lo, hi] of a randomisable parameter: those of its table key (materials.*,
+// motors.*), which its randomize.* range must keep to; the one list of them.
+std::pair<double, double> random_param_limits(RandomParam p);
 
 // The randomisable parameters, in RandomParam order, of a table description.
 using PhysicsValues = std::array<float, kNumRandomParams>;

@@ -11,6 +11,7 @@
 #include <sstream>
 
 #include "engine/config_schema.h"
+#include "engine/randomize.h"
 
 namespace foos {
 
@@ -300,23 +301,8 @@ ConfigKey<EnvConfig> interval_key(std::string name, std::function<DrawRange&(Env
 // The key ranges of the randomised parameters: those of their table keys (materials.*,
 // motors.*), so a drawn table is always one the config could name.
 Range random_param_range(RandomParam p) {
-  switch (p) {
-    case RandomParam::wall_restitution:
-    case RandomParam::figure_restitution:
-      return Range::in(0, 1);
-    case RandomParam::rolling_deceleration:
-      return Range::in(0, 50);
-    case RandomParam::lateral_speed:
-      return Range::in(0.01, 100);
-    case RandomParam::lateral_accel:
-      return Range::in(0.01, 1e5);
-    case RandomParam::angular_speed:
-      return Range::in(0.01, 1e4);
-    case RandomParam::angular_accel:
-      return Range::in(0.01, 1e7);
-    default:
-      return Range::in(0, 5);  // friction coefficients
-  }
+  const auto [lo, hi] = random_param_limits(p);
+  return Range::in(lo, hi);
 }
 
 void add_randomize_and_sensor_keys(Schema& s) {

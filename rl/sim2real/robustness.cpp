@@ -10,6 +10,7 @@
 #include <set>
 #include <stdexcept>
 
+#include "engine/randomize.h"
 #include "rl/agents/episode_runner.h"
 #include "rl/agents/play.h"
 #include "rl/agents/policy_spec.h"
@@ -35,28 +36,6 @@ const SensorAxis kSensorAxes[] = {
     {"frame_drop", &SensorDesc::frame_drop, false, 0.9},
     {"velocity_noise", &SensorDesc::velocity_noise, false, 10},
 };
-
-// The key limits of the table's randomisable parameters: those of their materials.* and
-// motors.* keys (engine/table.cpp), so that no setting leaves them.
-std::pair<double, double> physics_limits(RandomParam p) {
-  switch (p) {
-    case RandomParam::wall_restitution:
-    case RandomParam::figure_restitution:
-      return {0, 1};
-    case RandomParam::rolling_deceleration:
-      return {0, 50};
-    case RandomParam::lateral_speed:
-      return {0.01, 100};
-    case RandomParam::lateral_accel:
-      return {0.01, 1e5};
-    case RandomParam::angular_speed:
-      return {0.01, 1e4};
-    case RandomParam::angular_accel:
-      return {0.01, 1e7};
-    default:
-      return {0, 5};
-  }
-}
 
 }  // namespace
 
@@ -94,7 +73,7 @@ std::vector<RobustnessAxis> robustness_axes(const EnvConfig& cfg,
     a.nominal = cfg.table.*random_param_member(RandomParam(k));
     a.randomized = cfg.randomize.on[k];
     a.range = a.randomized ? cfg.randomize.range[k] : defaults.range[k];
-    std::tie(a.lo, a.hi) = physics_limits(RandomParam(k));
+    std::tie(a.lo, a.hi) = random_param_limits(RandomParam(k));  // no setting leaves them
     all.push_back(a);
   }
   const SensorDesc camera = SensorDesc::camera();

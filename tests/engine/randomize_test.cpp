@@ -34,28 +34,32 @@ void play(BatchEnv& env, int steps, uint64_t seed) {
   }
 }
 
-// The bits of every state array (and the sensors') of environment i.
-std::vector<uint32_t> lane_bits(const BatchEnv& env, int i) {
-  std::vector<uint32_t> bits;
-  auto add = [&](const char*, const auto& a) {
+// The bits of environment i in the arrays `visit` lists (BatchState::visit, ...).
+template <class S, class Visit>
+void append_bits(const S& s, int i, Visit visit, std::vector<uint32_t>& bits) {
+  visit(s, [&](const char*, const auto& a) {
     uint32_t b;
     std::memcpy(&b, &a[i], sizeof b);
     bits.push_back(b);
-  };
-  BatchState::visit(env.state(), add);
-  if (env.config().sensors.any()) SensorState::visit(env.state().sensor, add);
-  EpisodeParams::visit(env.state().params, add);
-  return bits;
+  });
 }
 
 // The bits of the batch state's arrays of environment i: the game, without the sensors.
 std::vector<uint32_t> state_bits(const BatchEnv& env, int i) {
   std::vector<uint32_t> bits;
-  BatchState::visit(env.state(), [&](const char*, const auto& a) {
-    uint32_t b;
-    std::memcpy(&b, &a[i], sizeof b);
-    bits.push_back(b);
-  });
+  append_bits(
+      env.state(), i, [](const auto& s, auto f) { BatchState::visit(s, f); }, bits);
+  return bits;
+}
+
+// The same with the sensors' arrays and the episode's parameters.
+std::vector<uint32_t> lane_bits(const BatchEnv& env, int i) {
+  std::vector<uint32_t> bits = state_bits(env, i);
+  if (env.config().sensors.any())
+    append_bits(
+        env.state().sensor, i, [](const auto& s, auto f) { SensorState::visit(s, f); }, bits);
+  append_bits(
+      env.state().params, i, [](const auto& s, auto f) { EpisodeParams::visit(s, f); }, bits);
   return bits;
 }
 
@@ -351,6 +355,24 @@ TEST(Sensors, ExportAndImportContinueBitIdentically) {
   // an export without the sensors' arrays is refused by a batch that has sensors
   BatchEnv plain(game(), 33, 4, 1);
   EXPECT_THROW(b.import_state(plain.export_state(), "old.ckpt"), std::invalid_argument);
+}
+
+TEST(Randomize, SetPhysicsKeepsToTheKeysLimits) {
+  BatchEnv env(game(), 4, 1, 1);
+  PhysicsValues v = physics_values(env.table());
+  env.set_physics(2, v);  // the table's own values
+  EXPECT_FLOAT_EQ(env.state().params.wall_e[2], env.table().wall_restitution);
+  v[int(RandomParam::wall_restitution)] = 1.5f;
+  try {
+    env.set_physics(2, v);
+    ADD_FAILURE() << "no error";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_THAT(e.what(), HasSubstr("wall_restitution = 1.5 outside its key's [0, 1]"));
+  }
+  v[int(RandomParam::wall_restitution)] = 0.01f;
+  v[int(RandomParam::lateral_speed)] = 0.01f;  // a limit itself, as a float
+  EXPECT_NO_THROW(env.set_physics(0, v));
+  EXPECT_THROW(env.set_physics(4, v), std::invalid_argument);  // outside the batch
 }
 
 TEST(Randomize, ConfigKeysParseAndFailClearly) {
