@@ -116,7 +116,19 @@ struct TournamentArgs {
   int threads = 2;
   std::string config;
   bool json = false;
+  bool play_style = false;
 };
+
+namespace {
+
+std::string percent(const nlohmann::json& v) {
+  return v.is_null() ? std::string("-") : fmt::format("{:.1f}%", 100 * v.get<double>());
+}
+std::string number(const nlohmann::json& v, const char* unit) {
+  return v.is_null() ? std::string("-") : fmt::format("{:.2f}{}", v.get<double>(), unit);
+}
+
+}  // namespace
 
 void run_tournament_command(const TournamentArgs& a) {
   if (a.episodes < 1) throw std::invalid_argument("--episodes must be at least 1");
@@ -126,6 +138,7 @@ void run_tournament_command(const TournamentArgs& a) {
   opt.episodes_per_pair = a.episodes;
   opt.seed = a.seed;
   opt.threads = a.threads;
+  opt.play_style = a.play_style;
   const TournamentResult r = run_named_tournament(
       a.config.empty() ? EnvConfig{} : load_config(a.config), a.strikers, a.goalkeepers, opt, "--");
   const nlohmann::json j = tournament_json(r, a.strikers, a.goalkeepers);
@@ -139,6 +152,19 @@ void run_tournament_command(const TournamentArgs& a) {
     fmt::print("  {:<40} vs {:<40} {:5.1f}% ({:+.3f})\n", p["striker"].get<std::string>(),
                p["goalkeeper"].get<std::string>(), 100 * p["goal_rate"].get<double>(),
                p["mean_return"].get<double>());
+  if (!a.play_style) return;
+  fmt::print(
+      "play (docs/league.md, \"The agents' play\"): on the striker's spawns, the striker's "
+      "first shot, shots blocked by the keeper, keeper on the ball-goal line; on the keeper's "
+      "spawns, keeper shots past the striker\n");
+  for (const auto& p : j["pairs"]) {
+    const auto& s = p["play_style"]["striker_spawns"];
+    const auto& g = p["play_style"]["goalkeeper_spawns"];
+    fmt::print("  {:<40} vs {:<40} first shot {:>6}  blocked {:>6}  on line {:>6}  past {:>6}\n",
+               p["striker"].get<std::string>(), p["goalkeeper"].get<std::string>(),
+               number(s["first_shot_s"], " s"), percent(s["striker_shots_blocked"]),
+               percent(s["keeper_on_line"]), percent(g["keeper_shots_past_striker"]));
+  }
 }
 
 Registrar reg("", [](CLI::App& app) {
@@ -179,6 +205,9 @@ Registrar reg("", [](CLI::App& app) {
   tc->add_option("--threads", t->threads, "Threads")->check(CLI::Range(1, 1024));
   tc->add_option("--config", t->config, "Table config JSON (docs/config.md)");
   tc->add_flag("--json", t->json, "Print one JSON object");
+  tc->add_flag("--play-style", t->play_style,
+               "Count the agents' play per spawn class too (shots, blocks, the keeper on the "
+               "line; docs/league.md, \"The agents' play\")");
   tc->callback([t] { run_tournament_command(*t); });
 });
 

@@ -211,6 +211,57 @@ std::string across_iterations(const fs::path& dir) {
   return body;
 }
 
+// final/play_style.json: the numbers behind the paper's section 6.2, per spawn class, for
+// the final agents against each other and against the trackers.
+std::string agents_play(const fs::path& dir) {
+  const json j = read_json(dir / "final/play_style.json");
+  const char* pools[] = {"final_strikers_vs_final_goalkeepers", "final_strikers_vs_tracker",
+                         "tracker_vs_final_goalkeepers", "tracker_vs_tracker"};
+  const char* heads[] = {"final strikers vs final goalkeepers", "final strikers vs tracker",
+                         "tracker vs final goalkeepers", "tracker vs tracker"};
+  struct Row {
+    const char* key;
+    const char* what;
+    bool percent;
+  };
+  const Row rows[] = {
+      {"episodes_with_striker_shot", "episodes in which the striker shoots", true},
+      {"first_shot_s", "time to the striker's first shot (s, mean)", false},
+      {"striker_shots_per_episode", "striker shots per episode", false},
+      {"striker_shots_blocked", "striker shots blocked by the keeper's figure", true},
+      {"striker_shots_scored", "striker shots that score", true},
+      {"keeper_on_line", "keeper on the line between ball and goal (share of steps)", true},
+      {"keeper_shots_per_episode", "keeper shots per episode", false},
+      {"keeper_shots_past_striker", "keeper shots between the striker's figures", true},
+  };
+  auto cell = [](const json& v, bool percent) {
+    if (v.is_null()) return std::string("&ndash;");
+    return percent ? fmt::format("{:.1f}%", 100 * v.get<double>())
+                   : fmt::format("{:.2f}", v.get<double>());
+  };
+  std::string body = fmt::format(
+      "<p>What the paper's section 6.2 describes in words, counted over {} episodes per pair "
+      "(every final striker and the tracker against every final goalkeeper and the tracker). "
+      "A shot is a figure's touch after which the ball leaves that rod faster than {:.1f} m/s; "
+      "the definitions are in docs/league.md, \"The agents' play\".</p>",
+      j.at("episodes_per_pair").get<int>(), j.at("shot_speed").get<double>());
+  for (const char* cls : {"striker_spawns", "goalkeeper_spawns"}) {
+    body += fmt::format("<table><tr><th>{}</th>", cls == std::string("striker_spawns")
+                                                      ? "ball in front of the striker"
+                                                      : "ball in front of the goalkeeper");
+    for (const char* h : heads) body += fmt::format("<th>{}</th>", h);
+    body += "</tr>";
+    for (const Row& r : rows) {
+      body += fmt::format("<tr><td>{}</td>", r.what);
+      for (const char* p : pools)
+        body += "<td>" + cell(j.at(p).at(cls).at(r.key), r.percent) + "</td>";
+      body += "</tr>";
+    }
+    body += "</table>";
+  }
+  return body;
+}
+
 // The GIFs in DIR/replays (recorded by record_final_matches), in directory order.
 std::string final_agents(const fs::path& dir) {
   std::string body;
@@ -233,6 +284,8 @@ std::string write_league_report(const std::string& dir_s, const LeagueReportOpti
   Report report(fmt::format("foos league: {} strikers and {} goalkeepers, {} iterations", n, n, N));
   report.add_section("Training curves", training_curves(dir, cfg));
   report.add_section("Round-robin sweeps", round_robin_sweeps(dir, N));
+  if (fs::exists(dir / "final/play_style.json"))
+    report.add_section("The agents' play (paper 6.2)", agents_play(dir));
   if (fs::exists(dir / "cross/ratings.json"))
     report.add_section("Across iterations", across_iterations(dir));
   if (opt.gif_matches > 0) {  // GIFs of the final agents

@@ -43,6 +43,11 @@ ConfigSchema<L> make_league_schema() {
             "`event_return` (the events' rewards alone: goals, balls behind the striker, "
             "fouls), so that the zero-sum shaping's reward for a stalled ball cannot make a "
             "striker look strong (docs/league.md)")
+      .text("opponent_pool", &L::opponent_pool, {"ensemble", "history"},
+            "where the strongest opponent is chosen from: `ensemble` (the paper: the other "
+            "side's current agents) or `history` (also every earlier iteration's agents, the "
+            "`tracker` striker and the `idle` and `tracker` goalkeepers: what an iteration "
+            "learned against older play is not forgotten; docs/league.md)")
       .boolean("warm_start", &L::warm_start,
                "before iteration 1: clone the strikers on the search's demonstrations against "
                "a tracker goalkeeper, then train every agent against a scripted opponent "

@@ -31,6 +31,10 @@ struct LeagueConfig {
   // "event_return" ranks by the events' return alone (goals, balls behind the striker,
   // fouls), without the shaping.
   std::string selection = "return";
+  // Where the strongest opponents come from: "ensemble" (the paper: the other side's current
+  // ensemble) or "history" (also every earlier iteration's agents and the scripted ones, the
+  // tracker striker and the idle and tracker goalkeepers), against forgetting.
+  std::string opponent_pool = "ensemble";
   uint64_t seed = 1;
   int threads = 2;
   // Every agent's PPO settings, networks and table (task, opponent and env_task are the

@@ -75,6 +75,9 @@ struct LeagueCheckpoint {
   // Chosen opponents (empty or one per agent): index of the goalkeeper each striker trains
   // against, and of the striker each goalkeeper trains against.
   std::vector<int32_t> striker_opponents, goalkeeper_opponents;
+  // What those indices range over: 0, the other side's members; more with the opponent
+  // pool (the ensemble, the earlier iterations' agents, the scripted ones).
+  int32_t striker_candidates = 0, goalkeeper_candidates = 0;
   std::vector<uint64_t> rng_state;
   std::string config_json;
 };

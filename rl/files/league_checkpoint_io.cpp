@@ -72,8 +72,15 @@ void validate(const LeagueCheckpoint& l, const std::string& source, Side side) {
         fail(source, fmt::format("{}[{}] = {} is not an index in [0, {})", name, i, o[i], n_other),
              side);
   };
-  check_opponents(l.striker_opponents, ns, ng, "striker_opponents");
-  check_opponents(l.goalkeeper_opponents, ng, ns, "goalkeeper_opponents");
+  for (auto [c, name] : {std::pair{l.striker_candidates, "striker_candidates"},
+                         {l.goalkeeper_candidates, "goalkeeper_candidates"}})
+    if (c < 0) fail(source, fmt::format("{} = {} is negative", name, c), side);
+  check_opponents(l.striker_opponents, ns,
+                  l.striker_candidates > 0 ? size_t(l.striker_candidates) : ng,
+                  "striker_opponents");
+  check_opponents(l.goalkeeper_opponents, ng,
+                  l.goalkeeper_candidates > 0 ? size_t(l.goalkeeper_candidates) : ns,
+                  "goalkeeper_opponents");
   check_json(l.config_json, "config_json", source, side);
 }
 
@@ -109,9 +116,9 @@ std::vector<uint8_t> serialize_league(const LeagueCheckpoint& l, const std::stri
   auto rng = b.CreateVector(l.rng_state);
   auto config = b.CreateString(l.config_json);
   fb::Sha256 zero;
-  auto root = fb::CreateLeagueCheckpoint(b, kLeagueCheckpointVersion, &zero, l.iteration, strikers,
-                                         goalkeepers, ret, goal, behind, l.episodes_per_pair, so,
-                                         go, rng, config);
+  auto root = fb::CreateLeagueCheckpoint(
+      b, kLeagueCheckpointVersion, &zero, l.iteration, strikers, goalkeepers, ret, goal, behind,
+      l.episodes_per_pair, so, go, rng, config, l.striker_candidates, l.goalkeeper_candidates);
   fb::FinishLeagueCheckpointBuffer(b, root);
   return finish(b);
 }
@@ -159,6 +166,8 @@ LeagueCheckpoint parse_league(const uint8_t* raw, size_t size, const std::string
   l.episodes_per_pair = r->episodes_per_pair();
   l.striker_opponents = copy_vec(r->striker_opponents());
   l.goalkeeper_opponents = copy_vec(r->goalkeeper_opponents());
+  l.striker_candidates = r->striker_candidates();
+  l.goalkeeper_candidates = r->goalkeeper_candidates();
   l.rng_state = copy_vec(r->rng_state());
   l.config_json = copy_str(r->config_json());
   validate(l, source, Side::load);

@@ -157,9 +157,149 @@ std::vector<double> LeagueRun::selection_matrix(const TournamentResult& r) const
   return r.striker_return();
 }
 
+// ---- the opponent pool ----------------------------------------------------------------------
+
+const std::vector<ScriptedKind>& LeagueRun::pool_scripted(Role role) {
+  static const std::vector<ScriptedKind> strikers = {ScriptedKind::tracker};
+  static const std::vector<ScriptedKind> goalkeepers = {ScriptedKind::idle, ScriptedKind::tracker};
+  return role == Role::striker ? strikers : goalkeepers;
+}
+
+int LeagueRun::candidates(Role role) const {
+  return cfg_.ensemble +
+         (pooled() ? int(pool_.agents[int(role)].size() + pool_scripted(role).size()) : 0);
+}
+
+std::string LeagueRun::candidate_name(Role role, int o) const {
+  const int n = cfg_.ensemble, h = int(pool_.agents[int(role)].size());
+  if (o < n) return ens_.paths[int(role)][size_t(o)];
+  if (o < n + h) return pool_.paths[int(role)][size_t(o - n)];
+  return scripted_kind_name(pool_scripted(role)[size_t(o - n - h)]);
+}
+
+PolicySpec LeagueRun::candidate_spec(Role role, int o) const {
+  const int n = cfg_.ensemble, h = int(pool_.agents[int(role)].size());
+  if (o < 0 || o >= candidates(role))
+    throw CheckpointError(fmt::format(
+        "{}: a chosen opponent index {} is not among the {} {} candidates; resume with the "
+        "league's own config.json",
+        league_file(), o, candidates(role), role_name(role)));
+  if (o < n)
+    return agent_policy_spec(ens_.agents[int(role)][size_t(o)], ens_.paths[int(role)][size_t(o)],
+                             cfg_.train.opponent_deterministic);
+  if (o < n + h)
+    return agent_policy_spec(pool_.agents[int(role)][size_t(o - n)],
+                             pool_.paths[int(role)][size_t(o - n)],
+                             cfg_.train.opponent_deterministic);
+  return scripted_policy_spec(pool_scripted(role)[size_t(o - n - h)]);
+}
+
+std::vector<std::unique_ptr<Policy>> LeagueRun::pool_players(Role role) const {
+  std::vector<std::unique_ptr<Policy>> out;
+  for (int o = cfg_.ensemble; o < candidates(role); ++o) {
+    PolicySpec s = candidate_spec(role, o);
+    s.deterministic = true;  // as the sweep plays the ensemble (frozen())
+    out.push_back(make_policy(s, role, env_cfg_, 0));
+  }
+  return out;
+}
+
+// Iterations 0 .. k - 2 (the ensemble is iteration k - 1), from rank 0's files on every rank.
+void LeagueRun::load_pool(int k) {
+  if (pool_.iteration == k) return;
+  std::vector<std::string> files, names;
+  std::vector<Role> roles;
+  for (int it = 0; it + 1 < k; ++it)
+    for (Role role : {Role::striker, Role::goalkeeper})
+      for (int i = 0; i < cfg_.ensemble; ++i) {
+        names.push_back(league_agent_path(it, role, i));
+        files.push_back(path(names.back()));
+        roles.push_back(role);
+      }
+  ranks_->set_phase(fmt::format("opponent pool of iteration {}", k));
+  const std::vector<std::vector<uint8_t>> bytes = ranks_->share_files(files);
+  Pool p;
+  p.iteration = k;
+  for (size_t f = 0; f < files.size(); ++f) {
+    const std::vector<uint8_t> b = bytes.empty() ? read_file_bytes(files[f]) : bytes[f];
+    const AgentCheckpoint ck = parse_agent_checkpoint(b.data(), b.size(), files[f]);
+    expect_plays(ck, roles[f], env_cfg_, files[f]);
+    p.agents[int(roles[f])].push_back(from_checkpoint(ck, files[f]));
+    p.paths[int(roles[f])].push_back(names[f]);
+  }
+  pool_ = std::move(p);
+}
+
+// The sweep of the pool: the ensemble's strikers against every goalkeeper candidate, and the
+// earlier and scripted strikers against the ensemble's goalkeepers (the earlier agents do
+// not play each other). The strongest opponents come from both; matrix.json and the league
+// file keep the ensemble's own n x n block, iter-k/pool.json every candidate's row or column.
+OpponentChoice LeagueRun::select_from_pool(int k) {
+  const int n = cfg_.ensemble;
+  load_pool(k);
+  std::vector<std::unique_ptr<Policy>> keepers = frozen(Role::goalkeeper);
+  for (auto& p : pool_players(Role::goalkeeper)) keepers.push_back(std::move(p));
+  const TournamentResult a =
+      sweep(k, "sweep", cfg_.episodes_per_pair, frozen(Role::striker), keepers);
+  const TournamentResult b = sweep(k, "sweep of the pool", cfg_.episodes_per_pair,
+                                   pool_players(Role::striker), frozen(Role::goalkeeper));
+  OpponentChoice c;
+  TournamentResult own;  // the ensemble's block
+  if (root()) {
+    const int S = candidates(Role::striker), G = candidates(Role::goalkeeper);
+    const std::vector<double> va = selection_matrix(a), vb = selection_matrix(b);
+    // the earlier agents' own pairs are never played: they choose nothing that is kept
+    std::vector<double> m(size_t(S) * size_t(G), 0.0);
+    for (int i = 0; i < n; ++i)
+      for (int j = 0; j < G; ++j) m[size_t(i) * G + j] = va[size_t(i) * G + j];
+    for (int i = n; i < S; ++i)
+      for (int j = 0; j < n; ++j) m[size_t(i) * G + j] = vb[size_t(i - n) * n + j];
+    c = strongest_opponents(m, S, G);
+    c.striker_opponents.resize(size_t(n));
+    c.goalkeeper_opponents.resize(size_t(n));
+    own = a;
+    own.goalkeepers = n;
+    own.pairs.clear();
+    for (int i = 0; i < n; ++i)
+      for (int j = 0; j < n; ++j) own.pairs.push_back(a.at(i, j));
+    write_matrix(fmt::format("iter-{}", k), k, own, ens_.paths[int(Role::striker)],
+                 ens_.paths[int(Role::goalkeeper)]);
+    nlohmann::json pool = {{"iteration", k}, {"selection", cfg_.selection}};
+    for (Role role : {Role::striker, Role::goalkeeper})
+      for (int o = 0; o < candidates(role); ++o)
+        pool[role == Role::striker ? "strikers" : "goalkeepers"].push_back(candidate_name(role, o));
+    nlohmann::json rows = nlohmann::json::array(), cols = nlohmann::json::array();
+    for (int i = 0; i < n; ++i) {
+      nlohmann::json row = nlohmann::json::array();
+      for (int j = 0; j < G; ++j)
+        row.push_back(
+            {{"goal_rate", a.at(i, j).goal_rate()}, {"selection", va[size_t(i) * G + j]}});
+      rows.push_back(row);
+    }
+    for (int j = 0; j < n; ++j) {
+      nlohmann::json col = nlohmann::json::array();
+      for (int i = 0; i < S; ++i) {
+        const EpisodeTally& t = i < n ? a.at(i, j) : b.at(i - n, j);
+        const double v = i < n ? va[size_t(i) * G + j] : vb[size_t(i - n) * n + j];
+        col.push_back({{"goal_rate", t.goal_rate()}, {"selection", v}});
+      }
+      cols.push_back(col);
+    }
+    pool["ensemble_strikers_vs_every_goalkeeper"] = rows;
+    pool["every_striker_vs_ensemble_goalkeepers"] = cols;
+    write_text_atomic(path(fmt::format("iter-{}/pool.json", k)), pool.dump(2) + "\n");
+    write_opponents(k, c);
+  }
+  c = ranks_->share_choice(c, n);
+  fault_point(fmt::format("sweep:{}", k), ranks_->rank());
+  if (root()) save_league(k - 1, &own, &c);
+  return c;
+}
+
 // The sweep that opens iteration k, its matrix and every agent's strongest opponent
 // (rank 0's choice, for every rank).
 OpponentChoice LeagueRun::select(int k) {
+  if (pooled()) return select_from_pool(k);
   const int n = cfg_.ensemble;
   const TournamentResult r =
       sweep(k, "sweep", cfg_.episodes_per_pair, frozen(Role::striker), frozen(Role::goalkeeper));
@@ -215,9 +355,59 @@ LeagueState LeagueRun::start(bool resume) {
 void LeagueRun::final_sweep() {
   const TournamentResult r = sweep(cfg_.iterations + 1, "final sweep", cfg_.episodes_per_pair,
                                    frozen(Role::striker), frozen(Role::goalkeeper));
-  if (root())
-    write_matrix("final", cfg_.iterations + 1, r, ens_.paths[int(Role::striker)],
-                 ens_.paths[int(Role::goalkeeper)]);
+  if (!root()) return;
+  // before the matrix, whose file marks the final sweep done for a resume
+  final_play_style();
+  write_matrix("final", cfg_.iterations + 1, r, ens_.paths[int(Role::striker)],
+               ens_.paths[int(Role::goalkeeper)]);
+}
+
+// The final agents and the tracker on each side, every striker against every goalkeeper,
+// counted per spawn class; the file has every pair and three pools: the final strikers
+// against the final goalkeepers, each side against the other's tracker, and the trackers
+// against each other (the scripted reference of the same run).
+void LeagueRun::final_play_style() {
+  report("play style", cfg_.iterations + 1, 2 * cfg_.ensemble + 2);
+  std::vector<std::unique_ptr<Policy>> players[kNumRoles];
+  std::vector<std::string> names[kNumRoles];
+  for (Role role : {Role::striker, Role::goalkeeper}) {
+    players[int(role)] = frozen(role);
+    names[int(role)] = ens_.paths[int(role)];
+    players[int(role)].push_back(
+        make_policy(scripted_policy_spec(ScriptedKind::tracker), role, env_cfg_, cfg_.seed));
+    names[int(role)].push_back("tracker");
+  }
+  TournamentOptions opt;
+  opt.episodes_per_pair = cfg_.episodes_per_pair;
+  opt.seed = derive_seed(cfg_.seed, SeedUse::league_sweep, uint64_t(cfg_.iterations + 2));
+  opt.threads = cfg_.threads;
+  opt.play_style = true;
+  const int S = int(Role::striker), G = int(Role::goalkeeper), n = cfg_.ensemble;
+  const TournamentResult r = run_tournament(env_cfg_, raw(players[S]), raw(players[G]), opt);
+  timing_.sweep_s += r.seconds;
+  PlayStyleByClass pool[2][2];  // [striker is the tracker][goalkeeper is the tracker]
+  nlohmann::json pairs = nlohmann::json::array();
+  for (int i = 0; i <= n; ++i)
+    for (int j = 0; j <= n; ++j) {
+      const PlayStyleByClass& s = r.styles[size_t(i) * size_t(n + 1) + size_t(j)];
+      pool[i == n][j == n].add(s);
+      nlohmann::json p = s.to_json(r.control_hz);
+      p["striker"] = names[S][size_t(i)];
+      p["goalkeeper"] = names[G][size_t(j)];
+      p["goal_rate"] = r.at(i, j).goal_rate();
+      pairs.push_back(p);
+    }
+  nlohmann::json j = {
+      {"episodes_per_pair", r.episodes_per_pair},
+      {"definitions", "rl/agents/play_style.h; docs/league.md, \"The agents' play\""},
+      {"shot_speed", kShotSpeed},
+      {"final_strikers_vs_final_goalkeepers", pool[0][0].to_json(r.control_hz)},
+      {"final_strikers_vs_tracker", pool[0][1].to_json(r.control_hz)},
+      {"tracker_vs_final_goalkeepers", pool[1][0].to_json(r.control_hz)},
+      {"tracker_vs_tracker", pool[1][1].to_json(r.control_hz)},
+      {"pairs", pairs}};
+  fs::create_directories(path("final"));
+  write_text_atomic(path("final/play_style.json"), j.dump(2) + "\n");
 }
 
 // Every iteration's agents, from their files (rank 0's bytes on the other ranks), against
@@ -278,6 +468,7 @@ LeagueTiming LeagueRun::run(bool resume) {
     if (!warm_start() || stopped()) return timing_;
   }
   for (int k = st.done + 1; k <= cfg_.iterations; ++k) {
+    if (pooled()) load_pool(k);  // before a resumed choice's indices are read
     if (!st.swept) {
       st.swept = select(k);
       if (stopped()) return timing_;

@@ -57,6 +57,10 @@ void LeagueRun::save_league(int iteration, const TournamentResult* sweep,
   if (choice) {
     l.striker_opponents = choice->striker_opponents;
     l.goalkeeper_opponents = choice->goalkeeper_opponents;
+    if (pooled()) {
+      l.striker_candidates = candidates(Role::goalkeeper);
+      l.goalkeeper_candidates = candidates(Role::striker);
+    }
   }
   l.config_json = league_config_to_json(cfg_);
   save_league_checkpoint(l, league_file());
@@ -128,9 +132,11 @@ void LeagueRun::write_opponents(int iteration, const OpponentChoice& c) {
   o["goalkeeper_opponents"] = c.goalkeeper_opponents;
   for (int i = 0; i < cfg_.ensemble; ++i) {
     o["strikers"].push_back(
-        {{"agent", sp[size_t(i)]}, {"opponent", gp[size_t(c.striker_opponents[size_t(i)])]}});
+        {{"agent", sp[size_t(i)]},
+         {"opponent", candidate_name(Role::goalkeeper, c.striker_opponents[size_t(i)])}});
     o["goalkeepers"].push_back(
-        {{"agent", gp[size_t(i)]}, {"opponent", sp[size_t(c.goalkeeper_opponents[size_t(i)])]}});
+        {{"agent", gp[size_t(i)]},
+         {"opponent", candidate_name(Role::striker, c.goalkeeper_opponents[size_t(i)])}});
   }
   write_text_atomic(path(fmt::format("iter-{}/opponents.json", iteration)), o.dump(2) + "\n");
 }

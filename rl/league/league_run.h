@@ -39,7 +39,20 @@ class LeagueRun {
   // phases (league.cpp)
   LeagueState start(bool resume);
   OpponentChoice select(int iteration);
+  OpponentChoice select_from_pool(int iteration);
   std::vector<double> selection_matrix(const TournamentResult& r) const;
+  // The opponent pool (LeagueConfig::opponent_pool "history", league.cpp): the candidates of
+  // a role are indexed [the current ensemble (n), every earlier iteration's agents (n per
+  // iteration, oldest first), the scripted ones (pool_scripted)]; indices below n are the
+  // ensemble's whatever the pool.
+  bool pooled() const { return cfg_.opponent_pool == "history"; }
+  void load_pool(int iteration);  // every rank: iterations 0 .. iteration - 2
+  static const std::vector<ScriptedKind>& pool_scripted(Role role);
+  int candidates(Role role) const;
+  std::string candidate_name(Role role, int index) const;
+  PolicySpec candidate_spec(Role role, int index) const;
+  // the candidates past the ensemble, as policies
+  std::vector<std::unique_ptr<Policy>> pool_players(Role role) const;
   // the training phase (league_train.cpp)
   struct Learners {
     std::vector<std::unique_ptr<Policy>> opponents;
@@ -56,6 +69,8 @@ class LeagueRun {
   bool warm_start();
   Demonstrations warm_start_demonstrations();
   void final_sweep();
+  // rank 0: the final agents' play (rl/agents/play_style.h) into final/play_style.json
+  void final_play_style();
   void cross_iteration();
   TournamentResult sweep(int iteration, const std::string& phase, int episodes,
                          const std::vector<std::unique_ptr<Policy>>& strikers,
@@ -99,6 +114,12 @@ class LeagueRun {
   int obs_dim_[kNumRoles] = {0, 0};
   tbb::task_arena arena_;
   Ensemble ens_;
+  // the earlier iterations' agents of the opponent pool, [role][(iteration) n + i]
+  struct Pool {
+    int iteration = -1;  // the sweep it was loaded for
+    std::vector<Agent> agents[kNumRoles];
+    std::vector<std::string> paths[kNumRoles];
+  } pool_;
   LeagueTiming timing_;
   int64_t samples_total_ = 0, samples_done_ = 0, samples_at_start_ = 0;
   Clock::time_point start_ = Clock::now();

@@ -29,10 +29,7 @@ std::vector<PolicySpec> LeagueRun::chosen_opponents(const OpponentChoice& choice
     const Role opp = other(role);
     const auto& index =
         role == Role::striker ? choice.striker_opponents : choice.goalkeeper_opponents;
-    for (int o : index)
-      out.push_back(agent_policy_spec(ens_.agents[int(opp)][size_t(o)],
-                                      ens_.paths[int(opp)][size_t(o)],
-                                      cfg_.train.opponent_deterministic));
+    for (int o : index) out.push_back(candidate_spec(opp, o));
   }
   return out;
 }

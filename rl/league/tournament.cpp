@@ -49,20 +49,26 @@ std::vector<double> per_pair(const TournamentResult& r, double (EpisodeTally::*f
 }
 
 // Plays `matches` in a batch of `envs` environments numbered from first_env, two episodes
-// per environment.
-std::vector<EpisodeTally> play(const EnvConfig& cfg, int envs, int first_env,
-                               std::vector<Match> matches, const TournamentOptions& opt,
-                               int64_t* env_steps) {
+// per environment; their tallies go to r.pairs (and their play to r.styles) in match order.
+void play(const EnvConfig& cfg, int envs, int first_env, std::vector<Match> matches,
+          const TournamentOptions& opt, TournamentResult& r) {
   BatchEnv env(cfg, envs, opt.seed, opt.threads, first_env);
   RunnerOptions ropt;
   ropt.episodes_per_env = 2;
   EpisodeRunner runner(env, std::move(matches), ropt);
   runner.reset();
-  while (!runner.quota_met()) runner.play_step();
-  *env_steps += runner.steps() * envs;
-  std::vector<EpisodeTally> out;
-  for (size_t k = 0; k < runner.matches().size(); ++k) out.push_back(runner.tally(int(k)));
-  return out;
+  std::unique_ptr<PlayStyleCounter> style;
+  if (opt.play_style) {
+    style = std::make_unique<PlayStyleCounter>(runner, ropt.episodes_per_env);
+    style->start(runner);
+  }
+  while (!runner.quota_met()) {
+    runner.play_step();
+    if (style) style->after_step(runner);
+  }
+  r.env_steps += runner.steps() * envs;
+  for (size_t k = 0; k < runner.matches().size(); ++k) r.pairs.push_back(runner.tally(int(k)));
+  if (style) r.styles.insert(r.styles.end(), style->per_match().begin(), style->per_match().end());
 }
 
 }  // namespace
@@ -110,6 +116,7 @@ TournamentResult play_pairs(const EnvConfig& cfg, const std::vector<Policy*>& st
   const int P = envs_per_pair(opt.episodes_per_pair);
   TournamentResult r;
   r.strikers = S, r.goalkeepers = G, r.episodes_per_pair = 2 * P, r.reward = cfg.reward;
+  r.control_hz = cfg.table.control_hz;
   std::vector<Match> matches;
   for (int i = 0; i < S; ++i)
     for (int j = 0; j < G; ++j) {
@@ -118,12 +125,11 @@ TournamentResult play_pairs(const EnvConfig& cfg, const std::vector<Policy*>& st
         matches.push_back(
             Match(first, P).set(Role::striker, strikers[i]).set(Role::goalkeeper, goalkeepers[j]));
       else
-        r.pairs.push_back(play(
-            cfg, P, first,
-            {Match(0, P).set(Role::striker, strikers[i]).set(Role::goalkeeper, goalkeepers[j])},
-            opt, &r.env_steps)[0]);
+        play(cfg, P, first,
+             {Match(0, P).set(Role::striker, strikers[i]).set(Role::goalkeeper, goalkeepers[j])},
+             opt, r);
     }
-  if (one_batch) r.pairs = play(cfg, S * G * P, 0, std::move(matches), opt, &r.env_steps);
+  if (one_batch) play(cfg, S * G * P, 0, std::move(matches), opt, r);
   r.seconds = seconds_since(start);
   return r;
 }
@@ -164,6 +170,9 @@ nlohmann::json tournament_json(const TournamentResult& r, const std::vector<std:
       nlohmann::json p = pair_summary(r.at(i, k), r.reward);
       p["striker"] = strikers[size_t(i)];
       p["goalkeeper"] = goalkeepers[size_t(k)];
+      if (!r.styles.empty())
+        p["play_style"] =
+            r.styles[size_t(i) * size_t(r.goalkeepers) + size_t(k)].to_json(r.control_hz);
       j["pairs"].push_back(p);
     }
   return j;
@@ -193,14 +202,14 @@ TournamentResult run_tournament_slice(const EnvConfig& cfg, const std::vector<Po
   const int P = envs_per_pair(opt.episodes_per_pair);
   TournamentResult r;
   r.strikers = S, r.goalkeepers = G, r.episodes_per_pair = 2 * P, r.reward = cfg.reward;
+  r.control_hz = cfg.table.control_hz;
   if (pair_begin == pair_end) return r;
   std::vector<Match> matches;
   for (int k = pair_begin; k < pair_end; ++k)
     matches.push_back(Match((k - pair_begin) * P, P)
                           .set(Role::striker, strikers[size_t(k / G)])
                           .set(Role::goalkeeper, goalkeepers[size_t(k % G)]));
-  r.pairs =
-      play(cfg, (pair_end - pair_begin) * P, pair_begin * P, std::move(matches), opt, &r.env_steps);
+  play(cfg, (pair_end - pair_begin) * P, pair_begin * P, std::move(matches), opt, r);
   r.seconds = seconds_since(start);
   return r;
 }

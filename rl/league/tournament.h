@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "engine/env.h"
+#include "rl/agents/play_style.h"
 #include "rl/agents/policy.h"
 
 namespace foos {
@@ -21,6 +22,9 @@ struct TournamentOptions {
   int episodes_per_pair = 100;  // m; rounded up to an even number (two per environment)
   uint64_t seed = 1;            // the batch's seed: spawns and scripted random streams
   int threads = 0;
+  // count the agents' play per pair and spawn class (rl/agents/play_style.h) into
+  // TournamentResult::styles
+  bool play_style = false;
 };
 
 struct TournamentResult {
@@ -29,7 +33,10 @@ struct TournamentResult {
   std::vector<EpisodeTally> pairs;  // [strikers][goalkeepers], row-major
   int64_t env_steps = 0;            // environment steps simulated, padding excluded
   RewardDesc reward;                // the game's rewards, for the event returns
+  double control_hz = 60;           // the table's, for the play's times
   double seconds = 0;               // wall time of the sweep
+  // [strikers][goalkeepers] like pairs, when TournamentOptions::play_style; else empty
+  std::vector<PlayStyleByClass> styles;
 
   const EpisodeTally& at(int striker, int goalkeeper) const {
     return pairs[size_t(striker) * size_t(goalkeepers) + size_t(goalkeeper)];

@@ -11,6 +11,9 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
+#include <fmt/format.h>
+
+#include "rl/files/checkpoint_io.h"
 #include "rl/league/league.h"
 #include "tests/rl/foos_cli.h"
 #include "tests/rl/league_files.h"
@@ -114,6 +117,67 @@ TEST(LeagueOptions, AFolderFromBeforeTheOptionsResumesAsItWasRun) {
   EXPECT_FALSE(fs::exists(old / "warm-start"));
   fs::copy_file(whole / "config.json", old / "config.json", fs::copy_options::overwrite_existing);
   test::expect_same_league(whole, old);
+}
+
+// The opponent pool: every earlier iteration's agents and the scripted ones are candidates;
+// each agent's opponent is its strongest candidate in iter-k/pool.json's matrices, and a
+// league killed in the pool's sweep or in training resumes with the same files.
+TEST(LeagueOptions, ThePoolOffersEveryEarlierIterationAndResumes) {
+  const fs::path base = test_dir();
+  fs::remove_all(base);
+  fs::create_directories(base);
+  const fs::path cfg = base / "pool.json";
+  std::ofstream(cfg) << R"({"ensemble": 2, "iterations": 3, "rollouts_per_iteration": 2,
+    "episodes_per_pair": 8, "cross_episodes_per_pair": 2, "warm_start": false,
+    "selection": "event_return", "opponent_pool": "history",
+    "train": {"num_envs": 8, "n_steps_per_env": 32, "minibatch_size": 64, "n_epochs": 1,
+              "actor_layers": [8], "critic_layers": [8]}})";
+  const fs::path whole = base / "whole";
+  test::FoosRun c = run("league --no-report --config " + cfg.string() + " --out " + whole.string());
+  ASSERT_EQ(c.rc, 0) << c.out;
+  for (int k = 1; k <= 3; ++k) {
+    const nlohmann::json pool = read_json(whole / fmt::format("iter-{}/pool.json", k));
+    // the ensemble, 2 agents of each iteration before the ensemble's, the scripted ones
+    const size_t earlier = size_t(2 * (k - 1));
+    ASSERT_EQ(pool["strikers"].size(), 2 + earlier + 1) << k;
+    ASSERT_EQ(pool["goalkeepers"].size(), 2 + earlier + 2) << k;
+    EXPECT_EQ(pool["strikers"].back(), "tracker");
+    EXPECT_EQ(pool["goalkeepers"][2 + earlier], "idle");
+    if (k == 3) EXPECT_EQ(pool["goalkeepers"][2], "iter-0/goalkeepers/goalkeeper-0.ckpt");
+    const nlohmann::json o = read_json(whole / fmt::format("iter-{}/opponents.json", k));
+    const auto& rows = pool["ensemble_strikers_vs_every_goalkeeper"];
+    const auto& cols = pool["every_striker_vs_ensemble_goalkeepers"];
+    for (size_t i = 0; i < 2; ++i) {
+      // a striker trains against the candidate it does worst against (ties: the first)
+      size_t best = 0;
+      for (size_t j = 1; j < rows[i].size(); ++j)
+        if (rows[i][j]["selection"].get<double>() < rows[i][best]["selection"].get<double>())
+          best = j;
+      EXPECT_EQ(o["striker_opponents"][i].get<size_t>(), best) << k;
+      EXPECT_EQ(o["strikers"][i]["opponent"], pool["goalkeepers"][best]) << k;
+      size_t strongest = 0;
+      for (size_t j = 1; j < cols[i].size(); ++j)
+        if (cols[i][j]["selection"].get<double>() > cols[i][strongest]["selection"].get<double>())
+          strongest = j;
+      EXPECT_EQ(o["goalkeeper_opponents"][i].get<size_t>(), strongest) << k;
+      EXPECT_EQ(o["goalkeepers"][i]["opponent"], pool["strikers"][strongest]) << k;
+    }
+  }
+  for (const char* at : {"sweep:3", "train:3:1"}) {
+    const fs::path killed = base / (std::string("killed-") + (at[0] == 's' ? "sweep" : "train"));
+    c = run("league --no-report --config " + cfg.string() + " --out " + killed.string(),
+            std::string("FOOS_LEAGUE_KILL_AT=") + at);
+    ASSERT_TRUE(c.killed) << at << ": " << c.out;
+    if (at[0] == 't') {
+      // the choice the resume reads indexes the pool, and the league file says how far
+      const LeagueCheckpoint l = load_league_checkpoint((killed / "league.league").string());
+      EXPECT_EQ(l.striker_candidates, 2 + 4 + 2);
+      EXPECT_EQ(l.goalkeeper_candidates, 2 + 4 + 1);
+    }
+    c = run("league --no-report --resume " + killed.string());
+    ASSERT_EQ(c.rc, 0) << at << ": " << c.out;
+    test::expect_same_league(whole, killed);
+  }
 }
 
 TEST(LeagueOptions, TheGamesRulesAreAKeyOfTheLeagueConfig) {

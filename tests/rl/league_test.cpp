@@ -66,10 +66,10 @@ TEST(League, TinyLeagueResumesAfterKillsWithTheFilesOfAnUninterruptedRun) {
   ASSERT_EQ(c.rc, 0) << c.out;
   EXPECT_THAT(c.out, HasSubstr("iteration 2 | train | 4 agents"));
   // the outputs of every iteration
-  for (const char* f :
-       {"config.json", "league.league", "iter-0/strikers/striker-1.ckpt", "iter-1/matrix.json",
-        "iter-1/matrix.csv", "iter-1/opponents.json", "iter-2/progress/goalkeeper-1.csv",
-        "iter-2/goalkeepers/goalkeeper-0.ckpt", "final/matrix.json", "cross/ratings.json"})
+  for (const char* f : {"config.json", "league.league", "iter-0/strikers/striker-1.ckpt",
+                        "iter-1/matrix.json", "iter-1/matrix.csv", "iter-1/opponents.json",
+                        "iter-2/progress/goalkeeper-1.csv", "iter-2/goalkeepers/goalkeeper-0.ckpt",
+                        "final/matrix.json", "final/play_style.json", "cross/ratings.json"})
     EXPECT_TRUE(fs::exists(whole / f)) << f;
   const auto m = nlohmann::json::parse(read(whole / "iter-2/matrix.json"));
   EXPECT_EQ(m["pairs"].size(), 4u);
