@@ -93,6 +93,35 @@ class MixedScriptedPolicy : public Policy {
   uint64_t seed_;
 };
 
+// The same mixture over any policies, frozen agents among them ("keeper.ckpt+idle", the
+// league's opponent_mix): environment i plays part i % k. Each part acts once per call on
+// its own environments (their observations gathered when it reads them); its actions are
+// returned as commands (a bin b of n becomes (b - c) / c with c = (n - 1) / 2, as
+// BatchEnv::set_actions_discrete maps it; continuous actions clipped to [-1, 1], as
+// set_actions_continuous does), so each part moves its rod exactly as it would alone.
+class MixedPolicy : public Policy {
+ public:
+  explicit MixedPolicy(std::vector<std::unique_ptr<Policy>> parts);
+  std::string name() const override;
+  bool needs_observations() const override { return needs_obs_; }
+  ActionKind action_kind() const override { return ActionKind::commands; }
+  void act(const ActRequest& req, int32_t* bins, float* actions) override;
+  // the parts' streams, each prefixed by its length
+  std::vector<uint64_t> rng_state() const override;
+  void set_rng_state(const std::vector<uint64_t>& s) override;
+
+ private:
+  struct Part {
+    std::unique_ptr<Policy> policy;
+    std::vector<EnvSlice> slices;
+    std::vector<int> rows;  // the request's rows this part plays, in order
+    std::vector<float> obs, actions;
+    std::vector<int32_t> bins;
+  };
+  std::vector<Part> parts_;
+  bool needs_obs_ = false;
+};
+
 // The kinds of a mixture name "a+b[+c...]" (each idle, random or tracker); empty when the
 // name has no '+'. Throws std::invalid_argument naming the part that is not scripted.
 std::vector<ScriptedKind> scripted_mix_from_name(const std::string& name);

@@ -20,6 +20,7 @@ std::string PolicySpec::name() const {
       std::string n;
       for (ScriptedKind k : scripted)
         n += (n.empty() ? "" : "+") + std::string(scripted_kind_name(k));
+      for (const PolicySpec& p : parts) n += (n.empty() ? "" : "+") + p.name();
       return n;
     }
     case Kind::checkpoint:
@@ -29,7 +30,15 @@ std::string PolicySpec::name() const {
   return path;
 }
 
+bool PolicySpec::has_agent() const {
+  if (is_agent()) return true;
+  for (const PolicySpec& p : parts)
+    if (p.has_agent()) return true;
+  return false;
+}
+
 void PolicySpec::load_checkpoint(const std::string& option) {
+  for (PolicySpec& p : parts) p.load_checkpoint(option);
   if (kind != Kind::checkpoint || loaded) return;
   if (!std::filesystem::is_regular_file(path))
     throw std::invalid_argument(fmt::format(
@@ -45,11 +54,43 @@ PolicySpec parse_policy_spec(const std::string& text) {
   if (is_scripted_policy_name(text)) return scripted_policy_spec(scripted_kind_from_name(text));
   // a file wins over a mixture's name (a folder may have a '+' in its name)
   if (text.find('+') != std::string::npos && !std::filesystem::is_regular_file(text)) {
-    s.kind = PolicySpec::Kind::mixture;
-    s.scripted = scripted_mix_from_name(text);
-    return s;
+    std::vector<PolicySpec> parts;
+    size_t start = 0;
+    while (true) {
+      const size_t end = text.find('+', start);
+      const std::string part = text.substr(start, end == std::string::npos ? end : end - start);
+      if (is_scripted_policy_name(part))
+        parts.push_back(scripted_policy_spec(scripted_kind_from_name(part)));
+      else if (std::filesystem::is_regular_file(part))
+        parts.push_back(checkpoint_policy_spec(part, true));
+      else
+        throw std::invalid_argument(fmt::format(
+            "'{}': '{}' is neither a scripted policy nor a checkpoint file; a mixture joins "
+            "idle, random, tracker and agent checkpoints with '+' (e.g. tracker+random)",
+            text, part));
+      if (end == std::string::npos) break;
+      start = end + 1;
+    }
+    return mixture_policy_spec(std::move(parts));
   }
   return checkpoint_policy_spec(text, true);
+}
+
+PolicySpec mixture_policy_spec(std::vector<PolicySpec> parts) {
+  PolicySpec s;
+  s.kind = PolicySpec::Kind::mixture;
+  bool scripted = true;
+  for (const PolicySpec& p : parts) {
+    if (p.kind == PolicySpec::Kind::none || p.kind == PolicySpec::Kind::mixture)
+      throw std::invalid_argument(
+          fmt::format("a mixture's part '{}' must be a scripted policy or an agent", p.name()));
+    scripted = scripted && p.kind == PolicySpec::Kind::scripted;
+  }
+  if (scripted)
+    for (const PolicySpec& p : parts) s.scripted.push_back(p.scripted.at(0));
+  else
+    s.parts = std::move(parts);
+  return s;
 }
 
 PolicySpec checkpoint_policy_spec(std::string path, bool deterministic) {
@@ -95,8 +136,12 @@ std::unique_ptr<Policy> make_policy(const PolicySpec& spec, Role role, const Env
       return nullptr;
     case PolicySpec::Kind::scripted:
       return std::make_unique<ScriptedPolicy>(spec.scripted.at(0), seed);
-    case PolicySpec::Kind::mixture:
-      return std::make_unique<MixedScriptedPolicy>(spec.scripted, seed);
+    case PolicySpec::Kind::mixture: {
+      if (spec.parts.empty()) return std::make_unique<MixedScriptedPolicy>(spec.scripted, seed);
+      std::vector<std::unique_ptr<Policy>> parts;
+      for (const PolicySpec& p : spec.parts) parts.push_back(make_policy(p, role, cfg, seed));
+      return std::make_unique<MixedPolicy>(std::move(parts));
+    }
     case PolicySpec::Kind::checkpoint: {
       std::shared_ptr<const AgentCheckpoint> read = spec.loaded;
       if (!read) read = std::make_shared<const AgentCheckpoint>(load_agent_checkpoint(spec.path));

@@ -1,6 +1,7 @@
 #include "rl/config/league_config.h"
 
 #include "engine/config_schema.h"
+#include "engine/scripted_policy.h"
 #include "engine/table.h"
 
 #include <fmt/format.h>
@@ -48,6 +49,13 @@ ConfigSchema<L> make_league_schema() {
             "side's current agents) or `history` (also every earlier iteration's agents, the "
             "`tracker` striker and the `idle` and `tracker` goalkeepers: what an iteration "
             "learned against older play is not forgotten; docs/league.md)")
+      .text("striker_opponent_mix", &L::striker_opponent_mix, {},
+            "scripted goalkeepers that share every striker's training environments with its "
+            "chosen opponent, one per environment in turn: `idle+tracker` makes environment i "
+            "play [chosen, idle, tracker][i mod 3]; empty: the chosen opponent alone (the paper)")
+      .text("goalkeeper_opponent_mix", &L::goalkeeper_opponent_mix, {},
+            "scripted strikers that share every goalkeeper's training environments with its "
+            "chosen opponent, in the same way (e.g. `tracker`); empty: the chosen opponent alone")
       .boolean("warm_start", &L::warm_start,
                "before iteration 1: clone the strikers on the search's demonstrations against "
                "a tracker goalkeeper, then train every agent against a scripted opponent "
@@ -143,6 +151,22 @@ void validate(const LeagueConfig& c, const std::string& source) {
     foos::validate(t, source + " (train)");
   } catch (const TrainConfigError& e) {
     throw LeagueConfigError(e.what());
+  }
+  for (auto [text, key] : {std::pair{&c.striker_opponent_mix, "striker_opponent_mix"},
+                           {&c.goalkeeper_opponent_mix, "goalkeeper_opponent_mix"}}) {
+    if (text->empty()) continue;
+    bool scripted = true;
+    for (size_t start = 0;;) {
+      const size_t end = text->find('+', start);
+      scripted = scripted && is_scripted_policy_name(
+                                 text->substr(start, end == std::string::npos ? end : end - start));
+      if (end == std::string::npos) break;
+      start = end + 1;
+    }
+    need(scripted, key,
+         fmt::format("'{}' is not a scripted policy or mixture (idle, random, tracker joined by "
+                     "'+', e.g. idle+tracker; empty: none)",
+                     *text));
   }
   try {
     parse_config(c.game, source + " (game)", EnvConfig{});

@@ -35,6 +35,11 @@ struct LeagueConfig {
   // ensemble) or "history" (also every earlier iteration's agents and the scripted ones, the
   // tracker striker and the idle and tracker goalkeepers), against forgetting.
   std::string opponent_pool = "ensemble";
+  // Scripted players that share each learner's training environments with its chosen
+  // opponent, one per environment in turn ("" none): "idle+tracker" makes a striker's
+  // environment i play [chosen, idle, tracker][i % 3] (rl/agents/policy.h, MixedPolicy).
+  std::string striker_opponent_mix;     // goalkeepers, for the strikers' training
+  std::string goalkeeper_opponent_mix;  // strikers, for the goalkeepers' training
   uint64_t seed = 1;
   int threads = 2;
   // Every agent's PPO settings, networks and table (task, opponent and env_task are the

@@ -27,8 +27,9 @@ void add_task_keys(ConfigSchema<T>& s) {
       .text("opponent", &T::opponent, {},
             "`default` (the striker: `none`; the goalkeeper: `tracker`), `none` (empty goal, "
             "the striker only), `idle`, `random`, `tracker`, a mixture of those joined by `+` "
-            "(`tracker+random`: environment i plays the (i mod k)-th), or the path of an agent "
-            "checkpoint played frozen")
+            "(`tracker+random`: environment i plays the (i mod k)-th), the path of an agent "
+            "checkpoint played frozen, or a mixture with checkpoints among its parts "
+            "(`keeper.ckpt+idle`)")
       .boolean("opponent_deterministic", &T::opponent_deterministic,
                "frozen agent opponents take the most likely action instead of sampling")
       .text("env_task", &T::env_task, {"auto", "striker", "game"},

@@ -22,14 +22,27 @@
 namespace foos {
 
 // Every learner's opponent as it entered the iteration, frozen (sampled unless
-// opponent_deterministic), strikers' first.
+// opponent_deterministic), strikers' first; with an opponent mix, the chosen opponent and
+// the mix's scripted players in turn over the learner's environments.
 std::vector<PolicySpec> LeagueRun::chosen_opponents(const OpponentChoice& choice) const {
   std::vector<PolicySpec> out;
   for (Role role : {Role::striker, Role::goalkeeper}) {
     const Role opp = other(role);
     const auto& index =
         role == Role::striker ? choice.striker_opponents : choice.goalkeeper_opponents;
-    for (int o : index) out.push_back(candidate_spec(opp, o));
+    const std::string& mix =
+        role == Role::striker ? cfg_.striker_opponent_mix : cfg_.goalkeeper_opponent_mix;
+    for (int o : index) {
+      PolicySpec chosen = candidate_spec(opp, o);
+      if (mix.empty()) {
+        out.push_back(std::move(chosen));
+        continue;
+      }
+      std::vector<PolicySpec> parts{std::move(chosen)};
+      const PolicySpec extra = parse_policy_spec(mix);
+      for (ScriptedKind k : extra.scripted) parts.push_back(scripted_policy_spec(k));
+      out.push_back(mixture_policy_spec(std::move(parts)));
+    }
   }
   return out;
 }

@@ -41,7 +41,7 @@ TrainSetup resolve_setup(const TrainConfig& cfg) {
         "opponent 'none': the goalkeeper task needs a striker to defend against");
   t.opponent.deterministic = cfg.opponent_deterministic;
   if (cfg.env_task == "auto")
-    t.env_task = t.role == Role::striker && !t.opponent.is_agent() ? Task::striker : Task::game;
+    t.env_task = t.role == Role::striker && !t.opponent.has_agent() ? Task::striker : Task::game;
   else
     t.env_task = task_from_name(cfg.env_task);
   t.action_space = action_space_from_name(cfg.action_space);

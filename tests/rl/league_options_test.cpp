@@ -180,6 +180,40 @@ TEST(LeagueOptions, ThePoolOffersEveryEarlierIterationAndResumes) {
   }
 }
 
+// An opponent mix: every learner's environments shared in turn between its chosen opponent
+// and the mix's scripted players, recorded as the opponent the agent trained against.
+TEST(LeagueOptions, AnOpponentMixSharesEveryLearnersEnvironments) {
+  const fs::path base = test_dir();
+  fs::remove_all(base);
+  fs::create_directories(base);
+  const fs::path cfg = base / "mix.json";
+  std::ofstream(cfg) << R"({"ensemble": 2, "iterations": 1, "rollouts_per_iteration": 2,
+    "episodes_per_pair": 4, "cross_episodes_per_pair": 2, "warm_start": false,
+    "striker_opponent_mix": "idle+tracker", "goalkeeper_opponent_mix": "tracker",
+    "train": {"num_envs": 8, "n_steps_per_env": 32, "minibatch_size": 64, "n_epochs": 1,
+              "actor_layers": [8], "critic_layers": [8]}})";
+  test::FoosRun c =
+      run("league --no-report --config " + cfg.string() + " --out " + (base / "league").string());
+  ASSERT_EQ(c.rc, 0) << c.out;
+  const nlohmann::json o = read_json(base / "league/iter-1/opponents.json");
+  for (Role role : {Role::striker, Role::goalkeeper})
+    for (int i = 0; i < 2; ++i) {
+      const std::string file = (base / "league" / league_agent_path(1, role, i)).string();
+      const nlohmann::json t = nlohmann::json::parse(load_agent_checkpoint(file).train_config_json);
+      const std::string chosen =
+          o[role == Role::striker ? "strikers" : "goalkeepers"][size_t(i)]["opponent"];
+      EXPECT_EQ(t["opponent"], chosen + (role == Role::striker ? "+idle+tracker" : "+tracker"))
+          << file;
+    }
+  // a mix of anything but scripted players is refused, naming the key
+  std::ofstream(base / "bad.json") << R"({"striker_opponent_mix": "idle+champion"})";
+  c = run("league --no-report --config " + (base / "bad.json").string() + " --out " +
+          (base / "bad").string());
+  EXPECT_NE(c.rc, 0);
+  EXPECT_THAT(c.out, HasSubstr("striker_opponent_mix"));
+  EXPECT_THAT(c.out, HasSubstr("'idle+champion' is not a scripted policy"));
+}
+
 TEST(LeagueOptions, TheGamesRulesAreAKeyOfTheLeagueConfig) {
   const LeagueConfig c = parse_league_config(
       R"({"game": {"reward": {"terminal_shaping": "invariant"},

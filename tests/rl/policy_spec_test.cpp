@@ -33,7 +33,8 @@ TEST(PolicySpec, EveryNameParsesToItsKindAndBack) {
     parse_policy_spec("tracker+champion");
     ADD_FAILURE() << "a mixture with a part that is not scripted was accepted";
   } catch (const std::invalid_argument& e) {
-    EXPECT_THAT(e.what(), HasSubstr("'champion' is not a scripted policy"));
+    EXPECT_THAT(e.what(),
+                HasSubstr("'champion' is neither a scripted policy nor a checkpoint file"));
   }
 }
 
@@ -77,6 +78,56 @@ TEST(PolicySpec, MakePolicyChecksTheRodAndNamesTheSource) {
     EXPECT_THAT(e.what(), HasSubstr("--opponent no/such.ckpt: not a policy"));
     EXPECT_THAT(e.what(), HasSubstr("no such checkpoint file"));
   }
+}
+
+// A mixture with an agent among its parts: each environment's rod gets the command its part
+// alone gives it (an agent's bins mapped as the batch maps them), part i % k, counted from
+// the batch's first environment.
+TEST(PolicySpec, AMixtureWithAnAgentMovesEachRodAsItsPartAlone) {
+  const fs::path dir = fs::temp_directory_path() / "foos-policy-spec-mixture";
+  fs::create_directories(dir);
+  const std::string file = (dir / "keeper.ckpt").string();
+  save_agent_checkpoint(to_checkpoint(small_agent(Role::goalkeeper, 5), "", ""), file);
+  const PolicySpec spec = parse_policy_spec(file + "+idle+tracker");
+  EXPECT_EQ(spec.kind, PolicySpec::Kind::mixture);
+  ASSERT_EQ(spec.parts.size(), 3u);
+  EXPECT_TRUE(spec.has_agent());
+  EXPECT_EQ(spec.name(), file + "+idle+tracker");
+  const EnvConfig cfg = game();
+  const int E = 10, first = 7;  // the batch numbered from 7: environment 0 plays part 7 % 3
+  BatchEnv env(cfg, E, 3, 1, first);
+  std::vector<float> obs(size_t(E) * size_t(env.obs_dim(Role::goalkeeper)));
+  std::vector<float> striker_obs(size_t(E) * size_t(env.obs_dim(Role::striker)));
+  env.reset(obs.data(), striker_obs.data());
+  const std::vector<EnvSlice> all = {{0, E}};
+  const ActRequest req{env, Role::goalkeeper, all, E, obs.data()};
+  std::vector<float> mixed(size_t(E) * 2), alone(size_t(E) * 2);
+  std::vector<int32_t> bins(size_t(E) * 2);
+  const auto mixture = make_policy(spec, Role::goalkeeper, cfg, 1);
+  EXPECT_EQ(mixture->action_kind(), ActionKind::commands);
+  mixture->act(req, bins.data(), mixed.data());
+  const int c = (cfg.action_bins - 1) / 2;
+  for (int part = 0; part < 3; ++part) {
+    const auto p = make_policy(spec.parts[size_t(part)], Role::goalkeeper, cfg, 1);
+    p->act(req, bins.data(), alone.data());
+    for (int e = 0; e < E; ++e) {
+      if ((first + e) % 3 != part) continue;
+      for (int a = 0; a < 2; ++a) {
+        const size_t i = size_t(e) * 2 + size_t(a);
+        const float want =
+            p->action_kind() == ActionKind::bins ? float(bins[i] - c) / float(c) : alone[i];
+        EXPECT_EQ(mixed[i], want) << "environment " << e << ", part " << part;
+      }
+    }
+  }
+  // a part that is neither scripted nor a file is named
+  try {
+    parse_policy_spec(file + "+champion");
+    ADD_FAILURE() << "a mixture with a part that is no file was accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_THAT(e.what(), HasSubstr("'champion' is neither a scripted policy nor a checkpoint"));
+  }
+  fs::remove_all(dir);
 }
 
 }  // namespace

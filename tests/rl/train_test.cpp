@@ -179,9 +179,9 @@ TEST(TrainConfig, AnOpponentMixtureIsParsedAndABadPartIsNamed) {
   c.opponent = "tracker+foo.ckpt";
   try {
     resolve_setup(c);
-    ADD_FAILURE() << "a mixture with a checkpoint part was accepted";
+    ADD_FAILURE() << "a mixture with a part that is no file was accepted";
   } catch (const TrainConfigError& e) {
-    EXPECT_NE(std::string(e.what()).find("'foo.ckpt' is not a scripted policy"), std::string::npos)
+    EXPECT_NE(std::string(e.what()).find("'foo.ckpt' is neither a scripted policy nor a checkpoint file"), std::string::npos)
         << e.what();
   }
 }
