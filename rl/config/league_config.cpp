@@ -73,6 +73,10 @@ ConfigSchema<L> make_league_schema() {
             "mixture (`tracker+random`), or a checkpoint")
       .text("warm_start_goalkeeper_opponent", &L::warm_start_goalkeeper_opponent, {},
             "the striker the goalkeepers train against in the warm start")
+      .text("warm_start_game_spawns", &L::warm_start_game_spawns, {"alternate", "striker"},
+            "where the warm start's training episodes start: `alternate` (as the league's "
+            "game) or `striker` (every ball in front of the striker: twice the strikers' "
+            "samples of their own spawns; the keepers learn to stop its shots)")
       .integer("seed", &L::seed, Range::at_least(0),
                "seed of the agents' initialisation, the sweeps and the training batches")
       .integer("threads", &L::threads, Range::in(1, 1024),

@@ -60,6 +60,8 @@ struct LeagueConfig {
   int warm_start_demos_per_spawn = 16;
   std::string warm_start_striker_opponent = "tracker+random";  // the strikers' goalkeeper
   std::string warm_start_goalkeeper_opponent = "tracker";      // the goalkeepers' striker
+  // the spawns of the warm start's training: "alternate" (the league's) or "striker"
+  std::string warm_start_game_spawns = "alternate";
 };
 
 // "quick" (the default: a league that means something in minutes here), "fast" (the

@@ -60,7 +60,10 @@ class LeagueRun {
     std::vector<Match> matches;
   };
   // `opponents`: one per learner, strikers' first; `rollouts` per learner
-  bool train(int iteration, const std::vector<PolicySpec>& opponents, int rollouts);
+  // `table`: the game the batch plays (null: the league's; the warm start may spawn in
+  // front of the striker only)
+  bool train(int iteration, const std::vector<PolicySpec>& opponents, int rollouts,
+             const EnvConfig* table = nullptr);
   std::vector<PolicySpec> chosen_opponents(const OpponentChoice& choice) const;
   Learners learners(int iteration, const std::vector<PolicySpec>& opponents, int b, int e) const;
   void keep_trained(int iteration, const std::vector<PolicySpec>& opponents, const Learners& batch,

@@ -70,7 +70,8 @@ LeagueRun::Learners LeagueRun::learners(int iteration, const std::vector<PolicyS
   return out;
 }
 
-bool LeagueRun::train(int iteration, const std::vector<PolicySpec>& opponents, int rollouts) {
+bool LeagueRun::train(int iteration, const std::vector<PolicySpec>& opponents, int rollouts,
+                      const EnvConfig* table) {
   const int n = cfg_.ensemble, E = cfg_.train.num_envs, T = cfg_.train.n_steps_per_env;
   const int L = 2 * n;
   report("train", iteration, L);
@@ -84,7 +85,7 @@ bool LeagueRun::train(int iteration, const std::vector<PolicySpec>& opponents, i
   Learners batch = learners(iteration, opponents, b, e);
   std::vector<std::string> csv(size_t(M), kProgressCsvHeader);
   if (M > 0) {
-    BatchEnv env(env_cfg_, M * E,
+    BatchEnv env(table ? *table : env_cfg_, M * E,
                  derive_seed(cfg_.seed, SeedUse::league_train, uint64_t(iteration)), cfg_.threads,
                  b * E);
     EpisodeRunner runner(env, batch.matches);

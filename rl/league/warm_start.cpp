@@ -9,7 +9,8 @@
 //   training        every agent trains warm_start_rollouts rollouts against a scripted
 //                   opponent (the strikers against warm_start_striker_opponent, the
 //                   goalkeepers against warm_start_goalkeeper_opponent) in one batch, as an
-//                   iteration of the league does
+//                   iteration of the league does, on the league's spawns or, with
+//                   warm_start_game_spawns "striker", in front of the striker only
 // The result replaces iteration 0's agents; warm-start/report.json marks it done. Every
 // step is a function of the fresh agents and seeds derived from the league seed, so a
 // league stopped during its warm start does it again on resume with the same numbers.
@@ -94,7 +95,11 @@ bool LeagueRun::warm_start() {
   const double clone_s = seconds_since(start) - search_s;
   std::vector<PolicySpec> opponents(size_t(n), keeper);
   opponents.insert(opponents.end(), size_t(n), striker);
-  if (!train(0, opponents, cfg_.warm_start_rollouts)) return false;
+  // the spawns the warm start trains on: the league's, or only the striker's line, where
+  // every striker's episode is a ball at its feet and every keeper's a shot to stop
+  EnvConfig table = env_cfg_;
+  if (cfg_.warm_start_game_spawns == "striker") table.table.game_spawns = GameSpawns::striker;
+  if (!train(0, opponents, cfg_.warm_start_rollouts, &table)) return false;
   if (!root()) return true;
   save_league(0, nullptr, nullptr);
   int64_t episodes = int64_t(demos.episodes.size());

@@ -38,12 +38,13 @@ nlohmann::json read_json(const fs::path& p) {
   return nlohmann::json::parse(test::read_file_text(p));
 }
 
-// A tiny league with every option of the issue on: the warm start, policy-invariant
-// terminal shaping, the possession rule and selection by the events' return.
+// A tiny league with every option of the issue on: the warm start (trained in front of the
+// striker only), policy-invariant terminal shaping, the possession rule and selection by the
+// events' return.
 const char* kWarm = R"({"ensemble": 2, "iterations": 1, "rollouts_per_iteration": 2,
   "episodes_per_pair": 8, "cross_episodes_per_pair": 4, "selection": "event_return",
   "warm_start": true, "warm_start_rollouts": 3, "warm_start_spawns": 3,
-  "warm_start_demos_per_spawn": 4,
+  "warm_start_demos_per_spawn": 4, "warm_start_game_spawns": "striker",
   "game": {"reward": {"terminal_shaping": "invariant"}, "episode": {"possession_limit": 2}},
   "train": {"num_envs": 8, "n_steps_per_env": 32, "minibatch_size": 64, "n_epochs": 2,
             "pretrain_epochs": 2, "actor_layers": [16], "critic_layers": [16]}})";
