@@ -12,6 +12,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -71,6 +72,26 @@ TEST_F(LeagueMpi, TwoRanksWriteTheFilesOfOneProcess) {
   c = run(3, league(dir_ / "three"));
   ASSERT_EQ(c.rc, 0) << c.out;
   expect_same_league(dir_ / "one", dir_ / "three");
+}
+
+// The opponent pool (every rank reads the earlier iterations' agents from rank 0's files;
+// the pool's sweeps are not square) and the opponent mix (a learner's environments split
+// across its opponents by their number in the whole batch): the files of one process.
+TEST_F(LeagueMpi, ThePoolAndTheMixOnTwoRanksWriteTheFilesOfOneProcess) {
+  const std::string cfg = (dir_ / "pool.json").string();
+  nlohmann::json j = nlohmann::json::parse(kTiny);
+  j["iterations"] = 3;
+  j["opponent_pool"] = "history";
+  j["striker_opponent_mix"] = "idle+tracker";
+  j["goalkeeper_opponent_mix"] = "tracker";
+  std::ofstream(cfg) << j.dump();
+  const std::string args = "league --config " + cfg + " --no-report --out ";
+  Cmd c = run(0, args + (dir_ / "one").string());
+  ASSERT_EQ(c.rc, 0) << c.out;
+  EXPECT_TRUE(fs::exists(dir_ / "one/iter-3/pool.json"));
+  c = run(2, args + (dir_ / "two").string());
+  ASSERT_EQ(c.rc, 0) << c.out;
+  expect_same_league(dir_ / "one", dir_ / "two");
 }
 
 // Rank 1 made slow (it sleeps 0.4 s before each of its rollouts): after iteration 1's equal
