@@ -57,7 +57,8 @@ def _names(players, what):
     return names
 
 
-def tournament(strikers, goalkeepers, episodes=100, seed=1, threads=0, config=None):
+def tournament(strikers, goalkeepers, episodes=100, seed=1, threads=0, config=None,
+               play_style=False):
     """Every striker against every goalkeeper in one batched sweep of the game, as
     ``foos tournament --json``. Players are named as on the command line (idle, random,
     tracker, a mixture, or a checkpoint path, played deterministically).
@@ -66,10 +67,13 @@ def tournament(strikers, goalkeepers, episodes=100, seed=1, threads=0, config=No
     command's per-pair objects, row-major) and one (strikers, goalkeepers) NumPy matrix per
     value: goal_rate, mean_return (the striker's, shaping included), event_return (the
     events' alone), behind_striker_rate, striker_foul_rate, goalkeeper_foul_rate,
-    mean_episode_steps and episodes."""
+    mean_episode_steps and episodes. With ``play_style`` every pair also has "play_style",
+    the agents' play per spawn class as ``foos tournament --play-style`` counts it (shots,
+    time to the first shot, blocks, the keeper on the line; docs/league.md)."""
     s, g = _names(strikers, "strikers"), _names(goalkeepers, "goalkeepers")
     text, source = config_json(config)
-    out = json.loads(_core._tournament(s, g, int(episodes), int(seed), int(threads), text, source))
+    out = json.loads(_core._tournament(s, g, int(episodes), int(seed), int(threads), text, source,
+                                       bool(play_style)))
     for key in _MATRICES:
         out[key] = np.array([p[key] for p in out["pairs"]], dtype=np.float64).reshape(len(s), len(g))
     return out

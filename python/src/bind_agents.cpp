@@ -147,13 +147,14 @@ void bind_agents(pyb::module_& m) {
       "_tournament",
       [](const std::vector<std::string>& strikers, const std::vector<std::string>& goalkeepers,
          int episodes, uint64_t seed, int threads, const std::string& config_json,
-         const std::string& config_source) {
+         const std::string& config_source, bool play_style) {
         const EnvConfig cfg =
             config_json.empty() ? EnvConfig{} : parse_config(config_json, config_source);
         TournamentOptions opt;
         opt.episodes_per_pair = episodes;
         opt.seed = seed;
         opt.threads = threads;
+        opt.play_style = play_style;
         std::string out;
         {
           pyb::gil_scoped_release unlocked;
@@ -163,7 +164,8 @@ void bind_agents(pyb::module_& m) {
         return out;
       },
       pyb::arg("strikers"), pyb::arg("goalkeepers"), pyb::arg("episodes"), pyb::arg("seed"),
-      pyb::arg("threads"), pyb::arg("config_json"), pyb::arg("config_source"));
+      pyb::arg("threads"), pyb::arg("config_json"), pyb::arg("config_source"),
+      pyb::arg("play_style") = false);
 
   m.def(
       "_plan",

@@ -101,6 +101,13 @@ def test_tournament_gives_the_commands_matrix(checkpoints):
             assert r["event_return"][i, k] == q["event_return"]
             assert r["mean_return"][i, k] == q["mean_return"]
     assert r["episodes_per_pair"] == c["episodes_per_pair"] == 20
+    styled = foos.tournament(strikers, goalkeepers, episodes=20, seed=4, play_style=True)
+    c = json.loads(run_foos("tournament", "--strikers", *strikers, "--goalkeepers", *goalkeepers,
+                            "--episodes", 20, "--seed", 4, "--json", "--play-style").stdout)
+    for p, q in zip(styled["pairs"], c["pairs"]):
+        assert p["play_style"] == q["play_style"]
+        assert p["play_style"]["striker_spawns"]["episodes"] == 10
+    assert "play_style" not in r["pairs"][0]
 
 
 def test_plan_gives_the_commands_summary_and_demonstrations(tmp_path):
