@@ -107,6 +107,17 @@ TEST(League, EveryKeyIsDocumentedInLeagueMd) {
     EXPECT_NE(ref.find("| `" + it.key() + "` |"), std::string::npos) << it.key();
 }
 
+// examples/league-strikers.json (docs/league.md) is a valid league config over quick.
+TEST(League, TheExampleConfigIsValid) {
+  const LeagueConfig c = load_league_config(
+      std::string(FOOS_SOURCE_DIR) + "/examples/league-strikers.json", league_preset("quick"));
+  validate(c, "examples/league-strikers.json");
+  EXPECT_EQ(c.opponent_pool, "history");
+  EXPECT_EQ(c.warm_start_game_spawns, "striker");
+  EXPECT_EQ(c.warm_start_rollouts, 264);
+  EXPECT_TRUE(c.warm_start);  // quick's
+}
+
 TEST(League, BadConfigsNameTheKey) {
   auto message = [](const std::string& text) {
     try {
