@@ -67,7 +67,7 @@ void parse_scripted_specs(const SimArgs& a, PolicySpec specs[kNumRoles]) {
                                            {"--goalkeeper", a.goalkeeper, Role::goalkeeper}}) {
     PolicySpec& s = specs[int(role)];
     s = parse_policy_spec(name);
-    if (s.is_agent())
+    if (s.has_agent())
       throw std::invalid_argument(fmt::format(
           "{} {}: foos sim plays the scripted policies idle, random and tracker and their "
           "mixtures (none: an empty goal); checkpoints play in foos play",

@@ -175,9 +175,14 @@ std::string round_robin_sweeps(const fs::path& dir, int N) {
             "</div>";
     if (k <= N && fs::exists(dir / fmt::format("iter-{}/opponents.json", k))) {
       const json o = read_json(dir / fmt::format("iter-{}/opponents.json", k));
-      body += "<p>Chosen opponents: strikers train against goalkeepers " +
-              o.at("striker_opponents").dump() + ", goalkeepers against strikers " +
-              o.at("goalkeeper_opponents").dump() + ".</p>";
+      // by name: with the opponent pool an index counts the pool's candidates, not the matrix
+      std::string strikers, keepers;
+      for (const auto& a : o.at("strikers"))
+        strikers += (strikers.empty() ? "" : ", ") + a.at("opponent").get<std::string>();
+      for (const auto& a : o.at("goalkeepers"))
+        keepers += (keepers.empty() ? "" : ", ") + a.at("opponent").get<std::string>();
+      body += "<p>Chosen opponents: the strikers in turn train against " + html_escape(strikers) +
+              "; the goalkeepers against " + html_escape(keepers) + ".</p>";
     }
   }
   return body;

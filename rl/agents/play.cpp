@@ -46,9 +46,10 @@ std::vector<Loaded> loaded_checkpoints(const PlayOptions& o) {
   for (const auto& [flag, spec] : {std::pair<std::string, std::string>{"--striker", o.striker},
                                    {"--goalkeeper", o.goalkeeper}}) {
     PolicySpec p = parse_policy_spec(spec);
-    if (!p.is_agent()) continue;
     p.load_checkpoint(flag);
-    ck.push_back({flag, spec, *p.loaded});
+    if (p.is_agent()) ck.push_back({flag, spec, *p.loaded});
+    for (const PolicySpec& part : p.parts)  // a mixture's agents
+      if (part.is_agent()) ck.push_back({flag, part.path, *part.loaded});
   }
   return ck;
 }
@@ -68,51 +69,56 @@ EnvConfig play_table(const PlayOptions& o, const std::vector<Loaded>& ck, std::s
   };
   const EnvConfig cfg = stored(ck[0]);
   *source = ck[0].path + " (its stored engine config)";
-  if (ck.size() < 2) return cfg;
   // task, channels and action space are settled by the caller; the physical table must agree
-  nlohmann::json a = nlohmann::json::parse(config_to_json(cfg)),
-                 b = nlohmann::json::parse(config_to_json(stored(ck[1])));
-  for (nlohmann::json* j : {&a, &b}) j->erase("task"), j->erase("observation");
-  if (a == b) return cfg;
-  std::string key;
-  for (const auto& [group, values] : a.items())
-    for (const auto& [name, v] : values.items())
-      if (key.empty() && (!b.contains(group) || !b[group].contains(name) || b[group][name] != v))
-        key = group + "." + name;
-  throw std::invalid_argument(fmt::format(
-      "{} {} and {} {} were trained on different tables ({} differs); pass --config FILE to "
-      "play both on one table",
-      ck[0].flag, ck[0].path, ck[1].flag, ck[1].path, key.empty() ? "a key" : key));
+  nlohmann::json a = nlohmann::json::parse(config_to_json(cfg));
+  a.erase("task"), a.erase("observation");
+  for (size_t i = 1; i < ck.size(); ++i) {
+    nlohmann::json b = nlohmann::json::parse(config_to_json(stored(ck[i])));
+    b.erase("task"), b.erase("observation");
+    if (a == b) continue;
+    std::string key;
+    for (const auto& [group, values] : a.items())
+      for (const auto& [name, v] : values.items())
+        if (key.empty() && (!b.contains(group) || !b[group].contains(name) || b[group][name] != v))
+          key = group + "." + name;
+    throw std::invalid_argument(fmt::format(
+        "{} {} and {} {} were trained on different tables ({} differs); pass --config FILE to "
+        "play both on one table",
+        ck[0].flag, ck[0].path, ck[i].flag, ck[i].path, key.empty() ? "a key" : key));
+  }
+  return cfg;
 }
 
 // The task: --task, else the one the checkpoints were trained in (two must agree).
 std::string play_task(const PlayOptions& o, const std::vector<Loaded>& ck) {
   if (!o.task.empty()) return o.task;
   const std::string task = ck.empty() ? "striker" : trained_task(ck[0].ckpt, ck[0].path);
-  if (ck.size() == 2 && trained_task(ck[1].ckpt, ck[1].path) != task)
-    throw std::invalid_argument(fmt::format(
-        "{} {} was trained in the {} task, {} {} in the {} task; pass --task striker|game",
-        ck[0].flag, ck[0].path, task, ck[1].flag, ck[1].path,
-        trained_task(ck[1].ckpt, ck[1].path)));
+  for (size_t i = 1; i < ck.size(); ++i)
+    if (trained_task(ck[i].ckpt, ck[i].path) != task)
+      throw std::invalid_argument(fmt::format(
+          "{} {} was trained in the {} task, {} {} in the {} task; pass --task striker|game",
+          ck[0].flag, ck[0].path, task, ck[i].flag, ck[i].path,
+          trained_task(ck[i].ckpt, ck[i].path)));
   return task;
 }
 
 // Both rods of one batch share the observation channels and the action space.
 void expect_same_spaces(const std::vector<Loaded>& ck) {
-  if (ck.size() < 2) return;
-  const AgentCheckpoint &a = ck[0].ckpt, &b = ck[1].ckpt;
-  if (a.channels != b.channels)
-    throw std::invalid_argument(
-        fmt::format("{} {} observes [{}], {} {} observes [{}]: both rods of one batch get the same "
-                    "observation channels; play checkpoints trained with the same channels",
-                    ck[0].flag, ck[0].path, fmt::join(a.channels, ", "), ck[1].flag, ck[1].path,
-                    fmt::join(b.channels, ", ")));
-  if (a.action_space != b.action_space || a.action_nvec != b.action_nvec)
-    throw std::invalid_argument(fmt::format(
-        "{} {} acts in {} [{}], {} {} in {} [{}]: both rods of one batch share the action "
-        "space; play checkpoints trained with the same one",
-        ck[0].flag, ck[0].path, a.action_space, fmt::join(a.action_nvec, ", "), ck[1].flag,
-        ck[1].path, b.action_space, fmt::join(b.action_nvec, ", ")));
+  for (size_t i = 1; i < ck.size(); ++i) {
+    const AgentCheckpoint &a = ck[0].ckpt, &b = ck[i].ckpt;
+    if (a.channels != b.channels)
+      throw std::invalid_argument(fmt::format(
+          "{} {} observes [{}], {} {} observes [{}]: both rods of one batch get the same "
+          "observation channels; play checkpoints trained with the same channels",
+          ck[0].flag, ck[0].path, fmt::join(a.channels, ", "), ck[i].flag, ck[i].path,
+          fmt::join(b.channels, ", ")));
+    if (a.action_space != b.action_space || a.action_nvec != b.action_nvec)
+      throw std::invalid_argument(fmt::format(
+          "{} {} acts in {} [{}], {} {} in {} [{}]: both rods of one batch share the action "
+          "space; play checkpoints trained with the same one",
+          ck[0].flag, ck[0].path, a.action_space, fmt::join(a.action_nvec, ", "), ck[i].flag,
+          ck[i].path, b.action_space, fmt::join(b.action_nvec, ", ")));
+  }
 }
 
 }  // namespace

@@ -85,9 +85,12 @@ void MixedPolicy::act(const ActRequest& req, int32_t*, float* actions) {
       for (int a = 0; a < 2; ++a) {
         const size_t from = size_t(i) * 2 + size_t(a);
         float v = p.actions[from];
-        if (kind == ActionKind::bins)
+        if (kind == ActionKind::bins) {
+          if (p.bins[from] < 0 || p.bins[from] >= nbins)
+            throw std::invalid_argument(fmt::format("{}: bin {} outside [0, {}] in a mixture",
+                                                    p.policy->name(), p.bins[from], nbins - 1));
           v = float(p.bins[from] - c) / float(c);
-        else if (kind == ActionKind::continuous)
+        } else if (kind == ActionKind::continuous)
           v = std::clamp(v, -1.0f, 1.0f);
         actions[size_t(p.rows[size_t(i)]) * 2 + size_t(a)] = v;
       }

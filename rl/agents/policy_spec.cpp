@@ -37,6 +37,11 @@ bool PolicySpec::has_agent() const {
   return false;
 }
 
+void PolicySpec::set_deterministic(bool d) {
+  deterministic = d;
+  for (PolicySpec& p : parts) p.set_deterministic(d);
+}
+
 void PolicySpec::load_checkpoint(const std::string& option) {
   for (PolicySpec& p : parts) p.load_checkpoint(option);
   if (kind != Kind::checkpoint || loaded) return;

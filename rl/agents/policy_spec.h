@@ -38,6 +38,8 @@ struct PolicySpec {
   bool is_agent() const { return kind == Kind::checkpoint || kind == Kind::agent; }
   // an agent alone or in a mixture (it plays the game: its observations have the opponent)
   bool has_agent() const;
+  // deterministic for this spec and every part of a mixture
+  void set_deterministic(bool d);
   // The name as given: none, tracker, tracker+random, the path.
   std::string name() const;
   // Reads a checkpoint spec's file (a no-op for the other kinds); throws

@@ -75,6 +75,16 @@ void validate(const LeagueCheckpoint& l, const std::string& source, Side side) {
   for (auto [c, name] : {std::pair{l.striker_candidates, "striker_candidates"},
                          {l.goalkeeper_candidates, "goalkeeper_candidates"}})
     if (c < 0) fail(source, fmt::format("{} = {} is negative", name, c), side);
+  if (l.striker_candidates > 0 && size_t(l.striker_candidates) < ng)
+    fail(source,
+         fmt::format("striker_candidates = {} is fewer than the {} goalkeepers",
+                     l.striker_candidates, ng),
+         side);
+  if (l.goalkeeper_candidates > 0 && size_t(l.goalkeeper_candidates) < ns)
+    fail(source,
+         fmt::format("goalkeeper_candidates = {} is fewer than the {} strikers",
+                     l.goalkeeper_candidates, ns),
+         side);
   check_opponents(l.striker_opponents, ns,
                   l.striker_candidates > 0 ? size_t(l.striker_candidates) : ng,
                   "striker_opponents");

@@ -338,6 +338,8 @@ LeagueState LeagueRun::start(bool resume) {
     st.done = l.iteration;
     if (!l.striker_opponents.empty()) {
       st.swept = OpponentChoice{l.striker_opponents, l.goalkeeper_opponents};
+      resumed_candidates_[int(Role::goalkeeper)] = l.striker_candidates;
+      resumed_candidates_[int(Role::striker)] = l.goalkeeper_candidates;
       if (int(st.swept->striker_opponents.size()) != n ||
           int(st.swept->goalkeeper_opponents.size()) != n)
         throw CheckpointError(
@@ -469,6 +471,17 @@ LeagueTiming LeagueRun::run(bool resume) {
   }
   for (int k = st.done + 1; k <= cfg_.iterations; ++k) {
     if (pooled()) load_pool(k);  // before a resumed choice's indices are read
+    if (st.swept && root())
+      for (Role role : {Role::striker, Role::goalkeeper}) {
+        const int recorded = resumed_candidates_[int(role)];
+        const int now = pooled() ? candidates(role) : 0;
+        if (recorded != now)
+          throw CheckpointError(fmt::format(
+              "{}: its chosen opponents index {} {} candidates, this league's config gives {}; "
+              "resume with the league's own config.json and files",
+              league_file(), recorded == 0 ? cfg_.ensemble : recorded, role_name(role),
+              now == 0 ? cfg_.ensemble : now));
+      }
     if (!st.swept) {
       st.swept = select(k);
       if (stopped()) return timing_;

@@ -123,6 +123,9 @@ class LeagueRun {
     std::vector<Agent> agents[kNumRoles];
     std::vector<std::string> paths[kNumRoles];
   } pool_;
+  // rank 0, on a resume with a recorded choice: the candidates its indices range over
+  // (the league file's striker_candidates, goalkeeper_candidates; 0: the ensemble)
+  int resumed_candidates_[kNumRoles] = {0, 0};
   LeagueTiming timing_;
   int64_t samples_total_ = 0, samples_done_ = 0, samples_at_start_ = 0;
   Clock::time_point start_ = Clock::now();

@@ -39,8 +39,10 @@ std::vector<PolicySpec> LeagueRun::chosen_opponents(const OpponentChoice& choice
         continue;
       }
       std::vector<PolicySpec> parts{std::move(chosen)};
-      const PolicySpec extra = parse_policy_spec(mix);
-      for (ScriptedKind k : extra.scripted) parts.push_back(scripted_policy_spec(k));
+      // scripted names only (validated with the config), never a file of that name
+      std::vector<ScriptedKind> extra = scripted_mix_from_name(mix);
+      if (extra.empty()) extra = {scripted_kind_from_name(mix)};
+      for (ScriptedKind k : extra) parts.push_back(scripted_policy_spec(k));
       out.push_back(mixture_policy_spec(std::move(parts)));
     }
   }

@@ -39,7 +39,7 @@ TrainSetup resolve_setup(const TrainConfig& cfg) {
   if (t.opponent.kind == PolicySpec::Kind::none && t.role == Role::goalkeeper)
     throw TrainConfigError(
         "opponent 'none': the goalkeeper task needs a striker to defend against");
-  t.opponent.deterministic = cfg.opponent_deterministic;
+  t.opponent.set_deterministic(cfg.opponent_deterministic);
   if (cfg.env_task == "auto")
     t.env_task = t.role == Role::striker && !t.opponent.has_agent() ? Task::striker : Task::game;
   else

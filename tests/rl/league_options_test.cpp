@@ -175,6 +175,20 @@ TEST(LeagueOptions, ThePoolOffersEveryEarlierIterationAndResumes) {
       EXPECT_EQ(l.striker_candidates, 2 + 4 + 2);
       EXPECT_EQ(l.goalkeeper_candidates, 2 + 4 + 1);
     }
+    if (at[0] == 't') {
+      // resumed without the pool, the recorded indices would name other opponents: refused
+      const fs::path changed = base / "changed";
+      fs::copy(killed, changed, fs::copy_options::recursive);
+      nlohmann::json j = read_json(changed / "config.json");
+      j["opponent_pool"] = "ensemble";
+      std::ofstream(changed / "config.json") << j.dump(2) << "\n";
+      c = run("league --no-report --resume " + changed.string());
+      EXPECT_NE(c.rc, 0);
+      EXPECT_THAT(
+          c.out,
+          HasSubstr(
+              "its chosen opponents index 7 striker candidates, this league's config gives 2"));
+    }
     c = run("league --no-report --resume " + killed.string());
     ASSERT_EQ(c.rc, 0) << at << ": " << c.out;
     test::expect_same_league(whole, killed);

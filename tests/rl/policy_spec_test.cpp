@@ -93,6 +93,9 @@ TEST(PolicySpec, AMixtureWithAnAgentMovesEachRodAsItsPartAlone) {
   ASSERT_EQ(spec.parts.size(), 3u);
   EXPECT_TRUE(spec.has_agent());
   EXPECT_EQ(spec.name(), file + "+idle+tracker");
+  PolicySpec sampled = spec;  // foos train's opponent_deterministic false reaches every part
+  sampled.set_deterministic(false);
+  EXPECT_FALSE(sampled.parts[0].deterministic);
   const EnvConfig cfg = game();
   const int E = 10, first = 7;  // the batch numbered from 7: environment 0 plays part 7 % 3
   BatchEnv env(cfg, E, 3, 1, first);

@@ -181,7 +181,9 @@ TEST(TrainConfig, AnOpponentMixtureIsParsedAndABadPartIsNamed) {
     resolve_setup(c);
     ADD_FAILURE() << "a mixture with a part that is no file was accepted";
   } catch (const TrainConfigError& e) {
-    EXPECT_NE(std::string(e.what()).find("'foo.ckpt' is neither a scripted policy nor a checkpoint file"), std::string::npos)
+    EXPECT_NE(
+        std::string(e.what()).find("'foo.ckpt' is neither a scripted policy nor a checkpoint file"),
+        std::string::npos)
         << e.what();
   }
 }
