@@ -38,6 +38,15 @@ nlohmann::json read_json(const fs::path& p) {
   return nlohmann::json::parse(test::read_file_text(p));
 }
 
+// The test's own empty folder with the league config `json` written there as `name`; its path.
+fs::path fresh_config(const char* name, const std::string& json) {
+  const fs::path base = test_dir();
+  fs::remove_all(base);
+  fs::create_directories(base);
+  std::ofstream(base / name) << json;
+  return base / name;
+}
+
 // A tiny league with every option of the issue on: the warm start (trained in front of the
 // striker only), policy-invariant terminal shaping, the possession rule and selection by the
 // events' return.
@@ -50,11 +59,8 @@ const char* kWarm = R"({"ensemble": 2, "iterations": 1, "rollouts_per_iteration"
             "pretrain_epochs": 2, "actor_layers": [16], "critic_layers": [16]}})";
 
 TEST(LeagueOptions, AWarmStartedLeagueResumesFromAKillInItsWarmStart) {
-  const fs::path base = test_dir();
-  fs::remove_all(base);
-  fs::create_directories(base);
-  const fs::path cfg = base / "warm.json";
-  std::ofstream(cfg) << kWarm;
+  const fs::path cfg = fresh_config("warm.json", kWarm);
+  const fs::path base = cfg.parent_path();
   const fs::path whole = base / "whole", killed = base / "killed";
   test::FoosRun c = run("league --no-report --config " + cfg.string() + " --out " + whole.string());
   ASSERT_EQ(c.rc, 0) << c.out;
@@ -94,15 +100,13 @@ TEST(LeagueOptions, AWarmStartedLeagueResumesFromAKillInItsWarmStart) {
 // config.json has neither, and it resumes as it was run (the table's own rules, from
 // scratch), whatever the preset does now.
 TEST(LeagueOptions, AFolderFromBeforeTheOptionsResumesAsItWasRun) {
-  const fs::path base = test_dir();
-  fs::remove_all(base);
-  fs::create_directories(base);
-  const fs::path cfg = base / "old.json";
-  std::ofstream(cfg) << R"({"ensemble": 2, "iterations": 2, "rollouts_per_iteration": 2,
+  const fs::path cfg =
+      fresh_config("old.json", R"({"ensemble": 2, "iterations": 2, "rollouts_per_iteration": 2,
     "episodes_per_pair": 4, "cross_episodes_per_pair": 2, "warm_start": false, "game": {},
     "selection": "return",
     "train": {"num_envs": 8, "n_steps_per_env": 32, "minibatch_size": 64, "n_epochs": 1,
-              "actor_layers": [8], "critic_layers": [8]}})";
+              "actor_layers": [8], "critic_layers": [8]}})");
+  const fs::path base = cfg.parent_path();
   const fs::path whole = base / "whole", old = base / "old";
   test::FoosRun c = run("league --no-report --config " + cfg.string() + " --out " + whole.string());
   ASSERT_EQ(c.rc, 0) << c.out;
@@ -124,15 +128,13 @@ TEST(LeagueOptions, AFolderFromBeforeTheOptionsResumesAsItWasRun) {
 // each agent's opponent is its strongest candidate in iter-k/pool.json's matrices, and a
 // league killed in the pool's sweep or in training resumes with the same files.
 TEST(LeagueOptions, ThePoolOffersEveryEarlierIterationAndResumes) {
-  const fs::path base = test_dir();
-  fs::remove_all(base);
-  fs::create_directories(base);
-  const fs::path cfg = base / "pool.json";
-  std::ofstream(cfg) << R"({"ensemble": 2, "iterations": 3, "rollouts_per_iteration": 2,
+  const fs::path cfg =
+      fresh_config("pool.json", R"({"ensemble": 2, "iterations": 3, "rollouts_per_iteration": 2,
     "episodes_per_pair": 8, "cross_episodes_per_pair": 2, "warm_start": false,
     "selection": "event_return", "opponent_pool": "history",
     "train": {"num_envs": 8, "n_steps_per_env": 32, "minibatch_size": 64, "n_epochs": 1,
-              "actor_layers": [8], "critic_layers": [8]}})";
+              "actor_layers": [8], "critic_layers": [8]}})");
+  const fs::path base = cfg.parent_path();
   const fs::path whole = base / "whole";
   test::FoosRun c = run("league --no-report --config " + cfg.string() + " --out " + whole.string());
   ASSERT_EQ(c.rc, 0) << c.out;
@@ -198,15 +200,13 @@ TEST(LeagueOptions, ThePoolOffersEveryEarlierIterationAndResumes) {
 // An opponent mix: every learner's environments shared in turn between its chosen opponent
 // and the mix's scripted players, recorded as the opponent the agent trained against.
 TEST(LeagueOptions, AnOpponentMixSharesEveryLearnersEnvironments) {
-  const fs::path base = test_dir();
-  fs::remove_all(base);
-  fs::create_directories(base);
-  const fs::path cfg = base / "mix.json";
-  std::ofstream(cfg) << R"({"ensemble": 2, "iterations": 1, "rollouts_per_iteration": 2,
+  const fs::path cfg =
+      fresh_config("mix.json", R"({"ensemble": 2, "iterations": 1, "rollouts_per_iteration": 2,
     "episodes_per_pair": 4, "cross_episodes_per_pair": 2, "warm_start": false,
     "striker_opponent_mix": "idle+tracker", "goalkeeper_opponent_mix": "tracker",
     "train": {"num_envs": 8, "n_steps_per_env": 32, "minibatch_size": 64, "n_epochs": 1,
-              "actor_layers": [8], "critic_layers": [8]}})";
+              "actor_layers": [8], "critic_layers": [8]}})");
+  const fs::path base = cfg.parent_path();
   test::FoosRun c =
       run("league --no-report --config " + cfg.string() + " --out " + (base / "league").string());
   ASSERT_EQ(c.rc, 0) << c.out;
