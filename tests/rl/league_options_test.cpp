@@ -38,6 +38,10 @@ nlohmann::json read_json(const fs::path& p) {
   return nlohmann::json::parse(test::read_file_text(p));
 }
 
+// The smallest agents' training keys, for the leagues below that need nothing else of them.
+const char* kTinyTrain = R"("train": {"num_envs": 8, "n_steps_per_env": 32,
+  "minibatch_size": 64, "n_epochs": 1, "actor_layers": [8], "critic_layers": [8]})";
+
 // The test's own empty folder with the league config `json` written there as `name`; its path.
 fs::path fresh_config(const char* name, const std::string& json) {
   const fs::path base = test_dir();
@@ -104,8 +108,7 @@ TEST(LeagueOptions, AFolderFromBeforeTheOptionsResumesAsItWasRun) {
       fresh_config("old.json", R"({"ensemble": 2, "iterations": 2, "rollouts_per_iteration": 2,
     "episodes_per_pair": 4, "cross_episodes_per_pair": 2, "warm_start": false, "game": {},
     "selection": "return",
-    "train": {"num_envs": 8, "n_steps_per_env": 32, "minibatch_size": 64, "n_epochs": 1,
-              "actor_layers": [8], "critic_layers": [8]}})");
+    )" + std::string(kTinyTrain) + "}");
   const fs::path base = cfg.parent_path();
   const fs::path whole = base / "whole", old = base / "old";
   test::FoosRun c = run("league --no-report --config " + cfg.string() + " --out " + whole.string());
@@ -132,8 +135,7 @@ TEST(LeagueOptions, ThePoolOffersEveryEarlierIterationAndResumes) {
       fresh_config("pool.json", R"({"ensemble": 2, "iterations": 3, "rollouts_per_iteration": 2,
     "episodes_per_pair": 8, "cross_episodes_per_pair": 2, "warm_start": false,
     "selection": "event_return", "opponent_pool": "history",
-    "train": {"num_envs": 8, "n_steps_per_env": 32, "minibatch_size": 64, "n_epochs": 1,
-              "actor_layers": [8], "critic_layers": [8]}})");
+    )" + std::string(kTinyTrain) + "}");
   const fs::path base = cfg.parent_path();
   const fs::path whole = base / "whole";
   test::FoosRun c = run("league --no-report --config " + cfg.string() + " --out " + whole.string());
@@ -204,8 +206,7 @@ TEST(LeagueOptions, AnOpponentMixSharesEveryLearnersEnvironments) {
       fresh_config("mix.json", R"({"ensemble": 2, "iterations": 1, "rollouts_per_iteration": 2,
     "episodes_per_pair": 4, "cross_episodes_per_pair": 2, "warm_start": false,
     "striker_opponent_mix": "idle+tracker", "goalkeeper_opponent_mix": "tracker",
-    "train": {"num_envs": 8, "n_steps_per_env": 32, "minibatch_size": 64, "n_epochs": 1,
-              "actor_layers": [8], "critic_layers": [8]}})");
+    )" + std::string(kTinyTrain) + "}");
   const fs::path base = cfg.parent_path();
   test::FoosRun c =
       run("league --no-report --config " + cfg.string() + " --out " + (base / "league").string());
