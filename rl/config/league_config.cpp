@@ -6,6 +6,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
@@ -58,7 +59,8 @@ ConfigSchema<L> make_league_schema() {
             "chosen opponent, in the same way (e.g. `tracker`); empty: the chosen opponent alone")
       .boolean("warm_start", &L::warm_start,
                "before iteration 1: clone the strikers on the search's demonstrations against "
-               "a tracker goalkeeper, then train every agent against a scripted opponent "
+               "scripted goalkeepers (`warm_start_demos_opponent`), then train every agent "
+               "against a scripted opponent "
                "(docs/league.md, \"Warm start\"); iteration 0 is that ensemble")
       .integer("warm_start_rollouts", &L::warm_start_rollouts, Range::at_least(0),
                "rollouts each agent trains in the warm start (of train.num_envs * "
@@ -77,6 +79,18 @@ ConfigSchema<L> make_league_schema() {
             "where the warm start's training episodes start: `alternate` (as the league's "
             "game) or `striker` (every ball in front of the striker: twice the strikers' "
             "samples of their own spawns; the keepers learn to stop its shots)")
+      .text("warm_start_demos_opponent", &L::warm_start_demos_opponent,
+            {"tracker", "idle", "idle+tracker", "tracker+idle"},
+            "the goalkeepers the warm start's search plans its demonstrations against: "
+            "deterministic scripted keepers, so that every plan replays; with both, spawn j is "
+            "planned against part j mod k: the clone sees the keepers it then trains against "
+            "(docs/league.md)")
+      .handled("warm_start_train", "an object", "training-config keys",
+               "training-config keys over `train` for the warm start alone (its cloning and "
+               "PPO), e.g. `{\"n_epochs\": 20, \"ent_coef\": 0.001}`: only the "
+               "optimisation's keys (learning_rate, minibatch_size, n_epochs, ent_coef, "
+               "clip_range, clip_range_vf, vf_coef, max_grad_norm, target_kl, gae_lambda, "
+               "sil_*, pretrain_*); `{}`: train's own")
       .integer("seed", &L::seed, Range::at_least(0),
                "seed of the agents' initialisation, the sweeps and the training batches")
       .integer("threads", &L::threads, Range::in(1, 1024),
@@ -173,6 +187,11 @@ void validate(const LeagueConfig& c, const std::string& source) {
                      *text));
   }
   try {
+    warm_start_train_config(c, source + " (warm_start_train)");
+  } catch (const TrainConfigError& e) {
+    throw LeagueConfigError(e.what());
+  }
+  try {
     parse_config(c.game, source + " (game)", EnvConfig{});
   } catch (const ConfigError& e) {
     throw LeagueConfigError(e.what());
@@ -195,6 +214,20 @@ LeagueConfig parse_league_config(const std::string& text, const std::string& sou
       throw LeagueConfigError(e.what());
     }
   }
+  if (j.contains("warm_start_train")) {
+    const json& w = j["warm_start_train"];
+    if (!w.is_object())
+      throw LeagueConfigError(fmt::format(
+          "{}: key 'warm_start_train' must be an object of training-config keys", source));
+    const auto& allowed = warm_start_train_keys();
+    for (const auto& [k, v] : w.items())
+      if (std::find(allowed.begin(), allowed.end(), k) == allowed.end())
+        throw LeagueConfigError(fmt::format(
+            "{}: key 'warm_start_train.{}': not an optimisation key; the warm start trains "
+            "the league's agents in the league's batch, so only these may differ: {}",
+            source, k, fmt::join(allowed, ", ")));
+    c.warm_start_train = w.dump();
+  }
   if (j.contains("game")) {
     if (!j["game"].is_object())
       throw LeagueConfigError(fmt::format(
@@ -213,8 +246,39 @@ LeagueConfig load_league_config(const std::string& path, const LeagueConfig& bas
   return parse_league_config(ss.str(), path, base);
 }
 
+const std::vector<std::string>& warm_start_train_keys() {
+  static const std::vector<std::string> keys = {"learning_rate",
+                                                "minibatch_size",
+                                                "n_epochs",
+                                                "ent_coef",
+                                                "clip_range",
+                                                "clip_range_vf",
+                                                "vf_coef",
+                                                "max_grad_norm",
+                                                "target_kl",
+                                                "gae_lambda",
+                                                "sil_updates",
+                                                "sil_buffer_steps",
+                                                "sil_value_coef",
+                                                "sil_min_return",
+                                                "pretrain_epochs",
+                                                "pretrain_learning_rate",
+                                                "pretrain_minibatch_size"};
+  return keys;
+}
+
+TrainConfig warm_start_train_config(const LeagueConfig& cfg, const std::string& source) {
+  TrainConfig base = cfg.train;
+  const std::string role = base.role;
+  base.role = "striker";  // validated as the league validates train
+  TrainConfig t = parse_train_config(cfg.warm_start_train, source, base);
+  t.role = role;
+  return t;
+}
+
 std::string league_config_to_json(const LeagueConfig& cfg) {
   json j = league_config_schema().write(cfg);
+  j["warm_start_train"] = json::parse(cfg.warm_start_train);
   j["preset"] = cfg.preset;
   j["train"] = json::parse(train_config_to_json(cfg.train));
   j["game"] = json::parse(cfg.game);

@@ -50,7 +50,7 @@ struct LeagueConfig {
   // table's own.
   std::string game = "{}";
   // The warm start (docs/league.md, "Warm start"): before iteration 1, the strikers are
-  // cloned on demonstrations that foos plan's search finds against a tracker goalkeeper
+  // cloned on demonstrations that foos plan's search finds against scripted goalkeepers
   // (warm_start_spawns striker spawns, up to warm_start_demos_per_spawn scoring sequences
   // each, train.pretrain_epochs passes), then every agent trains warm_start_rollouts
   // rollouts against a scripted opponent. Iteration 0 is the warm-started ensemble.
@@ -62,7 +62,21 @@ struct LeagueConfig {
   std::string warm_start_goalkeeper_opponent = "tracker";      // the goalkeepers' striker
   // the spawns of the warm start's training: "alternate" (the league's) or "striker"
   std::string warm_start_game_spawns = "alternate";
+  // the goalkeepers the search plans against: "tracker", "idle", or both joined by '+'
+  // (spawn j is planned against part j mod k); deterministic, so every plan replays
+  std::string warm_start_demos_opponent = "tracker";
+  // Training-config keys over `train` for the warm start alone (cloning and PPO), a JSON
+  // object of PPO and cloning keys only (warm_start_train_keys()); "{}": train's own.
+  std::string warm_start_train = "{}";
 };
+
+// The training-config keys warm_start_train may set: the optimisation's, never the
+// networks', the batch's or the table's, so the agents and the batch stay the league's.
+const std::vector<std::string>& warm_start_train_keys();
+// The warm start's training config: cfg.train with cfg.warm_start_train over it.
+// `source` names the league config in errors (TrainConfigError).
+TrainConfig warm_start_train_config(const LeagueConfig& cfg,
+                                    const std::string& source = "warm_start_train");
 
 // "quick" (the default: a league that means something in minutes here), "fast" (the
 // paper's league shape on the throughput PPO settings, the same samples per agent) or

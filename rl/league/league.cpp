@@ -70,8 +70,9 @@ void LeagueRun::report(const std::string& phase, int iteration, int agents) {
 
 // ---- the agents ----------------------------------------------------------------------------
 
-TrainConfig LeagueRun::agent_train_config(Role role, const std::string& opponent) const {
-  TrainConfig t = cfg_.train;
+TrainConfig LeagueRun::agent_train_config(Role role, const std::string& opponent,
+                                          const TrainConfig* base) const {
+  TrainConfig t = base ? *base : cfg_.train;
   t.role = role_name(role);
   t.opponent = opponent.empty() ? "tracker" : opponent;
   t.env_task = "game";

@@ -61,11 +61,13 @@ class LeagueRun {
   };
   // `opponents`: one per learner, strikers' first; `rollouts` per learner
   // `table`: the game the batch plays (null: the league's; the warm start may spawn in
-  // front of the striker only)
+  // front of the striker only); `ppo`: the learners' settings (null: the league's train;
+  // the warm start's warm_start_train, whose keys leave the agents and the batch alone)
   bool train(int iteration, const std::vector<PolicySpec>& opponents, int rollouts,
-             const EnvConfig* table = nullptr);
+             const EnvConfig* table = nullptr, const TrainConfig* ppo = nullptr);
   std::vector<PolicySpec> chosen_opponents(const OpponentChoice& choice) const;
-  Learners learners(int iteration, const std::vector<PolicySpec>& opponents, int b, int e) const;
+  Learners learners(int iteration, const std::vector<PolicySpec>& opponents, int b, int e,
+                    const TrainConfig* ppo) const;
   void keep_trained(int iteration, const std::vector<PolicySpec>& opponents, const Learners& batch,
                     std::vector<std::string>& csv, double samples_per_s);
   // the warm start (warm_start.cpp): iteration 0's agents trained before the league
@@ -82,7 +84,9 @@ class LeagueRun {
   void report(const std::string& phase, int iteration, int agents);
 
   // the agents (league.cpp)
-  TrainConfig agent_train_config(Role role, const std::string& opponent) const;
+  // `base`: the settings to start from (null: the league's train)
+  TrainConfig agent_train_config(Role role, const std::string& opponent,
+                                 const TrainConfig* base = nullptr) const;
   Agent fresh_agent(Role role, int index) const;
   AgentCheckpoint checkpoint_of(const Agent& a, Role role, const std::string& opponent) const;
   AgentCodec codec() const;

@@ -51,9 +51,9 @@ std::vector<PolicySpec> LeagueRun::chosen_opponents(const OpponentChoice& choice
 
 // This rank's learners (matches [b, e) of the whole batch), each against its opponent.
 LeagueRun::Learners LeagueRun::learners(int iteration, const std::vector<PolicySpec>& opponents,
-                                        int b, int e) const {
+                                        int b, int e, const TrainConfig* ppo) const {
   const int n = cfg_.ensemble, E = cfg_.train.num_envs;
-  const TrainConfig train = agent_train_config(Role::striker, "");
+  const TrainConfig train = agent_train_config(Role::striker, "", ppo);
   Learners out;
   for (int j = 0; j < e - b; ++j) {
     const int k = b + j;
@@ -73,7 +73,7 @@ LeagueRun::Learners LeagueRun::learners(int iteration, const std::vector<PolicyS
 }
 
 bool LeagueRun::train(int iteration, const std::vector<PolicySpec>& opponents, int rollouts,
-                      const EnvConfig* table) {
+                      const EnvConfig* table, const TrainConfig* ppo) {
   const int n = cfg_.ensemble, E = cfg_.train.num_envs, T = cfg_.train.n_steps_per_env;
   const int L = 2 * n;
   report("train", iteration, L);
@@ -84,7 +84,7 @@ bool LeagueRun::train(int iteration, const std::vector<PolicySpec>& opponents, i
                  iteration, s);
   const auto train_start = Clock::now();
   const int M = e - b;
-  Learners batch = learners(iteration, opponents, b, e);
+  Learners batch = learners(iteration, opponents, b, e, ppo);
   std::vector<std::string> csv(size_t(M), kProgressCsvHeader);
   if (M > 0) {
     BatchEnv env(table ? *table : env_cfg_, M * E,

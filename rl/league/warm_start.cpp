@@ -1,11 +1,14 @@
 // The league's warm start (LeagueConfig::warm_start, docs/league.md "Warm start"): the
 // iteration-0 ensemble is trained before the league instead of starting from scratch.
 //   demonstrations  foos plan's search from warm_start_spawns striker spawns of the game
-//                   against the tracker goalkeeper (deterministic, so every plan replays),
-//                   up to warm_start_demos_per_spawn scoring sequences each; made once and
-//                   kept in warm-start/striker.demos (a resumed league reads them back)
+//                   against warm_start_demos_opponent (deterministic scripted keepers, so
+//                   every plan replays; with k of them spawn j is planned against part
+//                   j mod k), up to warm_start_demos_per_spawn scoring sequences each; made
+//                   once and kept in warm-start/striker.demos (a resumed league reads them)
 //   cloning         every striker is behaviour-cloned on them (rl/train/pretrain.h), each
 //                   with its own minibatch stream
+//   settings        the cloning and the training below use train with warm_start_train's
+//                   optimisation keys over it; the league's iterations use train
 //   training        every agent trains warm_start_rollouts rollouts against a scripted
 //                   opponent (the strikers against warm_start_striker_opponent, the
 //                   goalkeepers against warm_start_goalkeeper_opponent) in one batch, as an
@@ -49,10 +52,9 @@ Demonstrations LeagueRun::warm_start_demonstrations() {
   const std::string file = path("warm-start/striker.demos");
   if (root() && fs::exists(file)) return load_demonstrations(file);
   report("warm start: search", 0, cfg_.ensemble);
-  const PolicySpec keeper = scripted_policy_spec(ScriptedKind::tracker);
-  const OpponentFactory opponent = [&]() -> std::unique_ptr<Policy> {
-    return make_policy(keeper, Role::goalkeeper, env_cfg_, 0);
-  };
+  std::vector<ScriptedKind> keepers = scripted_mix_from_name(cfg_.warm_start_demos_opponent);
+  if (keepers.empty()) keepers = {scripted_kind_from_name(cfg_.warm_start_demos_opponent)};
+  const size_t k = keepers.size();
   PlanConfig pc;
   pc.goals_kept = cfg_.warm_start_demos_per_spawn;
   pc.seed = derive_seed(cfg_.seed, SeedUse::league_plan);
@@ -60,8 +62,24 @@ Demonstrations LeagueRun::warm_start_demonstrations() {
   // the first episodes of a game batch: all of them in front of the striker
   const std::vector<BallStart> starts =
       sample_spawns(env_cfg_, cfg_.warm_start_spawns, derive_seed(cfg_.seed, SeedUse::league_plan));
-  const std::vector<SpawnPlan> plans = plan_spawns(env_cfg_, starts, opponent, pc);
-  Demonstrations d = record_demonstrations(env_cfg_, plans, opponent, "tracker");
+  Demonstrations d;
+  for (size_t part = 0; part < k; ++part) {
+    const PolicySpec keeper = scripted_policy_spec(keepers[part]);
+    const OpponentFactory opponent = [&]() -> std::unique_ptr<Policy> {
+      return make_policy(keeper, Role::goalkeeper, env_cfg_, 0);
+    };
+    std::vector<BallStart> mine;
+    for (size_t j = part; j < starts.size(); j += k) mine.push_back(starts[j]);
+    if (mine.empty()) continue;
+    Demonstrations p = record_demonstrations(env_cfg_, plan_spawns(env_cfg_, mine, opponent, pc),
+                                             opponent, keeper.name());
+    if (d.episodes.empty() && d.obs_dim == 0) {
+      d = std::move(p);
+    } else {
+      for (auto& e : p.episodes) d.episodes.push_back(std::move(e));
+    }
+  }
+  d.opponent = cfg_.warm_start_demos_opponent;
   d.created_by = "foos league (warm start)";
   if (root()) {
     fs::create_directories(path("warm-start"));
@@ -77,6 +95,7 @@ bool LeagueRun::warm_start() {
       warm_start_opponent(cfg_.warm_start_striker_opponent, "warm_start_striker_opponent");
   const PolicySpec striker =
       warm_start_opponent(cfg_.warm_start_goalkeeper_opponent, "warm_start_goalkeeper_opponent");
+  const TrainConfig warm = warm_start_train_config(cfg_);
   const Demonstrations demos = warm_start_demonstrations();
   const double search_s = seconds_since(start);
   report("warm start: cloning", 0, n);
@@ -84,7 +103,7 @@ bool LeagueRun::warm_start() {
   for (int i = 0; i < n; ++i) {
     Agent& a = ens_.agents[int(Role::striker)][size_t(i)];
     check_demonstrations(demos, a, path("warm-start/striker.demos"));
-    TrainConfig t = agent_train_config(Role::striker, "");
+    TrainConfig t = agent_train_config(Role::striker, "", &warm);
     t.seed = derive_seed(cfg_.seed, SeedUse::league_clone, uint64_t(i));
     const PretrainReport p = pretrain_agent(a, demos, t);
     clones.push_back({{"striker", i},
@@ -99,14 +118,16 @@ bool LeagueRun::warm_start() {
   // every striker's episode is a ball at its feet and every keeper's a shot to stop
   EnvConfig table = env_cfg_;
   if (cfg_.warm_start_game_spawns == "striker") table.table.game_spawns = GameSpawns::striker;
-  if (!train(0, opponents, cfg_.warm_start_rollouts, &table)) return false;
+  if (!train(0, opponents, cfg_.warm_start_rollouts, &table, &warm)) return false;
   if (!root()) return true;
   save_league(0, nullptr, nullptr);
   int64_t episodes = int64_t(demos.episodes.size());
   nlohmann::json j = {{"spawns", cfg_.warm_start_spawns},
                       {"demonstration_episodes", episodes},
                       {"demonstration_steps", demos.total_steps()},
-                      {"cloning_epochs", cfg_.train.pretrain_epochs},
+                      {"cloning_epochs", warm.pretrain_epochs},
+                      {"demonstrations_opponent", cfg_.warm_start_demos_opponent},
+                      {"train", nlohmann::json::parse(cfg_.warm_start_train)},
                       {"clones", clones},
                       {"rollouts", cfg_.warm_start_rollouts},
                       {"striker_opponent", keeper.name()},

@@ -8,6 +8,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <string>
 
@@ -15,6 +16,7 @@
 
 #include "rl/files/checkpoint_io.h"
 #include "rl/league/league.h"
+#include "rl/search/demonstrations.h"
 #include "tests/rl/foos_cli.h"
 #include "tests/rl/league_files.h"
 
@@ -98,6 +100,77 @@ TEST(LeagueOptions, AWarmStartedLeagueResumesFromAKillInItsWarmStart) {
   c = run("league --no-report --resume " + killed.string());
   ASSERT_EQ(c.rc, 0) << c.out;
   test::expect_same_league(whole, killed);
+}
+
+// The warm start's own keys. The search plans each spawn against one keeper of
+// warm_start_demos_opponent, in turn: the demonstrations against the idle keeper show its rod
+// standing still (the observation's last channel, `opponent`, never changes), those against
+// the tracker show it moving. warm_start_train sets the warm start's settings alone: equal to
+// train's it changes no file, and fewer epochs change the warm-started agents.
+TEST(LeagueOptions, TheWarmStartPlansAgainstEachKeeperAndTrainsWithItsOwnSettings) {
+  const fs::path base = fresh_config("unused.json", "{}").parent_path();
+  auto league = [&](const char* name, const nlohmann::json& keys) {
+    nlohmann::json j = nlohmann::json::parse(kWarm);
+    j["warm_start_spawns"] = 4;
+    j.update(keys);
+    std::ofstream(base / (std::string(name) + ".json")) << j.dump();
+    const fs::path out = base / name;
+    const test::FoosRun c =
+        run("league --no-report --config " + (base / (std::string(name) + ".json")).string() +
+            " --out " + out.string());
+    EXPECT_EQ(c.rc, 0) << c.out;
+    return out;
+  };
+  // per spawn start: how many of its episodes show the keeper's rod still, and moving
+  using Counts = std::map<std::vector<float>, std::pair<int, int>>;
+  auto keeper_motion = [](const fs::path& dir) {
+    const Demonstrations d = load_demonstrations((dir / "warm-start/striker.demos").string());
+    EXPECT_EQ(d.channels.back(), "opponent");
+    const size_t D = size_t(d.obs_dim), k = 4;  // the opponent channel: the last 4 values
+    Counts counts;
+    for (const DemoEpisode& e : d.episodes) {
+      bool still = true;
+      for (size_t t = 1; t < size_t(e.steps()); ++t)
+        for (size_t c = D - k; c < D; ++c) still = still && e.obs[t * D + c] == e.obs[c];
+      auto& n = counts[{e.start.pos, e.start.pos + 3}];
+      (still ? n.first : n.second) += 1;
+    }
+    return std::make_pair(d.opponent, counts);
+  };
+  const auto [idle_name, idle] =
+      keeper_motion(league("idle", {{"warm_start_demos_opponent", "idle"}}));
+  EXPECT_EQ(idle_name, "idle");
+  ASSERT_FALSE(idle.empty());
+  for (const auto& [start, n] : idle) EXPECT_EQ(n.second, 0) << "the idle keeper never moves";
+  const fs::path mixed = league("mixed", {{"warm_start_demos_opponent", "idle+tracker"}});
+  const auto [mixed_name, both] = keeper_motion(mixed);
+  EXPECT_EQ(mixed_name, "idle+tracker");
+  int still_spawns = 0, moving_spawns = 0;
+  for (const auto& [start, n] : both) {
+    EXPECT_TRUE(n.first == 0 || n.second == 0) << "each spawn is planned against one keeper";
+    still_spawns += n.second == 0, moving_spawns += n.second > 0;
+  }
+  EXPECT_GT(still_spawns, 0);
+  EXPECT_GT(moving_spawns, 0) << "the tracker keeper follows the ball";
+  EXPECT_EQ(read_json(mixed / "warm-start/report.json")["demonstrations_opponent"], "idle+tracker");
+  // warm_start_train: train's own n_epochs (2) changes nothing; 1 epoch and 1 cloning pass
+  // change the warm-started agents and are reported
+  const fs::path same = league("same", {{"warm_start_demos_opponent", "idle+tracker"},
+                                        {"warm_start_train", {{"n_epochs", 2}}}});
+  const fs::path fewer =
+      league("fewer", {{"warm_start_demos_opponent", "idle+tracker"},
+                       {"warm_start_train", {{"n_epochs", 1}, {"pretrain_epochs", 1}}}});
+  for (const char* f : {"iter-0/strikers/striker-0.ckpt", "iter-0/goalkeepers/goalkeeper-1.ckpt",
+                        "iter-1/strikers/striker-1.ckpt", "warm-start/striker.demos"})
+    EXPECT_TRUE(test::read_file_text(mixed / f) == test::read_file_text(same / f)) << f;
+  EXPECT_FALSE(test::read_file_text(mixed / "iter-0/strikers/striker-0.ckpt") ==
+               test::read_file_text(fewer / "iter-0/strikers/striker-0.ckpt"));
+  EXPECT_FALSE(test::read_file_text(mixed / "iter-0/goalkeepers/goalkeeper-0.ckpt") ==
+               test::read_file_text(fewer / "iter-0/goalkeepers/goalkeeper-0.ckpt"));
+  const nlohmann::json w = read_json(fewer / "warm-start/report.json");
+  EXPECT_EQ(w["cloning_epochs"], 1);
+  EXPECT_EQ(w["train"]["n_epochs"], 1);
+  EXPECT_EQ(read_json(fewer / "config.json")["warm_start_train"]["n_epochs"], 1);
 }
 
 // A league folder written before the game's rules and the warm start were keys: its

@@ -21,6 +21,7 @@ namespace foos {
 namespace {
 
 namespace fs = std::filesystem;
+using ::testing::AllOf;
 using ::testing::HasSubstr;
 
 using Cmd = test::FoosRun;
@@ -134,6 +135,14 @@ TEST(League, BadConfigsNameTheKey) {
               HasSubstr("my.json (game)"));
   EXPECT_THAT(message(R"({"game": 3})"), HasSubstr("key 'game' must be an object"));
   EXPECT_THAT(message(R"({"warm_start_rollouts": -1})"), HasSubstr("key 'warm_start_rollouts'"));
+  EXPECT_THAT(message(R"({"warm_start_demos_opponent": "random"})"),
+              HasSubstr("key 'warm_start_demos_opponent'"));
+  EXPECT_THAT(message(R"({"warm_start_train": {"num_envs": 16}})"),
+              HasSubstr("key 'warm_start_train.num_envs': not an optimisation key"));
+  EXPECT_THAT(message(R"({"warm_start_train": {"n_epochs": 0}})"),
+              AllOf(HasSubstr("my.json (warm_start_train)"), HasSubstr("n_epochs")));
+  EXPECT_THAT(message(R"({"warm_start_train": 3})"),
+              HasSubstr("key 'warm_start_train' must be an object"));
   EXPECT_THAT(message(R"({"episodes_per_pair": 0})"), HasSubstr("key 'episodes_per_pair'"));
   EXPECT_THAT(message(R"({"ensembel": 4})"), HasSubstr("unknown key 'ensembel'"));
   EXPECT_THAT(message(R"({"iterations": "3"})"), HasSubstr("key 'iterations' must be an integer"));
