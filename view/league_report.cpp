@@ -267,6 +267,43 @@ std::string agents_play(const fs::path& dir) {
   return body;
 }
 
+// warm-start/report.json (rl/league/warm_start.cpp): what iteration 0 was trained from and
+// what it cost. Older folders lack the newer fields; those rows are left out.
+std::string warm_start(const fs::path& dir) {
+  const json j = read_json(dir / "warm-start/report.json");
+  std::string body = "<table>";
+  auto row = [&](const std::string& what, const std::string& value) {
+    body += fmt::format("<tr><td>{}</td><td>{}</td></tr>", what, html_escape(value));
+  };
+  // "idle+tracker": spawn by spawn against each (LeagueConfig::warm_start_demos_opponent)
+  std::string against = j.value("demonstrations_opponent", std::string("tracker"));
+  const bool both = against.find('+') != std::string::npos;
+  if (both) against.replace(against.find('+'), 1, " and ");
+  against += both ? " goalkeepers (spawn by spawn)" : " goalkeeper";
+  row("demonstrations",
+      fmt::format("{} episodes, {} steps, from {} striker spawns against the {}",
+                  j.at("demonstration_episodes").get<int64_t>(),
+                  j.at("demonstration_steps").get<int64_t>(), j.at("spawns").get<int>(), against));
+  for (const auto& c : j.at("clones"))
+    row(fmt::format("striker {} cloned ({} epoch{})", c.at("striker").get<int>(),
+                    j.at("cloning_epochs").get<int>(), j.at("cloning_epochs") == 1 ? "" : "s"),
+        fmt::format("negative log-likelihood {:.3f} -> {:.3f}; {:.1f}% of the demonstrated "
+                    "actions reproduced",
+                    c.at("first_nll").get<double>(), c.at("final_nll").get<double>(),
+                    100 * c.at("accuracy").get<double>()));
+  row("training",
+      fmt::format("{} rollouts per agent: the strikers against {}, the goalkeepers "
+                  "against {}",
+                  j.at("rollouts").get<int>(), j.at("striker_opponent").get<std::string>(),
+                  j.at("goalkeeper_opponent").get<std::string>()));
+  if (j.contains("train") && !j["train"].empty())
+    row("the warm start's own settings (warm_start_train)", j["train"].dump());
+  row("seconds", fmt::format("{:.0f} in all: search {:.0f}, cloning {:.0f}, training the rest",
+                             j.at("total_s").get<double>(), j.at("search_s").get<double>(),
+                             j.at("cloning_s").get<double>()));
+  return body + "</table>";
+}
+
 // The GIFs in DIR/replays (recorded by record_final_matches), in directory order.
 std::string final_agents(const fs::path& dir) {
   std::string body;
@@ -287,6 +324,8 @@ std::string write_league_report(const std::string& dir_s, const LeagueReportOpti
       load_league_config((dir / "config.json").string(), league_preset("quick"));
   const int n = cfg.ensemble, N = cfg.iterations;
   Report report(fmt::format("foos league: {} strikers and {} goalkeepers, {} iterations", n, n, N));
+  if (fs::exists(dir / "warm-start/report.json"))
+    report.add_section("Warm start (iteration 0)", warm_start(dir));
   report.add_section("Training curves", training_curves(dir, cfg));
   report.add_section("Round-robin sweeps", round_robin_sweeps(dir, N));
   if (fs::exists(dir / "final/play_style.json"))

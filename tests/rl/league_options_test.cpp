@@ -171,6 +171,14 @@ TEST(LeagueOptions, TheWarmStartPlansAgainstEachKeeperAndTrainsWithItsOwnSetting
   EXPECT_EQ(w["cloning_epochs"], 1);
   EXPECT_EQ(w["train"]["n_epochs"], 1);
   EXPECT_EQ(read_json(fewer / "config.json")["warm_start_train"]["n_epochs"], 1);
+  // the league's report shows the warm start: its keepers, its clones and its own settings
+  const test::FoosRun r = run("report " + fewer.string());
+  ASSERT_EQ(r.rc, 0) << r.out;
+  const std::string html = test::read_file_text(fewer / "report.html");
+  EXPECT_THAT(html, HasSubstr("Warm start (iteration 0)"));
+  EXPECT_THAT(html, HasSubstr("against the idle and tracker goalkeepers"));
+  EXPECT_THAT(html, HasSubstr("striker 1 cloned (1 epoch)"));
+  EXPECT_THAT(html, HasSubstr("warm_start_train"));
 }
 
 // A league folder written before the game's rules and the warm start were keys: its

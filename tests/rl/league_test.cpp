@@ -116,6 +116,9 @@ TEST(League, TheExampleConfigIsValid) {
   EXPECT_EQ(c.opponent_pool, "history");
   EXPECT_EQ(c.warm_start_game_spawns, "striker");
   EXPECT_EQ(c.warm_start_rollouts, 264);
+  EXPECT_EQ(c.warm_start_demos_opponent, "idle");
+  EXPECT_EQ(warm_start_train_config(c).n_epochs, 10);
+  EXPECT_EQ(c.train.n_epochs, league_preset("quick").train.n_epochs);  // the iterations' own
   EXPECT_TRUE(c.warm_start);  // quick's
 }
 
