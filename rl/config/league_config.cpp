@@ -186,6 +186,16 @@ void validate(const LeagueConfig& c, const std::string& source) {
                      "'+', e.g. idle+tracker; empty: none)",
                      *text));
   }
+  const json warm = json::parse(c.warm_start_train, nullptr, false);
+  need(warm.is_object(), "warm_start_train", "must be an object of training-config keys");
+  const auto& allowed = warm_start_train_keys();
+  for (const auto& [k, v] : warm.items())
+    if (std::find(allowed.begin(), allowed.end(), k) == allowed.end())
+      throw LeagueConfigError(
+          fmt::format("{}: key 'warm_start_train.{}': not an optimisation key; the warm start "
+                      "trains the league's agents in the league's batch, so only these may "
+                      "differ: {}",
+                      source, k, fmt::join(allowed, ", ")));
   try {
     warm_start_train_config(c, source + " (warm_start_train)");
   } catch (const TrainConfigError& e) {
@@ -219,14 +229,7 @@ LeagueConfig parse_league_config(const std::string& text, const std::string& sou
     if (!w.is_object())
       throw LeagueConfigError(fmt::format(
           "{}: key 'warm_start_train' must be an object of training-config keys", source));
-    const auto& allowed = warm_start_train_keys();
-    for (const auto& [k, v] : w.items())
-      if (std::find(allowed.begin(), allowed.end(), k) == allowed.end())
-        throw LeagueConfigError(fmt::format(
-            "{}: key 'warm_start_train.{}': not an optimisation key; the warm start trains "
-            "the league's agents in the league's batch, so only these may differ: {}",
-            source, k, fmt::join(allowed, ", ")));
-    c.warm_start_train = w.dump();
+    c.warm_start_train = w.dump();  // its keys are checked by validate
   }
   if (j.contains("game")) {
     if (!j["game"].is_object())

@@ -119,7 +119,7 @@ TEST(League, TheExampleConfigIsValid) {
   EXPECT_EQ(c.warm_start_demos_opponent, "idle");
   EXPECT_EQ(warm_start_train_config(c).n_epochs, 10);
   EXPECT_EQ(c.train.n_epochs, league_preset("quick").train.n_epochs);  // the iterations' own
-  EXPECT_TRUE(c.warm_start);  // quick's
+  EXPECT_TRUE(c.warm_start);                                           // quick's
 }
 
 TEST(League, BadConfigsNameTheKey) {
@@ -146,6 +146,9 @@ TEST(League, BadConfigsNameTheKey) {
               AllOf(HasSubstr("my.json (warm_start_train)"), HasSubstr("n_epochs")));
   EXPECT_THAT(message(R"({"warm_start_train": 3})"),
               HasSubstr("key 'warm_start_train' must be an object"));
+  LeagueConfig built = league_preset("quick");  // a config made in code is checked alike
+  built.warm_start_train = R"({"actor_layers": [8]})";
+  EXPECT_THROW(validate(built, "code"), LeagueConfigError);
   EXPECT_THAT(message(R"({"episodes_per_pair": 0})"), HasSubstr("key 'episodes_per_pair'"));
   EXPECT_THAT(message(R"({"ensembel": 4})"), HasSubstr("unknown key 'ensembel'"));
   EXPECT_THAT(message(R"({"iterations": "3"})"), HasSubstr("key 'iterations' must be an integer"));
