@@ -130,12 +130,16 @@ int observation_dim(const EnvConfig& cfg, Role r) {
   return d;
 }
 
-BatchEnv::BatchEnv(const EnvConfig& cfg, int num_envs, uint64_t seed, int threads, int first_env)
-    : cfg_(cfg), num_envs_(num_envs), first_env_(first_env), seed_(seed) {
+BatchEnv::BatchEnv(const EnvConfig& cfg, int num_envs, uint64_t seed, int threads, int first_env,
+                   int env_period)
+    : cfg_(cfg), num_envs_(num_envs), first_env_(first_env), env_period_(env_period), seed_(seed) {
   validate(cfg_, "config");
   if (first_env < 0 || int64_t(first_env) + num_envs > (int64_t(1) << 31))
     throw std::invalid_argument(fmt::format(
         "BatchEnv: first_env {} must be >= 0 with first_env + num_envs < 2^31", first_env));
+  if (env_period < 0)
+    throw std::invalid_argument(
+        fmt::format("BatchEnv: env_period must be >= 0 (0: none), got {}", env_period));
   if (num_envs < 1)
     throw std::invalid_argument(
         fmt::format("BatchEnv: need at least 1 environment, got {}", num_envs));
@@ -214,8 +218,7 @@ void BatchEnv::reset(float* obs_goalkeeper, float* obs_striker) {
   for (int i = 0; i < padded_; ++i) {
     state_.episode[i] = 0;
     state_.events[i] = 0;
-    spawn(cfg_, seed_, state_, i, uint32_t(first_env_ + i),
-          has_ball_start_ ? &ball_start_ : nullptr);
+    spawn(cfg_, seed_, state_, i, env_id(i), has_ball_start_ ? &ball_start_ : nullptr);
   }
   if (obs_goalkeeper) write_observations(Role::goalkeeper, obs_goalkeeper);
   if (obs_striker) write_observations(Role::striker, obs_striker);
@@ -453,7 +456,7 @@ void BatchEnv::step_chunks(const StepOutputs& out) {
       if (sensors) sensor_commands(state_, base, N);
       simulate_chunk<N>(p, substeps, randomized, sensors, state_, base);
       F reward = chunk_events<N>(cfg_, p, max_steps, state_, base);
-      if (sensors) sensor_frames(cfg_, seed_, first_env_, state_, base, N);
+      if (sensors) sensor_frames(cfg_, seed_, first_env_, env_period_, state_, base, N);
       I ev = lanes::load<I>(&state_.events[base]);
       write_chunk(out.reward[int(Role::striker)], base, rows, reward);
       // zero-sum: the goalkeeper's reward is exactly the negative, terminal events included
@@ -475,8 +478,7 @@ void BatchEnv::step_chunks(const StepOutputs& out) {
                                       out.final_obs[role] + size_t(i) * obs_dim_[role]);
           }
           state_.episode[i] += 1;
-          spawn(cfg_, seed_, state_, i, uint32_t(first_env_ + i),
-                has_ball_start_ ? &ball_start_ : nullptr);
+          spawn(cfg_, seed_, state_, i, env_id(i), has_ball_start_ ? &ball_start_ : nullptr);
         }
       for (int role = 0; role < kNumRoles; ++role)
         if (out.obs[role]) write_observation_chunk<N>(Role(role), base, rows, out.obs[role]);

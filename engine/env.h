@@ -128,8 +128,12 @@ class BatchEnv {
   // first_env numbers the environments for their random streams: environment i of this
   // batch is environment first_env + i of a larger one with the same seed, and given the
   // same actions follows the same trajectory bit for bit (a slice of a tournament or of a
-  // league batch played on its own, or on another machine).
-  BatchEnv(const EnvConfig& cfg, int num_envs, uint64_t seed, int threads = 0, int first_env = 0);
+  // league batch played on its own, or on another machine). env_period P > 0 repeats the
+  // numbering: environment i is environment first_env + (i mod P), so every block of P
+  // environments draws the same spawns and streams (common random numbers: every pair of
+  // a tournament plays the same balls).
+  BatchEnv(const EnvConfig& cfg, int num_envs, uint64_t seed, int threads = 0, int first_env = 0,
+           int env_period = 0);
   ~BatchEnv();
   BatchEnv(const BatchEnv&) = delete;
   BatchEnv& operator=(const BatchEnv&) = delete;
@@ -140,6 +144,12 @@ class BatchEnv {
   const TableDesc& table() const { return cfg_.table; }
   uint64_t seed() const { return seed_; }
   int first_env() const { return first_env_; }
+  int env_period() const { return env_period_; }
+  // the number of environment (lane) i for its random streams: first_env + i, or
+  // first_env + (i mod env_period)
+  uint32_t env_id(int i) const {
+    return uint32_t(first_env_ + (env_period_ > 0 ? i % env_period_ : i));
+  }
   int threads() const;
   // Environments per SIMD chunk: lanes::kLanes, or lanes::kNarrowLanes for a batch smaller
   // than one wide chunk.
@@ -212,6 +222,7 @@ class BatchEnv {
   EnvConfig cfg_;
   int num_envs_;
   int first_env_;
+  int env_period_;  // 0: no repetition
   int padded_;
   int chunk_lanes_;  // lanes per chunk: kLanes, or kNarrowLanes for a batch smaller than that
   uint64_t seed_;

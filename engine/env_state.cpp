@@ -101,7 +101,7 @@ void BatchEnv::import_state(const std::vector<StateField>& fields, const std::st
     std::copy(v.begin(), v.begin() + num_envs_, a.data());
   });
   for (int i = 0; i < num_envs_; ++i)
-    draw_episode(cfg_, seed_, uint32_t(first_env_ + i), state_.episode[i], state_.params, i);
+    draw_episode(cfg_, seed_, env_id(i), state_.episode[i], state_.params, i);
 }
 
 uint64_t BatchEnv::state_hash() const {

@@ -55,9 +55,8 @@ void scripted_commands(ScriptedKind kind, Role r, const BatchEnv& env, int begin
         ang = toward(-rod.angle[e], ang_full);
         break;
       case ScriptedKind::random: {
-        auto u = kernels::philox(seed, kernels::kStreamScriptedBase + uint32_t(r),
-                                 uint32_t(env.first_env() + e), s.episode[e],
-                                 uint32_t(s.episode_step[e]));
+        auto u = kernels::philox(seed, kernels::kStreamScriptedBase + uint32_t(r), env.env_id(e),
+                                 s.episode[e], uint32_t(s.episode_step[e]));
         const EnvConfig& cfg = env.config();
         if (cfg.action_space == ActionSpace::multi_discrete) {
           int bins = cfg.action_bins, c = (bins - 1) / 2;

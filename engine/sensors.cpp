@@ -87,10 +87,11 @@ void sensor_commands(BatchState& s, int base, int n) {
   }
 }
 
-void sensor_frames(const EnvConfig& cfg, uint64_t seed, int first_env, BatchState& s, int base,
-                   int n) {
+void sensor_frames(const EnvConfig& cfg, uint64_t seed, int first_env, int env_period,
+                   BatchState& s, int base, int n) {
   for (int i = base; i < base + n; ++i)
-    camera_frame(cfg, seed, uint32_t(first_env + i), s, i, s.episode_step[i]);
+    camera_frame(cfg, seed, uint32_t(first_env + (env_period > 0 ? i % env_period : i)), s, i,
+                 s.episode_step[i]);
 }
 
 }  // namespace foos

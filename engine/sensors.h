@@ -20,8 +20,9 @@ void sensor_spawn(const EnvConfig& cfg, uint64_t seed, uint32_t id, BatchState& 
 void sensor_commands(BatchState& s, int base, int n);
 
 // After the physics of lanes [base, base + n) (episode_step already counts this step): this
-// step's camera frame and the frame the observation shows, obs_latency steps old.
-void sensor_frames(const EnvConfig& cfg, uint64_t seed, int first_env, BatchState& s, int base,
-                   int n);
+// step's camera frame and the frame the observation shows, obs_latency steps old. Lane i
+// is environment first_env + i, or first_env + (i mod env_period) (BatchEnv::env_id).
+void sensor_frames(const EnvConfig& cfg, uint64_t seed, int first_env, int env_period,
+                   BatchState& s, int base, int n);
 
 }  // namespace foos

@@ -30,7 +30,7 @@ void MixedScriptedPolicy::act(const ActRequest& req, int32_t*, float* actions) {
   for (const EnvSlice& s : req.slices)
     for (int j = 0; j < s.count; ++j, actions += 2) {
       const int e = s.begin + j;
-      scripted_commands(kinds_[size_t((req.env.first_env() + e) % k)], req.role, req.env, e, 1,
+      scripted_commands(kinds_[size_t(req.env.env_id(e) % uint32_t(k))], req.role, req.env, e, 1,
                         seed_, actions);
     }
 }
@@ -58,7 +58,7 @@ void MixedPolicy::act(const ActRequest& req, int32_t*, float* actions) {
   for (const EnvSlice& s : req.slices)
     for (int j = 0; j < s.count; ++j, ++row) {
       const int e = s.begin + j;
-      Part& p = parts_[size_t((int64_t(req.env.first_env()) + e) % k)];
+      Part& p = parts_[size_t(req.env.env_id(e) % uint32_t(k))];
       if (!p.slices.empty() && p.slices.back().begin + p.slices.back().count == e)
         ++p.slices.back().count;
       else

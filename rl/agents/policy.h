@@ -76,7 +76,7 @@ class ScriptedPolicy : public Policy {
 };
 
 // A mixture of scripted policies over the environments: environment i of the batch
-// (numbered from the batch's first_env, like the random streams) plays kinds[i % k]. A
+// (numbered like the random streams, BatchEnv::env_id) plays kinds[i % k]. A
 // training opponent that is neither only the tracker nor only the empty goal's absence,
 // e.g. "tracker+random" (foos train --opponent): each environment keeps its opponent for
 // the whole run, and the mixture does not depend on how the environments are grouped.

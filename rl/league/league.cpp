@@ -511,13 +511,16 @@ LeagueTiming run_league(const LeagueConfig& cfg, const std::string& dir, bool re
       if (!fs::exists(p))
         throw LeagueConfigError(
             fmt::format("--resume {}: no config.json there; is it a league folder?", dir));
-      c = load_league_config(p, league_preset("quick"));
-      // a folder from before these keys were written played the table's own rules and
-      // started from scratch, whatever its preset does now
+      // config.json holds every key its writer knew, so a key it lacks came later, and the
+      // league played as before it: with LeagueConfig{}'s value (the table's own rules, no
+      // warm start, the ensemble as the pool, no mix, ...), whatever its preset does now
+      load_league_config(p, league_preset("quick"));  // the file's own errors, named
       const std::vector<uint8_t> text = read_file_bytes(p);
-      const nlohmann::json written = nlohmann::json::parse(text.begin(), text.end());
-      if (!written.contains("game")) c.game = "{}";
-      if (!written.contains("warm_start")) c.warm_start = false;
+      nlohmann::json written = nlohmann::json::parse(text.begin(), text.end());
+      const nlohmann::json before = nlohmann::json::parse(league_config_to_json(LeagueConfig{}));
+      for (const auto& [key, value] : before.items())
+        if (!written.contains(key)) written[key] = value;
+      c = parse_league_config(written.dump(), p, league_preset("quick"));
     }
     validate(c, resume ? dir + "/config.json" : "league config");
   }

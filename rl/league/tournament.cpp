@@ -48,11 +48,13 @@ std::vector<double> per_pair(const TournamentResult& r, double (EpisodeTally::*f
   return v;
 }
 
-// Plays `matches` in a batch of `envs` environments numbered from first_env, two episodes
-// per environment; their tallies go to r.pairs (and their play to r.styles) in match order.
-void play(const EnvConfig& cfg, int envs, int first_env, std::vector<Match> matches,
+// Plays `matches` (P environments each) in a batch of `envs` environments numbered 0 to
+// P - 1 over and over (BatchEnv's env_period), two episodes per environment: every pair
+// plays the same balls. Their tallies go to r.pairs (and their play to r.styles) in match
+// order.
+void play(const EnvConfig& cfg, int envs, int P, std::vector<Match> matches,
           const TournamentOptions& opt, TournamentResult& r) {
-  BatchEnv env(cfg, envs, opt.seed, opt.threads, first_env);
+  BatchEnv env(cfg, envs, opt.seed, opt.threads, 0, P);
   RunnerOptions ropt;
   ropt.episodes_per_env = 2;
   EpisodeRunner runner(env, std::move(matches), ropt);
@@ -125,11 +127,11 @@ TournamentResult play_pairs(const EnvConfig& cfg, const std::vector<Policy*>& st
         matches.push_back(
             Match(first, P).set(Role::striker, strikers[i]).set(Role::goalkeeper, goalkeepers[j]));
       else
-        play(cfg, P, first,
+        play(cfg, P, P,
              {Match(0, P).set(Role::striker, strikers[i]).set(Role::goalkeeper, goalkeepers[j])},
              opt, r);
     }
-  if (one_batch) play(cfg, S * G * P, 0, std::move(matches), opt, r);
+  if (one_batch) play(cfg, S * G * P, P, std::move(matches), opt, r);
   r.seconds = seconds_since(start);
   return r;
 }
@@ -209,7 +211,7 @@ TournamentResult run_tournament_slice(const EnvConfig& cfg, const std::vector<Po
     matches.push_back(Match((k - pair_begin) * P, P)
                           .set(Role::striker, strikers[size_t(k / G)])
                           .set(Role::goalkeeper, goalkeepers[size_t(k % G)]));
-  play(cfg, (pair_end - pair_begin) * P, pair_begin * P, std::move(matches), opt, r);
+  play(cfg, (pair_end - pair_begin) * P, P, std::move(matches), opt, r);
   r.seconds = seconds_since(start);
   return r;
 }

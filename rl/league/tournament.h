@@ -3,6 +3,10 @@
 // [(i G + j) P, (i G + j + 1) P) of one batch (G goalkeepers, P = ceil(m / 2) environments
 // per pair), two episodes in each: the game's spawn side alternates with the episode, so
 // every pair sees as many balls in front of the striker as in front of the goalkeeper.
+// Every pair's environments draw the spawns and streams of environments 0 to P - 1
+// (common random numbers, BatchEnv's env_period): every pair plays the same balls, so a
+// difference between two pairs is the players', not the draw's, and a pair's result does
+// not depend on the tournament it is part of or its place in it.
 // The episode runner groups each policy's environments, so a policy acts once per step
 // over all the pairs it plays.
 #pragma once
@@ -64,18 +68,17 @@ TournamentResult run_tournament(const EnvConfig& cfg, const std::vector<Policy*>
                                 const TournamentOptions& opt);
 
 // Pairs [pair_begin, pair_end) of the sweep (row-major: pair i G + j is striker i against
-// goalkeeper j) in one batch numbered as in the whole sweep (BatchEnv's first_env): the
-// tallies the whole sweep gives them, bit for bit, since every policy's actions on a row
-// depend on that row alone (a rank's slice of the distributed league, docs/distributed.md).
+// goalkeeper j) in one batch: the tallies the whole sweep gives them, bit for bit, since
+// every policy's actions on a row depend on that row alone (a rank's slice of the
+// distributed league, docs/distributed.md).
 // `pairs` holds the slice's pairs only; strikers and goalkeepers count the whole sweep's.
 TournamentResult run_tournament_slice(const EnvConfig& cfg, const std::vector<Policy*>& strikers,
                                       const std::vector<Policy*>& goalkeepers,
                                       const TournamentOptions& opt, int pair_begin, int pair_end);
 
-// The same pairs evaluated one after another, each in its own batch of P environments
-// numbered as in the sweep (BatchEnv's first_env): with deterministic policies it gives
-// the sweep's matrix exactly (the test of the sweep) at a pair's cost each time (the peer
-// of foos bench tournament).
+// The same pairs evaluated one after another, each in its own batch of P environments:
+// with deterministic policies it gives the sweep's matrix exactly (the test of the sweep) at a
+// pair's cost each time (the peer of foos bench tournament).
 TournamentResult run_tournament_pairwise(const EnvConfig& cfg, const std::vector<Policy*>& strikers,
                                          const std::vector<Policy*>& goalkeepers,
                                          const TournamentOptions& opt);

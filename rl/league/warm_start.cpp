@@ -6,7 +6,7 @@
 //                   j mod k), up to warm_start_demos_per_spawn scoring sequences each; made
 //                   once and kept in warm-start/striker.demos (a resumed league reads them)
 //   cloning         every striker is behaviour-cloned on them (rl/train/pretrain.h), each
-//                   with its own minibatch stream
+//                   with its own minibatch stream, the strikers in parallel
 //   settings        the cloning and the training below use train with warm_start_train's
 //                   optimisation keys over it; the league's iterations use train
 //   training        every agent trains warm_start_rollouts rollouts against a scripted
@@ -18,6 +18,7 @@
 // step is a function of the fresh agents and seeds derived from the league seed, so a
 // league stopped during its warm start does it again on resume with the same numbers.
 #include <fmt/format.h>
+#include <tbb/parallel_for.h>
 
 #include <filesystem>
 #include <nlohmann/json.hpp>
@@ -99,18 +100,25 @@ bool LeagueRun::warm_start() {
   const Demonstrations demos = warm_start_demonstrations();
   const double search_s = seconds_since(start);
   report("warm start: cloning", 0, n);
+  for (int i = 0; i < n; ++i)
+    check_demonstrations(demos, ens_.agents[int(Role::striker)][size_t(i)],
+                         path("warm-start/striker.demos"));
+  // the clones in parallel on the league's threads: each is a function of its agent and
+  // its own seed alone, so the thread count changes no number
+  std::vector<PretrainReport> cloned(static_cast<size_t>(n));
+  arena_.execute([&] {
+    tbb::parallel_for(0, n, [&](int i) {
+      TrainConfig t = agent_train_config(Role::striker, "", &warm);
+      t.seed = derive_seed(cfg_.seed, SeedUse::league_clone, uint64_t(i));
+      cloned[size_t(i)] = pretrain_agent(ens_.agents[int(Role::striker)][size_t(i)], demos, t);
+    });
+  });
   nlohmann::json clones = nlohmann::json::array();
-  for (int i = 0; i < n; ++i) {
-    Agent& a = ens_.agents[int(Role::striker)][size_t(i)];
-    check_demonstrations(demos, a, path("warm-start/striker.demos"));
-    TrainConfig t = agent_train_config(Role::striker, "", &warm);
-    t.seed = derive_seed(cfg_.seed, SeedUse::league_clone, uint64_t(i));
-    const PretrainReport p = pretrain_agent(a, demos, t);
+  for (int i = 0; i < n; ++i)
     clones.push_back({{"striker", i},
-                      {"first_nll", p.first_nll},
-                      {"final_nll", p.final_nll},
-                      {"accuracy", p.accuracy}});
-  }
+                      {"first_nll", cloned[size_t(i)].first_nll},
+                      {"final_nll", cloned[size_t(i)].final_nll},
+                      {"accuracy", cloned[size_t(i)].accuracy}});
   const double clone_s = seconds_since(start) - search_s;
   std::vector<PolicySpec> opponents(size_t(n), keeper);
   opponents.insert(opponents.end(), size_t(n), striker);

@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstring>
 #include <numeric>
+#include <stdexcept>
 #include <vector>
 
 #include "engine/env.h"
@@ -111,15 +112,20 @@ TEST(Randomize, TrajectoriesDoNotDependOnBatchSizeOrThreads) {
   BatchEnv small(cfg, 3, 5, 1), large(cfg, 150, 5, 2);
   // environment 40 of the large batch is environment 0 of a batch that starts there
   BatchEnv slice(cfg, 7, 5, 1, 40);
+  // environment i of a batch numbered with period 3 is environment i mod 3 (common random
+  // numbers), at every position of its chunks, with the random striker's streams too
+  BatchEnv periodic(cfg, 40, 5, 2, 0, 3);
   for (int t = 0; t < 300; ++t) {
-    for (BatchEnv* e : {&small, &large, &slice}) {
+    for (BatchEnv* e : {&small, &large, &slice, &periodic}) {
       apply_scripted(ScriptedKind::random, Role::striker, *e, 5);
       apply_scripted(ScriptedKind::tracker, Role::goalkeeper, *e, 5);
       e->step({});
     }
     for (int i = 0; i < 3; ++i) ASSERT_EQ(lane_bits(small, i), lane_bits(large, i)) << t;
     ASSERT_EQ(lane_bits(slice, 0), lane_bits(large, 40)) << t;
+    for (int i : {0, 4, 17, 39}) ASSERT_EQ(lane_bits(periodic, i), lane_bits(small, i % 3)) << t;
   }
+  EXPECT_THROW(BatchEnv(cfg, 4, 5, 1, 0, -1), std::invalid_argument);
 }
 
 TEST(Randomize, ParametersChangeWithTheEpisode) {

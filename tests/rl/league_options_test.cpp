@@ -76,7 +76,7 @@ TEST(LeagueOptions, AWarmStartedLeagueResumesFromAKillInItsWarmStart) {
     EXPECT_TRUE(fs::exists(whole / f)) << f;
   const nlohmann::json w = read_json(whole / "warm-start/report.json");
   EXPECT_GT(w["demonstration_steps"].get<int>(), 0);
-  EXPECT_EQ(w["striker_opponent"], "tracker+random");
+  EXPECT_EQ(w["striker_opponent"], "tracker+idle");  // quick's
   EXPECT_EQ(w["goalkeeper_opponent"], "tracker");
   ASSERT_EQ(w["clones"].size(), 2u);
   EXPECT_LT(w["clones"][0]["final_nll"].get<double>(), w["clones"][0]["first_nll"].get<double>())
@@ -142,7 +142,8 @@ TEST(LeagueOptions, TheWarmStartPlansAgainstEachKeeperAndTrainsWithItsOwnSetting
   EXPECT_EQ(idle_name, "idle");
   ASSERT_FALSE(idle.empty());
   for (const auto& [start, n] : idle) EXPECT_EQ(n.second, 0) << "the idle keeper never moves";
-  const fs::path mixed = league("mixed", {{"warm_start_demos_opponent", "idle+tracker"}});
+  const fs::path mixed = league("mixed", {{"warm_start_demos_opponent", "idle+tracker"},
+                                          {"warm_start_train", nlohmann::json::object()}});
   const auto [mixed_name, both] = keeper_motion(mixed);
   EXPECT_EQ(mixed_name, "idle+tracker");
   int still_spawns = 0, moving_spawns = 0;
@@ -181,14 +182,14 @@ TEST(LeagueOptions, TheWarmStartPlansAgainstEachKeeperAndTrainsWithItsOwnSetting
   EXPECT_THAT(html, HasSubstr("warm_start_train"));
 }
 
-// A league folder written before the game's rules and the warm start were keys: its
-// config.json has neither, and it resumes as it was run (the table's own rules, from
-// scratch), whatever the preset does now.
+// A league folder written before the game's rules, the warm start, the pool and the mix
+// were keys: its config.json has none of them, and it resumes as it was run (the table's
+// own rules, from scratch, the ensemble as the pool, no mix), whatever the preset does now.
 TEST(LeagueOptions, AFolderFromBeforeTheOptionsResumesAsItWasRun) {
   const fs::path cfg =
       fresh_config("old.json", R"({"ensemble": 2, "iterations": 2, "rollouts_per_iteration": 2,
     "episodes_per_pair": 4, "cross_episodes_per_pair": 2, "warm_start": false, "game": {},
-    "selection": "return",
+    "selection": "return", "opponent_pool": "ensemble", "striker_opponent_mix": "",
     )" + std::string(kTinyTrain) + "}");
   const fs::path base = cfg.parent_path();
   const fs::path whole = base / "whole", old = base / "old";
@@ -198,8 +199,8 @@ TEST(LeagueOptions, AFolderFromBeforeTheOptionsResumesAsItWasRun) {
           "FOOS_LEAGUE_KILL_AT=train:2:1");
   ASSERT_TRUE(c.killed) << c.out;
   nlohmann::json written = read_json(old / "config.json");
-  written.erase("game");
-  written.erase("warm_start");
+  for (const char* key : {"game", "warm_start", "opponent_pool", "striker_opponent_mix"})
+    written.erase(key);
   std::ofstream(old / "config.json") << written.dump(2) << "\n";
   c = run("league --no-report --resume " + old.string());
   ASSERT_EQ(c.rc, 0) << c.out;

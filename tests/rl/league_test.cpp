@@ -108,18 +108,25 @@ TEST(League, EveryKeyIsDocumentedInLeagueMd) {
     EXPECT_NE(ref.find("| `" + it.key() + "` |"), std::string::npos) << it.key();
 }
 
-// examples/league-strikers.json (docs/league.md) is a valid league config over quick.
+// The quick preset holds league Z5, and examples/league-before-z5.json (docs/league.md), the
+// default before it, is a valid league config over quick.
 TEST(League, TheExampleConfigIsValid) {
-  const LeagueConfig c = load_league_config(
-      std::string(FOOS_SOURCE_DIR) + "/examples/league-strikers.json", league_preset("quick"));
-  validate(c, "examples/league-strikers.json");
-  EXPECT_EQ(c.opponent_pool, "history");
-  EXPECT_EQ(c.warm_start_game_spawns, "striker");
-  EXPECT_EQ(c.warm_start_rollouts, 264);
-  EXPECT_EQ(c.warm_start_demos_opponent, "idle");
-  EXPECT_EQ(warm_start_train_config(c).n_epochs, 10);
-  EXPECT_EQ(c.train.n_epochs, league_preset("quick").train.n_epochs);  // the iterations' own
-  EXPECT_TRUE(c.warm_start);                                           // quick's
+  // quick is league Z5; the example is the default before it, for the comparisons
+  const LeagueConfig q = league_preset("quick");
+  EXPECT_EQ(q.opponent_pool, "history");
+  EXPECT_EQ(q.warm_start_game_spawns, "striker");
+  EXPECT_EQ(q.warm_start_rollouts, 264);
+  EXPECT_EQ(q.warm_start_demos_opponent, "idle");
+  EXPECT_EQ(warm_start_train_config(q).n_epochs, 10);
+  EXPECT_EQ(q.train.n_epochs, 5);  // the iterations keep the throughput preset's
+  const LeagueConfig c =
+      load_league_config(std::string(FOOS_SOURCE_DIR) + "/examples/league-before-z5.json", q);
+  validate(c, "examples/league-before-z5.json");
+  EXPECT_EQ(c.opponent_pool, "ensemble");
+  EXPECT_EQ(c.warm_start_rollouts, 100);
+  EXPECT_EQ(c.warm_start_demos_opponent, "tracker");
+  EXPECT_EQ(warm_start_train_config(c).n_epochs, c.train.n_epochs);
+  EXPECT_TRUE(c.warm_start);  // quick's
 }
 
 TEST(League, BadConfigsNameTheKey) {

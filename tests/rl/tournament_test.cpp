@@ -53,6 +53,45 @@ TEST(Tournament, SweepEqualsEveryPairOnItsOwn) {
   EXPECT_GE(sweep.env_steps, pairs.env_steps);
 }
 
+// The tally fields that a pair's play decides.
+void expect_same_play(const EpisodeTally& a, const EpisodeTally& b, const char* what) {
+  EXPECT_EQ(a.episodes, b.episodes) << what;
+  EXPECT_EQ(a.goals, b.goals) << what;
+  EXPECT_EQ(a.behind_striker, b.behind_striker) << what;
+  EXPECT_EQ(a.steps_sum, b.steps_sum) << what;
+  EXPECT_EQ(a.return_sum[0], b.return_sum[0]) << what;
+  EXPECT_EQ(a.return_sum[1], b.return_sum[1]) << what;
+}
+
+TEST(Tournament, EveryPairPlaysTheSameBalls) {
+  // common random numbers: a pair's cell is the same in every tournament that holds it,
+  // wherever it stands, and two copies of one player give equal rows
+  std::vector<std::unique_ptr<Policy>> owned;
+  owned.push_back(std::make_unique<AgentPolicy>(small_agent(Role::striker, 1), "s0", 1, true));
+  owned.push_back(std::make_unique<AgentPolicy>(small_agent(Role::striker, 2), "s1", 1, true));
+  owned.push_back(std::make_unique<AgentPolicy>(small_agent(Role::striker, 1), "s0'", 1, true));
+  owned.push_back(std::make_unique<ScriptedPolicy>(ScriptedKind::random, 4));
+  owned.push_back(std::make_unique<AgentPolicy>(small_agent(Role::goalkeeper, 3), "g0", 1, true));
+  owned.push_back(std::make_unique<ScriptedPolicy>(ScriptedKind::tracker, 4));
+  Policy *s0 = owned[0].get(), *s1 = owned[1].get(), *s0c = owned[2].get();
+  Policy *rnd = owned[3].get(), *g0 = owned[4].get(), *trk = owned[5].get();
+  TournamentOptions opt;
+  opt.episodes_per_pair = 40;
+  opt.seed = 9;
+  opt.threads = 2;
+  const TournamentResult big = run_tournament(game(), {s0, s1, s0c, rnd}, {g0, trk}, opt);
+  const TournamentResult one = run_tournament(game(), {s1}, {trk}, opt);
+  const TournamentResult moved = run_tournament(game(), {rnd, s1}, {trk, g0}, opt);
+  expect_same_play(big.at(1, 1), one.at(0, 0), "s1 vs tracker: 4 x 2 and 1 x 1");
+  expect_same_play(big.at(1, 1), moved.at(1, 0), "s1 vs tracker: moved");
+  expect_same_play(big.at(1, 0), moved.at(1, 1), "s1 vs g0: moved");
+  expect_same_play(big.at(3, 1), moved.at(0, 0), "random vs tracker: moved");
+  for (int j = 0; j < 2; ++j) expect_same_play(big.at(0, j), big.at(2, j), "a copy's row");
+  // the players still differ, so the equalities above are not of empty play
+  EXPECT_NE(big.at(0, 1).steps_sum, big.at(1, 1).steps_sum);
+  EXPECT_GT(big.at(3, 1).episodes, 0);
+}
+
 TEST(Tournament, StrongestOpponentIsTheWorstResultWithTiesToTheLowestIndex) {
   // rows: strikers, columns: goalkeepers (striker's mean return)
   const std::vector<double> m = {
