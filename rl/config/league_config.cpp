@@ -142,18 +142,20 @@ LeagueConfig league_preset(const std::string& name) {
     c.game = R"({"episode":{"possession_limit":3},)"
              R"("reward":{"terminal_shaping":"invariant","striker_foul":-1.0}})";
     c.warm_start = true;
-    c.warm_start_demos_per_spawn = 64;
     c.train.pretrain_epochs = 90;
     c.train.sil_updates = 4;
     // League Z5 (docs/league.md, "Demonstrations against the idle keeper"; the default since
-    // 2026-12-24): the strikers' demonstrations are planned against the idle keeper from 1000
-    // spawns and cloned; then 264 rollouts (2.16 M samples, as striker M trained alone) with
+    // 2026-12-24, "League Z5 becomes the default"): the strikers' demonstrations are planned
+    // against the idle keeper from 1000 spawns, the fastest 32 scoring sequences of each
+    // (64 cost 2.5 times the cloning and cloned into weaker strikers on both seeds
+    // measured), and cloned; then 264 rollouts (2.16 M samples, as striker M trained alone) with
     // 10 epochs and ent_coef 0.001 against tracker+idle, on the striker's spawns. In the
     // iterations every striker's environments mix idle and tracker keepers with its chosen
     // opponent, and opponents come from every earlier iteration and the scripted players.
-    // Over five seeds its final strikers score 65 % against idle (the old default's 6-13 %)
-    // and its keepers' rating rises with every iteration.
+    // Over five seeds its final strikers score 69 % against idle and against tracker (the
+    // previous default's 28 and 22 %), and its keepers' rating rises with every iteration.
     c.warm_start_spawns = 1000;
+    c.warm_start_demos_per_spawn = 32;
     c.warm_start_rollouts = 264;
     c.warm_start_game_spawns = "striker";
     c.warm_start_demos_opponent = "idle";
