@@ -163,6 +163,14 @@ LeagueConfig league_preset(const std::string& name) {
     c.warm_start_striker_opponent = "tracker+idle";
     c.striker_opponent_mix = "idle+tracker";
     c.opponent_pool = "history";
+    // League K (docs/league.md, "League K", 2026-12-24): every keeper's environments
+    // alternate its chosen striker with the tracker striker, and the iterations train with
+    // the warm start's ent_coef 0.001 (with the throughput preset's 0.01 the strikers' policy
+    // entropy grows through the iterations). Over five seeds the final keepers concede 2.5 %
+    // to the tracker striker (Z5: 3.6 %), both sides' ratings rise at every iteration, the
+    // strikers' by +36 from iteration 1 to 3 (Z5: +19), at the same cost.
+    c.goalkeeper_opponent_mix = "tracker";
+    c.train.ent_coef = 0.001;
   } else {
     std::string all;
     for (const auto& n : league_preset_names()) all += (all.empty() ? "" : ", ") + n;

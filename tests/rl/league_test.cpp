@@ -111,8 +111,11 @@ TEST(League, EveryKeyIsDocumentedInLeagueMd) {
 // The quick preset holds league Z5, and examples/league-before-z5.json (docs/league.md), the
 // default before it, is a valid league config over quick.
 TEST(League, TheExampleConfigIsValid) {
-  // quick is league Z5; the example is the default before it, for the comparisons
+  // quick is league K (Z5 with the keepers' mix and the iterations' entropy); the examples
+  // are the defaults before it, for the comparisons
   const LeagueConfig q = league_preset("quick");
+  EXPECT_EQ(q.goalkeeper_opponent_mix, "tracker");
+  EXPECT_EQ(q.train.ent_coef, 0.001);
   EXPECT_EQ(q.opponent_pool, "history");
   EXPECT_EQ(q.warm_start_game_spawns, "striker");
   EXPECT_EQ(q.warm_start_rollouts, 264);
@@ -127,6 +130,15 @@ TEST(League, TheExampleConfigIsValid) {
   EXPECT_EQ(c.warm_start_demos_opponent, "tracker");
   EXPECT_EQ(warm_start_train_config(c).n_epochs, c.train.n_epochs);
   EXPECT_TRUE(c.warm_start);  // quick's
+  EXPECT_EQ(c.goalkeeper_opponent_mix, "");
+  EXPECT_EQ(c.train.ent_coef, 0.01);
+  const LeagueConfig z =
+      load_league_config(std::string(FOOS_SOURCE_DIR) + "/examples/league-z5.json", q);
+  validate(z, "examples/league-z5.json");
+  EXPECT_EQ(z.goalkeeper_opponent_mix, "");
+  EXPECT_EQ(z.train.ent_coef, 0.01);
+  EXPECT_EQ(z.train.sil_updates, q.train.sil_updates) << "train's other keys stay quick's";
+  EXPECT_EQ(z.warm_start_rollouts, q.warm_start_rollouts);
 }
 
 TEST(League, BadConfigsNameTheKey) {
