@@ -26,7 +26,7 @@ namespace {
 namespace fs = std::filesystem;
 
 struct LeagueArgs {
-  std::string preset = "quick", config, out, resume;
+  std::string preset = "quick", config, out, resume, warm_start_from;
   uint64_t seed = 1;
   int threads = 2;
   double mpi_timeout = 1800;
@@ -67,6 +67,11 @@ void run_league_ranks(const LeagueArgs& a, const CLI::App& cmd) {
         "change",
         a.resume));
   if (!resume && a.out.empty()) throw std::invalid_argument("--out DIR is required");
+  const bool from = !a.warm_start_from.empty();
+  if (from && resume)
+    throw std::invalid_argument(
+        fmt::format("--warm-start-from {} starts a new league in --out DIR; --resume continues one",
+                    a.warm_start_from));
   const std::string dir = resume ? a.resume : a.out;
   LeagueConfig cfg = league_preset(a.preset);
   if (!a.config.empty()) cfg = load_league_config(a.config, cfg);
@@ -78,7 +83,9 @@ void run_league_ranks(const LeagueArgs& a, const CLI::App& cmd) {
   LeagueTiming t;
   {
     SigintStop sigint;
-    t = run_league(cfg, dir, resume, progress.callback(), sigint.stop_flag());
+    // rank 0 copies the warm start; every rank then goes on as from a resumed folder
+    if (from && root) start_from_warm_start(cfg, a.warm_start_from, dir);
+    t = run_league(cfg, dir, resume || from, progress.callback(), sigint.stop_flag());
     stopped = sigint.stopped();
   }
   if (!root) return;  // rank 0 reports
@@ -179,6 +186,10 @@ Registrar reg("", [](CLI::App& app) {
   c->add_option("--threads", a->threads, "Worker threads")->check(CLI::Range(1, 1024));
   c->add_option("--out", a->out, "Output folder (new or empty)");
   c->add_option("--resume", a->resume, "Continue the league in this folder");
+  c->add_option("--warm-start-from", a->warm_start_from,
+                "Start the league in --out from this league folder's warm start (its iteration "
+                "0), to compare the iterations' keys without repeating it; the config must make "
+                "the same warm start");
   c->add_option("--mpi-timeout", a->mpi_timeout,
                 "Under mpirun: seconds a rank waits for another before it aborts the league "
                 "(default 1800, or FOOS_MPI_TIMEOUT_S)")

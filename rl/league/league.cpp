@@ -500,28 +500,118 @@ LeagueTiming LeagueRun::run(bool resume) {
   return timing_;
 }
 
+namespace {
+
+// A league folder's config.json. It holds every key its writer knew, so a key it lacks came
+// later, and the league played as before it: with LeagueConfig{}'s value (the table's own
+// rules, no warm start, the ensemble as the pool, no mix, ...), whatever its preset does now.
+LeagueConfig folder_config(const std::string& dir, const std::string& option) {
+  const std::string p = (fs::path(dir) / "config.json").string();
+  if (!fs::exists(p))
+    throw LeagueConfigError(
+        fmt::format("{} {}: no config.json there; is it a league folder?", option, dir));
+  load_league_config(p, league_preset("quick"));  // the file's own errors, named
+  const std::vector<uint8_t> text = read_file_bytes(p);
+  nlohmann::json written = nlohmann::json::parse(text.begin(), text.end());
+  const nlohmann::json before = nlohmann::json::parse(league_config_to_json(LeagueConfig{}));
+  for (const auto& [key, value] : before.items())
+    if (!written.contains(key)) written[key] = value;
+  LeagueConfig c = parse_league_config(written.dump(), p, league_preset("quick"));
+  validate(c, p);
+  return c;
+}
+
+// The keys the warm start depends on, as JSON: the seed, the ensemble, the game, every
+// warm_start* key and the warm start's own training config (train with warm_start_train
+// over it; threads aside, which change no number).
+nlohmann::json warm_start_keys(const LeagueConfig& c, const std::string& source) {
+  const nlohmann::json all = nlohmann::json::parse(league_config_to_json(c));
+  nlohmann::json out = nlohmann::json::object();
+  for (const auto& [key, value] : all.items())
+    if (key == "seed" || key == "ensemble" || key == "game" || key.rfind("warm_start", 0) == 0)
+      out[key] = value;
+  TrainConfig t = warm_start_train_config(c, source);
+  t.threads = 1;
+  out["warm start's training config"] = nlohmann::json::parse(train_config_to_json(t));
+  return out;
+}
+
+void copy_folder(const fs::path& from, const fs::path& to) {
+  std::error_code ec;
+  fs::copy(from, to, fs::copy_options::recursive, ec);
+  if (ec)
+    throw FileError(
+        fmt::format("{}: cannot copy it to {}: {}", from.string(), to.string(), ec.message()));
+}
+
+}  // namespace
+
+void start_from_warm_start(const LeagueConfig& cfg, const std::string& from,
+                           const std::string& dir) {
+  const std::string option = "--warm-start-from";
+  const LeagueConfig f = folder_config(from, option);
+  if (!fs::exists(fs::path(from) / "warm-start" / "report.json"))
+    throw LeagueConfigError(fmt::format(
+        "{} {}: its warm start has not finished (no warm-start/report.json); --resume {} "
+        "finishes it",
+        option, from, from));
+  if (!cfg.warm_start)
+    throw LeagueConfigError(fmt::format(
+        "{} {}: key 'warm_start' is false in this league's config; a league from another's "
+        "warm start needs \"warm_start\": true",
+        option, from));
+  // the first key whose value differs, named as config.json spells it
+  const nlohmann::json mine = warm_start_keys(cfg, "league config"),
+                       theirs = warm_start_keys(f, from + "/config.json");
+  for (const auto& [key, value] : theirs.items()) {
+    if (mine.at(key) == value) continue;
+    std::string name = "key '" + key + "'", here = mine.at(key).dump(), there = value.dump();
+    if (key == "warm start's training config")
+      for (const auto& [k, v] : value.items())
+        if (mine.at(key).at(k) != v) {
+          name = "key 'train." + k + "' of the warm start (train with warm_start_train over it)";
+          here = mine.at(key).at(k).dump(), there = v.dump();
+          break;
+        }
+    throw LeagueConfigError(
+        fmt::format("{} {}: {} is {} there and {} in this league's config, so its warm start "
+                    "is not the one this config makes; give the same value, or start the "
+                    "league without {}",
+                    option, from, name, there, here, option));
+  }
+  if (fs::exists(dir) && !fs::is_empty(dir))
+    throw LeagueConfigError(
+        fmt::format("{}: the folder is not empty; give a new --out for a league from {}'s warm "
+                    "start",
+                    dir, from));
+  fs::create_directories(dir);
+  // the agents and the warm start's files first, the league file last: a folder left by a
+  // crash in between has no league file, and --resume says so
+  const fs::path d(dir);
+  copy_folder(fs::path(from) / "iter-0", d / "iter-0");
+  copy_folder(fs::path(from) / "warm-start", d / "warm-start");
+  write_text_atomic((d / "config.json").string(), league_config_to_json(cfg) + "\n");
+  LeagueCheckpoint l;
+  l.iteration = 0;
+  const std::string league_file = (d / "league.league").string();
+  for (int i = 0; i < cfg.ensemble; ++i)
+    for (Role role : {Role::striker, Role::goalkeeper}) {
+      const std::string file = (d / league_agent_path(0, role, i)).string();
+      load_agent_checkpoint(file);  // its own checks, naming the copied file
+      (role == Role::striker ? l.strikers : l.goalkeepers)
+          .push_back(make_league_member(league_file, file));
+    }
+  l.config_json = league_config_to_json(cfg);
+  save_league_checkpoint(l, league_file);
+}
+
 LeagueTiming run_league(const LeagueConfig& cfg, const std::string& dir, bool resume,
                         const std::function<void(const LeagueProgress&)>& progress,
                         const std::atomic<bool>* stop) {
   std::unique_ptr<LeagueExchange> ranks = make_league_exchange();
   LeagueConfig c = cfg;
   if (ranks->root()) {
-    if (resume) {
-      const std::string p = (fs::path(dir) / "config.json").string();
-      if (!fs::exists(p))
-        throw LeagueConfigError(
-            fmt::format("--resume {}: no config.json there; is it a league folder?", dir));
-      // config.json holds every key its writer knew, so a key it lacks came later, and the
-      // league played as before it: with LeagueConfig{}'s value (the table's own rules, no
-      // warm start, the ensemble as the pool, no mix, ...), whatever its preset does now
-      load_league_config(p, league_preset("quick"));  // the file's own errors, named
-      const std::vector<uint8_t> text = read_file_bytes(p);
-      nlohmann::json written = nlohmann::json::parse(text.begin(), text.end());
-      const nlohmann::json before = nlohmann::json::parse(league_config_to_json(LeagueConfig{}));
-      for (const auto& [key, value] : before.items())
-        if (!written.contains(key)) written[key] = value;
-      c = parse_league_config(written.dump(), p, league_preset("quick"));
-    }
+    if (resume) c = folder_config(dir, "--resume");
     validate(c, resume ? dir + "/config.json" : "league config");
   }
   // rank 0's config (its config.json on a resume) for every rank, threads per rank included

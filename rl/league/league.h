@@ -59,6 +59,15 @@ LeagueTiming run_league(const LeagueConfig& cfg, const std::string& dir, bool re
                         const std::function<void(const LeagueProgress&)>& progress,
                         const std::atomic<bool>* stop);
 
+// Starts a league in `dir` (new or empty) as `from`'s stood after its warm start, for
+// ablations of the iterations' keys: `from`'s iter-0/ and warm-start/ are copied, and the
+// league file stands at iteration 0, so that run_league(cfg, dir, true, ...) goes on with
+// iteration 1. cfg must make the same warm start: the seed, the ensemble, the game, every
+// warm_start* key and the warm start's training config must equal from/config.json's
+// (threads aside); otherwise LeagueConfigError names the first key that differs.
+void start_from_warm_start(const LeagueConfig& cfg, const std::string& from,
+                           const std::string& dir);
+
 // Names of a league's agent files, relative to its folder: iter-K/strikers/striker-I.ckpt.
 std::string league_agent_path(int iteration, Role role, int index);
 

@@ -24,7 +24,9 @@ namespace foos {
 namespace {
 
 namespace fs = std::filesystem;
+using ::testing::EndsWith;
 using ::testing::HasSubstr;
+using ::testing::Not;
 
 fs::path test_dir() {
   const auto* t = ::testing::UnitTest::GetInstance()->current_test_info();
@@ -100,6 +102,64 @@ TEST(LeagueOptions, AWarmStartedLeagueResumesFromAKillInItsWarmStart) {
   c = run("league --no-report --resume " + killed.string());
   ASSERT_EQ(c.rc, 0) << c.out;
   test::expect_same_league(whole, killed);
+}
+
+// A league from another's warm start: --warm-start-from copies its iteration 0 and goes on
+// with iteration 1 as the league itself did, to the byte; keys of the iterations may change,
+// a key the warm start depends on may not, and the message names it.
+TEST(LeagueOptions, ALeagueFromAnothersWarmStartGoesOnAsItDid) {
+  const fs::path cfg = fresh_config("warm.json", kWarm);
+  const fs::path base = cfg.parent_path();
+  const fs::path whole = base / "whole", same = base / "same", mixed = base / "mixed";
+  test::FoosRun c = run("league --no-report --config " + cfg.string() + " --out " + whole.string());
+  ASSERT_EQ(c.rc, 0) << c.out;
+  c = run("league --no-report --config " + cfg.string() + " --warm-start-from " + whole.string() +
+          " --out " + same.string());
+  ASSERT_EQ(c.rc, 0) << c.out;
+  EXPECT_THAT(c.out, Not(HasSubstr("cloning"))) << "the warm start is not run again";
+  test::expect_same_league(whole, same);
+  // an iteration's key changes the iterations alone
+  auto with = [&](const char* name, const nlohmann::json& keys) {
+    nlohmann::json j = nlohmann::json::parse(kWarm);
+    j.merge_patch(keys);
+    std::ofstream(base / name) << j.dump();
+    return (base / name).string();
+  };
+  c = run("league --no-report --config " + with("mix.json", {{"striker_opponent_mix", "idle"}}) +
+          " --warm-start-from " + whole.string() + " --out " + mixed.string());
+  ASSERT_EQ(c.rc, 0) << c.out;
+  for (const char* f : {"iter-0/strikers/striker-0.ckpt", "iter-0/goalkeepers/goalkeeper-1.ckpt",
+                        "warm-start/striker.demos"})
+    EXPECT_TRUE(test::read_file_text(whole / f) == test::read_file_text(mixed / f)) << f;
+  const std::string g1 = "iter-1/strikers/striker-0.ckpt";
+  EXPECT_FALSE(test::read_file_text(whole / g1) == test::read_file_text(mixed / g1));
+  EXPECT_THAT(nlohmann::json::parse(
+                  load_agent_checkpoint((mixed / g1).string()).train_config_json)["opponent"]
+                  .get<std::string>(),
+              EndsWith("+idle"));
+  // keys the warm start depends on, in the league config and in its training config
+  for (const auto& [keys, named] : std::vector<std::pair<nlohmann::json, std::string>>{
+           {{{"warm_start_rollouts", 4}}, "key 'warm_start_rollouts' is 3 there and 4"},
+           {{{"seed", 2}}, "key 'seed' is 1 there and 2"},
+           {{{"train", {{"learning_rate", 0.002}}}},
+            "key 'train.learning_rate' of the warm start"}}) {
+    const fs::path out = base / "refused";
+    c = run("league --no-report --config " + with("bad.json", keys) + " --warm-start-from " +
+            whole.string() + " --out " + out.string());
+    EXPECT_NE(c.rc, 0) << keys.dump();
+    EXPECT_THAT(c.out, HasSubstr("--warm-start-from " + whole.string()));
+    EXPECT_THAT(c.out, HasSubstr(named));
+    EXPECT_FALSE(fs::exists(out)) << "nothing is written";
+  }
+  // a folder whose warm start has not finished, and --resume with it
+  fs::remove(whole / "warm-start/report.json");
+  c = run("league --no-report --config " + cfg.string() + " --warm-start-from " + whole.string() +
+          " --out " + (base / "early").string());
+  EXPECT_NE(c.rc, 0);
+  EXPECT_THAT(c.out, HasSubstr("its warm start has not finished"));
+  c = run("league --no-report --resume " + same.string() + " --warm-start-from " + whole.string());
+  EXPECT_NE(c.rc, 0);
+  EXPECT_THAT(c.out, HasSubstr("--resume continues one"));
 }
 
 // The warm start's own keys. The search plans each spawn against one keeper of
