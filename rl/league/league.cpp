@@ -521,18 +521,27 @@ LeagueConfig folder_config(const std::string& dir, const std::string& option) {
   return c;
 }
 
+// The name of the training config's key in the messages below.
+const char* const kWarmTrain = "the warm start's training config";
+
 // The keys the warm start depends on, as JSON: the seed, the ensemble, the game, every
-// warm_start* key and the warm start's own training config (train with warm_start_train
-// over it; threads aside, which change no number).
+// warm_start* key but warm_start_train, and the warm start's own training config (train with
+// warm_start_train over it, so that the same settings written either way compare equal),
+// without what changes no number of it: the threads, and the keys the league sets itself or
+// never reads (train.seed is the league's seed, no checkpoints are rotated, no samples count).
 nlohmann::json warm_start_keys(const LeagueConfig& c, const std::string& source) {
   const nlohmann::json all = nlohmann::json::parse(league_config_to_json(c));
   nlohmann::json out = nlohmann::json::object();
   for (const auto& [key, value] : all.items())
-    if (key == "seed" || key == "ensemble" || key == "game" || key.rfind("warm_start", 0) == 0)
+    if (key == "seed" || key == "ensemble" || key == "game" ||
+        (key.rfind("warm_start", 0) == 0 && key != "warm_start_train"))
       out[key] = value;
   TrainConfig t = warm_start_train_config(c, source);
-  t.threads = 1;
-  out["warm start's training config"] = nlohmann::json::parse(train_config_to_json(t));
+  const TrainConfig fixed;
+  t.threads = fixed.threads, t.seed = fixed.seed, t.samples = fixed.samples;
+  t.preset = fixed.preset, t.checkpoint_every_rollouts = fixed.checkpoint_every_rollouts;
+  t.checkpoint_keep = fixed.checkpoint_keep;
+  out[kWarmTrain] = nlohmann::json::parse(train_config_to_json(t));
   return out;
 }
 
@@ -544,12 +553,23 @@ void copy_folder(const fs::path& from, const fs::path& to) {
         fmt::format("{}: cannot copy it to {}: {}", from.string(), to.string(), ec.message()));
 }
 
+// `dir` without a trailing separator ("out/" is "out").
+fs::path folder_path(const std::string& dir) {
+  fs::path d = fs::path(dir).lexically_normal();
+  return d.has_filename() ? d : d.parent_path();
+}
+
 }  // namespace
 
 void start_from_warm_start(const LeagueConfig& cfg, const std::string& from,
                            const std::string& dir) {
   const std::string option = "--warm-start-from";
   const LeagueConfig f = folder_config(from, option);
+  if (!f.warm_start)
+    throw LeagueConfigError(fmt::format(
+        "{} {}: that league has no warm start (its config.json has \"warm_start\": false); "
+        "give a league folder that warm-started",
+        option, from));
   if (!fs::exists(fs::path(from) / "warm-start" / "report.json"))
     throw LeagueConfigError(fmt::format(
         "{} {}: its warm start has not finished (no warm-start/report.json); --resume {} "
@@ -560,19 +580,22 @@ void start_from_warm_start(const LeagueConfig& cfg, const std::string& from,
         "{} {}: key 'warm_start' is false in this league's config; a league from another's "
         "warm start needs \"warm_start\": true",
         option, from));
-  // the first key whose value differs, named as config.json spells it
+  // the first key whose value differs, named as a config file spells it
   const nlohmann::json mine = warm_start_keys(cfg, "league config"),
                        theirs = warm_start_keys(f, from + "/config.json");
   for (const auto& [key, value] : theirs.items()) {
     if (mine.at(key) == value) continue;
     std::string name = "key '" + key + "'", here = mine.at(key).dump(), there = value.dump();
-    if (key == "warm start's training config")
-      for (const auto& [k, v] : value.items())
-        if (mine.at(key).at(k) != v) {
-          name = "key 'train." + k + "' of the warm start (train with warm_start_train over it)";
-          here = mine.at(key).at(k).dump(), there = v.dump();
-          break;
-        }
+    if (key == kWarmTrain)
+      for (const auto& [k, v] : value.items()) {
+        if (mine.at(key).at(k) == v) continue;
+        // warm_start_train's key where either config sets it there, else train's
+        const bool over = nlohmann::json::parse(cfg.warm_start_train).contains(k) ||
+                          nlohmann::json::parse(f.warm_start_train).contains(k);
+        name = fmt::format("key '{}.{}' ({})", over ? "warm_start_train" : "train", k, kWarmTrain);
+        here = mine.at(key).at(k).dump(), there = v.dump();
+        break;
+      }
     throw LeagueConfigError(
         fmt::format("{} {}: {} is {} there and {} in this league's config, so its warm start "
                     "is not the one this config makes; give the same value, or start the "
@@ -584,25 +607,30 @@ void start_from_warm_start(const LeagueConfig& cfg, const std::string& from,
         fmt::format("{}: the folder is not empty; give a new --out for a league from {}'s warm "
                     "start",
                     dir, from));
-  fs::create_directories(dir);
-  // the agents and the warm start's files first, the league file last: a folder left by a
-  // crash in between has no league file, and --resume says so
-  const fs::path d(dir);
-  copy_folder(fs::path(from) / "iter-0", d / "iter-0");
-  copy_folder(fs::path(from) / "warm-start", d / "warm-start");
-  write_text_atomic((d / "config.json").string(), league_config_to_json(cfg) + "\n");
+  // everything in a folder of its own first, moved to `dir` when complete, so that a crash
+  // leaves no half-copied league there (the next start removes the leftover)
+  const fs::path target = folder_path(dir);
+  fs::path tmp = target;
+  tmp += ".warm-start-from.tmp";
+  fs::remove_all(tmp);
+  fs::create_directories(tmp);
+  copy_folder(fs::path(from) / "iter-0", tmp / "iter-0");
+  copy_folder(fs::path(from) / "warm-start", tmp / "warm-start");
+  write_text_atomic((tmp / "config.json").string(), league_config_to_json(cfg) + "\n");
   LeagueCheckpoint l;
   l.iteration = 0;
-  const std::string league_file = (d / "league.league").string();
+  const std::string league_file = (tmp / "league.league").string();
   for (int i = 0; i < cfg.ensemble; ++i)
     for (Role role : {Role::striker, Role::goalkeeper}) {
-      const std::string file = (d / league_agent_path(0, role, i)).string();
-      load_agent_checkpoint(file);  // its own checks, naming the copied file
+      const std::string file = (tmp / league_agent_path(0, role, i)).string();
+      load_agent_checkpoint(file);  // its own checks
       (role == Role::striker ? l.strikers : l.goalkeepers)
           .push_back(make_league_member(league_file, file));
     }
   l.config_json = league_config_to_json(cfg);
   save_league_checkpoint(l, league_file);
+  if (fs::exists(target)) fs::remove(target);  // empty, checked above
+  fs::rename(tmp, target);
 }
 
 LeagueTiming run_league(const LeagueConfig& cfg, const std::string& dir, bool resume,

@@ -106,43 +106,49 @@ TEST(LeagueOptions, AWarmStartedLeagueResumesFromAKillInItsWarmStart) {
 
 // A league from another's warm start: --warm-start-from copies its iteration 0 and goes on
 // with iteration 1 as the league itself did, to the byte; keys of the iterations may change,
-// a key the warm start depends on may not, and the message names it.
+// and so may a train key the warm start overrides; a key the warm start depends on may not,
+// and the message names it.
 TEST(LeagueOptions, ALeagueFromAnothersWarmStartGoesOnAsItDid) {
   const fs::path cfg = fresh_config("warm.json", kWarm);
   const fs::path base = cfg.parent_path();
   const fs::path whole = base / "whole", same = base / "same", mixed = base / "mixed";
   test::FoosRun c = run("league --no-report --config " + cfg.string() + " --out " + whole.string());
   ASSERT_EQ(c.rc, 0) << c.out;
+  EXPECT_THAT(c.out, HasSubstr("cloning"));
+  // a leftover of a start that crashed while copying is removed
+  fs::create_directories(base / "same.warm-start-from.tmp/iter-0");
   c = run("league --no-report --config " + cfg.string() + " --warm-start-from " + whole.string() +
           " --out " + same.string());
   ASSERT_EQ(c.rc, 0) << c.out;
   EXPECT_THAT(c.out, Not(HasSubstr("cloning"))) << "the warm start is not run again";
+  EXPECT_FALSE(fs::exists(base / "same.warm-start-from.tmp"));
   test::expect_same_league(whole, same);
-  // an iteration's key changes the iterations alone
   auto with = [&](const char* name, const nlohmann::json& keys) {
     nlohmann::json j = nlohmann::json::parse(kWarm);
     j.merge_patch(keys);
     std::ofstream(base / name) << j.dump();
     return (base / name).string();
   };
-  c = run("league --no-report --config " + with("mix.json", {{"striker_opponent_mix", "idle"}}) +
+  // an iteration's key, and a train key that warm_start_train sets for the warm start
+  // (quick's ent_coef), change the iterations alone
+  c = run("league --no-report --config " +
+          with("mix.json", {{"striker_opponent_mix", "idle"}, {"train", {{"ent_coef", 0.05}}}}) +
           " --warm-start-from " + whole.string() + " --out " + mixed.string());
   ASSERT_EQ(c.rc, 0) << c.out;
-  for (const char* f : {"iter-0/strikers/striker-0.ckpt", "iter-0/goalkeepers/goalkeeper-1.ckpt",
-                        "warm-start/striker.demos"})
-    EXPECT_TRUE(test::read_file_text(whole / f) == test::read_file_text(mixed / f)) << f;
-  const std::string g1 = "iter-1/strikers/striker-0.ckpt";
-  EXPECT_FALSE(test::read_file_text(whole / g1) == test::read_file_text(mixed / g1));
-  EXPECT_THAT(nlohmann::json::parse(
-                  load_agent_checkpoint((mixed / g1).string()).train_config_json)["opponent"]
-                  .get<std::string>(),
-              EndsWith("+idle"));
-  // keys the warm start depends on, in the league config and in its training config
+  const std::string s1 = "iter-1/strikers/striker-0.ckpt";
+  EXPECT_FALSE(test::read_file_text(whole / s1) == test::read_file_text(mixed / s1));
+  const nlohmann::json t =
+      nlohmann::json::parse(load_agent_checkpoint((mixed / s1).string()).train_config_json);
+  EXPECT_THAT(t["opponent"].get<std::string>(), EndsWith("+idle"));
+  EXPECT_EQ(t["ent_coef"], 0.05);
+  // keys the warm start depends on: of the league config, of train, of warm_start_train
   for (const auto& [keys, named] : std::vector<std::pair<nlohmann::json, std::string>>{
            {{{"warm_start_rollouts", 4}}, "key 'warm_start_rollouts' is 3 there and 4"},
            {{{"seed", 2}}, "key 'seed' is 1 there and 2"},
-           {{{"train", {{"learning_rate", 0.002}}}},
-            "key 'train.learning_rate' of the warm start"}}) {
+           {{{"train", {{"learning_rate", 0.002}}}}, "key 'train.learning_rate' (the warm start"},
+           {{{"warm_start_train", {{"n_epochs", 3}, {"ent_coef", 0.001}}}},
+            "key 'warm_start_train.n_epochs' (the warm start's training config) is 10 there "
+            "and 3"}}) {
     const fs::path out = base / "refused";
     c = run("league --no-report --config " + with("bad.json", keys) + " --warm-start-from " +
             whole.string() + " --out " + out.string());
@@ -151,7 +157,20 @@ TEST(LeagueOptions, ALeagueFromAnothersWarmStartGoesOnAsItDid) {
     EXPECT_THAT(c.out, HasSubstr(named));
     EXPECT_FALSE(fs::exists(out)) << "nothing is written";
   }
-  // a folder whose warm start has not finished, and --resume with it
+  // a folder that is not empty, a league that never warm-started, one whose warm start has
+  // not finished, and --resume with the option
+  c = run("league --no-report --config " + cfg.string() + " --warm-start-from " + whole.string() +
+          " --out " + same.string());
+  EXPECT_NE(c.rc, 0);
+  EXPECT_THAT(c.out, HasSubstr("the folder is not empty"));
+  const fs::path cold = base / "cold";
+  c = run("league --no-report --config " + with("cold.json", {{"warm_start", false}}) + " --out " +
+          cold.string());
+  ASSERT_EQ(c.rc, 0) << c.out;
+  c = run("league --no-report --config " + cfg.string() + " --warm-start-from " + cold.string() +
+          " --out " + (base / "from-cold").string());
+  EXPECT_NE(c.rc, 0);
+  EXPECT_THAT(c.out, HasSubstr("that league has no warm start"));
   fs::remove(whole / "warm-start/report.json");
   c = run("league --no-report --config " + cfg.string() + " --warm-start-from " + whole.string() +
           " --out " + (base / "early").string());

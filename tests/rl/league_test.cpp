@@ -108,8 +108,8 @@ TEST(League, EveryKeyIsDocumentedInLeagueMd) {
     EXPECT_NE(ref.find("| `" + it.key() + "` |"), std::string::npos) << it.key();
 }
 
-// The quick preset holds league Z5, and examples/league-before-z5.json (docs/league.md), the
-// default before it, is a valid league config over quick.
+// The quick preset holds league K; examples/league-z5.json and league-before-z5.json
+// (docs/league.md), the defaults before it, are valid league configs over quick.
 TEST(League, TheExampleConfigIsValid) {
   // quick is league K (Z5 with the keepers' mix and the iterations' entropy); the examples
   // are the defaults before it, for the comparisons
@@ -127,6 +127,7 @@ TEST(League, TheExampleConfigIsValid) {
   validate(c, "examples/league-before-z5.json");
   EXPECT_EQ(c.opponent_pool, "ensemble");
   EXPECT_EQ(c.warm_start_rollouts, 100);
+  EXPECT_EQ(c.warm_start_demos_per_spawn, 64);
   EXPECT_EQ(c.warm_start_demos_opponent, "tracker");
   EXPECT_EQ(warm_start_train_config(c).n_epochs, c.train.n_epochs);
   EXPECT_TRUE(c.warm_start);  // quick's
