@@ -639,8 +639,10 @@ LeagueTiming run_league(const LeagueConfig& cfg, const std::string& dir, bool re
   std::unique_ptr<LeagueExchange> ranks = make_league_exchange();
   LeagueConfig c = cfg;
   if (ranks->root()) {
-    if (resume) c = folder_config(dir, "--resume");
-    validate(c, resume ? dir + "/config.json" : "league config");
+    if (resume)
+      c = folder_config(dir, "--resume");  // validated, naming the file
+    else
+      validate(c, "league config");
   }
   // rank 0's config (its config.json on a resume) for every rank, threads per rank included
   const std::string text = ranks->share_config(league_config_to_json(c));
