@@ -7,6 +7,7 @@
 #include <unistd.h>
 
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <limits>
@@ -191,12 +192,29 @@ inline void expect_same(const LeagueCheckpoint& a, const LeagueCheckpoint& b) {
   EXPECT_EQ(a.config_json, b.config_json);
 }
 
-// A fresh, empty folder for one test.
-inline std::string fresh_dir(const std::string& name) {
-  std::string dir = ::testing::TempDir() + "foos_io_" + name + "_" + std::to_string(::getpid());
-  std::filesystem::remove_all(dir);
-  std::filesystem::create_directories(dir);
-  return dir;
-}
+// A fresh, empty folder for one test, removed when the test ends. A failed test's folder
+// is kept, and its path printed, so that its files can be looked at.
+class ScratchDir {
+ public:
+  explicit ScratchDir(const std::string& name)
+      : path_(::testing::TempDir() + "foos_io_" + name + "_" + std::to_string(::getpid())) {
+    std::filesystem::remove_all(path_);
+    std::filesystem::create_directories(path_);
+  }
+  ~ScratchDir() {
+    if (::testing::Test::HasFailure()) {
+      std::fprintf(stderr, "kept the failed test's folder %s\n", path_.c_str());
+      return;
+    }
+    std::error_code ec;  // a destructor must not throw; a folder left behind is harmless
+    std::filesystem::remove_all(path_, ec);
+  }
+  ScratchDir(const ScratchDir&) = delete;
+  ScratchDir& operator=(const ScratchDir&) = delete;
+  const std::string& path() const { return path_; }
+
+ private:
+  std::string path_;
+};
 
 }  // namespace foos::test

@@ -38,7 +38,8 @@ CliResult run_foos(const std::string& args, const std::string& dir) {
 }
 
 TEST(Inspect, AgentCheckpointAsJson) {
-  const std::string dir = test::fresh_dir("inspect_agent");
+  const test::ScratchDir scratch("inspect_agent");
+  const std::string dir = scratch.path();
   AgentCheckpoint c = test::make_agent(2, 16);
   save_agent_checkpoint(c, dir + "/a.ckpt");
   CliResult r = run_foos("inspect " + dir + "/a.ckpt --json", dir);
@@ -68,7 +69,8 @@ TEST(Inspect, AgentCheckpointAsJson) {
 }
 
 TEST(Inspect, AgentCheckpointAsText) {
-  const std::string dir = test::fresh_dir("inspect_text");
+  const test::ScratchDir scratch("inspect_text");
+  const std::string dir = scratch.path();
   save_agent_checkpoint(test::make_agent(1, 16), dir + "/g.ckpt");
   CliResult r = run_foos("inspect " + dir + "/g.ckpt", dir);
   ASSERT_EQ(r.code, 0) << r.err;
@@ -83,7 +85,8 @@ TEST(Inspect, AgentCheckpointAsText) {
 }
 
 TEST(Inspect, LeagueShowsMembersAndMatrices) {
-  const std::string dir = test::fresh_dir("inspect_league");
+  const test::ScratchDir scratch("inspect_league");
+  const std::string dir = scratch.path();
   const std::string league_path = dir + "/league.league";
   save_agent_checkpoint(test::make_agent(2), dir + "/s0.ckpt");
   save_agent_checkpoint(test::make_agent(1), dir + "/g0.ckpt");
@@ -112,7 +115,8 @@ TEST(Inspect, LeagueShowsMembersAndMatrices) {
 }
 
 TEST(Inspect, DamagedFileFailsWithItsName) {
-  const std::string dir = test::fresh_dir("inspect_bad");
+  const test::ScratchDir scratch("inspect_bad");
+  const std::string dir = scratch.path();
   auto bytes = serialize_agent_checkpoint(test::make_agent(1));
   bytes.resize(bytes.size() / 2);
   write_file_atomic(dir + "/half.ckpt", bytes.data(), bytes.size());

@@ -61,7 +61,8 @@ std::vector<uint8_t> blob(uint64_t i) {
 }
 
 TEST(KillDuringSave, WriteFileAtomicLeavesOldOrNewFile) {
-  const std::string dir = test::fresh_dir("kill_raw");
+  const test::ScratchDir scratch("kill_raw");
+  const std::string dir = scratch.path();
   const std::string path = dir + "/data.bin";
   std::vector<std::vector<uint8_t>> versions;
   for (uint64_t i = 0; i < 64; ++i) versions.push_back(blob(i));
@@ -88,7 +89,8 @@ TEST(KillDuringSave, WriteFileAtomicLeavesOldOrNewFile) {
 }
 
 TEST(KillDuringSave, SaveAgentCheckpointAlwaysLoads) {
-  const std::string dir = test::fresh_dir("kill_agent");
+  const test::ScratchDir scratch("kill_agent");
+  const std::string dir = scratch.path();
   const std::string path = dir + "/agent.ckpt";
   std::vector<AgentCheckpoint> versions;
   for (uint64_t i = 0; i < 8; ++i)
@@ -108,7 +110,8 @@ TEST(KillDuringSave, SaveAgentCheckpointAlwaysLoads) {
 }
 
 TEST(KillDuringSave, RotationFolderStaysUsable) {
-  const std::string dir = test::fresh_dir("kill_rotation") + "/run";
+  const test::ScratchDir scratch("kill_rotation");
+  const std::string dir = scratch.path() + "/run";
   CheckpointRotation(dir, 3).save(test::make_agent(0, 48), 0.0);  // what the children replace
   std::mt19937_64 rng(3);
   for (int trial = 0; trial < 40; ++trial) {

@@ -16,9 +16,9 @@ namespace foos {
 namespace {
 
 using test::expect_same;
-using test::fresh_dir;
 using test::make_agent;
 using test::make_league;
+using test::ScratchDir;
 using ::testing::HasSubstr;
 
 // If this fails a field was added to AgentCheckpoint (rl/files/checkpoint.h): add it to
@@ -29,7 +29,8 @@ static_assert(sizeof(AgentCheckpoint) == 504, "AgentCheckpoint changed: update c
 #endif
 
 TEST(AgentCheckpointIo, RoundTripKeepsEveryFieldBitForBit) {
-  const std::string dir = fresh_dir("roundtrip");
+  const ScratchDir scratch("roundtrip");
+  const std::string dir = scratch.path();
   for (uint64_t seed : {1u, 2u, 3u, 40u}) {
     AgentCheckpoint c = make_agent(seed, 16);
     const std::string path = dir + "/agent.ckpt";
@@ -194,7 +195,8 @@ TEST(AgentCheckpointIo, ObservationSpecMismatchNamesFileAndDifference) {
 }
 
 TEST(LeagueCheckpointIo, RoundTripKeepsEveryField) {
-  const std::string dir = fresh_dir("league_roundtrip");
+  const ScratchDir scratch("league_roundtrip");
+  const std::string dir = scratch.path();
   for (uint64_t seed : {1u, 9u}) {
     LeagueCheckpoint l = make_league(seed);
     save_league_checkpoint(l, dir + "/league.league");
@@ -245,7 +247,8 @@ TEST(LeagueCheckpointIo, SaveRefusesInconsistentLeagues) {
 }
 
 TEST(LeagueCheckpointIo, MembersAreCheckedByContentHash) {
-  const std::string dir = fresh_dir("league_members");
+  const ScratchDir scratch("league_members");
+  const std::string dir = scratch.path();
   std::filesystem::create_directories(dir + "/agents");
   const std::string league_path = dir + "/league.league";
   save_agent_checkpoint(make_agent(1), dir + "/agents/s0.ckpt");
@@ -277,7 +280,8 @@ TEST(Sha256, MatchesFips180Vectors) {
 }
 
 TEST(CheckpointRotation, KeepsNewestAndBest) {
-  const std::string dir = fresh_dir("rotation") + "/run";
+  const ScratchDir scratch("rotation");
+  const std::string dir = scratch.path() + "/run";
   {
     CheckpointRotation rot(dir, 2);
     const double scores[] = {1.0, 5.0, 2.0, 4.0, 3.0};
@@ -311,7 +315,8 @@ TEST(CheckpointRotation, KeepsNewestAndBest) {
 }
 
 TEST(WriteFileAtomic, ReplacesContentAndReportsMissingFolder) {
-  const std::string dir = fresh_dir("atomic");
+  const ScratchDir scratch("atomic");
+  const std::string dir = scratch.path();
   const std::string path = dir + "/f.bin";
   write_file_atomic(path, "first", 5);
   write_file_atomic(path, "second!", 7);
