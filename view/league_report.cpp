@@ -296,6 +296,10 @@ std::string warm_start(const fs::path& dir) {
                   "against {}",
                   j.at("rollouts").get<int>(), j.at("striker_opponent").get<std::string>(),
                   j.at("goalkeeper_opponent").get<std::string>()));
+  if (const int extra = j.value("striker_extra_rollouts", 0); extra > 0)
+    row("the strikers' extra training",
+        fmt::format("{} more rollouts per striker against {} (warm_start_striker_extra_rollouts)",
+                    extra, j.at("striker_opponent").get<std::string>()));
   if (j.contains("train") && !j["train"].empty())
     row("the warm start's own settings (warm_start_train)", j["train"].dump());
   row("seconds", fmt::format("{:.0f} in all: search {:.0f}, cloning {:.0f}, training the rest",

@@ -65,6 +65,10 @@ ConfigSchema<L> make_league_schema() {
       .integer("warm_start_rollouts", &L::warm_start_rollouts, Range::at_least(0),
                "rollouts each agent trains in the warm start (of train.num_envs * "
                "train.n_steps_per_env transitions)")
+      .integer("warm_start_striker_extra_rollouts", &L::warm_start_striker_extra_rollouts,
+               Range::at_least(0),
+               "rollouts the strikers alone train in the warm start after those, against "
+               "`warm_start_striker_opponent` on the same spawns; the goalkeepers wait")
       .integer("warm_start_spawns", &L::warm_start_spawns, Range::in(1, 100000),
                "striker spawns the warm start's search plans from (foos plan --spawns)")
       .integer("warm_start_demos_per_spawn", &L::warm_start_demos_per_spawn, Range::in(1, 4096),

@@ -56,6 +56,9 @@ struct LeagueConfig {
   // rollouts against a scripted opponent. Iteration 0 is the warm-started ensemble.
   bool warm_start = false;
   int warm_start_rollouts = 50;
+  // then the strikers alone train this many more rollouts, against the same goalkeepers:
+  // a striker needs far more samples than a keeper against scripted opponents
+  int warm_start_striker_extra_rollouts = 0;
   int warm_start_spawns = 300;
   int warm_start_demos_per_spawn = 16;
   std::string warm_start_striker_opponent = "tracker+random";  // the strikers' goalkeeper

@@ -7,7 +7,8 @@
 namespace foos {
 
 // With FOOS_LEAGUE_KILL_AT set to a point's name ("sweep:K" after the sweep of iteration K
-// wrote its matrix, "train:K:R" before rollout R of iteration K's training), the process
+// wrote its matrix, "train:K:R" before rollout R of iteration K's training, "strikers:0:R"
+// before rollout R of the warm start's strikers' extra rollouts), the process
 // kills itself there with SIGKILL, as a crash or kill -9 would. FOOS_LEAGUE_HANG_AT makes
 // it stop answering there instead (it sleeps), as a rank cut off from the others would;
 // FOOS_LEAGUE_FAULT_RANK limits both to one rank of a distributed league.

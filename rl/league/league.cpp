@@ -32,6 +32,17 @@ EnvConfig league_env_config(const LeagueConfig& cfg) {
   return parse_config(cfg.game, "the league config's game", make_env_config(t));
 }
 
+namespace {
+
+// Rollouts the warm start trains, per pair of a striker and a goalkeeper: each trains
+// warm_start_rollouts, and the striker its extra ones.
+int64_t warm_start_rollouts(const LeagueConfig& c) {
+  return c.warm_start ? 2 * int64_t(c.warm_start_rollouts) + c.warm_start_striker_extra_rollouts
+                      : 0;
+}
+
+}  // namespace
+
 LeagueRun::LeagueRun(LeagueConfig cfg, std::string dir, std::unique_ptr<LeagueExchange> ranks,
                      const std::function<void(const LeagueProgress&)>& progress,
                      const std::atomic<bool>* stop)
@@ -46,10 +57,9 @@ LeagueRun::LeagueRun(LeagueConfig cfg, std::string dir, std::unique_ptr<LeagueEx
       arena_(cfg_.threads) {
   for (Channel c : env_cfg_.effective_channels()) channels_.push_back(channel_name(c));
   for (Role r : {Role::goalkeeper, Role::striker}) obs_dim_[int(r)] = observation_dim(env_cfg_, r);
-  samples_total_ = int64_t(2) * cfg_.ensemble *
-                   (cfg_.iterations * cfg_.rollouts_per_iteration +
-                    (cfg_.warm_start ? cfg_.warm_start_rollouts : 0)) *
-                   cfg_.train.rollout_transitions();
+  samples_total_ =
+      int64_t(cfg_.ensemble) * cfg_.train.rollout_transitions() *
+      (2 * (cfg_.iterations * cfg_.rollouts_per_iteration) + warm_start_rollouts(cfg_));
 }
 
 void LeagueRun::report(const std::string& phase, int iteration, int agents) {
@@ -335,7 +345,21 @@ LeagueState LeagueRun::start(bool resume) {
     save_league(0, nullptr, nullptr);
   } else if (root()) {
     const LeagueCheckpoint l = load_league_checkpoint(league_file());
-    load_members(l);
+    st.warm_done = fs::exists(path("warm-start/report.json"));
+    if (cfg_.warm_start && !st.warm_done && l.iteration == 0) {
+      // a warm start stopped half way, its agents in iter-0/ as far as it got (trained, not
+      // yet recorded in the league file): run() does it again from the fresh agents
+      for (Role role : {Role::striker, Role::goalkeeper}) {
+        ens_.agents[int(role)].clear();
+        ens_.paths[int(role)].clear();
+        for (int i = 0; i < n; ++i) {
+          ens_.agents[int(role)].push_back(fresh_agent(role, i));
+          ens_.paths[int(role)].push_back(league_agent_path(0, role, i));
+        }
+      }
+    } else {
+      load_members(l);
+    }
     st.done = l.iteration;
     if (!l.striker_opponents.empty()) {
       st.swept = OpponentChoice{l.striker_opponents, l.goalkeeper_opponents};
@@ -348,7 +372,6 @@ LeagueState LeagueRun::start(bool resume) {
     }
     st.final_done = fs::exists(path("final/matrix.json"));
     st.cross_done = fs::exists(path("cross/ratings.json"));
-    st.warm_done = fs::exists(path("warm-start/report.json"));
   }
   ranks_->set_phase("start (the league state from rank 0)");
   ranks_->share_state(st, ens_, n, codec());
@@ -461,8 +484,10 @@ LeagueTiming LeagueRun::run(bool resume) {
   LeagueState st = start(resume);  // st.swept: the sweep of iteration done + 1, when completed
   const int64_t per_rollout = int64_t(2) * cfg_.ensemble * cfg_.train.rollout_transitions();
   samples_done_ = samples_at_start_ =
-      per_rollout * (st.done * cfg_.rollouts_per_iteration +
-                     (cfg_.warm_start && st.warm_done ? cfg_.warm_start_rollouts : 0));
+      per_rollout * st.done * cfg_.rollouts_per_iteration +
+      (st.warm_done
+           ? int64_t(cfg_.ensemble) * cfg_.train.rollout_transitions() * warm_start_rollouts(cfg_)
+           : 0);
   if (cfg_.warm_start && !st.warm_done && st.done == 0) {
     // from the fresh agents, whatever a warm start stopped half way left in iter-0/
     for (Role role : {Role::striker, Role::goalkeeper})

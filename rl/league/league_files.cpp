@@ -178,15 +178,22 @@ void LeagueRun::write_ratings(const TournamentResult& r, const std::vector<std::
 }
 
 // Every learner's progress.csv of iteration K (strikers first, as the learners are
-// numbered): iter-K/progress/striker-I.csv and goalkeeper-I.csv.
-void LeagueRun::write_progress(int iteration, const std::vector<std::string>& csv) {
+// numbered): iter-K/progress/striker-I.csv and goalkeeper-I.csv; with `append`, the rows
+// of a later phase of the iteration after those of the file.
+void LeagueRun::write_progress(int iteration, const std::vector<std::string>& csv, bool append) {
   const std::string folder = fmt::format("iter-{}/progress", iteration);
   fs::create_directories(path(folder));
   const int n = cfg_.ensemble;
-  for (int k = 0; k < 2 * n; ++k) {
+  for (int k = 0; k < int(csv.size()); ++k) {
     const Role role = k < n ? Role::striker : Role::goalkeeper;
-    write_text_atomic(path(fmt::format("{}/{}-{}.csv", folder, role_name(role), k < n ? k : k - n)),
-                      csv[size_t(k)]);
+    const std::string file =
+        path(fmt::format("{}/{}-{}.csv", folder, role_name(role), k < n ? k : k - n));
+    std::string text;
+    if (append) {
+      const std::vector<uint8_t> rows = read_file_bytes(file);
+      text.assign(rows.begin(), rows.end());
+    }
+    write_text_atomic(file, text + csv[size_t(k)]);
   }
 }
 

@@ -23,10 +23,25 @@
 #include "rl/league/exchange.h"
 #include "rl/league/league.h"
 #include "rl/league/tournament.h"
+#include "rl/nets/seeds.h"
 #include "rl/search/demonstrations.h"
 #include "rl/train/learner.h"
 
 namespace foos {
+
+// A training phase of the league (LeagueRun::train): which of the batch's learners train, and
+// how the phase is told apart from the others of its iteration.
+struct TrainPhase {
+  // the first `learners` of the batch's 2n (strikers first): n trains the strikers alone
+  int learners = 0;
+  // the seeds of the phase's batch and of its frozen opponents (derive_seed(league seed,
+  // use, iteration) and (..., iteration 1000 + match)); an iteration's by default
+  SeedUse batch_seed = SeedUse::league_train, frozen_seed = SeedUse::league_frozen;
+  // its progress rows go after the iteration's (the learners' rollouts continue there)
+  bool append_progress = false;
+  std::string name = "train";   // the phase its progress shows
+  std::string fault = "train";  // its fault points: FAULT:ITERATION:ROLLOUT (faults.h)
+};
 
 class LeagueRun {
  public:
@@ -63,13 +78,17 @@ class LeagueRun {
   // `table`: the game the batch plays (null: the league's; the warm start may spawn in
   // front of the striker only); `ppo`: the learners' settings (null: the league's train;
   // the warm start's warm_start_train, whose keys leave the agents and the batch alone)
+  // `phase`: which learners train and how the phase is told apart (default: all of them,
+  // an iteration's or the warm start's common phase)
   bool train(int iteration, const std::vector<PolicySpec>& opponents, int rollouts,
-             const EnvConfig* table = nullptr, const TrainConfig* ppo = nullptr);
+             const EnvConfig* table = nullptr, const TrainConfig* ppo = nullptr,
+             const TrainPhase& phase = TrainPhase());
   std::vector<PolicySpec> chosen_opponents(const OpponentChoice& choice) const;
   Learners learners(int iteration, const std::vector<PolicySpec>& opponents, int b, int e,
-                    const TrainConfig* ppo) const;
+                    const TrainConfig* ppo, SeedUse frozen_seed) const;
+  // `learners`: how many of the 2n trained (the first); `append`: TrainPhase::append_progress
   void keep_trained(int iteration, const std::vector<PolicySpec>& opponents, const Learners& batch,
-                    std::vector<std::string>& csv, double samples_per_s);
+                    std::vector<std::string>& csv, double samples_per_s, int learners, bool append);
   // the warm start (warm_start.cpp): iteration 0's agents trained before the league
   bool warm_start();
   Demonstrations warm_start_demonstrations();
@@ -106,7 +125,8 @@ class LeagueRun {
   void write_ratings(const TournamentResult& r, const std::vector<std::string>& sn,
                      const std::vector<int>& si, const std::vector<std::string>& gn,
                      const std::vector<int>& gi);
-  void write_progress(int iteration, const std::vector<std::string>& csv);
+  // csv[k] for the first csv.size() learners; `append`: rows after the files' own
+  void write_progress(int iteration, const std::vector<std::string>& csv, bool append);
 
   bool root() const { return ranks_->root(); }
   bool stopped() const { return stop_ && stop_->load(); }

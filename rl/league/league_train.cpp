@@ -51,7 +51,8 @@ std::vector<PolicySpec> LeagueRun::chosen_opponents(const OpponentChoice& choice
 
 // This rank's learners (matches [b, e) of the whole batch), each against its opponent.
 LeagueRun::Learners LeagueRun::learners(int iteration, const std::vector<PolicySpec>& opponents,
-                                        int b, int e, const TrainConfig* ppo) const {
+                                        int b, int e, const TrainConfig* ppo,
+                                        SeedUse frozen_seed) const {
   const int n = cfg_.ensemble, E = cfg_.train.num_envs;
   const TrainConfig train = agent_train_config(Role::striker, "", ppo);
   Learners out;
@@ -61,9 +62,9 @@ LeagueRun::Learners LeagueRun::learners(int iteration, const std::vector<PolicyS
     const int i = k < n ? k : k - n;
     out.learners.push_back(
         std::make_unique<Learner>(ens_.agents[int(role)][size_t(i)], role, j, j * E, train));
-    out.opponents.push_back(make_policy(
-        opponents[size_t(k)], other(role), env_cfg_,
-        derive_seed(cfg_.seed, SeedUse::league_frozen, uint64_t(iteration) * 1000 + uint64_t(k))));
+    out.opponents.push_back(
+        make_policy(opponents[size_t(k)], other(role), env_cfg_,
+                    derive_seed(cfg_.seed, frozen_seed, uint64_t(iteration) * 1000 + uint64_t(k))));
     Match m(j * E, E);
     m.set(role, out.learners.back()->policy());
     m.set(other(role), out.opponents.back().get());
@@ -73,10 +74,10 @@ LeagueRun::Learners LeagueRun::learners(int iteration, const std::vector<PolicyS
 }
 
 bool LeagueRun::train(int iteration, const std::vector<PolicySpec>& opponents, int rollouts,
-                      const EnvConfig* table, const TrainConfig* ppo) {
-  const int n = cfg_.ensemble, E = cfg_.train.num_envs, T = cfg_.train.n_steps_per_env;
-  const int L = 2 * n;
-  report("train", iteration, L);
+                      const EnvConfig* table, const TrainConfig* ppo, const TrainPhase& phase) {
+  const int E = cfg_.train.num_envs, T = cfg_.train.n_steps_per_env;
+  const int L = phase.learners > 0 ? phase.learners : 2 * cfg_.ensemble;
+  report(phase.name, iteration, L);
   const auto [b, e] = ranks_->block(L);
   if (root() && progress_)
     if (const std::string s = ranks_->describe_split(L); !s.empty())
@@ -84,11 +85,11 @@ bool LeagueRun::train(int iteration, const std::vector<PolicySpec>& opponents, i
                  iteration, s);
   const auto train_start = Clock::now();
   const int M = e - b;
-  Learners batch = learners(iteration, opponents, b, e, ppo);
-  std::vector<std::string> csv(size_t(M), kProgressCsvHeader);
+  Learners batch = learners(iteration, opponents, b, e, ppo, phase.frozen_seed);
+  std::vector<std::string> csv(size_t(M), phase.append_progress ? "" : kProgressCsvHeader);
   if (M > 0) {
     BatchEnv env(table ? *table : env_cfg_, M * E,
-                 derive_seed(cfg_.seed, SeedUse::league_train, uint64_t(iteration)), cfg_.threads,
+                 derive_seed(cfg_.seed, phase.batch_seed, uint64_t(iteration)), cfg_.threads,
                  b * E);
     EpisodeRunner runner(env, batch.matches);
     runner.reset();
@@ -106,7 +107,7 @@ bool LeagueRun::train(int iteration, const std::vector<PolicySpec>& opponents, i
     };
     for (int rollout = 0; rollout < rollouts; ++rollout) {
       if (stopped()) return false;
-      fault_point(fmt::format("train:{}:{}", iteration, rollout), ranks_->rank());
+      fault_point(fmt::format("{}:{}:{}", phase.fault, iteration, rollout), ranks_->rank());
       slow_point(ranks_->rank());
       const CollectTiming ct = collection.rollout(T, each);
       const auto u0 = Clock::now();
@@ -126,13 +127,13 @@ bool LeagueRun::train(int iteration, const std::vector<PolicySpec>& opponents, i
       // progress counts the whole league's learners (the ranks train in lockstep)
       samples_done_ += int64_t(L) * T * E;
       timing_.samples += int64_t(L) * T * E;
-      report("train", iteration, L);
+      report(phase.name, iteration, L);
     }
   }
-  if (ranks_->distributed()) report("train results", iteration, L);
+  if (ranks_->distributed()) report(phase.name + " results", iteration, L);
   const double train_s = seconds_since(train_start);
   const double speed = M > 0 ? double(M) * rollouts * T * E / std::max(train_s, 1e-9) : 0.0;
-  keep_trained(iteration, opponents, batch, csv, speed);
+  keep_trained(iteration, opponents, batch, csv, speed, L, phase.append_progress);
   return true;
 }
 
@@ -140,8 +141,8 @@ bool LeagueRun::train(int iteration, const std::vector<PolicySpec>& opponents, i
 // rank 0 to every rank; saved with the opponents they trained against.
 void LeagueRun::keep_trained(int iteration, const std::vector<PolicySpec>& opponents,
                              const Learners& batch, std::vector<std::string>& csv,
-                             double samples_per_s) {
-  const int n = cfg_.ensemble, L = 2 * n;
+                             double samples_per_s, int L, bool append) {
+  const int n = cfg_.ensemble;
   std::vector<Agent> agents;
   std::vector<Role> roles;
   for (const auto& l : batch.learners) agents.push_back(l->agent()), roles.push_back(l->role());
@@ -149,11 +150,11 @@ void LeagueRun::keep_trained(int iteration, const std::vector<PolicySpec>& oppon
   for (int k = 0; k < L; ++k)
     ens_.agents[k < n ? int(Role::striker) : int(Role::goalkeeper)][size_t(k < n ? k : k - n)] =
         std::move(agents[size_t(k)]);
-  std::vector<std::string> opp[kNumRoles];
-  for (int k = 0; k < L; ++k)
+  std::vector<std::string> opp[kNumRoles];  // every agent's, trained in this phase or not
+  for (int k = 0; k < 2 * n; ++k)
     opp[k < n ? int(Role::striker) : int(Role::goalkeeper)].push_back(opponents[size_t(k)].name());
   save_agents(iteration, opp);
-  if (root()) write_progress(iteration, csv);
+  if (root()) write_progress(iteration, csv, append);
 }
 
 }  // namespace foos

@@ -13,7 +13,9 @@
 //                   opponent (the strikers against warm_start_striker_opponent, the
 //                   goalkeepers against warm_start_goalkeeper_opponent) in one batch, as an
 //                   iteration of the league does, on the league's spawns or, with
-//                   warm_start_game_spawns "striker", in front of the striker only
+//                   warm_start_game_spawns "striker", in front of the striker only; then
+//                   the strikers alone train warm_start_striker_extra_rollouts more, in a
+//                   batch of their own (its own seeds), their progress rows after the first
 // The result replaces iteration 0's agents; warm-start/report.json marks it done. Every
 // step is a function of the fresh agents and seeds derived from the league seed, so a
 // league stopped during its warm start does it again on resume with the same numbers.
@@ -127,6 +129,17 @@ bool LeagueRun::warm_start() {
   EnvConfig table = env_cfg_;
   if (cfg_.warm_start_game_spawns == "striker") table.table.game_spawns = GameSpawns::striker;
   if (!train(0, opponents, cfg_.warm_start_rollouts, &table, &warm)) return false;
+  if (cfg_.warm_start_striker_extra_rollouts > 0) {
+    TrainPhase strikers;
+    strikers.learners = n;  // the strikers come first in the batch
+    strikers.batch_seed = SeedUse::league_extra_train;
+    strikers.frozen_seed = SeedUse::league_extra_frozen;
+    strikers.append_progress = true;
+    strikers.name = "warm start: strikers";
+    strikers.fault = "strikers";
+    if (!train(0, opponents, cfg_.warm_start_striker_extra_rollouts, &table, &warm, strikers))
+      return false;
+  }
   if (!root()) return true;
   save_league(0, nullptr, nullptr);
   int64_t episodes = int64_t(demos.episodes.size());
@@ -138,6 +151,7 @@ bool LeagueRun::warm_start() {
                       {"train", nlohmann::json::parse(cfg_.warm_start_train)},
                       {"clones", clones},
                       {"rollouts", cfg_.warm_start_rollouts},
+                      {"striker_extra_rollouts", cfg_.warm_start_striker_extra_rollouts},
                       {"striker_opponent", keeper.name()},
                       {"goalkeeper_opponent", striker.name()},
                       {"search_s", search_s},

@@ -26,6 +26,8 @@ enum class SeedUse {
   league_frozen,         // the frozen opponent of match `index` (iteration 1000 + match)
   league_plan,           // the warm start's spawns and search
   league_clone,          // the warm start's cloning of striker `index`
+  league_extra_train,    // the batch of the warm start's strikers' extra rollouts
+  league_extra_frozen,   // their frozen opponent of match `index` (as league_frozen)
 };
 
 // SplitMix64's finaliser (Steele, Lea, Flood 2014).
@@ -79,6 +81,10 @@ inline uint64_t derive_seed(uint64_t seed, SeedUse use, uint64_t index = 0) {
       return league(6);
     case SeedUse::league_clone:
       return league(7);
+    case SeedUse::league_extra_train:
+      return league(8);
+    case SeedUse::league_extra_frozen:
+      return league(9);
   }
   return seed;
 }

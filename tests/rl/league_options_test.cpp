@@ -10,6 +10,7 @@
 #include <fstream>
 #include <map>
 #include <nlohmann/json.hpp>
+#include <sstream>
 #include <string>
 
 #include <fmt/format.h>
@@ -104,6 +105,69 @@ TEST(LeagueOptions, AWarmStartedLeagueResumesFromAKillInItsWarmStart) {
   test::expect_same_league(whole, killed);
 }
 
+// warm_start_striker_extra_rollouts: after the rollouts every agent trains, the strikers
+// alone train more, in a batch of their own. The goalkeepers are those of the league without
+// them, byte for byte; the strikers' first rows of progress are too, and theirs go on after
+// them; a kill during the extra rollouts resumes to the files of an uninterrupted league.
+TEST(LeagueOptions, TheStrikersExtraRolloutsLeaveTheKeepersAsTheyWere) {
+  const fs::path cfg = fresh_config("warm.json", kWarm);
+  const fs::path base = cfg.parent_path();
+  nlohmann::json j = nlohmann::json::parse(kWarm);
+  j["warm_start_striker_extra_rollouts"] = 2;
+  std::ofstream(base / "extra.json") << j.dump();
+  const fs::path plain = base / "plain", extra = base / "extra", killed = base / "killed";
+  test::FoosRun c = run("league --config " + cfg.string() + " --out " + plain.string());
+  ASSERT_EQ(c.rc, 0) << c.out;
+  c = run("league --config " + (base / "extra.json").string() + " --out " + extra.string());
+  ASSERT_EQ(c.rc, 0) << c.out;
+  EXPECT_THAT(c.out, HasSubstr("warm start: strikers"));
+  for (int i = 0; i < 2; ++i) {
+    const std::string g = fmt::format("iter-0/goalkeepers/goalkeeper-{}.ckpt", i);
+    const std::string s = fmt::format("iter-0/strikers/striker-{}.ckpt", i);
+    EXPECT_TRUE(test::read_file_text(plain / g) == test::read_file_text(extra / g)) << g;
+    EXPECT_FALSE(test::read_file_text(plain / s) == test::read_file_text(extra / s)) << s;
+    EXPECT_EQ(load_agent_checkpoint((extra / s).string()).rollouts, 5) << "3 + 2 rollouts";
+  }
+  auto lines = [](const fs::path& p) {
+    std::vector<std::string> out;
+    std::istringstream in(test::read_file_text(p));
+    for (std::string l; std::getline(in, l);) out.push_back(l);
+    return out;
+  };
+  const auto first = lines(plain / "iter-0/progress/striker-0.csv");
+  const auto both = lines(extra / "iter-0/progress/striker-0.csv");
+  ASSERT_EQ(first.size(), 1u + 3u) << "the header and 3 rollouts";
+  ASSERT_EQ(both.size(), 1u + 3u + 2u);
+  // every column but the timings (wall_s second, and time/fps, sim_s, inference_s, update_s
+  // last)
+  auto numbers = [](const std::string& row) {
+    std::vector<std::string> f;
+    std::istringstream in(row);
+    for (std::string x; std::getline(in, x, ',');) f.push_back(x);
+    f.erase(f.end() - 4, f.end());
+    f.erase(f.begin() + 1);
+    return f;
+  };
+  for (size_t r = 0; r < first.size(); ++r)
+    EXPECT_EQ(numbers(both[r]), numbers(first[r])) << "row " << r;
+  EXPECT_EQ(both.back().substr(0, both.back().find(',')), std::to_string(5 * 8 * 32))
+      << "the samples go on";
+  EXPECT_EQ(lines(extra / "iter-0/progress/goalkeeper-1.csv").size(), 1u + 3u);
+  const nlohmann::json w = read_json(extra / "warm-start/report.json");
+  EXPECT_EQ(w["rollouts"], 3);
+  EXPECT_EQ(w["striker_extra_rollouts"], 2);
+  EXPECT_THAT(test::read_file_text(extra / "report.html"),
+              HasSubstr("the strikers' extra training"));
+  c = run(
+      "league --no-report --config " + (base / "extra.json").string() + " --out " + killed.string(),
+      "FOOS_LEAGUE_KILL_AT=strikers:0:1");
+  EXPECT_TRUE(c.killed) << c.out;
+  EXPECT_FALSE(fs::exists(killed / "warm-start/report.json"));
+  c = run("league --no-report --resume " + killed.string());
+  ASSERT_EQ(c.rc, 0) << c.out;
+  test::expect_same_league(extra, killed);
+}
+
 // A league from another's warm start: --warm-start-from copies its iteration 0 and goes on
 // with iteration 1 as the league itself did, to the byte; keys of the iterations may change,
 // and so may a train key the warm start overrides; a key the warm start depends on may not,
@@ -144,6 +208,8 @@ TEST(LeagueOptions, ALeagueFromAnothersWarmStartGoesOnAsItDid) {
   // keys the warm start depends on: of the league config, of train, of warm_start_train
   for (const auto& [keys, named] : std::vector<std::pair<nlohmann::json, std::string>>{
            {{{"warm_start_rollouts", 4}}, "key 'warm_start_rollouts' is 3 there and 4"},
+           {{{"warm_start_striker_extra_rollouts", 1}},
+            "key 'warm_start_striker_extra_rollouts' is 0 there and 1"},
            {{{"seed", 2}}, "key 'seed' is 1 there and 2"},
            {{{"train", {{"learning_rate", 0.002}}}}, "key 'train.learning_rate' (the warm start"},
            {{{"warm_start_train", {{"n_epochs", 3}, {"ent_coef", 0.001}}}},
