@@ -140,6 +140,20 @@ TEST(League, TheExampleConfigIsValid) {
   EXPECT_EQ(z.train.ent_coef, 0.01);
   EXPECT_EQ(z.train.sil_updates, q.train.sil_updates) << "train's other keys stay quick's";
   EXPECT_EQ(z.warm_start_rollouts, q.warm_start_rollouts);
+  // the strikers' longer warm start, with every game in front of the striker
+  EXPECT_EQ(q.warm_start_striker_extra_rollouts, 0);
+  const LeagueConfig l =
+      load_league_config(std::string(FOOS_SOURCE_DIR) + "/examples/league-long-strikers.json", q);
+  validate(l, "examples/league-long-strikers.json");
+  EXPECT_EQ(l.warm_start_striker_extra_rollouts, 957);
+  EXPECT_EQ(l.warm_start_rollouts + l.warm_start_striker_extra_rollouts, 1221)
+      << "10 M samples per striker, as the strikers trained alone";
+  const EnvConfig game = league_env_config(l), quick_game = league_env_config(q);
+  EXPECT_EQ(game.table.game_spawns, GameSpawns::striker);
+  EXPECT_EQ(quick_game.table.game_spawns, GameSpawns::alternate);
+  EXPECT_EQ(game.table.possession_limit, quick_game.table.possession_limit)
+      << "quick's other rules stay";
+  EXPECT_EQ(game.reward.striker_foul, quick_game.reward.striker_foul);
 }
 
 TEST(League, BadConfigsNameTheKey) {
