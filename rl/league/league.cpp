@@ -489,10 +489,8 @@ LeagueTiming LeagueRun::run(bool resume) {
            ? int64_t(cfg_.ensemble) * cfg_.train.rollout_transitions() * warm_start_rollouts(cfg_)
            : 0);
   if (cfg_.warm_start && !st.warm_done && st.done == 0) {
-    // from the fresh agents, whatever a warm start stopped half way left in iter-0/
-    for (Role role : {Role::striker, Role::goalkeeper})
-      for (int i = 0; i < cfg_.ensemble; ++i)
-        ens_.agents[int(role)][size_t(i)] = fresh_agent(role, i);
+    // from the fresh agents (start(): whatever a warm start stopped half way left in
+    // iter-0/ is not read)
     if (!warm_start() || stopped()) return timing_;
   }
   for (int k = st.done + 1; k <= cfg_.iterations; ++k) {
