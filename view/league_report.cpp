@@ -176,11 +176,19 @@ std::string round_robin_sweeps(const fs::path& dir, int N) {
     if (k <= N && fs::exists(dir / fmt::format("iter-{}/opponents.json", k))) {
       const json o = read_json(dir / fmt::format("iter-{}/opponents.json", k));
       // by name: with the opponent pool an index counts the pool's candidates, not the matrix
+      // an agent's k strongest opponents (strongest_opponents) as "(a and b)"; older
+      // folders name only the one
+      auto names = [](const json& a) {
+        if (!a.contains("opponents") || a.at("opponents").size() < 2)
+          return a.at("opponent").get<std::string>();
+        std::string all;
+        for (const auto& n : a.at("opponents"))
+          all += (all.empty() ? "(" : " and ") + n.get<std::string>();
+        return all + ")";
+      };
       std::string strikers, keepers;
-      for (const auto& a : o.at("strikers"))
-        strikers += (strikers.empty() ? "" : ", ") + a.at("opponent").get<std::string>();
-      for (const auto& a : o.at("goalkeepers"))
-        keepers += (keepers.empty() ? "" : ", ") + a.at("opponent").get<std::string>();
+      for (const auto& a : o.at("strikers")) strikers += (strikers.empty() ? "" : ", ") + names(a);
+      for (const auto& a : o.at("goalkeepers")) keepers += (keepers.empty() ? "" : ", ") + names(a);
       body += "<p>Chosen opponents: the strikers in turn train against " + html_escape(strikers) +
               "; the goalkeepers against " + html_escape(keepers) + ".</p>";
     }

@@ -50,6 +50,12 @@ ConfigSchema<L> make_league_schema() {
             "side's current agents) or `history` (also every earlier iteration's agents, the "
             "`tracker` striker and the `idle` and `tracker` goalkeepers: what an iteration "
             "learned against older play is not forgotten; docs/league.md)")
+      .integer("strongest_opponents", &L::strongest_opponents, Range::in(1, 64),
+               "k: each learner trains against the k strongest opponents the sweep found for "
+               "it in the pool, one per environment in turn (then the opponent mix's scripted "
+               "players): a striker's environment i plays [1st, 2nd, idle, tracker][i mod 4] "
+               "with k = 2 and `idle+tracker`; 1: the strongest alone (the paper); at most "
+               "`ensemble`")
       .text("striker_opponent_mix", &L::striker_opponent_mix, {},
             "scripted goalkeepers that share every striker's training environments with its "
             "chosen opponent, one per environment in turn: `idle+tracker` makes environment i "
@@ -192,6 +198,10 @@ void validate(const LeagueConfig& c, const std::string& source) {
   };
   need(int64_t(c.ensemble) * 2 * c.train.num_envs <= (1 << 22), "train.num_envs",
        "2 x ensemble x num_envs environments must fit one batch (<= 4194304)");
+  need(c.strongest_opponents <= c.ensemble, "strongest_opponents",
+       fmt::format("{} exceeds the ensemble's {}: a pool may hold no more candidates than "
+                   "that; use at most {}",
+                   c.strongest_opponents, c.ensemble, c.ensemble));
   try {
     TrainConfig t = c.train;
     t.role = "striker";

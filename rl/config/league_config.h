@@ -35,6 +35,11 @@ struct LeagueConfig {
   // ensemble) or "history" (also every earlier iteration's agents and the scripted ones, the
   // tracker striker and the idle and tracker goalkeepers), against forgetting.
   std::string opponent_pool = "ensemble";
+  // k: each learner trains against the k strongest opponents the sweep finds for it (from
+  // the pool above), one per environment in turn before the opponent mix's scripted players;
+  // 1 is the paper's single strongest opponent. At most the ensemble's n, so that every
+  // pool has k candidates.
+  int strongest_opponents = 1;
   // Scripted players that share each learner's training environments with its chosen
   // opponent, one per environment in turn ("" none): "idle+tracker" makes a striker's
   // environment i play [chosen, idle, tracker][i % 3] (rl/agents/policy.h, MixedPolicy).

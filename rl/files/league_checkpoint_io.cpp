@@ -65,8 +65,12 @@ void validate(const LeagueCheckpoint& l, const std::string& source, Side side) {
         fail(source, fmt::format("{}[{}] = {} is not a rate in [0, 1]", name, i, (*v)[i]), side);
   auto check_opponents = [&](const std::vector<int32_t>& o, size_t n_self, size_t n_other,
                              const char* name) {
-    if (!o.empty() && o.size() != n_self)
-      fail(source, fmt::format("{} has {} entries, expected {}", name, o.size(), n_self), side);
+    // k per member (the league's strongest_opponents), the strongest first
+    if (n_self > 0 && o.size() % n_self != 0)
+      fail(source,
+           fmt::format("{} has {} entries, expected k per member of the {} (a multiple of {})",
+                       name, o.size(), n_self, n_self),
+           side);
     for (size_t i = 0; i < o.size(); ++i)
       if (o[i] < 0 || static_cast<size_t>(o[i]) >= n_other)
         fail(source, fmt::format("{}[{}] = {} is not an index in [0, {})", name, i, o[i], n_other),

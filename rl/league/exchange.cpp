@@ -25,14 +25,14 @@ EpisodeTally get_tally(ByteReader& r) {
   return t;
 }
 
-void put(ByteWriter& w, const OpponentChoice& c, int n) {
-  for (int i = 0; i < n; ++i)
+void put(ByteWriter& w, const OpponentChoice& c, int entries) {
+  for (int i = 0; i < entries; ++i)
     w.u64(uint64_t(c.striker_opponents[size_t(i)])),
         w.u64(uint64_t(c.goalkeeper_opponents[size_t(i)]));
 }
-OpponentChoice get_choice(ByteReader& in, int n) {
+OpponentChoice get_choice(ByteReader& in, int entries) {
   OpponentChoice c;
-  for (int i = 0; i < n; ++i)
+  for (int i = 0; i < entries; ++i)
     c.striker_opponents.push_back(int(in.u64())), c.goalkeeper_opponents.push_back(int(in.u64()));
   return c;
 }
@@ -104,12 +104,12 @@ class RanksExchange : public LeagueExchange {
     }
   }
 
-  OpponentChoice share_choice(const OpponentChoice& c, int n) override {
+  OpponentChoice share_choice(const OpponentChoice& c, int entries) override {
     ByteWriter w;
-    if (root()) put(w, c, n);
+    if (root()) put(w, c, entries);
     world_.broadcast(w.out());
     ByteReader in(w.out(), "the chosen opponents from rank 0");
-    return get_choice(in, n);
+    return get_choice(in, entries);
   }
 
   void gather_sweep(TournamentResult& r, const std::vector<std::pair<int, int>>& split,

@@ -60,8 +60,8 @@ class LeagueExchange {
   // Rank 0's resume state and ensemble for every rank.
   virtual void share_state(LeagueState& /*state*/, Ensemble& /*ensemble*/, int /*n*/,
                            const AgentCodec& /*codec*/) {}
-  // Rank 0's choice of opponents for every rank.
-  virtual OpponentChoice share_choice(const OpponentChoice& c, int /*n*/) { return c; }
+  // Rank 0's choice of opponents for every rank (`entries` per side: n k).
+  virtual OpponentChoice share_choice(const OpponentChoice& c, int /*entries*/) { return c; }
   // The tallies of every rank's block of the sweep's pairs, on rank 0 (`r` holds this
   // rank's block; the other ranks keep the result's shape and no pairs).
   virtual void gather_sweep(TournamentResult& /*r*/, const std::vector<std::pair<int, int>>&,

@@ -265,9 +265,10 @@ OpponentChoice LeagueRun::select_from_pool(int k) {
       for (int j = 0; j < G; ++j) m[size_t(i) * G + j] = va[size_t(i) * G + j];
     for (int i = n; i < S; ++i)
       for (int j = 0; j < n; ++j) m[size_t(i) * G + j] = vb[size_t(i - n) * n + j];
-    c = strongest_opponents(m, S, G);
-    c.striker_opponents.resize(size_t(n));
-    c.goalkeeper_opponents.resize(size_t(n));
+    c = strongest_opponents(m, S, G, cfg_.strongest_opponents);
+    // the ensemble's choices (the pool's own agents train no more)
+    c.striker_opponents.resize(size_t(n) * size_t(cfg_.strongest_opponents));
+    c.goalkeeper_opponents.resize(size_t(n) * size_t(cfg_.strongest_opponents));
     own = a;
     own.goalkeepers = n;
     own.pairs.clear();
@@ -301,7 +302,7 @@ OpponentChoice LeagueRun::select_from_pool(int k) {
     write_text_atomic(path(fmt::format("iter-{}/pool.json", k)), pool.dump(2) + "\n");
     write_opponents(k, c);
   }
-  c = ranks_->share_choice(c, n);
+  c = ranks_->share_choice(c, n * cfg_.strongest_opponents);
   fault_point(fmt::format("sweep:{}", k), ranks_->rank());
   if (root()) save_league(k - 1, &own, &c);
   return c;
@@ -316,12 +317,12 @@ OpponentChoice LeagueRun::select(int k) {
       sweep(k, "sweep", cfg_.episodes_per_pair, frozen(Role::striker), frozen(Role::goalkeeper));
   OpponentChoice c;
   if (root()) {
-    c = strongest_opponents(selection_matrix(r), n, n);
+    c = strongest_opponents(selection_matrix(r), n, n, cfg_.strongest_opponents);
     write_matrix(fmt::format("iter-{}", k), k, r, ens_.paths[int(Role::striker)],
                  ens_.paths[int(Role::goalkeeper)]);
     write_opponents(k, c);
   }
-  c = ranks_->share_choice(c, n);
+  c = ranks_->share_choice(c, n * cfg_.strongest_opponents);
   fault_point(fmt::format("sweep:{}", k), ranks_->rank());
   if (root()) save_league(k - 1, &r, &c);
   return c;
@@ -365,10 +366,15 @@ LeagueState LeagueRun::start(bool resume) {
       st.swept = OpponentChoice{l.striker_opponents, l.goalkeeper_opponents};
       resumed_candidates_[int(Role::goalkeeper)] = l.striker_candidates;
       resumed_candidates_[int(Role::striker)] = l.goalkeeper_candidates;
-      if (int(st.swept->striker_opponents.size()) != n ||
-          int(st.swept->goalkeeper_opponents.size()) != n)
-        throw CheckpointError(
-            fmt::format("{}: its chosen opponents do not match the ensemble", league_file()));
+      const int entries = n * cfg_.strongest_opponents;
+      if (int(st.swept->striker_opponents.size()) != entries ||
+          int(st.swept->goalkeeper_opponents.size()) != entries)
+        throw CheckpointError(fmt::format(
+            "{}: its chosen opponents ({} and {} entries) do not match the ensemble: {} "
+            "agents x strongest_opponents {} = {} per side; resume with the config the league "
+            "was run with",
+            league_file(), st.swept->striker_opponents.size(),
+            st.swept->goalkeeper_opponents.size(), n, cfg_.strongest_opponents, entries));
     }
     st.final_done = fs::exists(path("final/matrix.json"));
     st.cross_done = fs::exists(path("cross/ratings.json"));

@@ -127,16 +127,20 @@ void LeagueRun::write_matrix(const std::string& folder, int iteration, const Tou
 void LeagueRun::write_opponents(int iteration, const OpponentChoice& c) {
   const auto& sp = ens_.paths[int(Role::striker)];
   const auto& gp = ens_.paths[int(Role::goalkeeper)];
+  const size_t k = size_t(cfg_.strongest_opponents);
   json o;
   o["striker_opponents"] = c.striker_opponents;
   o["goalkeeper_opponents"] = c.goalkeeper_opponents;
+  o["strongest_opponents"] = k;
+  // agent i's k opponents, the strongest first ("opponent": the strongest)
+  auto entry = [&](const std::string& agent, Role opp, const std::vector<int>& index, int i) {
+    json names = json::array();
+    for (size_t r = 0; r < k; ++r) names.push_back(candidate_name(opp, index[size_t(i) * k + r]));
+    return json{{"agent", agent}, {"opponent", names[0]}, {"opponents", names}};
+  };
   for (int i = 0; i < cfg_.ensemble; ++i) {
-    o["strikers"].push_back(
-        {{"agent", sp[size_t(i)]},
-         {"opponent", candidate_name(Role::goalkeeper, c.striker_opponents[size_t(i)])}});
-    o["goalkeepers"].push_back(
-        {{"agent", gp[size_t(i)]},
-         {"opponent", candidate_name(Role::striker, c.goalkeeper_opponents[size_t(i)])}});
+    o["strikers"].push_back(entry(sp[size_t(i)], Role::goalkeeper, c.striker_opponents, i));
+    o["goalkeepers"].push_back(entry(gp[size_t(i)], Role::striker, c.goalkeeper_opponents, i));
   }
   write_text_atomic(path(fmt::format("iter-{}/opponents.json", iteration)), o.dump(2) + "\n");
 }

@@ -21,10 +21,12 @@
 
 namespace foos {
 
-// Every learner's opponent as it entered the iteration, frozen (sampled unless
-// opponent_deterministic), strikers' first; with an opponent mix, the chosen opponent and
-// the mix's scripted players in turn over the learner's environments.
+// Every learner's opponents as they entered the iteration, frozen (sampled unless
+// opponent_deterministic), strikers' first: its k strongest (strongest_opponents) and the
+// opponent mix's scripted players, one per environment in turn over the learner's
+// environments; the strongest alone when k = 1 and no mix.
 std::vector<PolicySpec> LeagueRun::chosen_opponents(const OpponentChoice& choice) const {
+  const int k = cfg_.strongest_opponents;
   std::vector<PolicySpec> out;
   for (Role role : {Role::striker, Role::goalkeeper}) {
     const Role opp = other(role);
@@ -32,18 +34,17 @@ std::vector<PolicySpec> LeagueRun::chosen_opponents(const OpponentChoice& choice
         role == Role::striker ? choice.striker_opponents : choice.goalkeeper_opponents;
     const std::string& mix =
         role == Role::striker ? cfg_.striker_opponent_mix : cfg_.goalkeeper_opponent_mix;
-    for (int o : index) {
-      PolicySpec chosen = candidate_spec(opp, o);
-      if (mix.empty()) {
-        out.push_back(std::move(chosen));
-        continue;
+    for (size_t a = 0; a + size_t(k) <= index.size(); a += size_t(k)) {
+      std::vector<PolicySpec> parts;
+      for (int r = 0; r < k; ++r) parts.push_back(candidate_spec(opp, index[a + size_t(r)]));
+      if (!mix.empty()) {
+        // scripted names only (validated with the config), never a file of that name
+        std::vector<ScriptedKind> extra = scripted_mix_from_name(mix);
+        if (extra.empty()) extra = {scripted_kind_from_name(mix)};
+        for (ScriptedKind kind : extra) parts.push_back(scripted_policy_spec(kind));
       }
-      std::vector<PolicySpec> parts{std::move(chosen)};
-      // scripted names only (validated with the config), never a file of that name
-      std::vector<ScriptedKind> extra = scripted_mix_from_name(mix);
-      if (extra.empty()) extra = {scripted_kind_from_name(mix)};
-      for (ScriptedKind k : extra) parts.push_back(scripted_policy_spec(k));
-      out.push_back(mixture_policy_spec(std::move(parts)));
+      out.push_back(parts.size() == 1 ? std::move(parts.front())
+                                      : mixture_policy_spec(std::move(parts)));
     }
   }
   return out;

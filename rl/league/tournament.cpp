@@ -2,8 +2,10 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <chrono>
 #include <memory>
+#include <numeric>
 #include <stdexcept>
 #include <tuple>
 
@@ -217,26 +219,30 @@ TournamentResult run_tournament_slice(const EnvConfig& cfg, const std::vector<Po
 }
 
 OpponentChoice strongest_opponents(const std::vector<double>& striker_return, int strikers,
-                                   int goalkeepers) {
+                                   int goalkeepers, int k) {
   if (strikers < 1 || goalkeepers < 1 ||
       striker_return.size() != size_t(strikers) * size_t(goalkeepers))
     throw std::invalid_argument(
         fmt::format("strongest_opponents: a {} x {} matrix needs {} entries, got {}", strikers,
                     goalkeepers, size_t(strikers) * size_t(goalkeepers), striker_return.size()));
+  if (k < 1 || k > strikers || k > goalkeepers)
+    throw std::invalid_argument(fmt::format("strongest_opponents: k = {} is not in [1, {}]", k,
+                                            std::min(strikers, goalkeepers)));
   auto at = [&](int i, int j) { return striker_return[size_t(i) * goalkeepers + j]; };
+  // the first k of `count` candidates in the order `before` (stable: ties keep the lower index)
+  auto first_k = [k](int count, const auto& before, std::vector<int>& out) {
+    std::vector<int> order(static_cast<size_t>(count));
+    std::iota(order.begin(), order.end(), 0);
+    std::stable_sort(order.begin(), order.end(), before);
+    out.insert(out.end(), order.begin(), order.begin() + k);
+  };
   OpponentChoice c;
-  for (int i = 0; i < strikers; ++i) {
-    int best = 0;
-    for (int j = 1; j < goalkeepers; ++j)
-      if (at(i, j) < at(i, best)) best = j;  // strict: ties keep the lowest index
-    c.striker_opponents.push_back(best);
-  }
-  for (int j = 0; j < goalkeepers; ++j) {
-    int best = 0;
-    for (int i = 1; i < strikers; ++i)
-      if (at(i, j) > at(best, j)) best = i;
-    c.goalkeeper_opponents.push_back(best);
-  }
+  for (int i = 0; i < strikers; ++i)
+    first_k(
+        goalkeepers, [&](int a, int b) { return at(i, a) < at(i, b); }, c.striker_opponents);
+  for (int j = 0; j < goalkeepers; ++j)
+    first_k(
+        strikers, [&](int a, int b) { return at(a, j) > at(b, j); }, c.goalkeeper_opponents);
   return c;
 }
 

@@ -97,15 +97,17 @@ TournamentResult run_named_tournament(EnvConfig cfg, const std::vector<std::stri
 nlohmann::json tournament_json(const TournamentResult& r, const std::vector<std::string>& strikers,
                                const std::vector<std::string>& goalkeepers);
 
-// Every agent's strongest opponent: the one it did worst against. Striker i trains against
-// the goalkeeper of the lowest striker return in row i; goalkeeper j against the striker of
-// the highest striker return in column j (the goalkeeper's lowest). Ties go to the lowest
-// index.
+// Every agent's k strongest opponents: those it did worst against, the strongest first.
+// Striker i trains against the goalkeepers of the k lowest striker returns in row i;
+// goalkeeper j against the strikers of the k highest striker returns in column j (the
+// goalkeeper's lowest). Ties go to the lowest index. Agent a's opponents are entries
+// [a k, (a + 1) k) of its side's list: with k = 1, one index per agent (the paper).
 struct OpponentChoice {
-  std::vector<int> striker_opponents;     // per striker: a goalkeeper index
-  std::vector<int> goalkeeper_opponents;  // per goalkeeper: a striker index
+  std::vector<int> striker_opponents;     // per striker: k goalkeeper indices
+  std::vector<int> goalkeeper_opponents;  // per goalkeeper: k striker indices
 };
+// k <= goalkeepers and k <= strikers, else std::invalid_argument
 OpponentChoice strongest_opponents(const std::vector<double>& striker_return, int strikers,
-                                   int goalkeepers);
+                                   int goalkeepers, int k = 1);
 
 }  // namespace foos

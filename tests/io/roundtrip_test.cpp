@@ -235,6 +235,13 @@ TEST(LeagueCheckpointIo, SaveRefusesInconsistentLeagues) {
     expect_refused(d, "striker_opponents[2] = 3 is not an index in [0, 3)");
   }
   {
+    auto d = l;  // k opponents per member: a multiple of the 4 strikers
+    d.striker_opponents.push_back(0);
+    expect_refused(d, "striker_opponents has 5 entries, expected k per member of the 4");
+    d.striker_opponents.insert(d.striker_opponents.end(), {1, 2, 0});  // k = 2
+    serialize_league_checkpoint(d);
+  }
+  {
     auto d = l;
     d.behind_striker_rate[0] = 1.5;
     expect_refused(d, "behind_striker_rate[0] = 1.5 is not a rate in [0, 1]");

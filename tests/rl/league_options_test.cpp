@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -424,6 +425,87 @@ TEST(LeagueOptions, ThePoolOffersEveryEarlierIterationAndResumes) {
     ASSERT_EQ(c.rc, 0) << at << ": " << c.out;
     test::expect_same_league(whole, killed);
   }
+}
+
+// The k strongest opponents: each learner's k worst results in the pool's sweep, the
+// strongest first, share its environments with the opponent mix; resumed from a kill in the
+// training as if uninterrupted.
+TEST(LeagueOptions, EachLearnerTrainsAgainstItsKStrongestOpponents) {
+  const fs::path cfg =
+      fresh_config("top2.json", R"({"ensemble": 2, "iterations": 2, "rollouts_per_iteration": 2,
+    "episodes_per_pair": 8, "cross_episodes_per_pair": 2, "warm_start": false,
+    "selection": "event_return", "opponent_pool": "history", "strongest_opponents": 2,
+    "striker_opponent_mix": "idle+tracker", "goalkeeper_opponent_mix": "tracker",
+    )" + std::string(kTinyTrain) + "}");
+  const fs::path base = cfg.parent_path();
+  const fs::path whole = base / "whole";
+  test::FoosRun c = run("league --no-report --config " + cfg.string() + " --out " + whole.string());
+  ASSERT_EQ(c.rc, 0) << c.out;
+  // candidates in the order the selection ranks them: lower first for a striker's keepers
+  // (ascending), higher first for a keeper's strikers; ties keep the lower index
+  auto ranked = [](const nlohmann::json& values, bool ascending) {
+    std::vector<size_t> order(values.size());
+    for (size_t j = 0; j < order.size(); ++j) order[j] = j;
+    std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) {
+      const double va = values[a]["selection"], vb = values[b]["selection"];
+      return ascending ? va < vb : va > vb;
+    });
+    return order;
+  };
+  for (int k = 1; k <= 2; ++k) {
+    const nlohmann::json pool = read_json(whole / fmt::format("iter-{}/pool.json", k));
+    const nlohmann::json o = read_json(whole / fmt::format("iter-{}/opponents.json", k));
+    EXPECT_EQ(o["strongest_opponents"], 2);
+    ASSERT_EQ(o["striker_opponents"].size(), 4u);
+    ASSERT_EQ(o["goalkeeper_opponents"].size(), 4u);
+    for (size_t i = 0; i < 2; ++i) {
+      const auto sr = ranked(pool["ensemble_strikers_vs_every_goalkeeper"][i], true);
+      const auto gr = ranked(pool["every_striker_vs_ensemble_goalkeepers"][i], false);
+      for (size_t r = 0; r < 2; ++r) {
+        EXPECT_EQ(o["striker_opponents"][2 * i + r].get<size_t>(), sr[r]) << k << " " << i;
+        EXPECT_EQ(o["strikers"][i]["opponents"][r], pool["goalkeepers"][sr[r]]);
+        EXPECT_EQ(o["goalkeeper_opponents"][2 * i + r].get<size_t>(), gr[r]) << k << " " << i;
+        EXPECT_EQ(o["goalkeepers"][i]["opponents"][r], pool["strikers"][gr[r]]);
+      }
+      EXPECT_EQ(o["strikers"][i]["opponent"], o["strikers"][i]["opponents"][0]);
+      EXPECT_NE(sr[0], sr[1]);
+      // the agent trained against both, then the mix's scripted players, one environment each
+      for (Role role : {Role::striker, Role::goalkeeper}) {
+        const char* side = role == Role::striker ? "strikers" : "goalkeepers";
+        const std::string file = (whole / league_agent_path(k, role, int(i))).string();
+        const nlohmann::json t =
+            nlohmann::json::parse(load_agent_checkpoint(file).train_config_json);
+        const std::string first = o[side][i]["opponents"][0], second = o[side][i]["opponents"][1];
+        EXPECT_EQ(t["opponent"],
+                  first + "+" + second + (role == Role::striker ? "+idle+tracker" : "+tracker"))
+            << file;
+      }
+    }
+  }
+  const fs::path killed = base / "killed";
+  c = run("league --no-report --config " + cfg.string() + " --out " + killed.string(),
+          "FOOS_LEAGUE_KILL_AT=train:2:1");
+  ASSERT_TRUE(c.killed) << c.out;
+  {
+    // resumed with another k, the recorded choice does not fit: refused, naming the key
+    const fs::path changed = base / "changed";
+    fs::copy(killed, changed, fs::copy_options::recursive);
+    nlohmann::json j = read_json(changed / "config.json");
+    j["strongest_opponents"] = 1;
+    std::ofstream(changed / "config.json") << j.dump(2) << "\n";
+    c = run("league --no-report --resume " + changed.string());
+    EXPECT_NE(c.rc, 0);
+    EXPECT_THAT(c.out, HasSubstr("x strongest_opponents 1 = 2 per side"));
+  }
+  c = run("league --no-report --resume " + killed.string());
+  ASSERT_EQ(c.rc, 0) << c.out;
+  test::expect_same_league(whole, killed);
+  // more than the ensemble is refused, naming the key
+  std::ofstream(base / "bad.json") << R"({"ensemble": 2, "strongest_opponents": 3})";
+  c = run("league --no-report --config " + (base / "bad.json").string() + " --out " +
+          (base / "bad").string());
+  EXPECT_NE(c.rc, 0);
+  EXPECT_THAT(c.out, HasSubstr("key 'strongest_opponents': 3 exceeds the ensemble's 2"));
 }
 
 // An opponent mix: every learner's environments shared in turn between its chosen opponent

@@ -107,6 +107,17 @@ TEST(Tournament, StrongestOpponentIsTheWorstResultWithTiesToTheLowestIndex) {
   EXPECT_THAT(all_tied.striker_opponents, ElementsAre(0, 0));
   EXPECT_THAT(all_tied.goalkeeper_opponents, ElementsAre(0, 0));
   EXPECT_THROW(strongest_opponents(m, 2, 3), std::invalid_argument);
+  // the k strongest, strongest first: striker 0's row ties 1 and 2 (lower index first),
+  // then 0; goalkeeper 0's column: strikers 2 (0.9), 0 (0.5)
+  const OpponentChoice two = strongest_opponents(m, 3, 3, 2);
+  EXPECT_THAT(two.striker_opponents, ElementsAre(1, 2, 2, 0, 2, 1));
+  EXPECT_THAT(two.goalkeeper_opponents, ElementsAre(2, 0, 1, 2, 2, 0));
+  const OpponentChoice three = strongest_opponents(m, 3, 3, 3);
+  EXPECT_THAT(
+      std::vector<int>(three.striker_opponents.begin(), three.striker_opponents.begin() + 3),
+      ElementsAre(1, 2, 0));
+  EXPECT_THROW(strongest_opponents(m, 3, 3, 4), std::invalid_argument);
+  EXPECT_THROW(strongest_opponents(m, 3, 3, 0), std::invalid_argument);
 }
 
 TEST(Tournament, BadInputFailsClearly) {
