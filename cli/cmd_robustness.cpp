@@ -31,7 +31,12 @@ Registrar reg("", [](CLI::App& app) {
       "robustness",
       "Map an agent's goal or conceded rate over the table's parameters and the sensors "
       "(docs/sim-to-real.md)");
-  c->add_option("AGENT", o->agent, "The agent's checkpoint (foos train's agent.ckpt)")->required();
+  c->add_option("AGENT", o->agent,
+                "The agent's checkpoint (foos train's agent.ckpt), or a scripted policy "
+                "(tracker, idle, random, a mixture) with --role: what the physics alone does")
+      ->required();
+  c->add_option("--role", o->role, "The rod a scripted AGENT plays (a checkpoint knows its own)")
+      ->check(CLI::IsMember({"striker", "goalkeeper"}));
   c->add_option("--opponent", o->opponent,
                 "The other rod: idle, random, tracker, a mixture or a checkpoint")
       ->capture_default_str();

@@ -187,12 +187,28 @@ json run_robustness(const RobustnessOptions& o, const RobustnessProgress& progre
     throw std::invalid_argument("--points and --grid must be at least 2");
   const auto t0 = std::chrono::steady_clock::now();
   PolicySpec agent = parse_policy_spec(o.agent);
-  if (!agent.is_agent())
-    throw std::invalid_argument(fmt::format(
-        "AGENT '{}' is not a checkpoint; give the agent.ckpt of foos train or a league agent",
-        o.agent));
-  agent.load_checkpoint("AGENT");
-  const Role role = role_from_name(agent.loaded->role);
+  if (agent.kind == PolicySpec::Kind::none)
+    throw std::invalid_argument(
+        "AGENT 'none' plays no rod; give the agent.ckpt of foos train, a league agent, or a "
+        "scripted policy (tracker, idle, random, a mixture) with --role");
+  if (!o.role.empty() && o.role != "striker" && o.role != "goalkeeper")
+    throw std::invalid_argument(fmt::format("--role '{}': give striker or goalkeeper", o.role));
+  Role role = Role::striker;
+  if (agent.is_agent()) {
+    agent.load_checkpoint("AGENT");
+    role = role_from_name(agent.loaded->role);
+    if (!o.role.empty() && o.role != agent.loaded->role)
+      throw std::invalid_argument(
+          fmt::format("--role {}: AGENT {} is a {}; a checkpoint plays its own rod, drop --role",
+                      o.role, o.agent, agent.loaded->role));
+  } else {
+    if (o.role.empty())
+      throw std::invalid_argument(fmt::format(
+          "AGENT '{}' is a scripted policy: give --role striker or --role goalkeeper, the rod "
+          "it plays",
+          o.agent));
+    role = role_from_name(o.role);
+  }
   PolicySpec opponent = parse_policy_spec(o.opponent);
   if (opponent.kind == PolicySpec::Kind::none)
     throw std::invalid_argument(
@@ -203,6 +219,7 @@ json run_robustness(const RobustnessOptions& o, const RobustnessProgress& progre
   // the agent's table (or --config) with its channels and action space
   PlayOptions po;
   po.config = o.config;
+  if (!agent.is_agent()) po.task = "game";  // scripted against the other rod: the game
   (role == Role::striker ? po.striker : po.goalkeeper) = o.agent;
   (role == Role::striker ? po.goalkeeper : po.striker) = o.opponent;
   const EnvConfig trained = play_env_config(po);

@@ -17,7 +17,10 @@
 namespace foos {
 
 struct RobustnessOptions {
-  std::string agent;                 // checkpoint file
+  // checkpoint file, or a scripted policy or mixture (then `role` names its rod): the map of
+  // a fixed policy says what the table's physics alone does to the rate
+  std::string agent;
+  std::string role;                  // striker or goalkeeper, for a scripted agent only
   std::string opponent = "tracker";  // the other rod: scripted, mixture or checkpoint
   // the table and its ranges (randomize, sensors); "" = the one stored in the agent
   std::string config;

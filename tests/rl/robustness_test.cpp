@@ -116,6 +116,42 @@ TEST(Robustness, CommandWritesTheMapAndTheReport) {
   EXPECT_THAT(out, HasSubstr("--params: unknown parameter 'ball_mass'"));
   EXPECT_EQ(run_foos("robustness " + (dir / "missing.ckpt").string(), &out, "foos_robustness"), 2);
   EXPECT_THAT(out, HasSubstr("missing.ckpt"));
+  EXPECT_EQ(run_foos("robustness " + agent + " --role goalkeeper --out " + (dir / "x").string(),
+                     &out, "foos_robustness"),
+            2);
+  EXPECT_THAT(out, HasSubstr("is a striker; a checkpoint plays its own rod, drop --role"));
+  fs::remove_all(dir);
+}
+
+// A scripted agent's map, the reference of what the physics alone does: the tracker keeper
+// against the tracker striker, its conceded rate per setting; a scripted AGENT needs --role.
+TEST(Robustness, AScriptedPlayerIsMappedForItsRod) {
+  const fs::path dir = fs::temp_directory_path() / "foos_robustness_scripted";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  std::string out;
+  const std::string args =
+      "robustness tracker --role goalkeeper --opponent tracker --episodes 200 --points 3 "
+      "--pairs none --params angular_accel,lateral_speed --quiet --json --out ";
+  ASSERT_EQ(run_foos(args + (dir / "map").string(), &out, "foos_robustness"), 0) << out;
+  const nlohmann::json m = nlohmann::json::parse(out);
+  EXPECT_EQ(m["role"], "goalkeeper");
+  EXPECT_EQ(m["metric"], "conceded_rate");
+  EXPECT_EQ(m["task"], "game");
+  ASSERT_EQ(m["singles"].size(), 2u);
+  long goals = 0;
+  for (const auto& s : m["singles"])
+    for (const auto& p : s["points"]) {
+      EXPECT_EQ(p["episodes"], 200);
+      goals += p["goals"].get<long>();
+    }
+  EXPECT_GT(goals, 0) << "the tracker striker scores against the tracker keeper somewhere";
+  ASSERT_EQ(run_foos(args + (dir / "again").string(), &out, "foos_robustness"), 0) << out;
+  EXPECT_EQ(nlohmann::json::parse(out)["singles"], m["singles"]);
+  EXPECT_EQ(run_foos("robustness tracker --out " + (dir / "x").string(), &out, "foos_robustness"),
+            2);
+  EXPECT_THAT(out, HasSubstr("AGENT 'tracker' is a scripted policy: give --role striker or "
+                             "--role goalkeeper"));
   fs::remove_all(dir);
 }
 
