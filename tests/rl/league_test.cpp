@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -13,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "rl/agents/policy.h"
 #include "rl/league/league.h"
 #include "tests/rl/foos_cli.h"
 #include "tests/rl/league_files.h"
@@ -154,6 +156,23 @@ TEST(League, TheExampleConfigIsValid) {
   EXPECT_EQ(game.table.possession_limit, quick_game.table.possession_limit)
       << "quick's other rules stay";
   EXPECT_EQ(game.reward.striker_foul, quick_game.reward.striker_foul);
+  // each agent's 4 strongest opponents, the learned share of its environments kept at
+  // quick's: a third of a striker's (1 of [chosen, idle, tracker]), half of a keeper's
+  EXPECT_EQ(q.strongest_opponents, 1);
+  const LeagueConfig k4 =
+      load_league_config(std::string(FOOS_SOURCE_DIR) + "/examples/league-k4.json", q);
+  validate(k4, "examples/league-k4.json");
+  EXPECT_EQ(k4.strongest_opponents, k4.ensemble);
+  auto share = [](int k, const std::string& mix) {
+    const size_t scripted = std::max<size_t>(1, scripted_mix_from_name(mix).size());
+    return double(k) / double(size_t(k) + scripted);
+  };
+  EXPECT_DOUBLE_EQ(share(k4.strongest_opponents, k4.striker_opponent_mix),
+                   share(1, q.striker_opponent_mix));
+  EXPECT_DOUBLE_EQ(share(k4.strongest_opponents, k4.goalkeeper_opponent_mix),
+                   share(1, q.goalkeeper_opponent_mix));
+  EXPECT_EQ(share(1, q.goalkeeper_opponent_mix), 0.5);
+  EXPECT_EQ(k4.train.ent_coef, q.train.ent_coef) << "quick's other keys stay";
 }
 
 TEST(League, BadConfigsNameTheKey) {
