@@ -56,6 +56,12 @@ ConfigSchema<L> make_league_schema() {
                "players): a striker's environment i plays [1st, 2nd, idle, tracker][i mod 4] "
                "with k = 2 and `idle+tracker`; 1: the strongest alone (the paper); at most "
                "`ensemble`")
+      .integer("history_opponents", &L::history_opponents, Range::in(0, 63),
+               "h: each learner also trains against h more opponents, drawn uniformly from "
+               "its other candidates (not among its k strongest) afresh every iteration, after "
+               "the strongest in its environments: the older and weaker play the strongest "
+               "leave out, as fictitious play samples the history; 0: none; k + h at most "
+               "`ensemble`")
       .text("striker_opponent_mix", &L::striker_opponent_mix, {},
             "scripted goalkeepers that share every striker's training environments with its "
             "chosen opponent, one per environment in turn: `idle+tracker` makes environment i "
@@ -202,6 +208,10 @@ void validate(const LeagueConfig& c, const std::string& source) {
        fmt::format("{} exceeds the ensemble's {}: a pool may hold no more candidates than "
                    "that; use at most {}",
                    c.strongest_opponents, c.ensemble, c.ensemble));
+  need(c.strongest_opponents + c.history_opponents <= c.ensemble, "history_opponents",
+       fmt::format("strongest_opponents {} + history_opponents {} exceeds the ensemble's {}: "
+                   "a pool may hold no more candidates than that",
+                   c.strongest_opponents, c.history_opponents, c.ensemble));
   try {
     TrainConfig t = c.train;
     t.role = "striker";

@@ -40,6 +40,10 @@ struct LeagueConfig {
   // 1 is the paper's single strongest opponent. At most the ensemble's n, so that every
   // pool has k candidates.
   int strongest_opponents = 1;
+  // h: and h more, drawn uniformly from its other candidates (not among its k strongest),
+  // afresh every iteration: the older and weaker play that the strongest k leave out, as
+  // fictitious play samples the whole history. k + h is at most n.
+  int history_opponents = 0;
   // Scripted players that share each learner's training environments with its chosen
   // opponent, one per environment in turn ("" none): "idle+tracker" makes a striker's
   // environment i play [chosen, idle, tracker][i % 3] (rl/agents/policy.h, MixedPolicy).

@@ -5,6 +5,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <memory>
@@ -245,6 +246,37 @@ void LeagueRun::load_pool(int k) {
 // earlier and scripted strikers against the ensemble's goalkeepers (the earlier agents do
 // not play each other). The strongest opponents come from both; matrix.json and the league
 // file keep the ensemble's own n x n block, iter-k/pool.json every candidate's row or column.
+// Agent a's block of the choice: its k strongest (strongest_opponents' rows or columns, k
+// each), then h candidates drawn without replacement from the rest by a partial
+// Fisher-Yates shuffle of SplitMix draws, seeded (league seed, iteration, learner), so the
+// draw does not depend on the ranks or on a resume.
+OpponentChoice LeagueRun::with_history(const OpponentChoice& strongest, int S, int G,
+                                       int iteration) const {
+  const int n = cfg_.ensemble, k = cfg_.strongest_opponents, h = cfg_.history_opponents;
+  OpponentChoice c;
+  for (int learner = 0; learner < 2 * n; ++learner) {
+    const bool striker = learner < n;
+    const int a = striker ? learner : learner - n, count = striker ? G : S;
+    const std::vector<int>& best =
+        striker ? strongest.striker_opponents : strongest.goalkeeper_opponents;
+    std::vector<int>& out = striker ? c.striker_opponents : c.goalkeeper_opponents;
+    const auto first = best.begin() + std::ptrdiff_t(a) * k;
+    out.insert(out.end(), first, first + k);
+    std::vector<int> rest;
+    for (int o = 0; o < count; ++o)
+      if (std::find(first, first + k, o) == first + k) rest.push_back(o);
+    uint64_t state = derive_seed(cfg_.seed, SeedUse::league_history,
+                                 uint64_t(iteration) * 1000 + uint64_t(learner));
+    for (int d = 0; d < h; ++d) {
+      state = splitmix64(state);
+      const size_t pick = size_t(d) + size_t(state % uint64_t(rest.size() - size_t(d)));
+      std::swap(rest[size_t(d)], rest[pick]);
+      out.push_back(rest[size_t(d)]);
+    }
+  }
+  return c;
+}
+
 OpponentChoice LeagueRun::select_from_pool(int k) {
   const int n = cfg_.ensemble;
   load_pool(k);
@@ -265,10 +297,8 @@ OpponentChoice LeagueRun::select_from_pool(int k) {
       for (int j = 0; j < G; ++j) m[size_t(i) * G + j] = va[size_t(i) * G + j];
     for (int i = n; i < S; ++i)
       for (int j = 0; j < n; ++j) m[size_t(i) * G + j] = vb[size_t(i - n) * n + j];
-    c = strongest_opponents(m, S, G, cfg_.strongest_opponents);
     // the ensemble's choices (the pool's own agents train no more)
-    c.striker_opponents.resize(size_t(n) * size_t(cfg_.strongest_opponents));
-    c.goalkeeper_opponents.resize(size_t(n) * size_t(cfg_.strongest_opponents));
+    c = with_history(strongest_opponents(m, S, G, cfg_.strongest_opponents), S, G, k);
     own = a;
     own.goalkeepers = n;
     own.pairs.clear();
@@ -302,7 +332,7 @@ OpponentChoice LeagueRun::select_from_pool(int k) {
     write_text_atomic(path(fmt::format("iter-{}/pool.json", k)), pool.dump(2) + "\n");
     write_opponents(k, c);
   }
-  c = ranks_->share_choice(c, n * cfg_.strongest_opponents);
+  c = ranks_->share_choice(c, n * opponents_per_agent());
   fault_point(fmt::format("sweep:{}", k), ranks_->rank());
   if (root()) save_league(k - 1, &own, &c);
   return c;
@@ -317,12 +347,13 @@ OpponentChoice LeagueRun::select(int k) {
       sweep(k, "sweep", cfg_.episodes_per_pair, frozen(Role::striker), frozen(Role::goalkeeper));
   OpponentChoice c;
   if (root()) {
-    c = strongest_opponents(selection_matrix(r), n, n, cfg_.strongest_opponents);
+    c = with_history(strongest_opponents(selection_matrix(r), n, n, cfg_.strongest_opponents), n, n,
+                     k);
     write_matrix(fmt::format("iter-{}", k), k, r, ens_.paths[int(Role::striker)],
                  ens_.paths[int(Role::goalkeeper)]);
     write_opponents(k, c);
   }
-  c = ranks_->share_choice(c, n * cfg_.strongest_opponents);
+  c = ranks_->share_choice(c, n * opponents_per_agent());
   fault_point(fmt::format("sweep:{}", k), ranks_->rank());
   if (root()) save_league(k - 1, &r, &c);
   return c;
@@ -366,15 +397,16 @@ LeagueState LeagueRun::start(bool resume) {
       st.swept = OpponentChoice{l.striker_opponents, l.goalkeeper_opponents};
       resumed_candidates_[int(Role::goalkeeper)] = l.striker_candidates;
       resumed_candidates_[int(Role::striker)] = l.goalkeeper_candidates;
-      const int entries = n * cfg_.strongest_opponents;
+      const int entries = n * opponents_per_agent();
       if (int(st.swept->striker_opponents.size()) != entries ||
           int(st.swept->goalkeeper_opponents.size()) != entries)
         throw CheckpointError(fmt::format(
             "{}: its chosen opponents ({} and {} entries) do not match the ensemble: {} "
-            "agents x strongest_opponents {} = {} per side; resume with the config the league "
-            "was run with",
+            "agents x (strongest_opponents {} + history_opponents {}) = {} per side; resume "
+            "with the config the league was run with",
             league_file(), st.swept->striker_opponents.size(),
-            st.swept->goalkeeper_opponents.size(), n, cfg_.strongest_opponents, entries));
+            st.swept->goalkeeper_opponents.size(), n, cfg_.strongest_opponents,
+            cfg_.history_opponents, entries));
     }
     st.final_done = fs::exists(path("final/matrix.json"));
     st.cross_done = fs::exists(path("cross/ratings.json"));

@@ -127,12 +127,14 @@ void LeagueRun::write_matrix(const std::string& folder, int iteration, const Tou
 void LeagueRun::write_opponents(int iteration, const OpponentChoice& c) {
   const auto& sp = ens_.paths[int(Role::striker)];
   const auto& gp = ens_.paths[int(Role::goalkeeper)];
-  const size_t k = size_t(cfg_.strongest_opponents);
+  const size_t k = size_t(opponents_per_agent());
   json o;
   o["striker_opponents"] = c.striker_opponents;
   o["goalkeeper_opponents"] = c.goalkeeper_opponents;
-  o["strongest_opponents"] = k;
-  // agent i's k opponents, the strongest first ("opponent": the strongest)
+  o["strongest_opponents"] = cfg_.strongest_opponents;
+  o["history_opponents"] = cfg_.history_opponents;
+  // agent i's k strongest opponents, the strongest first ("opponent": the strongest), then
+  // its h drawn ones
   auto entry = [&](const std::string& agent, Role opp, const std::vector<int>& index, int i) {
     json names = json::array();
     for (size_t r = 0; r < k; ++r) names.push_back(candidate_name(opp, index[size_t(i) * k + r]));

@@ -61,6 +61,11 @@ class LeagueRun {
   // iteration, oldest first), the scripted ones (pool_scripted)]; indices below n are the
   // ensemble's whatever the pool.
   bool pooled() const { return cfg_.opponent_pool == "history"; }
+  // each agent's opponents in the choice: its k strongest, then its h drawn ones
+  int opponents_per_agent() const { return cfg_.strongest_opponents + cfg_.history_opponents; }
+  // the choice's k strongest per agent (strongest_opponents) with h more drawn after them
+  // from each agent's other candidates (S strikers, G goalkeepers; the ensemble's n agents)
+  OpponentChoice with_history(const OpponentChoice& strongest, int S, int G, int iteration) const;
   void load_pool(int iteration);  // every rank: iterations 0 .. iteration - 2
   static const std::vector<ScriptedKind>& pool_scripted(Role role);
   int candidates(Role role) const;

@@ -22,11 +22,12 @@
 namespace foos {
 
 // Every learner's opponents as they entered the iteration, frozen (sampled unless
-// opponent_deterministic), strikers' first: its k strongest (strongest_opponents) and the
-// opponent mix's scripted players, one per environment in turn over the learner's
-// environments; the strongest alone when k = 1 and no mix.
+// opponent_deterministic), strikers' first: its k strongest (strongest_opponents), its h
+// drawn ones (history_opponents) and the opponent mix's scripted players, one per
+// environment in turn over the learner's environments; the strongest alone when k = 1,
+// h = 0 and no mix.
 std::vector<PolicySpec> LeagueRun::chosen_opponents(const OpponentChoice& choice) const {
-  const int k = cfg_.strongest_opponents;
+  const int k = opponents_per_agent();
   std::vector<PolicySpec> out;
   for (Role role : {Role::striker, Role::goalkeeper}) {
     const Role opp = other(role);

@@ -28,6 +28,7 @@ enum class SeedUse {
   league_clone,          // the warm start's cloning of striker `index`
   league_extra_train,    // the batch of the warm start's strikers' extra rollouts
   league_extra_frozen,   // their frozen opponent of match `index` (as league_frozen)
+  league_history,        // the history opponents drawn for learner `index` (iteration 1000 + k)
 };
 
 // SplitMix64's finaliser (Steele, Lea, Flood 2014).
@@ -85,6 +86,8 @@ inline uint64_t derive_seed(uint64_t seed, SeedUse use, uint64_t index = 0) {
       return league(8);
     case SeedUse::league_extra_frozen:
       return league(9);
+    case SeedUse::league_history:
+      return league(10);
   }
   return seed;
 }

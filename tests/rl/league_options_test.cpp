@@ -11,6 +11,7 @@
 #include <fstream>
 #include <map>
 #include <nlohmann/json.hpp>
+#include <set>
 #include <sstream>
 #include <string>
 
@@ -495,7 +496,7 @@ TEST(LeagueOptions, EachLearnerTrainsAgainstItsKStrongestOpponents) {
     std::ofstream(changed / "config.json") << j.dump(2) << "\n";
     c = run("league --no-report --resume " + changed.string());
     EXPECT_NE(c.rc, 0);
-    EXPECT_THAT(c.out, HasSubstr("x strongest_opponents 1 = 2 per side"));
+    EXPECT_THAT(c.out, HasSubstr("x (strongest_opponents 1 + history_opponents 0) = 2 per side"));
   }
   c = run("league --no-report --resume " + killed.string());
   ASSERT_EQ(c.rc, 0) << c.out;
@@ -506,6 +507,64 @@ TEST(LeagueOptions, EachLearnerTrainsAgainstItsKStrongestOpponents) {
           (base / "bad").string());
   EXPECT_NE(c.rc, 0);
   EXPECT_THAT(c.out, HasSubstr("key 'strongest_opponents': 3 exceeds the ensemble's 2"));
+}
+
+// History opponents: after its strongest, each learner draws h more from its other
+// candidates, afresh every iteration, the same after a resume.
+TEST(LeagueOptions, HistoryOpponentsAreDrawnFromTheOtherCandidates) {
+  const fs::path cfg =
+      fresh_config("hist.json", R"({"ensemble": 3, "iterations": 2, "rollouts_per_iteration": 2,
+    "episodes_per_pair": 4, "cross_episodes_per_pair": 2, "warm_start": false,
+    "selection": "event_return", "opponent_pool": "history", "history_opponents": 2,
+    )" + std::string(kTinyTrain) + "}");
+  const fs::path base = cfg.parent_path();
+  const fs::path whole = base / "whole";
+  test::FoosRun c = run("league --no-report --config " + cfg.string() + " --out " + whole.string());
+  ASSERT_EQ(c.rc, 0) << c.out;
+  std::set<std::vector<int>> draws;
+  for (int k = 1; k <= 2; ++k) {
+    const nlohmann::json pool = read_json(whole / fmt::format("iter-{}/pool.json", k));
+    const nlohmann::json o = read_json(whole / fmt::format("iter-{}/opponents.json", k));
+    EXPECT_EQ(o["history_opponents"], 2);
+    for (const char* side : {"striker_opponents", "goalkeeper_opponents"}) {
+      const bool striker = side[0] == 's';
+      const size_t candidates = pool[striker ? "goalkeepers" : "strikers"].size();
+      ASSERT_EQ(o[side].size(), 9u) << "3 per agent: the strongest and 2 drawn";
+      for (size_t i = 0; i < 3; ++i) {
+        const std::vector<int> mine(o[side].begin() + 3 * i, o[side].begin() + 3 * i + 3);
+        // the first is the strongest, as with the strongest alone
+        const auto& values = striker ? pool["ensemble_strikers_vs_every_goalkeeper"][i]
+                                     : pool["every_striker_vs_ensemble_goalkeepers"][i];
+        size_t best = 0;
+        for (size_t j = 1; j < values.size(); ++j) {
+          const double v = values[j]["selection"], b = values[best]["selection"];
+          if (striker ? v < b : v > b) best = j;
+        }
+        EXPECT_EQ(size_t(mine[0]), best) << side << " " << i;
+        EXPECT_EQ(std::set<int>(mine.begin(), mine.end()).size(), 3u) << "three different";
+        for (int m : mine) EXPECT_LT(size_t(m), candidates);
+        draws.insert({mine[1], mine[2]});
+        const nlohmann::json& names = o[striker ? "strikers" : "goalkeepers"][i]["opponents"];
+        ASSERT_EQ(names.size(), 3u);
+        EXPECT_EQ(names[2], pool[striker ? "goalkeepers" : "strikers"][size_t(mine[2])]);
+      }
+    }
+  }
+  EXPECT_GT(draws.size(), 1u) << "the draws differ between learners and iterations";
+  const fs::path killed = base / "killed";
+  c = run("league --no-report --config " + cfg.string() + " --out " + killed.string(),
+          "FOOS_LEAGUE_KILL_AT=train:2:1");
+  ASSERT_TRUE(c.killed) << c.out;
+  c = run("league --no-report --resume " + killed.string());
+  ASSERT_EQ(c.rc, 0) << c.out;
+  test::expect_same_league(whole, killed);
+  std::ofstream(base / "bad.json") << R"({"ensemble": 3, "strongest_opponents": 2,
+    "history_opponents": 2})";
+  c = run("league --no-report --config " + (base / "bad.json").string() + " --out " +
+          (base / "bad").string());
+  EXPECT_NE(c.rc, 0);
+  EXPECT_THAT(c.out, HasSubstr("key 'history_opponents': strongest_opponents 2 + "
+                               "history_opponents 2 exceeds the ensemble's 3"));
 }
 
 // An opponent mix: every learner's environments shared in turn between its chosen opponent
