@@ -77,8 +77,9 @@ TEST_F(LeagueMpi, TwoRanksWriteTheFilesOfOneProcess) {
 // The opponent pool (every rank reads the earlier iterations' agents from rank 0's files;
 // the pool's sweeps are not square), the opponent mix (a learner's environments split
 // across its opponents by their number in the whole batch) and the warm start's extra
-// rollouts of the strikers (a phase of half the learners), with each agent's 2 strongest
-// opponents (rank 0's choice, k per agent, sent to every rank): the files of one process.
+// rollouts of the strikers (a phase of half the learners), with a history opponent per agent
+// after its strongest (rank 0's choice and draw, sent to every rank): the files of one
+// process.
 TEST_F(LeagueMpi, ThePoolAndTheMixOnTwoRanksWriteTheFilesOfOneProcess) {
   const std::string cfg = (dir_ / "pool.json").string();
   nlohmann::json j = nlohmann::json::parse(kTiny);
@@ -87,7 +88,7 @@ TEST_F(LeagueMpi, ThePoolAndTheMixOnTwoRanksWriteTheFilesOfOneProcess) {
   j["striker_opponent_mix"] = "idle+tracker";
   j["goalkeeper_opponent_mix"] = "tracker";
   j["warm_start_striker_extra_rollouts"] = 2;
-  j["strongest_opponents"] = 2;  // every rank gets rank 0's k choices per agent
+  j["history_opponents"] = 1;  // every rank gets rank 0's choice, its draw included
   std::ofstream(cfg) << j.dump();
   const std::string args = "league --config " + cfg + " --no-report --out ";
   Cmd c = run(0, args + (dir_ / "one").string());
