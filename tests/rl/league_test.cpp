@@ -173,6 +173,17 @@ TEST(League, TheExampleConfigIsValid) {
                    share(1, q.goalkeeper_opponent_mix));
   EXPECT_EQ(share(1, q.goalkeeper_opponent_mix), 0.5);
   EXPECT_EQ(k4.train.ent_coef, q.train.ent_coef) << "quick's other keys stay";
+  // the strongest and 3 drawn from the history (fictitious play), the same shares
+  EXPECT_EQ(q.history_opponents, 0);
+  const LeagueConfig h =
+      load_league_config(std::string(FOOS_SOURCE_DIR) + "/examples/league-history.json", q);
+  validate(h, "examples/league-history.json");
+  EXPECT_EQ(h.strongest_opponents, 1);
+  EXPECT_EQ(h.strongest_opponents + h.history_opponents, h.ensemble);
+  EXPECT_DOUBLE_EQ(share(h.strongest_opponents + h.history_opponents, h.striker_opponent_mix),
+                   share(1, q.striker_opponent_mix));
+  EXPECT_DOUBLE_EQ(share(h.strongest_opponents + h.history_opponents, h.goalkeeper_opponent_mix),
+                   share(1, q.goalkeeper_opponent_mix));
 }
 
 TEST(League, BadConfigsNameTheKey) {
