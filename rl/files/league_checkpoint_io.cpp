@@ -65,7 +65,7 @@ void validate(const LeagueCheckpoint& l, const std::string& source, Side side) {
         fail(source, fmt::format("{}[{}] = {} is not a rate in [0, 1]", name, i, (*v)[i]), side);
   auto check_opponents = [&](const std::vector<int32_t>& o, size_t n_self, size_t n_other,
                              const char* name) {
-    // k per member (the league's strongest_opponents), the strongest first
+    // k + h per member (the league's strongest_opponents and history_opponents)
     if (n_self > 0 && o.size() % n_self != 0)
       fail(source,
            fmt::format("{} has {} entries, expected k per member of the {} (a multiple of {})",

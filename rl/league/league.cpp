@@ -242,10 +242,6 @@ void LeagueRun::load_pool(int k) {
   pool_ = std::move(p);
 }
 
-// The sweep of the pool: the ensemble's strikers against every goalkeeper candidate, and the
-// earlier and scripted strikers against the ensemble's goalkeepers (the earlier agents do
-// not play each other). The strongest opponents come from both; matrix.json and the league
-// file keep the ensemble's own n x n block, iter-k/pool.json every candidate's row or column.
 // Agent a's block of the choice: its k strongest (strongest_opponents' rows or columns, k
 // each), then h candidates drawn without replacement from the rest by a partial
 // Fisher-Yates shuffle of SplitMix draws, seeded (league seed, iteration, learner), so the
@@ -277,6 +273,10 @@ OpponentChoice LeagueRun::with_history(const OpponentChoice& strongest, int S, i
   return c;
 }
 
+// The sweep of the pool: the ensemble's strikers against every goalkeeper candidate, and the
+// earlier and scripted strikers against the ensemble's goalkeepers (the earlier agents do
+// not play each other). The strongest opponents come from both; matrix.json and the league
+// file keep the ensemble's own n x n block, iter-k/pool.json every candidate's row or column.
 OpponentChoice LeagueRun::select_from_pool(int k) {
   const int n = cfg_.ensemble;
   load_pool(k);
