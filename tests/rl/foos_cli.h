@@ -2,6 +2,7 @@
 #pragma once
 
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include <cstdlib>
 #include <filesystem>
@@ -13,13 +14,18 @@
 
 namespace foos::test {
 
-// `foos ARGS` with stdout and stderr into a log named after `log_name`; returns the exit
-// status and, with `output`, what it printed.
+// `foos ARGS` with stdout and stderr into a log named after `log_name` and this process, so
+// tests that ctest runs side by side never share one; returns the exit status and, with
+// `output`, what it printed.
 inline int run_foos(const std::string& args, std::string* output = nullptr,
                     const std::string& log_name = "foos_rl_cli") {
-  const std::string log = (std::filesystem::temp_directory_path() / (log_name + ".log")).string();
-  const int rc = std::system((std::string(FOOS_BIN) + " " + args + " > " + log + " 2>&1").c_str());
+  const std::filesystem::path log = std::filesystem::temp_directory_path() /
+                                    (log_name + "." + std::to_string(::getpid()) + ".log");
+  const int rc =
+      std::system((std::string(FOOS_BIN) + " " + args + " > " + log.string() + " 2>&1").c_str());
   if (output) *output = read_file_text(log);
+  std::error_code ignored;
+  std::filesystem::remove(log, ignored);
   return WEXITSTATUS(rc);
 }
 
