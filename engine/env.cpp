@@ -148,6 +148,7 @@ BatchEnv::BatchEnv(const EnvConfig& cfg, int num_envs, uint64_t seed, int thread
   // a batch smaller than one wide chunk steps narrow chunks (the same bits, less padding)
   chunk_lanes_ = num_envs < kLanes ? lanes::kNarrowLanes : kLanes;
   padded_ = (num_envs + chunk_lanes_ - 1) / chunk_lanes_ * chunk_lanes_;
+  game_spawns_.assign(size_t(padded_), cfg_.table.game_spawns);
   impl_ = std::make_unique<Impl>(threads);
   impl_->params = make_step_params(cfg_);
   impl_->channels = cfg_.effective_channels();
@@ -170,15 +171,15 @@ int BatchEnv::threads() const {
 // upright; the episode's own parameters drawn (randomize, sensors) and the camera's first
 // frame taken. In the game the side alternates with the episode number: even episodes in front
 // of the striker (Fig. 2), odd ones in front of the goalkeeper on its wider line (Fig. 9).
+// `rule` is the lane's spawn rule (the table's game_spawns unless set_game_spawns changed it).
 static void spawn(const EnvConfig& cfg, uint64_t seed, BatchState& s, int lane, uint32_t id,
-                  const BallStart* fixed) {
+                  const BallStart* fixed, GameSpawns rule) {
   const TableDesc& t = cfg.table;
   auto u = kernels::philox(seed, kernels::kStreamSpawn, id, s.episode[lane], 0);
   float x, z;
   const bool keeper_side =
       cfg.task == Task::game &&
-      (t.game_spawns == GameSpawns::alternate ? s.episode[lane] % 2 == 1
-                                              : t.game_spawns == GameSpawns::goalkeeper);
+      (rule == GameSpawns::alternate ? s.episode[lane] % 2 == 1 : rule == GameSpawns::goalkeeper);
   if (keeper_side) {
     x = t.goalkeeper.x + t.goalkeeper_spawn_distance;
     z = (2.0f * kernels::u01(u[0]) - 1.0f) * t.goalkeeper_spawn_line();
@@ -218,7 +219,8 @@ void BatchEnv::reset(float* obs_goalkeeper, float* obs_striker) {
   for (int i = 0; i < padded_; ++i) {
     state_.episode[i] = 0;
     state_.events[i] = 0;
-    spawn(cfg_, seed_, state_, i, env_id(i), has_ball_start_ ? &ball_start_ : nullptr);
+    spawn(cfg_, seed_, state_, i, env_id(i), has_ball_start_ ? &ball_start_ : nullptr,
+          game_spawns_[size_t(i)]);
   }
   if (obs_goalkeeper) write_observations(Role::goalkeeper, obs_goalkeeper);
   if (obs_striker) write_observations(Role::striker, obs_striker);
@@ -478,7 +480,8 @@ void BatchEnv::step_chunks(const StepOutputs& out) {
                                       out.final_obs[role] + size_t(i) * obs_dim_[role]);
           }
           state_.episode[i] += 1;
-          spawn(cfg_, seed_, state_, i, env_id(i), has_ball_start_ ? &ball_start_ : nullptr);
+          spawn(cfg_, seed_, state_, i, env_id(i), has_ball_start_ ? &ball_start_ : nullptr,
+                game_spawns_[size_t(i)]);
         }
       for (int role = 0; role < kNumRoles; ++role)
         if (out.obs[role]) write_observation_chunk<N>(Role(role), base, rows, out.obs[role]);
@@ -618,6 +621,14 @@ void BatchEnv::set_ball_start(const BallStart& start) {
             "ball start: {} component {} is {}; give finite numbers", what, "xyz"[k], v));
   ball_start_ = start;
   has_ball_start_ = true;
+}
+
+void BatchEnv::set_game_spawns(int begin, int count, GameSpawns rule) {
+  if (begin < 0 || count < 0 || begin + count > num_envs_)
+    throw std::invalid_argument(
+        fmt::format("set_game_spawns: environments [{}, {}) outside the batch of {}", begin,
+                    begin + count, num_envs_));
+  std::fill_n(game_spawns_.begin() + begin, count, rule);
 }
 
 }  // namespace foos

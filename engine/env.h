@@ -176,6 +176,13 @@ class BatchEnv {
   // Throws std::invalid_argument for a non-finite component.
   void set_ball_start(const BallStart& start);
 
+  // Environments [begin, begin + count) start their game episodes by `rule` instead of the
+  // table's episode.game_spawns, from their next spawn (call reset() right after to apply it
+  // to the current episodes): a league trains its strikers in front of the striker while its
+  // keepers alternate, in one batch. Throws std::invalid_argument for a range outside the
+  // batch.
+  void set_game_spawns(int begin, int count, GameSpawns rule);
+
   // Environment `env` plays the rest of its current episode with these values of the
   // randomisable parameters (RandomParam order; engine/randomize.h), whatever the config
   // draws; its next episode draws again. For fitting parameters, one candidate per
@@ -230,6 +237,7 @@ class BatchEnv {
   BatchState state_;
   bool has_ball_start_ = false;
   BallStart ball_start_{};
+  std::vector<GameSpawns> game_spawns_;  // per lane (padded_); the table's until set
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };

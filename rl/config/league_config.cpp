@@ -60,8 +60,8 @@ ConfigSchema<L> make_league_schema() {
                "h: each learner also trains against h more opponents, drawn uniformly from "
                "its other candidates (not among its k strongest) afresh every iteration, after "
                "the strongest in its environments: the older and weaker play the strongest "
-               "leave out, as fictitious play samples the history; 0: none; k + h at most "
-               "`ensemble`")
+               "leave out, as fictitious play samples the history; without replacement, in "
+               "rounds when h exceeds the other candidates; 0: none (the paper)")
       .text("striker_opponent_mix", &L::striker_opponent_mix, {},
             "scripted goalkeepers that share every striker's training environments with its "
             "chosen opponent, one per environment in turn: `idle+tracker` makes environment i "
@@ -69,6 +69,11 @@ ConfigSchema<L> make_league_schema() {
       .text("goalkeeper_opponent_mix", &L::goalkeeper_opponent_mix, {},
             "scripted strikers that share every goalkeeper's training environments with its "
             "chosen opponent, in the same way (e.g. `tracker`); empty: the chosen opponent alone")
+      .text("striker_training_spawns", &L::striker_training_spawns, {"alternate", "striker"},
+            "where the strikers' training episodes of the iterations start: `alternate` (the "
+            "game's spawns, half of them at the keeper's feet) or `striker` (every ball in "
+            "front of the striker); the keepers' training, the sweeps and the ratings keep "
+            "the game's")
       .boolean("warm_start", &L::warm_start,
                "before iteration 1: clone the strikers on the search's demonstrations against "
                "scripted goalkeepers (`warm_start_demos_opponent`), then train every agent "
@@ -187,6 +192,19 @@ LeagueConfig league_preset(const std::string& name) {
     // strikers' by +36 from iteration 1 to 3 (Z5: +19), at the same cost.
     c.goalkeeper_opponent_mix = "tracker";
     c.train.ent_coef = 0.001;
+    if (name == "quick") {
+      // League H (docs/league.md, "League H becomes the default", 2026-12-24): after its
+      // strongest opponent each learner trains against 3 more drawn afresh every iteration
+      // from the rest of the pool (fictitious play), with the mixes repeated once per learned
+      // opponent to keep K's learned share (a third of a striker's environments, half of a
+      // keeper's). Over five seeds the strikers' rating rises +54 from iteration 1 to 3 (K:
+      // +36) and the keepers' +199 (K: +171), every iteration on every seed, the rates
+      // against the scripted players K's, at K's cost. `fast` keeps K's keys: it was not
+      // measured with them.
+      c.history_opponents = 3;
+      c.striker_opponent_mix = "idle+tracker+idle+tracker+idle+tracker+idle+tracker";
+      c.goalkeeper_opponent_mix = "tracker+tracker+tracker+tracker";
+    }
   } else {
     std::string all;
     for (const auto& n : league_preset_names()) all += (all.empty() ? "" : ", ") + n;
@@ -208,10 +226,6 @@ void validate(const LeagueConfig& c, const std::string& source) {
        fmt::format("{} exceeds the ensemble's {}: a pool may hold no more candidates than "
                    "that; use at most {}",
                    c.strongest_opponents, c.ensemble, c.ensemble));
-  need(c.strongest_opponents + c.history_opponents <= c.ensemble, "history_opponents",
-       fmt::format("strongest_opponents {} + history_opponents {} exceeds the ensemble's {}: "
-                   "a pool may hold no more candidates than that",
-                   c.strongest_opponents, c.history_opponents, c.ensemble));
   try {
     TrainConfig t = c.train;
     t.role = "striker";
@@ -295,7 +309,10 @@ LeagueConfig load_league_config(const std::string& path, const LeagueConfig& bas
   if (!f) throw LeagueConfigError(fmt::format("{}: cannot open the league config", path));
   std::stringstream ss;
   ss << f.rdbuf();
-  return parse_league_config(ss.str(), path, base);
+  LeagueConfig c = parse_league_config(ss.str(), path, base);
+  if (c.train.table != base.train.table)  // train.table beside the file (load_train_config)
+    c.train.table = table_beside_config(c.train.table, path);
+  return c;
 }
 
 const std::vector<std::string>& warm_start_train_keys() {

@@ -42,13 +42,17 @@ struct LeagueConfig {
   int strongest_opponents = 1;
   // h: and h more, drawn uniformly from its other candidates (not among its k strongest),
   // afresh every iteration: the older and weaker play that the strongest k leave out, as
-  // fictitious play samples the whole history. k + h is at most n.
+  // fictitious play samples the whole history; in rounds over them when h exceeds them.
   int history_opponents = 0;
   // Scripted players that share each learner's training environments with its chosen
   // opponent, one per environment in turn ("" none): "idle+tracker" makes a striker's
   // environment i play [chosen, idle, tracker][i % 3] (rl/agents/policy.h, MixedPolicy).
   std::string striker_opponent_mix;     // goalkeepers, for the strikers' training
   std::string goalkeeper_opponent_mix;  // strikers, for the goalkeepers' training
+  // Where the strikers' training episodes of the iterations start: "alternate" (the game's
+  // spawns, both lines) or "striker" (every ball in front of the striker); the keepers'
+  // training, the sweeps and the ratings keep the game's.
+  std::string striker_training_spawns = "alternate";
   uint64_t seed = 1;
   int threads = 2;
   // Every agent's PPO settings, networks and table (task, opponent and env_task are the

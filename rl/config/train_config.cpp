@@ -5,6 +5,7 @@
 #include <fmt/format.h>
 
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <functional>
 #include <nlohmann/json.hpp>
@@ -42,7 +43,9 @@ void add_task_keys(ConfigSchema<T>& s) {
       .integer("action_bins", &T::action_bins, Range::in(3, 101),
                "bins per axis of the multi-discrete space; odd")
       .text("table", &T::table, {},
-            "engine config JSON (see docs/config.md); empty: the default table");
+            "engine config JSON (see docs/config.md); a relative path is the file beside the "
+            "config file that sets it, if there is one, else relative to the current "
+            "directory; empty: the default table");
 }
 
 // The rollout, PPO's update (SB3's names), the networks and VecNormalize.
@@ -205,7 +208,17 @@ TrainConfig load_train_config(const std::string& path, const TrainConfig& base) 
   if (!f) throw TrainConfigError(fmt::format("{}: cannot open the training config", path));
   std::stringstream ss;
   ss << f.rdbuf();
-  return parse_train_config(ss.str(), path, base);
+  TrainConfig c = parse_train_config(ss.str(), path, base);
+  if (c.table != base.table) c.table = table_beside_config(c.table, path);
+  return c;
+}
+
+std::string table_beside_config(const std::string& table, const std::string& config_path) {
+  namespace fs = std::filesystem;
+  if (table.empty() || fs::path(table).is_absolute()) return table;
+  const fs::path beside = fs::path(config_path).parent_path() / table;
+  std::error_code ec;
+  return fs::is_regular_file(beside, ec) ? fs::absolute(beside).lexically_normal().string() : table;
 }
 
 std::string train_config_to_json(const TrainConfig& cfg) {

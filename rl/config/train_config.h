@@ -91,7 +91,12 @@ const std::vector<std::string>& train_preset_names();
 // A "preset" key, if present, must come from train_preset_names() and is applied first.
 TrainConfig parse_train_config(const std::string& json_text, const std::string& source,
                                const TrainConfig& base);
+// A file's relative `table` path (the key set in the file at `path`) names a file beside it:
+// it is resolved against the file's folder when that table exists there, and otherwise
+// stays relative to the current directory (as before 2026-12-24), so old configs still run.
 TrainConfig load_train_config(const std::string& path, const TrainConfig& base);
+// `table` as a config file at `config_path` that set it means it (load_train_config's rule).
+std::string table_beside_config(const std::string& table, const std::string& config_path);
 // Every key with its value (round-trips through parse_train_config).
 std::string train_config_to_json(const TrainConfig& cfg);
 // Throws TrainConfigError naming `source` and the first impossible value.

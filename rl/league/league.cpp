@@ -245,7 +245,11 @@ void LeagueRun::load_pool(int k) {
 // Agent a's block of the choice: its k strongest (strongest_opponents' rows or columns, k
 // each), then h candidates drawn without replacement from the rest by a partial
 // Fisher-Yates shuffle of SplitMix draws, seeded (league seed, iteration, learner), so the
-// draw does not depend on the ranks or on a resume.
+// draw does not depend on the ranks or on a resume. When h exceeds the rest (a small
+// ensemble, or the first iterations of a small pool), the draws go on in fresh rounds over
+// the rest, so every other candidate is met before any is met twice; with no other
+// candidate at all the rounds are over the strongest. A round's first draws are those of a
+// single round, so a pool large enough for h draws each learner's h as before.
 OpponentChoice LeagueRun::with_history(const OpponentChoice& strongest, int S, int G,
                                        int iteration) const {
   const int n = cfg_.ensemble, k = cfg_.strongest_opponents, h = cfg_.history_opponents;
@@ -261,13 +265,15 @@ OpponentChoice LeagueRun::with_history(const OpponentChoice& strongest, int S, i
     std::vector<int> rest;
     for (int o = 0; o < count; ++o)
       if (std::find(first, first + k, o) == first + k) rest.push_back(o);
+    if (rest.empty()) rest.assign(first, first + k);
     uint64_t state = derive_seed(cfg_.seed, SeedUse::league_history,
                                  uint64_t(iteration) * 1000 + uint64_t(learner));
     for (int d = 0; d < h; ++d) {
+      const size_t r = size_t(d) % rest.size();  // this round's draw
       state = splitmix64(state);
-      const size_t pick = size_t(d) + size_t(state % uint64_t(rest.size() - size_t(d)));
-      std::swap(rest[size_t(d)], rest[pick]);
-      out.push_back(rest[size_t(d)]);
+      const size_t pick = r + size_t(state % uint64_t(rest.size() - r));
+      std::swap(rest[r], rest[pick]);
+      out.push_back(rest[r]);
     }
   }
   return c;

@@ -93,6 +93,11 @@ bool LeagueRun::train(int iteration, const std::vector<PolicySpec>& opponents, i
     BatchEnv env(table ? *table : env_cfg_, M * E,
                  derive_seed(cfg_.seed, phase.batch_seed, uint64_t(iteration)), cfg_.threads,
                  b * E);
+    // the iterations' strikers (matches k < n, learner j's environments [jE, (j+1)E)) on
+    // their own spawns if asked; the warm start (a table of its own) keeps its table's
+    if (!table && cfg_.striker_training_spawns == "striker")
+      for (int j = 0; j < M && b + j < cfg_.ensemble; ++j)
+        env.set_game_spawns(j * E, E, GameSpawns::striker);
     EpisodeRunner runner(env, batch.matches);
     runner.reset();
     std::vector<Learner*> each_learner;

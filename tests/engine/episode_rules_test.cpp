@@ -270,6 +270,38 @@ TEST(Spawns, AGameCanStartEveryEpisodeOnOneSide) {
   }
 }
 
+// set_game_spawns: one block of the batch in front of the striker, the rest alternating as
+// the table says, each lane's spawns those of the same lane in a batch of its own rule
+// (the league's strikers and keepers train in one batch).
+TEST(Spawns, ABlockOfTheBatchKeepsItsOwnRule) {
+  EnvConfig cfg;
+  cfg.task = Task::game;
+  cfg.table.time_limit = 0.1f;  // 6 steps an episode
+  const TableDesc& t = cfg.table;
+  const float keeper_x = t.goalkeeper.x + t.goalkeeper_spawn_distance;
+  BatchEnv mixed(cfg, 16, 4);
+  mixed.set_game_spawns(4, 8, GameSpawns::striker);
+  mixed.reset(nullptr, nullptr);
+  EnvConfig striker_cfg = cfg;
+  striker_cfg.table.game_spawns = GameSpawns::striker;
+  BatchEnv alternate(cfg, 16, 4), striker(striker_cfg, 16, 4);
+  alternate.reset(nullptr, nullptr);
+  striker.reset(nullptr, nullptr);
+  StepOutputs o;
+  int keeper_side[16] = {};
+  for (int k = 0; k < 60; ++k) {
+    for (BatchEnv* e : {&mixed, &alternate, &striker}) e->step(o);
+    for (int i = 0; i < 16; ++i) {
+      const BatchEnv& same = i >= 4 && i < 12 ? striker : alternate;
+      ASSERT_EQ(mixed.state().px[i], same.state().px[i]) << "lane " << i << " step " << k;
+      ASSERT_EQ(mixed.state().pz[i], same.state().pz[i]) << "lane " << i << " step " << k;
+      if (mixed.state().episode_step[i] == 0) keeper_side[i] += mixed.state().px[i] == keeper_x;
+    }
+  }
+  for (int i = 0; i < 16; ++i) EXPECT_EQ(keeper_side[i], i >= 4 && i < 12 ? 0 : 5) << i;
+  EXPECT_THROW(mixed.set_game_spawns(12, 5, GameSpawns::striker), std::invalid_argument);
+}
+
 // A batch state exported before the possession rule existed has no possession arrays; it
 // imports with no ball held.
 TEST(Possession, AnExportFromBeforeTheRuleImports) {

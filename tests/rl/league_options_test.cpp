@@ -363,7 +363,7 @@ TEST(LeagueOptions, ThePoolOffersEveryEarlierIterationAndResumes) {
   const fs::path cfg =
       fresh_config("pool.json", R"({"ensemble": 2, "iterations": 3, "rollouts_per_iteration": 2,
     "episodes_per_pair": 8, "cross_episodes_per_pair": 2, "warm_start": false,
-    "selection": "event_return", "opponent_pool": "history",
+    "selection": "event_return", "opponent_pool": "history", "history_opponents": 0,
     )" + std::string(kTinyTrain) + "}");
   const fs::path base = cfg.parent_path();
   const fs::path whole = base / "whole";
@@ -436,6 +436,7 @@ TEST(LeagueOptions, EachLearnerTrainsAgainstItsKStrongestOpponents) {
       fresh_config("top2.json", R"({"ensemble": 2, "iterations": 2, "rollouts_per_iteration": 2,
     "episodes_per_pair": 8, "cross_episodes_per_pair": 2, "warm_start": false,
     "selection": "event_return", "opponent_pool": "history", "strongest_opponents": 2,
+    "history_opponents": 0,
     "striker_opponent_mix": "idle+tracker", "goalkeeper_opponent_mix": "tracker",
     )" + std::string(kTinyTrain) + "}");
   const fs::path base = cfg.parent_path();
@@ -558,13 +559,34 @@ TEST(LeagueOptions, HistoryOpponentsAreDrawnFromTheOtherCandidates) {
   c = run("league --no-report --resume " + killed.string());
   ASSERT_EQ(c.rc, 0) << c.out;
   test::expect_same_league(whole, killed);
-  std::ofstream(base / "bad.json") << R"({"ensemble": 3, "strongest_opponents": 2,
-    "history_opponents": 2})";
-  c = run("league --no-report --config " + (base / "bad.json").string() + " --out " +
-          (base / "bad").string());
-  EXPECT_NE(c.rc, 0);
-  EXPECT_THAT(c.out, HasSubstr("key 'history_opponents': strongest_opponents 2 + "
-                               "history_opponents 2 exceeds the ensemble's 3"));
+  // more draws than other candidates: rounds over the rest, each met before any twice; with
+  // none left, over the strongest
+  const fs::path small = fresh_config("hist_small.json", R"({"ensemble": 2, "iterations": 1,
+    "rollouts_per_iteration": 1, "episodes_per_pair": 4, "cross_episodes_per_pair": 0,
+    "warm_start": false, "opponent_pool": "ensemble", "history_opponents": 3,
+    )" + std::string(kTinyTrain) + "}");
+  c = run("league --no-report --config " + small.string() + " --out " + (base / "small").string());
+  ASSERT_EQ(c.rc, 0) << c.out;
+  const nlohmann::json o = read_json(base / "small" / "iter-1" / "opponents.json");
+  for (const char* side : {"striker_opponents", "goalkeeper_opponents"}) {
+    ASSERT_EQ(o[side].size(), 8u) << "4 per agent: the strongest and 3 drawn";
+    for (size_t i = 0; i < 2; ++i) {
+      const int best = o[side][4 * i];
+      for (size_t d = 1; d < 4; ++d) EXPECT_EQ(o[side][4 * i + d], 1 - best) << side << i;
+    }
+  }
+  nlohmann::json j = read_json(small);
+  j["strongest_opponents"] = 2;
+  std::ofstream(small) << j.dump();
+  c = run("league --no-report --config " + small.string() + " --out " + (base / "none").string());
+  ASSERT_EQ(c.rc, 0) << c.out;
+  const nlohmann::json none = read_json(base / "none" / "iter-1" / "opponents.json");
+  for (const char* side : {"striker_opponents", "goalkeeper_opponents"})
+    for (size_t i = 0; i < 2; ++i) {
+      ASSERT_EQ(none[side].size(), 10u);
+      const std::set<int> round(none[side].begin() + 5 * i + 2, none[side].begin() + 5 * i + 4);
+      EXPECT_EQ(round, (std::set<int>{0, 1})) << "a round over the two strongest";
+    }
 }
 
 // An opponent mix: every learner's environments shared in turn between its chosen opponent
@@ -573,6 +595,7 @@ TEST(LeagueOptions, AnOpponentMixSharesEveryLearnersEnvironments) {
   const fs::path cfg =
       fresh_config("mix.json", R"({"ensemble": 2, "iterations": 1, "rollouts_per_iteration": 2,
     "episodes_per_pair": 4, "cross_episodes_per_pair": 2, "warm_start": false,
+    "history_opponents": 0,
     "striker_opponent_mix": "idle+tracker", "goalkeeper_opponent_mix": "tracker",
     )" + std::string(kTinyTrain) + "}");
   const fs::path base = cfg.parent_path();

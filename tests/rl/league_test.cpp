@@ -110,13 +110,33 @@ TEST(League, EveryKeyIsDocumentedInLeagueMd) {
     EXPECT_NE(ref.find("| `" + it.key() + "` |"), std::string::npos) << it.key();
 }
 
-// The quick preset holds league K; examples/league-z5.json and league-before-z5.json
-// (docs/league.md), the defaults before it, are valid league configs over quick.
+// The quick preset holds league H; examples/league-k.json, league-z5.json and
+// league-before-z5.json (docs/league.md), the defaults before it, are valid league configs
+// over quick.
 TEST(League, TheExampleConfigIsValid) {
-  // quick is league K (Z5 with the keepers' mix and the iterations' entropy); the examples
-  // are the defaults before it, for the comparisons
+  // quick is league H (K with 3 opponents drawn from the history, the mixes repeated to keep
+  // K's learned shares); K is Z5 with the keepers' mix and the iterations' entropy; the
+  // examples are the defaults before it, for the comparisons
   const LeagueConfig q = league_preset("quick");
-  EXPECT_EQ(q.goalkeeper_opponent_mix, "tracker");
+  auto share = [](int k, const std::string& mix) {
+    const size_t scripted = std::max<size_t>(1, scripted_mix_from_name(mix).size());
+    return double(k) / double(size_t(k) + scripted);
+  };
+  const int q_learned = q.strongest_opponents + q.history_opponents;
+  EXPECT_EQ(q.strongest_opponents, 1);
+  EXPECT_EQ(q.history_opponents, 3);
+  EXPECT_DOUBLE_EQ(share(q_learned, q.striker_opponent_mix), 1.0 / 3.0);
+  EXPECT_DOUBLE_EQ(share(q_learned, q.goalkeeper_opponent_mix), 0.5);
+  EXPECT_EQ(league_preset("fast").history_opponents, 0) << "fast keeps K's keys";
+  EXPECT_EQ(league_preset("fast").goalkeeper_opponent_mix, "tracker");
+  EXPECT_EQ(league_preset("paper").history_opponents, 0);
+  const LeagueConfig k =
+      load_league_config(std::string(FOOS_SOURCE_DIR) + "/examples/league-k.json", q);
+  validate(k, "examples/league-k.json");
+  EXPECT_EQ(k.history_opponents, 0);
+  EXPECT_EQ(k.striker_opponent_mix, "idle+tracker");
+  EXPECT_EQ(k.goalkeeper_opponent_mix, "tracker");
+  EXPECT_EQ(k.train.ent_coef, 0.001);
   EXPECT_EQ(q.train.ent_coef, 0.001);
   EXPECT_EQ(q.opponent_pool, "history");
   EXPECT_EQ(q.warm_start_game_spawns, "striker");
@@ -128,6 +148,7 @@ TEST(League, TheExampleConfigIsValid) {
       load_league_config(std::string(FOOS_SOURCE_DIR) + "/examples/league-before-z5.json", q);
   validate(c, "examples/league-before-z5.json");
   EXPECT_EQ(c.opponent_pool, "ensemble");
+  EXPECT_EQ(c.history_opponents, 0);
   EXPECT_EQ(c.warm_start_rollouts, 100);
   EXPECT_EQ(c.warm_start_demos_per_spawn, 64);
   EXPECT_EQ(c.warm_start_demos_opponent, "tracker");
@@ -139,6 +160,8 @@ TEST(League, TheExampleConfigIsValid) {
       load_league_config(std::string(FOOS_SOURCE_DIR) + "/examples/league-z5.json", q);
   validate(z, "examples/league-z5.json");
   EXPECT_EQ(z.goalkeeper_opponent_mix, "");
+  EXPECT_EQ(z.history_opponents, 0);
+  EXPECT_EQ(z.striker_opponent_mix, "idle+tracker");
   EXPECT_EQ(z.train.ent_coef, 0.01);
   EXPECT_EQ(z.train.sil_updates, q.train.sil_updates) << "train's other keys stay quick's";
   EXPECT_EQ(z.warm_start_rollouts, q.warm_start_rollouts);
@@ -148,6 +171,9 @@ TEST(League, TheExampleConfigIsValid) {
       load_league_config(std::string(FOOS_SOURCE_DIR) + "/examples/league-long-strikers.json", q);
   validate(l, "examples/league-long-strikers.json");
   EXPECT_EQ(l.warm_start_striker_extra_rollouts, 957);
+  EXPECT_EQ(l.history_opponents, 0) << "K's iterations";
+  EXPECT_EQ(l.striker_opponent_mix, k.striker_opponent_mix);
+  EXPECT_EQ(l.goalkeeper_opponent_mix, k.goalkeeper_opponent_mix);
   EXPECT_EQ(l.warm_start_rollouts + l.warm_start_striker_extra_rollouts, 1221)
       << "10 M samples per striker, as the strikers trained alone";
   const EnvConfig game = league_env_config(l), quick_game = league_env_config(q);
@@ -157,33 +183,17 @@ TEST(League, TheExampleConfigIsValid) {
       << "quick's other rules stay";
   EXPECT_EQ(game.reward.striker_foul, quick_game.reward.striker_foul);
   // each agent's 4 strongest opponents, the learned share of its environments kept at
-  // quick's: a third of a striker's (1 of [chosen, idle, tracker]), half of a keeper's
-  EXPECT_EQ(q.strongest_opponents, 1);
+  // quick's: a third of a striker's, half of a keeper's
   const LeagueConfig k4 =
       load_league_config(std::string(FOOS_SOURCE_DIR) + "/examples/league-k4.json", q);
   validate(k4, "examples/league-k4.json");
   EXPECT_EQ(k4.strongest_opponents, k4.ensemble);
-  auto share = [](int k, const std::string& mix) {
-    const size_t scripted = std::max<size_t>(1, scripted_mix_from_name(mix).size());
-    return double(k) / double(size_t(k) + scripted);
-  };
+  EXPECT_EQ(k4.history_opponents, 0);
   EXPECT_DOUBLE_EQ(share(k4.strongest_opponents, k4.striker_opponent_mix),
-                   share(1, q.striker_opponent_mix));
+                   share(q_learned, q.striker_opponent_mix));
   EXPECT_DOUBLE_EQ(share(k4.strongest_opponents, k4.goalkeeper_opponent_mix),
-                   share(1, q.goalkeeper_opponent_mix));
-  EXPECT_EQ(share(1, q.goalkeeper_opponent_mix), 0.5);
+                   share(q_learned, q.goalkeeper_opponent_mix));
   EXPECT_EQ(k4.train.ent_coef, q.train.ent_coef) << "quick's other keys stay";
-  // the strongest and 3 drawn from the history (fictitious play), the same shares
-  EXPECT_EQ(q.history_opponents, 0);
-  const LeagueConfig h =
-      load_league_config(std::string(FOOS_SOURCE_DIR) + "/examples/league-history.json", q);
-  validate(h, "examples/league-history.json");
-  EXPECT_EQ(h.strongest_opponents, 1);
-  EXPECT_EQ(h.strongest_opponents + h.history_opponents, h.ensemble);
-  EXPECT_DOUBLE_EQ(share(h.strongest_opponents + h.history_opponents, h.striker_opponent_mix),
-                   share(1, q.striker_opponent_mix));
-  EXPECT_DOUBLE_EQ(share(h.strongest_opponents + h.history_opponents, h.goalkeeper_opponent_mix),
-                   share(1, q.goalkeeper_opponent_mix));
 }
 
 TEST(League, BadConfigsNameTheKey) {

@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "rl/agents/agent_checkpoint.h"
+#include "rl/config/league_config.h"
 #include "rl/config/train_config.h"
 #include "rl/files/checkpoint_io.h"
 #include "rl/train/trainer.h"
@@ -59,6 +60,27 @@ TEST(TrainConfig, JsonRoundTripsAndRolloutTransitionsIsExplicit) {
       parse_train_config(R"({"num_envs": 8, "n_steps_per_env": 100, "rollout_transitions": 4096})",
                          "x.json", c),
       TrainConfigError);
+}
+
+// A config file's relative `table` names the table beside the file, from any current
+// directory; one that is not there stays relative to the current directory, as before.
+TEST(TrainConfig, ARelativeTableIsTheOneBesideTheConfigFile) {
+  const fs::path dir = fs::temp_directory_path() / "foos_table_beside";
+  fs::remove_all(dir);
+  fs::create_directories(dir / "cfg");
+  std::ofstream(dir / "cfg" / "rules.json") << R"({"episode": {"possession_limit": 3}})";
+  std::ofstream(dir / "cfg" / "train.json") << R"({"table": "rules.json"})";
+  std::ofstream(dir / "cfg" / "league.json") << R"({"train": {"table": "rules.json"}})";
+  std::ofstream(dir / "cfg" / "old.json") << R"({"table": "elsewhere/rules.json"})";
+  ASSERT_NE(fs::current_path(), dir / "cfg");
+  const std::string beside = fs::absolute(dir / "cfg" / "rules.json").lexically_normal().string();
+  EXPECT_EQ(load_train_config((dir / "cfg" / "train.json").string(), TrainConfig{}).table, beside);
+  EXPECT_EQ(load_league_config((dir / "cfg" / "league.json").string(), league_preset("quick"))
+                .train.table,
+            beside);
+  EXPECT_EQ(load_train_config((dir / "cfg" / "old.json").string(), TrainConfig{}).table,
+            "elsewhere/rules.json");
+  fs::remove_all(dir);
 }
 
 TEST(TrainConfig, BadKeysAndValuesNameTheFileAndTheKey) {
