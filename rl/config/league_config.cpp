@@ -204,6 +204,14 @@ LeagueConfig league_preset(const std::string& name) {
       c.history_opponents = 3;
       c.striker_opponent_mix = "idle+tracker+idle+tracker+idle+tracker+idle+tracker";
       c.goalkeeper_opponent_mix = "tracker+tracker+tracker+tracker";
+      // League HS ("League HS becomes the default"): the strikers' training episodes of the
+      // iterations start in front of the striker (half of the game's start at the keeper's
+      // feet, where a striker learns little); the keepers, the sweeps and the ratings keep
+      // the game's spawns. Over five seeds its final strikers score 80.6 % against idle (H:
+      // 71.4 %) and 46.2 % against a keeper trained alone (H: 36.7 %), its keepers concede
+      // 2.2 % (H: 2.4 %), at H's cost; the strikers' rating gains less from iteration 1 to 3
+      // (+34 against +54): most of their gain comes at iteration 1.
+      c.striker_training_spawns = "striker";
     }
   } else {
     std::string all;

@@ -589,6 +589,47 @@ TEST(LeagueOptions, HistoryOpponentsAreDrawnFromTheOtherCandidates) {
     }
 }
 
+// striker_training_spawns: the strikers' training in front of the striker changes what
+// they learn and leaves the keepers' training of the same iteration as it was (each
+// learner's environments spawn by their own rule in the one batch).
+TEST(LeagueOptions, TheStrikersTrainOnTheirOwnSpawnsAndTheKeepersAsBefore) {
+  const std::string keys = R"({"ensemble": 2, "iterations": 1, "rollouts_per_iteration": 2,
+    "episodes_per_pair": 4, "cross_episodes_per_pair": 0, "warm_start": false,
+    "striker_training_spawns": "SPAWNS", )" +
+                           std::string(kTinyTrain) + "}";
+  auto league = [&](const std::string& spawns) {
+    std::string text = keys;
+    text.replace(text.find("SPAWNS"), 6, spawns);
+    const fs::path cfg = test_dir() / ("spawns-" + spawns + ".json");
+    std::ofstream(cfg) << text;
+    const fs::path out = cfg.parent_path() / ("league-" + spawns);
+    const test::FoosRun c =
+        run("league --no-report --config " + cfg.string() + " --out " + out.string());
+    EXPECT_EQ(c.rc, 0) << c.out;
+    return out;
+  };
+  fresh_config("none.json", "{}");  // the test's own empty folder
+  const fs::path alternate = league("alternate"), striker = league("striker");
+  for (int i = 0; i < 2; ++i) {
+    const auto params = [&](const fs::path& dir, Role role) {
+      return load_agent_checkpoint((dir / league_agent_path(1, role, i)).string()).params;
+    };
+    const auto ka = params(alternate, Role::goalkeeper), ks = params(striker, Role::goalkeeper);
+    ASSERT_EQ(ka.size(), ks.size());
+    for (size_t t = 0; t < ka.size(); ++t) EXPECT_EQ(ka[t].data, ks[t].data) << "keeper " << i;
+    const auto sa = params(alternate, Role::striker), ss = params(striker, Role::striker);
+    bool differ = false;
+    for (size_t t = 0; t < sa.size(); ++t) differ = differ || sa[t].data != ss[t].data;
+    EXPECT_TRUE(differ) << "striker " << i << " trained on other spawns";
+  }
+  std::ofstream(test_dir() / "bad.json") << R"({"striker_training_spawns": "keeper"})";
+  const test::FoosRun bad =
+      run("league --no-report --config " + (test_dir() / "bad.json").string() + " --out " +
+          (test_dir() / "bad").string());
+  EXPECT_NE(bad.rc, 0);
+  EXPECT_THAT(bad.out, HasSubstr("striker_training_spawns"));
+}
+
 // An opponent mix: every learner's environments shared in turn between its chosen opponent
 // and the mix's scripted players, recorded as the opponent the agent trained against.
 TEST(LeagueOptions, AnOpponentMixSharesEveryLearnersEnvironments) {

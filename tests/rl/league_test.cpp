@@ -110,14 +110,23 @@ TEST(League, EveryKeyIsDocumentedInLeagueMd) {
     EXPECT_NE(ref.find("| `" + it.key() + "` |"), std::string::npos) << it.key();
 }
 
-// The quick preset holds league H; examples/league-k.json, league-z5.json and
-// league-before-z5.json (docs/league.md), the defaults before it, are valid league configs
-// over quick.
+// The quick preset holds league HS; examples/league-h.json, league-k.json, league-z5.json
+// and league-before-z5.json (docs/league.md), the defaults before it, are valid league
+// configs over quick.
 TEST(League, TheExampleConfigIsValid) {
-  // quick is league H (K with 3 opponents drawn from the history, the mixes repeated to keep
-  // K's learned shares); K is Z5 with the keepers' mix and the iterations' entropy; the
-  // examples are the defaults before it, for the comparisons
+  // quick is league HS (H with the strikers' training in front of the striker); H is K with 3
+  // opponents drawn from the history, the mixes repeated to keep K's learned shares; K is Z5
+  // with the keepers' mix and the iterations' entropy; the examples are the defaults before
+  // it, for the comparisons
   const LeagueConfig q = league_preset("quick");
+  EXPECT_EQ(q.striker_training_spawns, "striker");
+  EXPECT_EQ(league_preset("fast").striker_training_spawns, "alternate");
+  EXPECT_EQ(league_preset("paper").striker_training_spawns, "alternate");
+  const LeagueConfig h =
+      load_league_config(std::string(FOOS_SOURCE_DIR) + "/examples/league-h.json", q);
+  validate(h, "examples/league-h.json");
+  EXPECT_EQ(h.striker_training_spawns, "alternate");
+  EXPECT_EQ(h.history_opponents, q.history_opponents) << "quick's other keys stay";
   auto share = [](int k, const std::string& mix) {
     const size_t scripted = std::max<size_t>(1, scripted_mix_from_name(mix).size());
     return double(k) / double(size_t(k) + scripted);
@@ -137,6 +146,12 @@ TEST(League, TheExampleConfigIsValid) {
   EXPECT_EQ(k.striker_opponent_mix, "idle+tracker");
   EXPECT_EQ(k.goalkeeper_opponent_mix, "tracker");
   EXPECT_EQ(k.train.ent_coef, 0.001);
+  for (const char* name : {"k", "k4", "z5", "before-z5", "long-strikers"})
+    EXPECT_EQ(
+        load_league_config(std::string(FOOS_SOURCE_DIR) + "/examples/league-" + name + ".json", q)
+            .striker_training_spawns,
+        "alternate")
+        << name << ": the iterations as they were measured";
   EXPECT_EQ(q.train.ent_coef, 0.001);
   EXPECT_EQ(q.opponent_pool, "history");
   EXPECT_EQ(q.warm_start_game_spawns, "striker");
