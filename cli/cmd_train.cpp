@@ -111,7 +111,7 @@ Run resolve_run(const TrainArgs& a, const CLI::App& cmd) {
                         "only --samples, "
                         "--threads, --checkpoint-every and --out may be given",
                         a.resume, opt));
-    cfg = load_train_config((fs::path(a.resume) / "config.json").string(), TrainConfig{});
+    cfg = load_run_train_config((fs::path(a.resume) / "config.json").string());
     if (run.out.empty()) run.out = a.resume;
     run.resume = newest_checkpoint(a.resume);
     fmt::print(stderr, "foos train: resuming from rollout {} ({} samples)\n", run.resume->rollouts,
@@ -282,8 +282,7 @@ void finish_run(const Trainer& tr, const Run& run, const TrainArgs& a, double el
 void evaluate_only(const TrainArgs& a) {
   if (a.resume.empty())
     throw std::runtime_error("--eval-only needs --resume DIR (the run to evaluate)");
-  const TrainConfig cfg =
-      load_train_config((fs::path(a.resume) / "config.json").string(), TrainConfig{});
+  const TrainConfig cfg = load_run_train_config((fs::path(a.resume) / "config.json").string());
   const std::string ck = (fs::path(a.resume) / "agent.ckpt").string();
   const Agent agent = from_checkpoint(load_agent_checkpoint(ck), ck);
   if (a.eval_episodes > 0) {

@@ -175,7 +175,12 @@ void bind_agents(pyb::module_& m) {
          int iterations, int demos_per_spawn, int threads, std::optional<std::vector<float>> ball,
          const std::string& demos_path, bool want_demos, bool quiet) {
         TrainConfig base = train_preset(preset);
-        if (!config_json.empty()) base = parse_train_config(config_json, config_source, base);
+        if (!config_json.empty()) {
+          const std::string table = base.table;
+          base = parse_train_config(config_json, config_source, base);
+          // a file's relative table is the one beside it (load_train_config's rule)
+          if (base.table != table) base.table = table_beside_config(base.table, config_source);
+        }
         const PlanSetup setup = plan_setup(base, opponent, action_space, seed, "opponent");
         if (spawns < 1) throw std::invalid_argument("spawns must be at least 1");
         const std::vector<BallStart> starts =

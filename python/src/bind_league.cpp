@@ -28,7 +28,13 @@ void bind_league(pyb::module_& m) {
               "resume {}: the league keeps its config.json; preset, config and seed cannot change",
               dir));
         LeagueConfig cfg = league_preset(preset.empty() ? "quick" : preset);
-        if (!config_json.empty()) cfg = parse_league_config(config_json, config_source, cfg);
+        if (!config_json.empty()) {
+          const std::string table = cfg.train.table;
+          cfg = parse_league_config(config_json, config_source, cfg);
+          // a file's relative train.table is the one beside it (load_league_config's rule)
+          if (cfg.train.table != table)
+            cfg.train.table = table_beside_config(cfg.train.table, config_source);
+        }
         if (seed) cfg.seed = *seed;
         if (threads) cfg.threads = *threads;
         validate(cfg, "foos.league");

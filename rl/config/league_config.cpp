@@ -193,7 +193,7 @@ LeagueConfig league_preset(const std::string& name) {
     c.goalkeeper_opponent_mix = "tracker";
     c.train.ent_coef = 0.001;
     if (name == "quick") {
-      // League H (docs/league.md, "League H becomes the default", 2026-12-24): after its
+      // League H (docs/league.md, "League H", 2026-12-24): after its
       // strongest opponent each learner trains against 3 more drawn afresh every iteration
       // from the rest of the pool (fictitious play), with the mixes repeated once per learned
       // opponent to keep K's learned share (a third of a striker's environments, half of a

@@ -203,14 +203,24 @@ TrainConfig parse_train_config(const std::string& text, const std::string& sourc
   return c;
 }
 
-TrainConfig load_train_config(const std::string& path, const TrainConfig& base) {
+namespace {
+std::string train_config_text(const std::string& path) {
   std::ifstream f(path);
   if (!f) throw TrainConfigError(fmt::format("{}: cannot open the training config", path));
   std::stringstream ss;
   ss << f.rdbuf();
-  TrainConfig c = parse_train_config(ss.str(), path, base);
+  return ss.str();
+}
+}  // namespace
+
+TrainConfig load_train_config(const std::string& path, const TrainConfig& base) {
+  TrainConfig c = parse_train_config(train_config_text(path), path, base);
   if (c.table != base.table) c.table = table_beside_config(c.table, path);
   return c;
+}
+
+TrainConfig load_run_train_config(const std::string& path) {
+  return parse_train_config(train_config_text(path), path, TrainConfig{});
 }
 
 std::string table_beside_config(const std::string& table, const std::string& config_path) {

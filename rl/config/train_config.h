@@ -95,6 +95,9 @@ TrainConfig parse_train_config(const std::string& json_text, const std::string& 
 // it is resolved against the file's folder when that table exists there, and otherwise
 // stays relative to the current directory (as before 2026-12-24), so old configs still run.
 TrainConfig load_train_config(const std::string& path, const TrainConfig& base);
+// A run folder's own config.json as foos train wrote it: its paths stay as recorded (no
+// table rule), so a resumed run plays the table it started with.
+TrainConfig load_run_train_config(const std::string& path);
 // `table` as a config file at `config_path` that set it means it (load_train_config's rule).
 std::string table_beside_config(const std::string& table, const std::string& config_path);
 // Every key with its value (round-trips through parse_train_config).

@@ -560,32 +560,38 @@ TEST(LeagueOptions, HistoryOpponentsAreDrawnFromTheOtherCandidates) {
   ASSERT_EQ(c.rc, 0) << c.out;
   test::expect_same_league(whole, killed);
   // more draws than other candidates: rounds over the rest, each met before any twice; with
-  // none left, over the strongest
-  const fs::path small = fresh_config("hist_small.json", R"({"ensemble": 2, "iterations": 1,
+  // none left, over the strongest. Ensemble 3 and its own pool: 2 others for h = 4.
+  const fs::path small = fresh_config("hist_small.json", R"({"ensemble": 3, "iterations": 1,
     "rollouts_per_iteration": 1, "episodes_per_pair": 4, "cross_episodes_per_pair": 0,
-    "warm_start": false, "opponent_pool": "ensemble", "history_opponents": 3,
+    "warm_start": false, "opponent_pool": "ensemble", "history_opponents": 4,
     )" + std::string(kTinyTrain) + "}");
   c = run("league --no-report --config " + small.string() + " --out " + (base / "small").string());
   ASSERT_EQ(c.rc, 0) << c.out;
   const nlohmann::json o = read_json(base / "small" / "iter-1" / "opponents.json");
+  auto set_of = [](const nlohmann::json& v, size_t from, size_t to) {
+    return std::set<int>(v.begin() + std::ptrdiff_t(from), v.begin() + std::ptrdiff_t(to));
+  };
   for (const char* side : {"striker_opponents", "goalkeeper_opponents"}) {
-    ASSERT_EQ(o[side].size(), 8u) << "4 per agent: the strongest and 3 drawn";
-    for (size_t i = 0; i < 2; ++i) {
-      const int best = o[side][4 * i];
-      for (size_t d = 1; d < 4; ++d) EXPECT_EQ(o[side][4 * i + d], 1 - best) << side << i;
+    ASSERT_EQ(o[side].size(), 15u) << "5 per agent: the strongest and 4 drawn";
+    for (size_t i = 0; i < 3; ++i) {
+      std::set<int> others = {0, 1, 2};
+      others.erase(o[side][5 * i].get<int>());
+      EXPECT_EQ(set_of(o[side], 5 * i + 1, 5 * i + 3), others) << side << i << ": round 1";
+      EXPECT_EQ(set_of(o[side], 5 * i + 3, 5 * i + 5), others) << side << i << ": round 2";
     }
   }
   nlohmann::json j = read_json(small);
-  j["strongest_opponents"] = 2;
+  j["strongest_opponents"] = 3;
+  j["history_opponents"] = 3;
   std::ofstream(small) << j.dump();
   c = run("league --no-report --config " + small.string() + " --out " + (base / "none").string());
   ASSERT_EQ(c.rc, 0) << c.out;
   const nlohmann::json none = read_json(base / "none" / "iter-1" / "opponents.json");
   for (const char* side : {"striker_opponents", "goalkeeper_opponents"})
-    for (size_t i = 0; i < 2; ++i) {
-      ASSERT_EQ(none[side].size(), 10u);
-      const std::set<int> round(none[side].begin() + 5 * i + 2, none[side].begin() + 5 * i + 4);
-      EXPECT_EQ(round, (std::set<int>{0, 1})) << "a round over the two strongest";
+    for (size_t i = 0; i < 3; ++i) {
+      ASSERT_EQ(none[side].size(), 18u);
+      EXPECT_EQ(set_of(none[side], 6 * i + 3, 6 * i + 6), (std::set<int>{0, 1, 2}))
+          << "a round over the three strongest";
     }
 }
 
@@ -608,7 +614,7 @@ TEST(LeagueOptions, TheStrikersTrainOnTheirOwnSpawnsAndTheKeepersAsBefore) {
     EXPECT_EQ(c.rc, 0) << c.out;
     return out;
   };
-  fresh_config("none.json", "{}");  // the test's own empty folder
+  fresh_config("none.json", "{}");  // empties the test's own folder
   const fs::path alternate = league("alternate"), striker = league("striker");
   for (int i = 0; i < 2; ++i) {
     const auto params = [&](const fs::path& dir, Role role) {

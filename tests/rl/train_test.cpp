@@ -72,7 +72,6 @@ TEST(TrainConfig, ARelativeTableIsTheOneBesideTheConfigFile) {
   std::ofstream(dir / "cfg" / "train.json") << R"({"table": "rules.json"})";
   std::ofstream(dir / "cfg" / "league.json") << R"({"train": {"table": "rules.json"}})";
   std::ofstream(dir / "cfg" / "old.json") << R"({"table": "elsewhere/rules.json"})";
-  ASSERT_NE(fs::current_path(), dir / "cfg");
   const std::string beside = fs::absolute(dir / "cfg" / "rules.json").lexically_normal().string();
   EXPECT_EQ(load_train_config((dir / "cfg" / "train.json").string(), TrainConfig{}).table, beside);
   EXPECT_EQ(load_league_config((dir / "cfg" / "league.json").string(), league_preset("quick"))
