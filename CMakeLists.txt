@@ -27,7 +27,6 @@ option(FOOS_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer
 option(FOOS_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(FOOS_BUILD_BENCH "Build the benchmarks (Google Benchmark, MuJoCo peer)" ON)
 option(FOOS_MPI "Build the distributed league (mpirun -np K foos league) when MPI is found" ON)
-option(FOOS_ENGINE_ONLY "Developer switch: build only the simulator, foos sim / bench sim and the engine tests" OFF)
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(TBB REQUIRED)
@@ -80,7 +79,7 @@ endif()
 # interpreter. The libraries it links are then position-independent (they go into a shared
 # object); the executables are PIE either way (clang's default here).
 option(FOOS_PYTHON "Build the Python module (python/) when pybind11 and NumPy are found" ON)
-if(FOOS_PYTHON AND NOT FOOS_ENGINE_ONLY AND NOT FOOS_SANITIZE)
+if(FOOS_PYTHON AND NOT FOOS_SANITIZE)
   include(python/FindFoosPython.cmake)
 endif()
 
@@ -88,10 +87,8 @@ add_subdirectory(kernels)
 add_subdirectory(engine)
 add_subdirectory(schemas)
 add_subdirectory(rl)
-if(NOT FOOS_ENGINE_ONLY)
-  add_subdirectory(fuzz)  # libFuzzer target for the checkpoint loader (clang only)
-endif()
-if(EXISTS ${PROJECT_SOURCE_DIR}/view/CMakeLists.txt AND NOT FOOS_ENGINE_ONLY)
+add_subdirectory(fuzz)  # libFuzzer target for the checkpoint loader (clang only)
+if(EXISTS ${PROJECT_SOURCE_DIR}/view/CMakeLists.txt)
   add_subdirectory(view)  # replays, Embree rendering, reports
 endif()
 add_subdirectory(bench)  # peers always (foos bench uses them); micro-benchmarks with FOOS_BUILD_BENCH

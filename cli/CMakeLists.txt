@@ -1,8 +1,5 @@
 # The foos command: main.cpp plus one cmd_*.cpp per subcommand, each registering itself.
 file(GLOB FOOS_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
-if(FOOS_ENGINE_ONLY)
-  list(FILTER FOOS_CLI_SOURCES INCLUDE REGEX "/(main|cmd_sim|cmd_bench_sim|cmd_config)\\.cpp$")
-endif()
 add_executable(foos ${FOOS_CLI_SOURCES})
 target_link_libraries(foos PRIVATE foos_engine foos_rl foos_schemas foos_options CLI11::CLI11
                       nlohmann_json::nlohmann_json fmt::fmt TBB::tbb)

@@ -138,6 +138,7 @@ void run_bench_league(const BenchLeagueArgs& a) {
   j["ensemble"] = cfg.ensemble;
   j["iterations"] = cfg.iterations;
   j["rollouts_per_iteration"] = cfg.rollouts_per_iteration;
+  j["striker_extra_rollouts_per_iteration"] = cfg.striker_extra_rollouts_per_iteration;
   j["rollout_transitions"] = cfg.train.rollout_transitions();
   j["threads"] = a.threads;
   j["ranks"] = ranks;

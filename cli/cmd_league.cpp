@@ -162,15 +162,21 @@ void run_tournament_command(const TournamentArgs& a) {
   if (!a.play_style) return;
   fmt::print(
       "play (docs/league.md, \"The agents' play\"): on the striker's spawns, the striker's "
-      "first shot, shots blocked by the keeper, keeper on the ball-goal line; on the keeper's "
-      "spawns, keeper shots past the striker\n");
+      "first shot, shots blocked by the keeper, keeper on the ball-goal line, the goal rate "
+      "per striker figure the ball spawned in front of; on the keeper's spawns, keeper shots "
+      "past the striker\n");
   for (const auto& p : j["pairs"]) {
     const auto& s = p["play_style"]["striker_spawns"];
     const auto& g = p["play_style"]["goalkeeper_spawns"];
-    fmt::print("  {:<40} vs {:<40} first shot {:>6}  blocked {:>6}  on line {:>6}  past {:>6}\n",
-               p["striker"].get<std::string>(), p["goalkeeper"].get<std::string>(),
-               number(s["first_shot_s"], " s"), percent(s["striker_shots_blocked"]),
-               percent(s["keeper_on_line"]), percent(g["keeper_shots_past_striker"]));
+    std::string figures;
+    for (const auto& f : p["play_style"]["striker_spawns_by_figure"])
+      figures += (figures.empty() ? "" : " / ") + percent(f["goal_rate"]);
+    fmt::print(
+        "  {:<40} vs {:<40} first shot {:>6}  blocked {:>6}  on line {:>6}  goals by figure {}  "
+        "past {:>6}\n",
+        p["striker"].get<std::string>(), p["goalkeeper"].get<std::string>(),
+        number(s["first_shot_s"], " s"), percent(s["striker_shots_blocked"]),
+        percent(s["keeper_on_line"]), figures, percent(g["keeper_shots_past_striker"]));
   }
 }
 

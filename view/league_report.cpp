@@ -270,6 +270,19 @@ std::string agents_play(const fs::path& dir) {
         body += "<td>" + cell(j.at(p).at(cls).at(r.key), r.percent) + "</td>";
       body += "</tr>";
     }
+    // the striker's spawns per figure (folders older than the breakdown have none)
+    const json& first = j.at(pools[0]);
+    if (cls == std::string("striker_spawns") && first.contains("striker_spawns_by_figure"))
+      for (size_t f = 0; f < first.at("striker_spawns_by_figure").size(); ++f) {
+        body += fmt::format(
+            "<tr><td>goals, ball in front of striker figure {} (z = {:+.3f} m)</td>", f + 1,
+            first.at("striker_spawns_by_figure").at(f).at("figure_z").get<double>());
+        for (const char* p : pools)
+          body += "<td>" +
+                  cell(j.at(p).at("striker_spawns_by_figure").at(f).at("goal_rate"), true) +
+                  "</td>";
+        body += "</tr>";
+      }
     body += "</table>";
   }
   return body;

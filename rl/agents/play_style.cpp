@@ -11,6 +11,18 @@ void PlayStyle::add(const PlayStyle& o) {
   shots_blocked += o.shots_blocked, shots_scored += o.shots_scored;
   keeper_front_steps += o.keeper_front_steps, keeper_on_line_steps += o.keeper_on_line_steps;
   keeper_shots += o.keeper_shots, keeper_shots_past_striker += o.keeper_shots_past_striker;
+  goals += o.goals;
+}
+
+void PlayStyleByClass::add(const PlayStyleByClass& o) {
+  spawn[0].add(o.spawn[0]);
+  spawn[1].add(o.spawn[1]);
+  if (striker_figure.empty()) {
+    striker_figure.resize(o.striker_figure.size());
+    figure_z = o.figure_z;
+  }
+  for (size_t f = 0; f < o.striker_figure.size() && f < striker_figure.size(); ++f)
+    striker_figure[f].add(o.striker_figure[f]);
 }
 
 namespace {
@@ -32,6 +44,7 @@ nlohmann::json PlayStyle::to_json(double control_hz) const {
           {"keeper_on_line", ratio(double(keeper_on_line_steps), keeper_front_steps)},
           {"keeper_shots_per_episode", ratio(double(keeper_shots), episodes)},
           {"keeper_shots_past_striker", ratio(double(keeper_shots_past_striker), keeper_shots)},
+          {"goal_rate", ratio(double(goals), episodes)},
           {"counts",
            {{"steps", steps},
             {"striker_shots", striker_shots},
@@ -40,12 +53,20 @@ nlohmann::json PlayStyle::to_json(double control_hz) const {
             {"keeper_front_steps", keeper_front_steps},
             {"keeper_on_line_steps", keeper_on_line_steps},
             {"keeper_shots", keeper_shots},
-            {"keeper_shots_past_striker", keeper_shots_past_striker}}}};
+            {"keeper_shots_past_striker", keeper_shots_past_striker},
+            {"goals", goals}}}};
 }
 
 nlohmann::json PlayStyleByClass::to_json(double control_hz) const {
+  nlohmann::json by_figure = nlohmann::json::array();
+  for (size_t f = 0; f < striker_figure.size(); ++f) {
+    nlohmann::json j = striker_figure[f].to_json(control_hz);
+    j["figure_z"] = f < figure_z.size() ? figure_z[f] : 0.0f;
+    by_figure.push_back(j);
+  }
   return {{"striker_spawns", spawn[0].to_json(control_hz)},
-          {"goalkeeper_spawns", spawn[1].to_json(control_hz)}};
+          {"goalkeeper_spawns", spawn[1].to_json(control_hz)},
+          {"striker_spawns_by_figure", by_figure}};
 }
 
 PlayStyleCounter::PlayStyleCounter(const EpisodeRunner& runner, int episodes_per_env)
@@ -56,14 +77,19 @@ PlayStyleCounter::PlayStyleCounter(const EpisodeRunner& runner, int episodes_per
   cover_ = t.figure_radius + t.ball_radius;
   front_x_ = keeper_x_ + cover_;
   keeper_figures_ = t.goalkeeper.figure_offsets;
+  striker_figures_ = t.striker.figure_offsets;
   const int E = runner.env().num_envs();
   match_of_.assign(size_t(E), -1);
   for (size_t m = 0; m < runner.matches().size(); ++m) {
     const Match& mt = runner.matches()[m];
     for (int e = mt.begin; e < mt.begin + mt.count; ++e) match_of_[size_t(e)] = int(m);
   }
-  matches_.assign(runner.matches().size(), PlayStyleByClass{});
+  PlayStyleByClass none;
+  none.striker_figure.resize(striker_figures_.size());
+  none.figure_z = striker_figures_;
+  matches_.assign(runner.matches().size(), none);
   cls_.assign(size_t(E), 0);
+  figure_.assign(size_t(E), 0);
   flight_.assign(size_t(E), kNone);
   steps_.assign(size_t(E), 0);
   first_shot_.assign(size_t(E), -1);
@@ -75,6 +101,12 @@ void PlayStyleCounter::begin(const BatchState& s, int e) {
   const size_t i = size_t(e);
   // the spawn lines lie in front of each rod; the midpoint between the rods tells them apart
   cls_[i] = s.px[e] > 0.5f * (keeper_x_ + striker_x_) ? 0 : 1;
+  // the striker figure the ball lies in front of (the rods are centred at a spawn)
+  uint8_t nearest = 0;
+  for (size_t f = 1; f < striker_figures_.size(); ++f)
+    if (std::abs(s.pz[e] - striker_figures_[f]) < std::abs(s.pz[e] - striker_figures_[nearest]))
+      nearest = uint8_t(f);
+  figure_[i] = nearest;
   flight_[i] = kNone;
   steps_[i] = 0;
   first_shot_[i] = -1;
@@ -113,8 +145,10 @@ void PlayStyleCounter::after_step(const EpisodeRunner& runner) {
       if ((ev & kEventGoal) && flight_[i] == kStrikerShot) p.shots_scored += 1;
       if ((ev & kEventBehindStriker) && flight_[i] == kKeeperShot) p.keeper_shots_past_striker += 1;
       p.episodes = 1;
+      p.goals = (ev & kEventGoal) ? 1 : 0;
       if (first_shot_[i] >= 0) p.episodes_with_shot = 1, p.first_shot_steps = first_shot_[i];
       matches_[size_t(m)].spawn[cls_[i]].add(p);
+      if (cls_[i] == 0) matches_[size_t(m)].striker_figure[figure_[i]].add(p);
       done_[i] += 1;
       begin(s, e);  // the state holds the next episode's spawn
       continue;

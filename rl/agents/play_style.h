@@ -21,6 +21,10 @@
 //                 figure_radius + ball_radius (Fig. 11 (1): "in between" ball and goal)
 //   past striker  a goalkeeper shot in flight when the ball gets behind the striker rod: it
 //                 went between the striker's figures untouched (Fig. 11 (2))
+//   goal          an episode that ends in a goal
+// The striker's spawns are also counted per figure: the one whose z (rod centred, as at
+// every spawn) is nearest the ball's. Fig. 11 (4): a striker shoots at once from an outer
+// figure and waits in front of the middle one, which faces the keeper's figure.
 // A rebound off a figure counts as that rod's shot whether the rod moved or not (a scripted
 // idle keeper "clears" a ball it stands in front of). A terminal step's contact is seen
 // through its events only (the state after it is the next episode's spawn), so a touch in
@@ -51,22 +55,25 @@ struct PlayStyle {
   int64_t keeper_front_steps = 0;    // steps with the ball in front of the keeper's figures
   int64_t keeper_on_line_steps = 0;  // of those, steps with a keeper figure on the line
   int64_t keeper_shots = 0, keeper_shots_past_striker = 0;
+  int64_t goals = 0;  // episodes that end in a goal
 
   void add(const PlayStyle& o);
   // Rates (null where nothing was counted): shots per episode, the share of episodes with a
   // shot, the first shot's mean time in seconds, blocked and scored per striker shot, the
-  // on-the-line share, keeper shots per episode and past the striker per keeper shot.
+  // on-the-line share, keeper shots per episode and past the striker per keeper shot, the
+  // goals per episode.
   nlohmann::json to_json(double control_hz) const;
 };
 
-// [0]: spawns in front of the striker, [1]: in front of the goalkeeper.
+// [0]: spawns in front of the striker, [1]: in front of the goalkeeper; the striker's
+// spawns again per striker figure (figure_z: their z with the rod centred).
 struct PlayStyleByClass {
   PlayStyle spawn[2];
-  void add(const PlayStyleByClass& o) {
-    spawn[0].add(o.spawn[0]);
-    spawn[1].add(o.spawn[1]);
-  }
-  // {"striker_spawns": ..., "goalkeeper_spawns": ...}
+  std::vector<PlayStyle> striker_figure;
+  std::vector<float> figure_z;
+  void add(const PlayStyleByClass& o);
+  // {"striker_spawns": ..., "goalkeeper_spawns": ..., "striker_spawns_by_figure": [{"figure_z":
+  // z, ...}, ...]}
   nlohmann::json to_json(double control_hz) const;
 };
 
@@ -87,11 +94,11 @@ class PlayStyleCounter {
 
   int quota_;
   float keeper_x_, striker_x_, cover_, front_x_;
-  std::vector<float> keeper_figures_;
+  std::vector<float> keeper_figures_, striker_figures_;
   std::vector<int> match_of_;
   std::vector<PlayStyleByClass> matches_;
   // per environment
-  std::vector<uint8_t> cls_, flight_;
+  std::vector<uint8_t> cls_, flight_, figure_;
   std::vector<int32_t> steps_, first_shot_, done_;
   std::vector<PlayStyle> current_;  // the episode in progress
 };

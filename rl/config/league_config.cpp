@@ -33,6 +33,11 @@ ConfigSchema<L> make_league_schema() {
       .integer("rollouts_per_iteration", &L::rollouts_per_iteration, Range::at_least(1),
                "l: rollouts each agent trains per iteration (of train.num_envs * "
                "train.n_steps_per_env transitions)")
+      .integer("striker_extra_rollouts_per_iteration", &L::striker_extra_rollouts_per_iteration,
+               Range::at_least(0),
+               "rollouts the strikers alone train after each iteration's "
+               "`rollouts_per_iteration`, against the same opponents on the same spawns; the "
+               "goalkeepers wait (docs/league.md, \"Where the strikers fall short\")")
       .integer("episodes_per_pair", &L::episodes_per_pair, Range::at_least(1),
                "m: episodes per striker-goalkeeper pair in the sweep (rounded up to even: one "
                "spawn on each side per environment)")

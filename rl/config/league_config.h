@@ -22,6 +22,8 @@ struct LeagueConfig {
   int ensemble = 4;                  // n strikers and n goalkeepers
   int iterations = 3;                // N
   int rollouts_per_iteration = 150;  // l, per agent (rollouts of train.rollout_transitions())
+  // rollouts the strikers alone train after each iteration's l, against the same opponents
+  int striker_extra_rollouts_per_iteration = 0;
   int episodes_per_pair = 100;       // m, of the round-robin sweep (rounded up to even)
   int cross_episodes_per_pair = 50;  // of the cross-iteration tournament (0: none)
   // The strongest opponent is the one with the lowest striker return against it (a

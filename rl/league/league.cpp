@@ -42,6 +42,13 @@ int64_t warm_start_rollouts(const LeagueConfig& c) {
                       : 0;
 }
 
+// Learner transitions of one iteration, all 2n agents together: each trains l rollouts, the
+// n strikers their extra ones after them.
+int64_t iteration_transitions(const LeagueConfig& c) {
+  return int64_t(c.ensemble) * c.train.rollout_transitions() *
+         (2 * int64_t(c.rollouts_per_iteration) + c.striker_extra_rollouts_per_iteration);
+}
+
 }  // namespace
 
 LeagueRun::LeagueRun(LeagueConfig cfg, std::string dir, std::unique_ptr<LeagueExchange> ranks,
@@ -59,8 +66,8 @@ LeagueRun::LeagueRun(LeagueConfig cfg, std::string dir, std::unique_ptr<LeagueEx
   for (Channel c : env_cfg_.effective_channels()) channels_.push_back(channel_name(c));
   for (Role r : {Role::goalkeeper, Role::striker}) obs_dim_[int(r)] = observation_dim(env_cfg_, r);
   samples_total_ =
-      int64_t(cfg_.ensemble) * cfg_.train.rollout_transitions() *
-      (2 * (cfg_.iterations * cfg_.rollouts_per_iteration) + warm_start_rollouts(cfg_));
+      cfg_.iterations * iteration_transitions(cfg_) +
+      int64_t(cfg_.ensemble) * cfg_.train.rollout_transitions() * warm_start_rollouts(cfg_);
 }
 
 void LeagueRun::report(const std::string& phase, int iteration, int agents) {
@@ -526,9 +533,8 @@ void LeagueRun::cross_iteration() {
 
 LeagueTiming LeagueRun::run(bool resume) {
   LeagueState st = start(resume);  // st.swept: the sweep of iteration done + 1, when completed
-  const int64_t per_rollout = int64_t(2) * cfg_.ensemble * cfg_.train.rollout_transitions();
   samples_done_ = samples_at_start_ =
-      per_rollout * st.done * cfg_.rollouts_per_iteration +
+      st.done * iteration_transitions(cfg_) +
       (st.warm_done
            ? int64_t(cfg_.ensemble) * cfg_.train.rollout_transitions() * warm_start_rollouts(cfg_)
            : 0);
@@ -554,7 +560,21 @@ LeagueTiming LeagueRun::run(bool resume) {
       st.swept = select(k);
       if (stopped()) return timing_;
     }
-    if (!train(k, chosen_opponents(*st.swept), cfg_.rollouts_per_iteration)) return timing_;
+    const std::vector<PolicySpec> opponents = chosen_opponents(*st.swept);
+    if (!train(k, opponents, cfg_.rollouts_per_iteration)) return timing_;
+    if (cfg_.striker_extra_rollouts_per_iteration > 0) {
+      // the strikers (the batch's first n) go on against the same opponents and spawns
+      TrainPhase strikers;
+      strikers.learners = cfg_.ensemble;
+      strikers.batch_seed = SeedUse::league_extra_train;
+      strikers.frozen_seed = SeedUse::league_extra_frozen;
+      strikers.append_progress = true;
+      strikers.name = "train: strikers";
+      strikers.fault = "strikers";
+      if (!train(k, opponents, cfg_.striker_extra_rollouts_per_iteration, nullptr, nullptr,
+                 strikers))
+        return timing_;
+    }
     if (root()) save_league(k, nullptr, nullptr);
     st.swept.reset();
     if (stopped()) return timing_;

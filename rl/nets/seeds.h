@@ -26,7 +26,8 @@ enum class SeedUse {
   league_frozen,         // the frozen opponent of match `index` (iteration 1000 + match)
   league_plan,           // the warm start's spawns and search
   league_clone,          // the warm start's cloning of striker `index`
-  league_extra_train,    // the batch of the warm start's strikers' extra rollouts
+  league_extra_train,    // the batch of the strikers' extra rollouts of iteration `index`
+                         // (0: the warm start's)
   league_extra_frozen,   // their frozen opponent of match `index` (as league_frozen)
   league_history,        // the history opponents drawn for learner `index` (iteration 1000 + k)
 };

@@ -160,11 +160,69 @@ TEST(LeagueOptions, TheStrikersExtraRolloutsLeaveTheKeepersAsTheyWere) {
   EXPECT_EQ(w["striker_extra_rollouts"], 2);
   EXPECT_THAT(test::read_file_text(extra / "report.html"),
               HasSubstr("the strikers' extra training"));
+  // the agents' play per striker figure (rl/agents/play_style.h), in the report too
+  const nlohmann::json style = read_json(extra / "final/play_style.json");
+  EXPECT_EQ(style["final_strikers_vs_tracker"]["striker_spawns_by_figure"].size(), 3u);
+  EXPECT_THAT(test::read_file_text(extra / "report.html"),
+              HasSubstr("goals, ball in front of striker figure 2 (z = +0.000 m)"));
   c = run(
       "league --no-report --config " + (base / "extra.json").string() + " --out " + killed.string(),
       "FOOS_LEAGUE_KILL_AT=strikers:0:1");
   EXPECT_TRUE(c.killed) << c.out;
   EXPECT_FALSE(fs::exists(killed / "warm-start/report.json"));
+  c = run("league --no-report --resume " + killed.string());
+  ASSERT_EQ(c.rc, 0) << c.out;
+  test::expect_same_league(extra, killed);
+}
+
+// striker_extra_rollouts_per_iteration: after an iteration's rollouts every agent trains,
+// its strikers alone train more against the same opponents, in a batch of their own. The
+// iteration's goalkeepers are those of the league without them, byte for byte; the strikers'
+// rows of progress go on after their first ones; a kill during the extra rollouts resumes to
+// the files of an uninterrupted league.
+TEST(LeagueOptions, TheStrikersExtraRolloutsOfAnIterationLeaveItsKeepersAsTheyWere) {
+  const char* plain_keys = R"({"ensemble": 2, "iterations": 1, "rollouts_per_iteration": 2,
+    "episodes_per_pair": 4, "cross_episodes_per_pair": 2, "warm_start": false,
+    "train": {"num_envs": 8, "n_steps_per_env": 32, "minibatch_size": 64, "n_epochs": 2,
+              "actor_layers": [16], "critic_layers": [16]}})";
+  const fs::path cfg = fresh_config("plain.json", plain_keys);
+  const fs::path base = cfg.parent_path();
+  nlohmann::json j = nlohmann::json::parse(plain_keys);
+  j["striker_extra_rollouts_per_iteration"] = 3;
+  std::ofstream(base / "extra.json") << j.dump();
+  const fs::path plain = base / "plain", extra = base / "extra", killed = base / "killed";
+  test::FoosRun c = run("league --no-report --config " + cfg.string() + " --out " + plain.string());
+  ASSERT_EQ(c.rc, 0) << c.out;
+  c = run("league --no-report --config " + (base / "extra.json").string() + " --out " +
+          extra.string());
+  ASSERT_EQ(c.rc, 0) << c.out;
+  EXPECT_THAT(c.out, HasSubstr("train: strikers"));
+  for (int i = 0; i < 2; ++i) {
+    const std::string g = fmt::format("iter-1/goalkeepers/goalkeeper-{}.ckpt", i);
+    const std::string s = fmt::format("iter-1/strikers/striker-{}.ckpt", i);
+    EXPECT_TRUE(test::read_file_text(plain / g) == test::read_file_text(extra / g)) << g;
+    EXPECT_FALSE(test::read_file_text(plain / s) == test::read_file_text(extra / s)) << s;
+    EXPECT_EQ(load_agent_checkpoint((extra / s).string()).rollouts, 5) << "2 + 3 rollouts";
+    EXPECT_EQ(load_agent_checkpoint((extra / g).string()).rollouts, 2);
+  }
+  auto lines = [](const fs::path& p) {
+    std::vector<std::string> out;
+    std::istringstream in(test::read_file_text(p));
+    for (std::string l; std::getline(in, l);) out.push_back(l);
+    return out;
+  };
+  const auto first = lines(plain / "iter-1/progress/striker-1.csv");
+  const auto both = lines(extra / "iter-1/progress/striker-1.csv");
+  ASSERT_EQ(first.size(), 1u + 2u) << "the header and 2 rollouts";
+  ASSERT_EQ(both.size(), 1u + 2u + 3u);
+  EXPECT_EQ(both[2].substr(0, both[2].find(',')), first[2].substr(0, first[2].find(',')));
+  EXPECT_EQ(both.back().substr(0, both.back().find(',')), std::to_string(5 * 8 * 32))
+      << "the samples go on";
+  EXPECT_EQ(lines(extra / "iter-1/progress/goalkeeper-0.csv").size(), 1u + 2u);
+  c = run(
+      "league --no-report --config " + (base / "extra.json").string() + " --out " + killed.string(),
+      "FOOS_LEAGUE_KILL_AT=strikers:1:1");
+  EXPECT_TRUE(c.killed) << c.out;
   c = run("league --no-report --resume " + killed.string());
   ASSERT_EQ(c.rc, 0) << c.out;
   test::expect_same_league(extra, killed);

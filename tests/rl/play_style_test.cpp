@@ -94,6 +94,23 @@ TEST(PlayStyle, IdleRodsNeverShootAndTheIdleKeeperCoversOnlyTheMiddleFiguresLine
   EXPECT_TRUE(j["striker_shots_blocked"].is_null());
   EXPECT_DOUBLE_EQ(j["keeper_on_line"].get<double>(), double(p.middle_spawns) / 192.0);
   EXPECT_EQ(s.steps, 192 * 60);
+  // per striker figure (z -0.183, 0, +0.183): the middle figure's episodes are the middle
+  // spawns, and all of the covered steps are theirs; no goal anywhere
+  const PlayStyleByClass& c = p.styles[0];
+  ASSERT_EQ(c.striker_figure.size(), 3u);
+  EXPECT_EQ(c.striker_figure[1].episodes, p.middle_spawns);
+  EXPECT_EQ(
+      c.striker_figure[0].episodes + c.striker_figure[1].episodes + c.striker_figure[2].episodes,
+      192);
+  EXPECT_GT(c.striker_figure[0].episodes, 0);
+  EXPECT_GT(c.striker_figure[2].episodes, 0);
+  EXPECT_EQ(c.striker_figure[1].keeper_on_line_steps, s.keeper_on_line_steps);
+  EXPECT_EQ(c.striker_figure[0].keeper_on_line_steps + c.striker_figure[2].keeper_on_line_steps, 0);
+  for (const PlayStyle& f : c.striker_figure) EXPECT_EQ(f.goals, 0);
+  const nlohmann::json by = c.to_json(60.0)["striker_spawns_by_figure"];
+  ASSERT_EQ(by.size(), 3u);
+  EXPECT_FLOAT_EQ(by[0]["figure_z"].get<float>(), -0.183f);
+  EXPECT_DOUBLE_EQ(by[1]["goal_rate"].get<double>(), 0.0);
 }
 
 TEST(PlayStyle, AlternateSpawnsSplitTheEpisodesAndTheCountsAgreeWithTheTally) {
@@ -122,6 +139,13 @@ TEST(PlayStyle, AlternateSpawnsSplitTheEpisodesAndTheCountsAgreeWithTheTally) {
   EXPECT_GT(st.shots_blocked, 0);
   // the keeper's own spawns: it clears the ball towards the striker
   EXPECT_GT(gk.keeper_shots, 0);
+  // every goal is counted in its class, and each striker spawn in front of one figure
+  EXPECT_EQ(st.goals + gk.goals, p.tally.goals);
+  EXPECT_GT(st.goals, 0);
+  int64_t episodes = 0, goals = 0;
+  for (const PlayStyle& f : p.styles[0].striker_figure) episodes += f.episodes, goals += f.goals;
+  EXPECT_EQ(episodes, st.episodes);
+  EXPECT_EQ(goals, st.goals);
 }
 
 TEST(PlayStyle, TournamentGivesEveryPairItsStyleAndTheSameTallies) {
