@@ -155,7 +155,8 @@ LeagueConfig league_preset(const std::string& name) {
   } else if (name == "fast" || name == "quick") {
     // The throughput PPO settings (64 environments x 128 steps = 8192 transitions per rollout,
     // minibatch 1024, 5 epochs, lr 1e-3): 300 of its rollouts are the paper's 1200 x 2048
-    // samples per agent and iteration; quick trains half of that (3.5 minutes here).
+    // samples per agent and iteration; quick trains half of that over four agents per side,
+    // then all of it over two (league N2, below).
     c.train = train_preset("throughput");
     c.rollouts_per_iteration = name == "fast" ? 300 : 150;
     // What measured best (docs/league.md, "The game's rules and the warm start" and "A foul
@@ -217,6 +218,17 @@ LeagueConfig league_preset(const std::string& name) {
       // 2.2 % (H: 2.4 %), at H's cost; the strikers' rating gains less from iteration 1 to 3
       // (+34 against +54): most of their gain comes at iteration 1.
       c.striker_training_spawns = "striker";
+      // League N2 ("League N2 becomes the default", 2026-12-24): HS's samples over half the
+      // agents, each trained twice as long (528 warm-start rollouts, 4.3 M samples, and 300
+      // per iteration). Over five seeds its final strikers score 84.0 % against idle and
+      // 81.2 % against tracker (HS: 80.6 and 70.2 %), 66.5 % from the middle figure (HS:
+      // 52.5 %); its keepers concede 1.7 % (HS: 2.2 %); the strikers' rating gains +51 from
+      // iteration 1 to 3 (HS: +34). Against a keeper trained alone its strikers score 42.1 %
+      // (HS: 46.2 %). The paper chose n = 4 for stability (section 5.2); fast and paper keep
+      // it.
+      c.ensemble = 2;
+      c.warm_start_rollouts = 528;
+      c.rollouts_per_iteration = 300;
     }
   } else {
     std::string all;

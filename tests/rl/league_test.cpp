@@ -110,9 +110,9 @@ TEST(League, EveryKeyIsDocumentedInLeagueMd) {
     EXPECT_NE(ref.find("| `" + it.key() + "` |"), std::string::npos) << it.key();
 }
 
-// The quick preset holds league HS; examples/league-h.json, league-k.json, league-z5.json
-// and league-before-z5.json (docs/league.md), the defaults before it, are valid league
-// configs over quick.
+// The quick preset holds league N2 (HS with two agents per side); examples/league-h.json,
+// league-k.json, league-z5.json and league-before-z5.json (docs/league.md), the defaults before it,
+// are valid league configs over quick.
 TEST(League, TheExampleConfigIsValid) {
   // quick is league HS (H with the strikers' training in front of the striker); H is K with 3
   // opponents drawn from the history, the mixes repeated to keep K's learned shares; K is Z5
@@ -152,10 +152,29 @@ TEST(League, TheExampleConfigIsValid) {
             .striker_training_spawns,
         "alternate")
         << name << ": the iterations as they were measured";
+  // quick is league N2: HS's samples over two agents per side, each trained twice as long;
+  // every example keeps the four agents per side and the samples it was measured with
+  EXPECT_EQ(q.ensemble, 2);
+  EXPECT_EQ(q.rollouts_per_iteration, 300);
+  EXPECT_EQ(int64_t(q.ensemble) * (2 * q.warm_start_rollouts + 2 * 3 * q.rollouts_per_iteration),
+            int64_t(4) * (2 * 264 + 2 * 3 * 150))
+      << "the samples of league HS";
+  for (const char* name : {"hs", "h", "k", "k4", "z5", "before-z5", "long-strikers"}) {
+    const std::string file = std::string(FOOS_SOURCE_DIR) + "/examples/league-" + name + ".json";
+    const LeagueConfig e = load_league_config(file, q);
+    validate(e, file);
+    EXPECT_EQ(e.ensemble, 4) << name;
+    EXPECT_EQ(e.rollouts_per_iteration, 150) << name;
+    if (std::string(name) != "before-z5") EXPECT_EQ(e.warm_start_rollouts, 264) << name;
+  }
+  const LeagueConfig hs =
+      load_league_config(std::string(FOOS_SOURCE_DIR) + "/examples/league-hs.json", q);
+  EXPECT_EQ(hs.striker_training_spawns, "striker");
+  EXPECT_EQ(hs.history_opponents, 3);
   EXPECT_EQ(q.train.ent_coef, 0.001);
   EXPECT_EQ(q.opponent_pool, "history");
   EXPECT_EQ(q.warm_start_game_spawns, "striker");
-  EXPECT_EQ(q.warm_start_rollouts, 264);
+  EXPECT_EQ(q.warm_start_rollouts, 528);
   EXPECT_EQ(q.warm_start_demos_opponent, "idle");
   EXPECT_EQ(warm_start_train_config(q).n_epochs, 10);
   EXPECT_EQ(q.train.n_epochs, 5);  // the iterations keep the throughput preset's
@@ -179,7 +198,7 @@ TEST(League, TheExampleConfigIsValid) {
   EXPECT_EQ(z.striker_opponent_mix, "idle+tracker");
   EXPECT_EQ(z.train.ent_coef, 0.01);
   EXPECT_EQ(z.train.sil_updates, q.train.sil_updates) << "train's other keys stay quick's";
-  EXPECT_EQ(z.warm_start_rollouts, q.warm_start_rollouts);
+  EXPECT_EQ(z.warm_start_rollouts, 264);
   // the strikers' longer warm start, with every game in front of the striker
   EXPECT_EQ(q.warm_start_striker_extra_rollouts, 0);
   const LeagueConfig l =
