@@ -45,6 +45,14 @@ nlohmann::json read_json(const fs::path& p) {
   return nlohmann::json::parse(test::read_file_text(p));
 }
 
+// The lines of a text file (a progress.csv).
+std::vector<std::string> lines(const fs::path& p) {
+  std::vector<std::string> out;
+  std::istringstream in(test::read_file_text(p));
+  for (std::string l; std::getline(in, l);) out.push_back(l);
+  return out;
+}
+
 // The smallest agents' training keys, for the leagues below that need nothing else of them.
 const char* kTinyTrain = R"("train": {"num_envs": 8, "n_steps_per_env": 32,
   "minibatch_size": 64, "n_epochs": 1, "actor_layers": [8], "critic_layers": [8]})";
@@ -130,12 +138,6 @@ TEST(LeagueOptions, TheStrikersExtraRolloutsLeaveTheKeepersAsTheyWere) {
     EXPECT_FALSE(test::read_file_text(plain / s) == test::read_file_text(extra / s)) << s;
     EXPECT_EQ(load_agent_checkpoint((extra / s).string()).rollouts, 5) << "3 + 2 rollouts";
   }
-  auto lines = [](const fs::path& p) {
-    std::vector<std::string> out;
-    std::istringstream in(test::read_file_text(p));
-    for (std::string l; std::getline(in, l);) out.push_back(l);
-    return out;
-  };
   const auto first = lines(plain / "iter-0/progress/striker-0.csv");
   const auto both = lines(extra / "iter-0/progress/striker-0.csv");
   ASSERT_EQ(first.size(), 1u + 3u) << "the header and 3 rollouts";
@@ -205,12 +207,6 @@ TEST(LeagueOptions, TheStrikersExtraRolloutsOfAnIterationLeaveItsKeepersAsTheyWe
     EXPECT_EQ(load_agent_checkpoint((extra / s).string()).rollouts, 5) << "2 + 3 rollouts";
     EXPECT_EQ(load_agent_checkpoint((extra / g).string()).rollouts, 2);
   }
-  auto lines = [](const fs::path& p) {
-    std::vector<std::string> out;
-    std::istringstream in(test::read_file_text(p));
-    for (std::string l; std::getline(in, l);) out.push_back(l);
-    return out;
-  };
   const auto first = lines(plain / "iter-1/progress/striker-1.csv");
   const auto both = lines(extra / "iter-1/progress/striker-1.csv");
   ASSERT_EQ(first.size(), 1u + 2u) << "the header and 2 rollouts";
