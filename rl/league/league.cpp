@@ -563,16 +563,9 @@ LeagueTiming LeagueRun::run(bool resume) {
     const std::vector<PolicySpec> opponents = chosen_opponents(*st.swept);
     if (!train(k, opponents, cfg_.rollouts_per_iteration)) return timing_;
     if (cfg_.striker_extra_rollouts_per_iteration > 0) {
-      // the strikers (the batch's first n) go on against the same opponents and spawns
-      TrainPhase strikers;
-      strikers.learners = cfg_.ensemble;
-      strikers.batch_seed = SeedUse::league_extra_train;
-      strikers.frozen_seed = SeedUse::league_extra_frozen;
-      strikers.append_progress = true;
-      strikers.name = "train: strikers";
-      strikers.fault = "strikers";
+      // the strikers go on against the same opponents and spawns
       if (!train(k, opponents, cfg_.striker_extra_rollouts_per_iteration, nullptr, nullptr,
-                 strikers))
+                 strikers_alone_phase(cfg_.ensemble, "train: strikers")))
         return timing_;
     }
     if (root()) save_league(k, nullptr, nullptr);

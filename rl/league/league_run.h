@@ -12,6 +12,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "rl/agents/agent.h"
@@ -42,6 +43,20 @@ struct TrainPhase {
   std::string name = "train";   // the phase its progress shows
   std::string fault = "train";  // its fault points: FAULT:ITERATION:ROLLOUT (faults.h)
 };
+
+// The strikers' extra rollouts (the warm start's and the iterations'): the batch's first n
+// learners alone, on the extra seeds, their progress after the phase before; fault points
+// strikers:ITERATION:ROLLOUT.
+inline TrainPhase strikers_alone_phase(int n, std::string name) {
+  TrainPhase p;
+  p.learners = n;
+  p.batch_seed = SeedUse::league_extra_train;
+  p.frozen_seed = SeedUse::league_extra_frozen;
+  p.append_progress = true;
+  p.name = std::move(name);
+  p.fault = "strikers";
+  return p;
+}
 
 class LeagueRun {
  public:

@@ -130,14 +130,8 @@ bool LeagueRun::warm_start() {
   if (cfg_.warm_start_game_spawns == "striker") table.table.game_spawns = GameSpawns::striker;
   if (!train(0, opponents, cfg_.warm_start_rollouts, &table, &warm)) return false;
   if (cfg_.warm_start_striker_extra_rollouts > 0) {
-    TrainPhase strikers;
-    strikers.learners = n;  // the strikers come first in the batch
-    strikers.batch_seed = SeedUse::league_extra_train;
-    strikers.frozen_seed = SeedUse::league_extra_frozen;
-    strikers.append_progress = true;
-    strikers.name = "warm start: strikers";
-    strikers.fault = "strikers";
-    if (!train(0, opponents, cfg_.warm_start_striker_extra_rollouts, &table, &warm, strikers))
+    if (!train(0, opponents, cfg_.warm_start_striker_extra_rollouts, &table, &warm,
+               strikers_alone_phase(n, "warm start: strikers")))
       return false;
   }
   if (!root()) return true;
