@@ -188,6 +188,9 @@ Registrar reg("", [](CLI::App& app) {
                 "Distinct scoring sequences per spawn --demos writes (the fastest)")
       ->check(CLI::Range(1, 1 << 20))
       ->capture_default_str();
+  c->add_flag("--simplify", a->plan.simplify,
+              "Reduce every kept scoring sequence to the actions its goal needs (the others "
+              "hold the rod still), so that a clone can fit them");
   c->add_option("--threads", a->plan.threads, "Threads (0 = all cores)")
       ->check(CLI::Range(0, 1024))
       ->capture_default_str();

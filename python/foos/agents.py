@@ -81,12 +81,13 @@ def tournament(strikers, goalkeepers, episodes=100, seed=1, threads=0, config=No
 
 def plan(opponent=None, spawns=300, seed=1, preset="throughput", config=None,
          action_space=None, population=4096, horizon=30, iterations=8, demos_per_spawn=1,
-         threads=0, ball=None, demos=None, return_demos=False, quiet=True):
+         simplify=False, threads=0, ball=None, demos=None, return_demos=False, quiet=True):
     """The open-loop search of ``foos plan``: the cross-entropy method over the striker's action
     sequences from ``spawns`` training spawns (or one ``ball`` state [x, y, z, vx, vy, vz])
     against ``opponent`` (none, idle, tracker or a goalkeeper checkpoint; None: the training
     config's, the empty goal by default). ``config`` is a training config (docs/training.md)
-    over ``preset``.
+    over ``preset``. ``simplify`` reduces every kept scoring sequence to the actions its goal
+    needs, the others holding the rod still (``foos plan --simplify``).
 
     Returns the summary ``foos plan --json`` writes (a dict: "all" and "classes" with the
     solved fraction and steps to goal, and every spawn), or (summary, demonstrations) with
@@ -98,7 +99,7 @@ def plan(opponent=None, spawns=300, seed=1, preset="throughput", config=None,
     text, source = config_json(config)
     summary, d = _core._plan(preset, text, source, opponent or "", action_space or "", int(spawns),
                              int(seed), int(population), int(horizon), int(iterations),
-                             int(demos_per_spawn), int(threads),
+                             int(demos_per_spawn), bool(simplify), int(threads),
                              None if ball is None else [float(v) for v in ball],
                              "" if demos is None else os.fspath(demos), bool(return_demos),
                              bool(quiet))

@@ -172,8 +172,9 @@ void bind_agents(pyb::module_& m) {
       [](const std::string& preset, const std::string& config_json,
          const std::string& config_source, const std::string& opponent,
          const std::string& action_space, int spawns, uint64_t seed, int population, int horizon,
-         int iterations, int demos_per_spawn, int threads, std::optional<std::vector<float>> ball,
-         const std::string& demos_path, bool want_demos, bool quiet) {
+         int iterations, int demos_per_spawn, bool simplify, int threads,
+         std::optional<std::vector<float>> ball, const std::string& demos_path, bool want_demos,
+         bool quiet) {
         TrainConfig base = train_preset(preset);
         if (!config_json.empty()) {
           const std::string table = base.table;
@@ -188,7 +189,8 @@ void bind_agents(pyb::module_& m) {
                  : sample_spawns(setup.env, spawns, seed);
         PlanConfig pc;
         pc.population = population, pc.horizon = horizon, pc.iterations = iterations;
-        pc.goals_kept = demos_per_spawn, pc.threads = threads, pc.seed = seed;
+        pc.goals_kept = demos_per_spawn, pc.simplify = simplify, pc.threads = threads;
+        pc.seed = seed;
         std::string summary;
         std::optional<Demonstrations> demos;
         int lost = 0;
@@ -211,8 +213,9 @@ void bind_agents(pyb::module_& m) {
       },
       pyb::arg("preset"), pyb::arg("config_json"), pyb::arg("config_source"), pyb::arg("opponent"),
       pyb::arg("action_space"), pyb::arg("spawns"), pyb::arg("seed"), pyb::arg("population"),
-      pyb::arg("horizon"), pyb::arg("iterations"), pyb::arg("demos_per_spawn"), pyb::arg("threads"),
-      pyb::arg("ball"), pyb::arg("demos_path"), pyb::arg("want_demos"), pyb::arg("quiet"));
+      pyb::arg("horizon"), pyb::arg("iterations"), pyb::arg("demos_per_spawn"),
+      pyb::arg("simplify"), pyb::arg("threads"), pyb::arg("ball"), pyb::arg("demos_path"),
+      pyb::arg("want_demos"), pyb::arg("quiet"));
 }
 
 }  // namespace foos::py

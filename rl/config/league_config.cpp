@@ -96,6 +96,9 @@ ConfigSchema<L> make_league_schema() {
       .integer("warm_start_demos_per_spawn", &L::warm_start_demos_per_spawn, Range::in(1, 4096),
                "scoring sequences kept per spawn as demonstrations (foos plan "
                "--demos-per-spawn)")
+      .boolean("warm_start_demos_simplify", &L::warm_start_demos_simplify,
+               "reduce every demonstration to the actions its goal needs, the others holding "
+               "the rod still, so that a clone can fit them (foos plan --simplify)")
       .text("warm_start_striker_opponent", &L::warm_start_striker_opponent, {},
             "the goalkeeper the strikers train against in the warm start: a scripted kind or "
             "mixture (`tracker+random`), or a checkpoint")

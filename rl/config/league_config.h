@@ -76,6 +76,9 @@ struct LeagueConfig {
   int warm_start_striker_extra_rollouts = 0;
   int warm_start_spawns = 300;
   int warm_start_demos_per_spawn = 16;
+  // reduce every demonstration to the actions its goal needs (foos plan --simplify,
+  // rl/search/planner.h): the rest holds the rod still, so a clone can fit them
+  bool warm_start_demos_simplify = false;
   std::string warm_start_striker_opponent = "tracker+random";  // the strikers' goalkeeper
   std::string warm_start_goalkeeper_opponent = "tracker";      // the goalkeepers' striker
   // the spawns of the warm start's training: "alternate" (the league's) or "striker"

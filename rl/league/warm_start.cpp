@@ -60,6 +60,7 @@ Demonstrations LeagueRun::warm_start_demonstrations() {
   const size_t k = keepers.size();
   PlanConfig pc;
   pc.goals_kept = cfg_.warm_start_demos_per_spawn;
+  pc.simplify = cfg_.warm_start_demos_simplify;
   pc.seed = derive_seed(cfg_.seed, SeedUse::league_plan);
   pc.threads = cfg_.threads;
   // the first episodes of a game batch: all of them in front of the striker

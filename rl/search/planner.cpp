@@ -156,6 +156,75 @@ std::vector<Outcome> play(BatchEnv& env, SequencePolicy& me, Policy* them,
   return out;
 }
 
+// The neutral entry of an axis: the centre bin, or command 0.
+bool neutral(const ActionSequence& q, size_t k, int centre) {
+  return q.space == ActionSpace::multi_discrete ? q.bins[k] == centre : q.values[k] == 0.0f;
+}
+
+// q cut or extended to `steps`; the steps added are neutral (what SequencePolicy plays past
+// a sequence's end).
+ActionSequence resized(ActionSequence q, int steps, int centre) {
+  if (q.space == ActionSpace::multi_discrete)
+    q.bins.resize(size_t(steps) * 2, centre);
+  else
+    q.values.resize(size_t(steps) * 2, 0.0f);
+  return q;
+}
+
+// PlanConfig::simplify, in place (planner.h). `env` is reset to the spawn by play().
+void simplify_goals(BatchEnv& env, SequencePolicy& me, Policy* them,
+                    std::vector<ActionSequence>& goals, int horizon, int centre) {
+  std::vector<uint8_t> done(goals.size(), 0);
+  for (;;) {
+    std::vector<ActionSequence> pop;
+    std::vector<int> owner;  // the goal of each candidate
+    for (size_t g = 0; g < goals.size(); ++g) {
+      if (done[g]) continue;
+      const ActionSequence& q = goals[g];
+      for (size_t k = 0; k < size_t(q.steps()) * 2; ++k) {
+        if (neutral(q, k, centre)) continue;
+        ActionSequence c = q;
+        if (c.space == ActionSpace::multi_discrete)
+          c.bins[k] = centre;
+        else
+          c.values[k] = 0.0f;
+        pop.push_back(std::move(c));
+        owner.push_back(int(g));
+      }
+      if (owner.empty() || owner.back() != int(g)) done[g] = 1;  // nothing left to remove
+    }
+    if (pop.empty()) break;
+    // a round never has more candidates than the first (each accepted one removes an entry)
+    if (int(pop.size()) > env.num_envs())
+      throw std::logic_error("plan: simplify: more candidates than environments");
+    const size_t n = pop.size();
+    while (int(pop.size()) < env.num_envs()) pop.push_back(pop.front());
+    const std::vector<Outcome> o = play(env, me, them, pop, horizon);
+    std::vector<int> pick(goals.size(), -1);
+    for (size_t i = 0; i < n; ++i) {
+      if (!o[i].goal) continue;
+      int& b = pick[size_t(owner[i])];
+      if (b < 0 || o[i].steps < o[size_t(b)].steps) b = int(i);  // ties: the earliest entry
+    }
+    for (size_t g = 0; g < goals.size(); ++g) {
+      if (done[g]) continue;
+      if (pick[g] < 0) {
+        done[g] = 1;
+        continue;
+      }
+      goals[g] = resized(pop[size_t(pick[g])], o[size_t(pick[g])].steps, centre);
+    }
+  }
+  // goals that became equal are kept once, in their order
+  std::vector<ActionSequence> distinct;
+  for (ActionSequence& q : goals) {
+    bool seen = false;
+    for (const ActionSequence& h : distinct) seen = seen || same(h, q);
+    if (!seen) distinct.push_back(std::move(q));
+  }
+  goals = std::move(distinct);
+}
+
 }  // namespace
 
 void SequencePolicy::act(const ActRequest& req, int32_t* bins, float* actions) {
@@ -267,6 +336,16 @@ std::vector<SpawnPlan> plan_spawns(const EnvConfig& cfg, const std::vector<BallS
       if (plan.goals.empty() || !same(plan.goals.front(), plan.best))
         plan.goals.insert(plan.goals.begin(), plan.best);
       if (int(plan.goals.size()) > pc.goals_kept) plan.goals.resize(size_t(pc.goals_kept));
+      if (pc.simplify) {
+        // as many environments as the first round's candidates (two entries per step)
+        int entries = 0;
+        for (const ActionSequence& q : plan.goals) entries += 2 * q.steps();
+        BatchEnv small(cfg, std::max(1, entries), pc.seed, pc.threads);
+        small.set_ball_start(starts[si]);
+        std::unique_ptr<Policy> them_small = opponent ? opponent() : nullptr;  // per batch
+        simplify_goals(small, me, them_small.get(), plan.goals, pc.horizon,
+                       (cfg.action_bins - 1) / 2);
+      }
     }
     plans.push_back(std::move(plan));
     if (progress) progress(int(si), plans.back());

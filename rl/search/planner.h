@@ -18,6 +18,19 @@
 //   refit    the distribution moves towards the `elite_fraction` best (weight 1 - smoothing)
 // The search stops after `iterations`, or once a goal was found and the best sequence did
 // not get faster in the last iteration.
+//
+// Simplification (PlanConfig::simplify). A scoring sequence carries the search's noise in
+// every entry that does not decide the goal: each bin is drawn from a distribution floored
+// at min_probability, and the search stops at the first goal that does not get faster. So
+// the goals of neighbouring spawns differ in most entries, and a clone of them reproduces
+// few actions (docs/league.md, "Where the strikers fall short"). With simplify, each kept
+// goal is reduced greedily. A round makes one candidate per entry (step, axis) that is not
+// neutral (the centre bin, or command 0: that axis of the rod held still) by setting that
+// entry neutral, plays all candidates of all goals at once, and replaces each goal by its
+// candidate that still scores soonest (ties: the earliest entry), cut at that goal. Each
+// accepted round makes one more entry neutral, so the rounds end, at the latest when no
+// entry is left. What is left are the entries the goal needs. Goals that become equal are
+// kept once; `best` stays the search's own.
 #pragma once
 
 #include <cstdint>
@@ -41,6 +54,7 @@ struct PlanConfig {
   double min_std = 0.05;          // floor of the Gaussian's std (continuous)
   int goals_kept = 1;             // distinct scoring sequences kept per spawn (SpawnPlan::goals):
                                   // the fastest of the last iteration, for demonstrations
+  bool simplify = false;          // reduce every kept goal to the actions it needs (below)
   uint64_t seed = 0;              // of the sampling stream (per spawn: seed and spawn index)
   int threads = 0;                // of the batch (0: all cores)
 };

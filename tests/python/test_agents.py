@@ -126,6 +126,11 @@ def test_plan_gives_the_commands_summary_and_demonstrations(tmp_path):
     assert demos["obs"].shape[0] == steps == demos["actions"].shape[0] == demos["rewards"].shape[0]
     assert np.all(demos["episode_events"] & foos.EVENT_GOAL)
     assert (tmp_path / "d.demos").stat().st_size > 0
+    # simplified, the same plans hold the rod still (the centre bin) far more often
+    _, simple = foos.plan(opponent="idle", return_demos=True, simplify=True, **args)
+    assert len(simple["episode_lengths"]) > 0
+    assert np.all(simple["episode_events"] & foos.EVENT_GOAL)
+    assert (simple["actions"] == 5).mean() > (demos["actions"] == 5).mean() + 0.2
     with pytest.raises(ValueError, match="opponent random"):
         foos.plan(opponent="random", **args)
     with pytest.raises(foos.ConfigError, match="learning_rat"):

@@ -76,6 +76,55 @@ TEST(Plan, SolvesTrainingSpawnsWithSequencesThatReplayToTheirGoal) {
   }
 }
 
+// The entries of a sequence that do not hold the rod still (bins other than the centre).
+int active_entries(const ActionSequence& q, int bins) {
+  int n = 0;
+  for (int32_t b : q.bins) n += b != (bins - 1) / 2;
+  return n;
+}
+
+TEST(Plan, SimplifiedGoalsScoreAndNeedEveryEntryTheyKeep) {
+  const EnvConfig cfg = striker_task();
+  const int centre = (cfg.action_bins - 1) / 2;
+  const std::vector<BallStart> starts = sample_spawns(cfg, 4, 11);
+  PlanConfig pc = small_plan();
+  pc.goals_kept = 4;
+  const std::vector<SpawnPlan> raw = plan_spawns(cfg, starts, nullptr, pc);
+  pc.simplify = true;
+  const std::vector<SpawnPlan> simple = plan_spawns(cfg, starts, nullptr, pc);
+  ASSERT_EQ(simple.size(), raw.size());
+  int raw_active = 0, simple_active = 0;
+  for (size_t i = 0; i < simple.size(); ++i) {
+    const SpawnPlan& p = simple[i];
+    ASSERT_TRUE(p.solved);
+    EXPECT_EQ(p.best.bins, raw[i].best.bins);  // the search's own best is kept as found
+    ASSERT_FALSE(p.goals.empty());
+    EXPECT_LE(p.goals.size(), raw[i].goals.size());  // equal ones are kept once
+    for (const ActionSequence& q : raw[i].goals) raw_active += active_entries(q, cfg.action_bins);
+    for (size_t g = 0; g < p.goals.size(); ++g) {
+      const ActionSequence& q = p.goals[g];
+      for (size_t h = 0; h < g; ++h) EXPECT_NE(p.goals[h].bins, q.bins);
+      simple_active += active_entries(q, cfg.action_bins);
+      // it scores at its last step, as the search's goals do
+      const EndedEpisode e = replay(cfg, p.start, q);
+      EXPECT_TRUE(e.events & kEventGoal);
+      EXPECT_EQ(e.steps, q.steps());
+      // and none of its active entries can be held still without losing the goal within
+      // the search's horizon
+      for (size_t k = 0; k < q.bins.size(); ++k) {
+        if (q.bins[k] == centre) continue;
+        ActionSequence c = q;
+        c.bins[k] = centre;
+        const EndedEpisode r = replay(cfg, p.start, c);
+        EXPECT_FALSE((r.events & kEventGoal) && r.steps <= pc.horizon)
+            << "spawn " << i << " goal " << g << " entry " << k;
+      }
+    }
+  }
+  // the search's noise is most of what the raw goals hold
+  EXPECT_LT(simple_active, raw_active / 2) << simple_active << " of " << raw_active;
+}
+
 TEST(Plan, ABallBehindTheStrikerRodIsNeverSolved) {
   const EnvConfig cfg = striker_task();
   // at rest just behind the striker rod: the episode ends at once (behind the striker)
