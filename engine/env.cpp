@@ -92,6 +92,7 @@ StepParams make_step_params(const EnvConfig& cfg) {
   p.lat_dv = k.lat_dv;
   p.ang_speed = k.ang_speed;
   p.ang_dv = k.ang_dv;
+  p.commands_at_limit = cfg.randomize.command_scale == CommandScale::limit;
   return p;
 }
 

@@ -320,6 +320,12 @@ void add_randomize_and_sensor_keys(Schema& s) {
                     "table's value",
                     name)));
   }
+  s.enumeration<CommandScale>(
+      "randomize.command_scale",
+      [](EnvConfig& c) -> CommandScale& { return c.randomize.command_scale; }, {"nominal", "limit"},
+      "what a rod command of 1 asks for: `nominal` (the table's motors.lateral_speed and "
+      "angular_speed, clipped at the episode's drawn limits, as a servo saturates) or `limit` "
+      "(the drawn limits themselves: every command scales with them, as before 2026-12-24)");
   s.handled("sensors.preset", "a string", "none, camera",
             "`camera`: the sensors of a camera-tracked table (docs/sim-to-real.md); keys given "
             "next to it replace single values");

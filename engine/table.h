@@ -192,11 +192,18 @@ RandomParam random_param_from_name(const std::string& name);  // throws ConfigEr
 float TableDesc::*random_param_member(RandomParam p);         // its key in the table description
 const char* random_param_unit(RandomParam p);
 
+// What a rod command of 1 asks for when the speed limits are randomised: the table's
+// lateral_speed and angular_speed, clipped at the episode's limits (`nominal`, as a servo
+// tracks a speed in physical units and saturates at its own limit), or the episode's limits
+// themselves (`limit`: every command scales with them, as before 2026-12-24).
+enum class CommandScale : int { nominal = 0, limit = 1 };
+
 // Per-environment physics (the `randomize` section): each parameter that is `on` is drawn
 // per episode from its range; the others keep the table's value.
 struct RandomizeDesc {
   std::array<bool, kNumRandomParams> on{};
   std::array<DrawRange, kNumRandomParams> range{};
+  CommandScale command_scale = CommandScale::nominal;
   bool any() const;
   // The default randomised table (`"randomize": {"preset": "real_table"}`): every parameter
   // over the range docs/sim-to-real.md argues for.

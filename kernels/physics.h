@@ -67,6 +67,10 @@ struct StepParams {
   int figures[kRods];  // 0 when the rod is absent (empty goal)
   float figure_z[kRods][kMaxFiguresPerRod];
   float lat_speed, lat_dv, ang_speed, ang_dv;  // limits and per-sub-step velocity steps
+  // What a command of 1 asks for (motor_substep): the table's speed above (false: every
+  // lane's own limit clips it), or every lane's own limit (true: randomize.command_scale
+  // `limit`). The same on a fixed table, whose lanes have the table's limits.
+  bool commands_at_limit;
 };
 
 // The constants that may differ from one environment to the next, lane by lane: the
@@ -147,19 +151,30 @@ struct Pinch {
   Plane<F> first, second;
 };
 
-// Rod servo (domain.md, "Motor model"): v <- v + clamp(cmd vmax - v, -a h, a h);
+// Rod servo (domain.md, "Motor model"): v <- v + clamp(target - v, -a h, a h);
 // x <- x + v h with the travel stops zeroing the velocity; the angle wraps to [-pi, pi).
+// The target is cmd times the table's speed s, clipped at the lane's limit vmax: a servo
+// tracks the speed it is asked for and saturates at its own limit, so a randomised limit
+// changes only the commands that ask for more than it. The clip is on the command,
+// |cmd| <= vmax / s, so that the target stays one product, as before. With
+// commands_at_limit, s is vmax itself: the limit scales every command. On a fixed table
+// vmax = s, vmax / s = 1 exactly, |cmd| <= 1 already, and the clip changes no bit.
 template <class F>
 FOOS_INLINE void motor_substep(const StepParams& p, const LaneParams<F>& k, int rod,
                                RodLanes<F>& r) {
-  F dv = vclamp(r.cmd_lat * k.lat_speed - r.latv, -k.lat_dv, k.lat_dv);
+  const F lat_scale = p.commands_at_limit ? k.lat_speed : splat<F>(p.lat_speed);
+  const F ang_scale = p.commands_at_limit ? k.ang_speed : splat<F>(p.ang_speed);
+  const F lat_max = k.lat_speed / lat_scale, ang_max = k.ang_speed / ang_scale;
+  const F cmd_lat = vclamp(r.cmd_lat, -lat_max, lat_max);
+  const F cmd_ang = vclamp(r.cmd_ang, -ang_max, ang_max);
+  F dv = vclamp(cmd_lat * lat_scale - r.latv, -k.lat_dv, k.lat_dv);
   r.latv = r.latv + dv;
   F lat = r.lat + r.latv * p.h;
   F travel = splat<F>(p.travel[rod]);
   auto at_stop = vabs(lat) >= travel;
   r.lat = vclamp(lat, -travel, travel);
   r.latv = select(at_stop, splat<F>(0.0f), r.latv);
-  F dw = vclamp(r.cmd_ang * k.ang_speed - r.angv, -k.ang_dv, k.ang_dv);
+  F dw = vclamp(cmd_ang * ang_scale - r.angv, -k.ang_dv, k.ang_dv);
   r.angv = r.angv + dw;
   r.ang = wrap_angle(r.ang + r.angv * p.h);
 }

@@ -208,6 +208,51 @@ TEST(Randomize, EachRodReachesItsOwnLateralSpeed) {
   }
 }
 
+// The angular speed each lane's rod turns at after 20 steps of the same commands (the
+// 9400 rad/s^2 limit reaches any speed below 170 rad/s within 2 ms).
+std::vector<float> settled_angular_speeds(const EnvConfig& cfg, int n, float cmd) {
+  BatchEnv env(cfg, n, 9, 1);
+  for (int i = 0; i < n; ++i) place_ball(env, i, {0.25f, cfg.table.ball_radius, 0.3f});
+  std::vector<float> w(static_cast<size_t>(n));
+  for (int t = 0; t < 20; ++t) {
+    command(env, Role::striker, 0.0f, cmd);
+    env.step({});
+  }
+  for (int i = 0; i < n; ++i) w[size_t(i)] = env.snapshot(i).rod_angular_vel[int(Role::striker)];
+  return w;
+}
+
+TEST(Randomize, ACommandAsksForTheTablesSpeedAndTheDrawnLimitClipsIt) {
+  // a servo tracks the speed it is asked for, in rad/s, and saturates at its own limit:
+  // with the limit drawn from [120, 170] rad/s, a command of 0.4 turns every rod at
+  // 0.4 x 150 = 60 rad/s, and a command of 1 at min(150, the lane's limit)
+  EnvConfig cfg = physics_config(true);
+  const float nominal = cfg.table.angular_speed;
+  cfg.randomize.on[int(RandomParam::angular_speed)] = true;
+  cfg.randomize.range[int(RandomParam::angular_speed)] = {120.0f, 170.0f};
+  const int n = 40;
+  BatchEnv probe(cfg, n, 9, 1);
+  int below = 0, above = 0;
+  for (int i = 0; i < n; ++i) {
+    const float limit = probe.state().params.ang_speed[i];
+    (limit < nominal ? below : above) += 1;
+  }
+  ASSERT_GT(below, 5);
+  ASSERT_GT(above, 5);
+  const std::vector<float> part = settled_angular_speeds(cfg, n, 0.4f);
+  const std::vector<float> full = settled_angular_speeds(cfg, n, 1.0f);
+  for (int i = 0; i < n; ++i) {
+    const float limit = probe.state().params.ang_speed[i];
+    EXPECT_NEAR(part[size_t(i)], 0.4f * nominal, 1e-3f) << "lane " << i << ", limit " << limit;
+    EXPECT_NEAR(full[size_t(i)], std::min(nominal, limit), 1e-2f) << "lane " << i;
+  }
+  // `limit`: a command is a fraction of the lane's own limit (before 2026-12-24)
+  cfg.randomize.command_scale = CommandScale::limit;
+  const std::vector<float> scaled = settled_angular_speeds(cfg, n, 0.4f);
+  for (int i = 0; i < n; ++i)
+    EXPECT_NEAR(scaled[size_t(i)], 0.4f * probe.state().params.ang_speed[i], 1e-3f) << i;
+}
+
 TEST(Sensors, ObservationLatencyShowsTheBallAsItWas) {
   // with observation latency L and nothing else, the ball channel at step t is the exact
   // ball channel of step t - L, the rods' channels are today's, and the physics is the same
