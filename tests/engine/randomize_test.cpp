@@ -463,10 +463,37 @@ TEST(Randomize, ConfigKeysParseAndFailClearly) {
   EXPECT_THAT(error(R"({"sensors": {"action_latency": [0, 9]}})"),
               HasSubstr("sensors.action_latency"));
   EXPECT_THAT(error(R"({"sensors": {"velocity": "kalman"}})"), HasSubstr("exact, difference"));
+  EXPECT_THAT(error(R"({"randomize": {"command_scale": "servo"}})"),
+              HasSubstr("randomize.command_scale"));
+  EXPECT_EQ(c.randomize.command_scale, CommandScale::nominal);  // the default
+  const EnvConfig scaled = parse_config(R"({"randomize": {"command_scale": "limit"}})", "s.json");
+  EXPECT_EQ(scaled.randomize.command_scale, CommandScale::limit);
+  EXPECT_EQ(parse_config(config_to_json(scaled), "again.json").randomize.command_scale,
+            CommandScale::limit);
   // a key's limits themselves are accepted (0.1 is above 0.1f's double)
   EXPECT_EQ(
       error(R"({"sensors": {"position_noise": 0.1}, "randomize": {"lateral_speed": [0.01, 100]}})"),
       "no error");
+}
+
+// examples/table-real-wide.json (docs/sim-to-real.md, "The actuator model"): every range
+// of real_table, half as wide again on each side (1.5 times the width, the same centre).
+TEST(Randomize, TheWideExampleSpansEachRealTableRangeOneAndAHalfTimes) {
+  const std::string file = std::string(FOOS_SOURCE_DIR) + "/examples/table-real-wide.json";
+  const EnvConfig c = load_config(file);
+  const RandomizeDesc rt = RandomizeDesc::real_table();
+  for (int k = 0; k < kNumRandomParams; ++k) {
+    const char* name = random_param_name(RandomParam(k));
+    ASSERT_TRUE(rt.on[size_t(k)]) << name;
+    ASSERT_TRUE(c.randomize.on[size_t(k)]) << name;
+    const DrawRange& a = rt.range[size_t(k)];
+    const DrawRange& b = c.randomize.range[size_t(k)];
+    const double width = double(a.hi) - a.lo;
+    EXPECT_NEAR(double(b.hi) - b.lo, 1.5 * width, 1e-5 * width + 1e-6) << name;
+    EXPECT_NEAR(0.5 * (double(b.hi) + b.lo), 0.5 * (double(a.hi) + a.lo), 1e-5 * width) << name;
+  }
+  EXPECT_EQ(c.randomize.command_scale, CommandScale::nominal);
+  EXPECT_EQ(c.table.substeps, 16);
 }
 
 }  // namespace
