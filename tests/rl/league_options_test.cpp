@@ -343,6 +343,19 @@ TEST(LeagueOptions, TheWarmStartPlansAgainstEachKeeperAndTrainsWithItsOwnSetting
   EXPECT_EQ(idle_name, "idle");
   ASSERT_FALSE(idle.empty());
   for (const auto& [start, n] : idle) EXPECT_EQ(n.second, 0) << "the idle keeper never moves";
+  // warm_start_demos_simplify: the same spawns' plans, reduced to what their goals need,
+  // hold the rod still (the centre bin) far more often
+  auto held = [](const fs::path& dir) {
+    const Demonstrations d = load_demonstrations((dir / "warm-start/striker.demos").string());
+    int64_t centre = 0, all = 0;
+    for (const DemoEpisode& e : d.episodes)
+      for (int32_t b : e.bins) centre += b == (d.action_bins - 1) / 2, ++all;
+    return double(centre) / double(std::max<int64_t>(1, all));
+  };
+  const fs::path simple = league(
+      "simple", {{"warm_start_demos_opponent", "idle"}, {"warm_start_demos_simplify", true}});
+  EXPECT_GT(held(simple), held(base / "idle") + 0.2);
+  EXPECT_EQ(read_json(simple / "config.json")["warm_start_demos_simplify"], true);
   const fs::path mixed = league("mixed", {{"warm_start_demos_opponent", "idle+tracker"},
                                           {"warm_start_train", nlohmann::json::object()}});
   const auto [mixed_name, both] = keeper_motion(mixed);
