@@ -232,6 +232,13 @@ LeagueConfig league_preset(const std::string& name) {
       c.ensemble = 2;
       c.warm_start_rollouts = 528;
       c.rollouts_per_iteration = 300;
+      // League NM ("League NM becomes the default", 2026-12-24): the strikers' mix twice,
+      // not four times, so half of a striker's environments play its 4 learned opponents
+      // (N2: a third). Over five seeds (from N2's warm starts) the strikers' rating rises at
+      // every iteration on every seed, +64 from iteration 1 to 3 (N2: +51), its strikers
+      // score 46.1 % against a keeper trained alone (N2: 42.1 %) and 85.0 % against idle
+      // (N2: 84.0 %), 80.3 % against tracker (N2: 81.2 %); its keepers concede 1.7 %.
+      c.striker_opponent_mix = "idle+tracker+idle+tracker";
     }
   } else {
     std::string all;

@@ -110,7 +110,8 @@ TEST(League, EveryKeyIsDocumentedInLeagueMd) {
     EXPECT_NE(ref.find("| `" + it.key() + "` |"), std::string::npos) << it.key();
 }
 
-// The quick preset holds league N2 (HS with two agents per side); examples/league-h.json,
+// The quick preset holds league NM (N2 with half of the strikers' environments learned);
+// examples/league-n2.json, league-hs.json, league-h.json,
 // league-k.json, league-z5.json and league-before-z5.json (docs/league.md), the defaults before it,
 // are valid league configs over quick.
 TEST(League, TheExampleConfigIsValid) {
@@ -134,8 +135,20 @@ TEST(League, TheExampleConfigIsValid) {
   const int q_learned = q.strongest_opponents + q.history_opponents;
   EXPECT_EQ(q.strongest_opponents, 1);
   EXPECT_EQ(q.history_opponents, 3);
-  EXPECT_DOUBLE_EQ(share(q_learned, q.striker_opponent_mix), 1.0 / 3.0);
+  // league NM: half of a striker's environments play its learned opponents, as half of a
+  // keeper's; league N2 (examples/league-n2.json), HS and H kept K's third for the strikers
+  EXPECT_DOUBLE_EQ(share(q_learned, q.striker_opponent_mix), 0.5);
   EXPECT_DOUBLE_EQ(share(q_learned, q.goalkeeper_opponent_mix), 0.5);
+  EXPECT_DOUBLE_EQ(share(q_learned, h.striker_opponent_mix), 1.0 / 3.0);
+  for (const char* name : {"n2", "hs"}) {
+    const std::string f = std::string(FOOS_SOURCE_DIR) + "/examples/league-" + name + ".json";
+    const LeagueConfig e = load_league_config(f, q);
+    validate(e, f);
+    EXPECT_DOUBLE_EQ(share(q_learned, e.striker_opponent_mix), 1.0 / 3.0) << name;
+    EXPECT_EQ(e.striker_training_spawns, "striker") << name;
+  }
+  EXPECT_EQ(
+      load_league_config(std::string(FOOS_SOURCE_DIR) + "/examples/league-n2.json", q).ensemble, 2);
   EXPECT_EQ(league_preset("fast").history_opponents, 0) << "fast keeps K's keys";
   EXPECT_EQ(league_preset("fast").goalkeeper_opponent_mix, "tracker");
   EXPECT_EQ(league_preset("paper").history_opponents, 0);
@@ -224,7 +237,7 @@ TEST(League, TheExampleConfigIsValid) {
   EXPECT_EQ(k4.strongest_opponents, k4.ensemble);
   EXPECT_EQ(k4.history_opponents, 0);
   EXPECT_DOUBLE_EQ(share(k4.strongest_opponents, k4.striker_opponent_mix),
-                   share(q_learned, q.striker_opponent_mix));
+                   share(q_learned, h.striker_opponent_mix));
   EXPECT_DOUBLE_EQ(share(k4.strongest_opponents, k4.goalkeeper_opponent_mix),
                    share(q_learned, q.goalkeeper_opponent_mix));
   EXPECT_EQ(k4.train.ent_coef, q.train.ent_coef) << "quick's other keys stay";
