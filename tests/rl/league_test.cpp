@@ -115,10 +115,11 @@ TEST(League, EveryKeyIsDocumentedInLeagueMd) {
 // league-k.json, league-z5.json and league-before-z5.json (docs/league.md), the defaults before it,
 // are valid league configs over quick.
 TEST(League, TheExampleConfigIsValid) {
-  // quick is league HS (H with the strikers' training in front of the striker); H is K with 3
-  // opponents drawn from the history, the mixes repeated to keep K's learned shares; K is Z5
-  // with the keepers' mix and the iterations' entropy; the examples are the defaults before
-  // it, for the comparisons
+  // quick is league NM (N2, that is HS with two agents per side, with half of the strikers'
+  // environments learned); HS is H with the strikers' training in front of the striker; H is K with
+  // 3 opponents drawn from the history, the mixes repeated to keep K's learned shares; K is Z5 with
+  // the keepers' mix and the iterations' entropy; the examples are the defaults before it, for the
+  // comparisons
   const LeagueConfig q = league_preset("quick");
   EXPECT_EQ(q.striker_training_spawns, "striker");
   EXPECT_EQ(league_preset("fast").striker_training_spawns, "alternate");
