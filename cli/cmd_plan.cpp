@@ -37,7 +37,7 @@ struct PlanArgs {
   int spawns = 300;
   uint64_t seed = 1;
   PlanConfig plan;
-  std::string json, demos, record;
+  std::string json, demos, record, prior;
   int record_spawns = 8;
   bool quiet = false;
 };
@@ -137,9 +137,41 @@ int run_plan(const PlanArgs& a, const CLI::App& cmd) {
   const std::vector<BallStart> starts = plan_starts(a, cfg);
   PlanConfig pc = a.plan;
   pc.seed = a.seed;
+  // --prior: the agent's own deterministic play from the same spawns, to search from
+  std::vector<ActionSequence> priors;
+  if (!a.prior.empty()) {
+    if (!a.ball.empty())
+      throw std::invalid_argument("--prior: search from the training spawns (leave out --ball)");
+    PolicySpec spec = checkpoint_policy_spec(a.prior, true);
+    spec.load_checkpoint("--prior");
+    std::unique_ptr<Policy> me = make_policy(spec, Role::striker, cfg, 0);
+    std::vector<uint8_t> scored;
+    priors =
+        policy_sequences(cfg, a.spawns, a.seed, *me, opponent, pc.horizon, pc.threads, &scored);
+    int n = 0;
+    for (uint8_t x : scored) n += x;
+    fmt::print("prior: {} scores from {} of {} spawns within {} steps\n", a.prior, n, a.spawns,
+               pc.horizon);
+  }
   PlanProgress progress(a.quiet, starts.size());
-  const PlanOutcome o =
-      search_spawns(setup, starts, pc, [&](int i, const SpawnPlan& p) { progress.report(i, p); });
+  const PlanOutcome o = search_spawns(
+      setup, starts, pc, [&](int i, const SpawnPlan& p) { progress.report(i, p); },
+      priors.empty() ? nullptr : &priors);
+  if (!priors.empty()) {
+    int kept = 0, changed = 0, entries = 0, unsolved = 0;
+    for (const SpawnPlan& p : o.plans) {
+      if (!p.solved)
+        ++unsolved;
+      else if (p.deviations == 0)
+        ++kept;
+      else
+        ++changed, entries += p.deviations;
+    }
+    fmt::print(
+        "prior: kept where it scores ({} spawns), changed in {} spawns ({:.1f} entries each on "
+        "average), no goal found in {}\n",
+        kept, changed, changed ? double(entries) / changed : 0.0, unsolved);
+  }
   const std::vector<SpawnPlan>& plans = o.plans;
   print_summary(cfg, pc, opponent_name, o.wall_s, plans.size(), summarise(plans));
   if (!a.json.empty()) write_text_atomic(a.json, o.summary.dump(2) + "\n");
@@ -191,6 +223,19 @@ Registrar reg("", [](CLI::App& app) {
   c->add_flag("--simplify", a->plan.simplify,
               "Reduce every kept scoring sequence to the actions its goal needs (the others "
               "hold the rod still), so that a clone can fit them");
+  c->add_option("--prior", a->prior,
+                "Search from what this striker checkpoint plays (deterministically) from each "
+                "spawn: the smallest change to its play that scores, as demonstrations that "
+                "agree with it wherever it already scores (docs/training.md)");
+  c->add_option("--prior-probability", a->plan.prior_probability,
+                "With --prior: the first distribution's weight on the prior's actions")
+      ->check(CLI::Range(0.0, 1.0))
+      ->capture_default_str();
+  c->add_option("--deviation-cost", a->plan.deviation_cost,
+                "With --prior: a goal's score lost per action changed (a goal scores 10 - "
+                "0.01 * steps)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
   c->add_option("--threads", a->plan.threads, "Threads (0 = all cores)")
       ->check(CLI::Range(0, 1024))
       ->capture_default_str();

@@ -51,7 +51,7 @@ struct TrainArgs {
   bool quiet = false;
   int eval_episodes = 0;
   bool eval_only = false;
-  std::string pretrain;
+  std::string pretrain, init;
 };
 
 std::atomic<bool> g_stop{false};
@@ -80,6 +80,7 @@ struct Run {
   std::optional<AgentCheckpoint> resume;
   std::optional<AgentCheckpoint> opponent;
   std::optional<Demonstrations> demos;  // cfg.pretrain's, for a fresh run
+  std::optional<Agent> init;            // --init's agent, for a fresh run
 };
 
 // The newest checkpoint of the run in `dir`: agent.ckpt or the latest periodic one,
@@ -103,8 +104,8 @@ Run resolve_run(const TrainArgs& a, const CLI::App& cmd) {
   run.out = a.out;
   if (!a.resume.empty()) {
     // The resumed run keeps its own config; only --samples, --threads and --out may change.
-    for (const char* opt :
-         {"--role", "--task", "--opponent", "--preset", "--config", "--seed", "--pretrain"})
+    for (const char* opt : {"--role", "--task", "--opponent", "--preset", "--config", "--seed",
+                            "--pretrain", "--init"})
       if (cmd.count(opt))
         throw std::runtime_error(
             fmt::format("--resume {}: {} cannot change on resume (the run keeps its config.json); "
@@ -134,6 +135,13 @@ Run resolve_run(const TrainArgs& a, const CLI::App& cmd) {
     run.demos = load_demonstrations(cfg.pretrain);
     fmt::print(stderr, "foos train: behaviour cloning on {} ({} episodes, {} steps)\n",
                cfg.pretrain, run.demos->episodes.size(), run.demos->total_steps());
+  }
+  if (!run.resume && !a.init.empty()) {
+    const AgentCheckpoint ck = load_agent_checkpoint(a.init);
+    // the rod, observation channels and action space of this run's, named by the file
+    expect_plays(ck, resolve_setup(cfg).role, make_env_config(cfg), "--init " + a.init);
+    run.init = from_checkpoint(ck, a.init);
+    fmt::print(stderr, "foos train: starting from the networks of {}\n", a.init);
   }
   if (run.out.empty()) throw std::runtime_error("--out DIR is required");
 #ifndef FOOS_HAVE_VIEW
@@ -297,9 +305,9 @@ void run_train(const TrainArgs& a, const CLI::App& cmd) {
   if (a.eval_only) return evaluate_only(a);
   const Run run = resolve_run(a, cmd);
   std::unique_ptr<Trainer> tr =
-      run.resume
-          ? std::make_unique<Trainer>(run.cfg, run.opponent, *run.resume)
-          : std::make_unique<Trainer>(run.cfg, run.opponent, run.demos ? &*run.demos : nullptr);
+      run.resume ? std::make_unique<Trainer>(run.cfg, run.opponent, *run.resume)
+                 : std::make_unique<Trainer>(run.cfg, run.opponent,
+                                             run.demos ? &*run.demos : nullptr, run.init);
   Outputs outputs;
   open_outputs(run, *tr, outputs);
   if (const auto& p = tr->pretrain_report()) {
@@ -357,6 +365,10 @@ Registrar reg("", [](CLI::App& app) {
       ->check(CLI::Range(1, 64))
       ->capture_default_str();
   c->add_flag("--quiet", a->quiet, "No progress line");
+  c->add_option("--init", a->init,
+                "Start from this agent checkpoint's networks and normalisers instead of fresh ones "
+                "(a fine-tune; its sample count restarts at 0; cloned on --pretrain first when "
+                "given)");
   c->add_option("--pretrain", a->pretrain,
                 "Behaviour-clone the fresh agent on these demonstrations (foos plan --demos) "
                 "before PPO");

@@ -29,6 +29,9 @@ void check(const PlanConfig& pc) {
     bad("min_probability", "must be in [0, 0.5)");
   if (!(pc.min_std >= 0)) bad("min_std", "must be >= 0");
   if (pc.goals_kept < 1) bad("goals_kept", "must be at least 1");
+  if (!(pc.prior_probability > 0 && pc.prior_probability < 1))
+    bad("prior_probability", "must be in (0, 1)");
+  if (!(pc.deviation_cost >= 0)) bad("deviation_cost", "must be >= 0");
 }
 
 // The search distribution over sequences of `horizon` steps of 2 axes.
@@ -43,6 +46,29 @@ struct SequenceDistribution {
       p.assign(size_t(h) * 2 * b, 1.0 / b);
     else
       mean.assign(size_t(h) * 2, 0.0), std.assign(size_t(h) * 2, 1.0);
+  }
+
+  // The first distribution about a prior of `horizon` steps (planner.h): weight w on each
+  // of its bins, the rest spread evenly (then the floor); continuous: mean the prior, std
+  // 1 - w.
+  void centre_on(const ActionSequence& prior, double w, const PlanConfig& pc) {
+    if (space == ActionSpace::multi_discrete) {
+      for (int k = 0; k < horizon * 2; ++k) {
+        double* q = &p[size_t(k) * bins];
+        double sum = 0;
+        for (int j = 0; j < bins; ++j) {
+          q[j] = std::max(pc.min_probability,
+                          j == prior.bins[size_t(k)] ? w : (1 - w) / double(bins - 1));
+          sum += q[j];
+        }
+        for (int j = 0; j < bins; ++j) q[j] /= sum;
+      }
+    } else {
+      for (int k = 0; k < horizon * 2; ++k) {
+        mean[size_t(k)] = prior.values[size_t(k)];
+        std[size_t(k)] = std::max(pc.min_std, 1 - w);
+      }
+    }
   }
 
   void sample(Rng& rng, ActionSequence& out) const {
@@ -122,8 +148,19 @@ struct Outcome {
   int steps = 0;
   double ret = 0;
   uint8_t events = 0;
-  double score() const { return goal ? 10.0 - 0.01 * steps : ret; }
+  int deviations = 0;         // entries of the played steps that differ from the prior
+  double deviation_cost = 0;  // PlanConfig::deviation_cost with a prior, else 0
+  double score() const { return goal ? 10.0 - 0.01 * steps - deviation_cost * deviations : ret; }
 };
+
+// Entries of q's first `steps` steps that differ from `prior` (of at least as many steps).
+int deviations(const ActionSequence& q, const ActionSequence& prior, int steps) {
+  int n = 0;
+  for (size_t k = 0; k < size_t(steps) * 2; ++k)
+    n += q.space == ActionSpace::multi_discrete ? q.bins[k] != prior.bins[k]
+                                                : q.values[k] != prior.values[k];
+  return n;
+}
 
 // Plays pop[e] in environment e of `env` (reset to the spawn) for at most `horizon` steps.
 std::vector<Outcome> play(BatchEnv& env, SequencePolicy& me, Policy* them,
@@ -271,8 +308,13 @@ std::string spawn_class_name(const TableDesc&, int c) {
 
 std::vector<SpawnPlan> plan_spawns(const EnvConfig& cfg, const std::vector<BallStart>& starts,
                                    const OpponentFactory& opponent, const PlanConfig& pc,
-                                   const std::function<void(int, const SpawnPlan&)>& progress) {
+                                   const std::function<void(int, const SpawnPlan&)>& progress,
+                                   const std::vector<ActionSequence>* priors) {
   check(pc);
+  if (priors && priors->size() != starts.size())
+    throw std::invalid_argument(
+        fmt::format("plan: {} priors for {} spawns", priors->size(), starts.size()));
+  const int centre = (cfg.action_bins - 1) / 2;
   const int P = pc.population;
   const int n_elite = std::max(1, int(std::lround(pc.elite_fraction * P)));
   std::vector<SpawnPlan> plans;
@@ -284,6 +326,12 @@ std::vector<SpawnPlan> plan_spawns(const EnvConfig& cfg, const std::vector<BallS
     std::unique_ptr<Policy> them = opponent ? opponent() : nullptr;
     Rng rng(pc.seed, kRngStreamPlan + si);
     SequenceDistribution dist(cfg.action_space, pc.horizon, cfg.action_bins);
+    ActionSequence prior;
+    if (priors) {
+      prior = resized((*priors)[si], pc.horizon, centre);
+      prior.space = cfg.action_space;
+      dist.centre_on(prior, pc.prior_probability, pc);
+    }
     std::vector<ActionSequence> pop(static_cast<size_t>(P));
     SpawnPlan plan;
     plan.start = starts[si];
@@ -293,7 +341,16 @@ std::vector<SpawnPlan> plan_spawns(const EnvConfig& cfg, const std::vector<BallS
     for (int it = 0; it < pc.iterations; ++it) {
       for (int e = 0; e < P; ++e) dist.sample(rng, pop[size_t(e)]);
       if (have_best) pop[0] = plan.best;  // elitism: the best so far is always re-tried
-      const std::vector<Outcome> o = play(env, me, them.get(), pop, pc.horizon);
+      if (priors && it == 0) pop[0] = prior;
+      std::vector<Outcome> o = play(env, me, them.get(), pop, pc.horizon);
+      if (priors) {
+        for (int e = 0; e < P; ++e) {
+          Outcome& x = o[size_t(e)];
+          x.deviation_cost = pc.deviation_cost;
+          if (x.goal) x.deviations = deviations(pop[size_t(e)], prior, x.steps);
+        }
+        if (it == 0) plan.prior_scored = o[0].goal;
+      }
       if (it == 0) {
         int g = 0;
         for (const Outcome& x : o) g += x.goal;
@@ -306,7 +363,8 @@ std::vector<SpawnPlan> plan_spawns(const EnvConfig& cfg, const std::vector<BallS
                        [&](int a, int b) { return o[size_t(a)].score() > o[size_t(b)].score(); });
       const Outcome& top = o[size_t(order[0])];
       const bool improved = !have_best || top.score() > best_o.score();
-      const bool faster = have_best && best_o.goal && top.goal && top.steps < best_o.steps;
+      // a better goal: faster, or (with a prior) as fast with fewer changes to it
+      const bool faster = have_best && best_o.goal && top.goal && top.score() > best_o.score();
       if (improved) {
         plan.best = pop[size_t(order[0])];
         best_o = top;
@@ -331,6 +389,7 @@ std::vector<SpawnPlan> plan_spawns(const EnvConfig& cfg, const std::vector<BallS
     plan.steps_to_goal = best_o.goal ? best_o.steps : 0;
     plan.best_return = best_o.ret;
     plan.best_events = best_o.events;
+    plan.deviations = best_o.deviations;
     if (plan.solved) {  // the steps after the goal were never played
       plan.best = truncated(plan.best, best_o.steps);
       if (plan.goals.empty() || !same(plan.goals.front(), plan.best))
@@ -351,6 +410,70 @@ std::vector<SpawnPlan> plan_spawns(const EnvConfig& cfg, const std::vector<BallS
     if (progress) progress(int(si), plans.back());
   }
   return plans;
+}
+
+namespace {
+
+// Plays `inner` and keeps the actions of each environment's first episode (planner.h,
+// policy_sequences); ended[e] is set by the caller once environment e's first episode ends.
+class RecordingPolicy : public Policy {
+ public:
+  RecordingPolicy(Policy& inner, std::vector<ActionSequence>& out,
+                  const std::vector<uint8_t>& ended)
+      : inner_(inner), out_(out), ended_(ended) {}
+  std::string name() const override { return inner_.name(); }
+  bool needs_observations() const override { return inner_.needs_observations(); }
+  ActionKind action_kind() const override { return inner_.action_kind(); }
+  void act(const ActRequest& req, int32_t* bins, float* actions) override {
+    inner_.act(req, bins, actions);
+    int row = 0;
+    for (const EnvSlice& s : req.slices)
+      for (int e = s.begin; e < s.begin + s.count; ++e, ++row) {
+        if (ended_[size_t(e)]) continue;
+        ActionSequence& q = out_[size_t(e)];
+        for (int a = 0; a < 2; ++a) {
+          if (q.space == ActionSpace::multi_discrete)
+            q.bins.push_back(bins[row * 2 + a]);
+          else
+            q.values.push_back(actions[row * 2 + a]);
+        }
+      }
+  }
+
+ private:
+  Policy& inner_;
+  std::vector<ActionSequence>& out_;
+  const std::vector<uint8_t>& ended_;
+};
+
+}  // namespace
+
+std::vector<ActionSequence> policy_sequences(const EnvConfig& cfg, int count, uint64_t seed,
+                                             Policy& policy, const OpponentFactory& opponent,
+                                             int horizon, int threads,
+                                             std::vector<uint8_t>* scored) {
+  if (count < 1) throw std::invalid_argument("plan: the number of spawns must be at least 1");
+  BatchEnv env(cfg, count, seed, threads);
+  std::vector<ActionSequence> out(static_cast<size_t>(count));
+  for (ActionSequence& q : out) q.space = cfg.action_space;
+  std::vector<uint8_t> ended(size_t(count), 0), goal(size_t(count), 0);
+  RecordingPolicy me(policy, out, ended);
+  std::unique_ptr<Policy> them = opponent ? opponent() : nullptr;
+  RunnerOptions opt;
+  opt.episodes_per_env = 1;
+  EpisodeRunner runner(
+      env, {Match(0, count).set(Role::striker, &me).set(Role::goalkeeper, them.get())}, opt);
+  runner.reset();
+  for (int t = 0; t < horizon && !runner.quota_met(); ++t) {
+    runner.play_step();
+    for (const EndedEpisode& e : runner.ended()) {
+      if (ended[size_t(e.env)]) continue;
+      ended[size_t(e.env)] = 1;
+      goal[size_t(e.env)] = (e.events & kEventGoal) != 0;
+    }
+  }
+  if (scored) *scored = goal;
+  return out;
 }
 
 }  // namespace foos

@@ -19,6 +19,20 @@
 // The search stops after `iterations`, or once a goal was found and the best sequence did
 // not get faster in the last iteration.
 //
+// From a prior (plan_spawns' priors: what a policy already plays from each spawn,
+// policy_sequences()). The search looks for the smallest change to the prior that scores:
+// the first distribution puts prior_probability on each of the prior's entries (the rest
+// spread evenly; continuous: a Gaussian of std 1 - prior_probability about them), the prior
+// itself is the first sample of the first iteration, and a goal scores
+// 10 - 0.01 * steps - deviation_cost * (entries of its played steps that differ from the
+// prior's). So a prior that scores is kept unless a change of n entries scores
+// 100 * deviation_cost * n steps sooner, and a correction changes as few entries as it
+// can. Demonstrations made this way agree with the policy wherever it already scores, and
+// differ where it must change, unlike independent plans, whose every entry carries the
+// search's noise: a DAgger-style correction of the policy rather than a new expert
+// (docs/training.md: the corrections change about one action, and a fine-tune on them did
+// not carry over to other spawns).
+//
 // Simplification (PlanConfig::simplify). A scoring sequence carries the search's noise in
 // every entry that does not decide the goal: each bin is drawn from a distribution floored
 // at min_probability, and the search stops at the first goal that does not get faster. So
@@ -44,19 +58,21 @@
 namespace foos {
 
 struct PlanConfig {
-  int population = 4096;          // sequences per iteration (environments of the batch)
-  int horizon = 30;               // control steps per sequence (0.5 s at 60 Hz)
-  int iterations = 8;             // at most
-  double elite_fraction = 0.03;   // of the population, refitted on
-  double smoothing = 0.2;         // weight of the previous distribution in the refit
-  double min_probability = 0.01;  // floor of every bin's probability (multi_discrete), so
-                                  // that the search never stops exploring an action
-  double min_std = 0.05;          // floor of the Gaussian's std (continuous)
-  int goals_kept = 1;             // distinct scoring sequences kept per spawn (SpawnPlan::goals):
-                                  // the fastest of the last iteration, for demonstrations
-  bool simplify = false;          // reduce every kept goal to the actions it needs (below)
-  uint64_t seed = 0;              // of the sampling stream (per spawn: seed and spawn index)
-  int threads = 0;                // of the batch (0: all cores)
+  int population = 4096;           // sequences per iteration (environments of the batch)
+  int horizon = 30;                // control steps per sequence (0.5 s at 60 Hz)
+  int iterations = 8;              // at most
+  double elite_fraction = 0.03;    // of the population, refitted on
+  double smoothing = 0.2;          // weight of the previous distribution in the refit
+  double min_probability = 0.01;   // floor of every bin's probability (multi_discrete), so
+                                   // that the search never stops exploring an action
+  double min_std = 0.05;           // floor of the Gaussian's std (continuous)
+  int goals_kept = 1;              // distinct scoring sequences kept per spawn (SpawnPlan::goals):
+                                   // the fastest of the last iteration, for demonstrations
+  bool simplify = false;           // reduce every kept goal to the actions it needs (below)
+  double prior_probability = 0.9;  // with priors: the first distribution's weight on them
+  double deviation_cost = 0.05;    // with priors: a goal's score lost per entry changed
+  uint64_t seed = 0;               // of the sampling stream (per spawn: seed and spawn index)
+  int threads = 0;                 // of the batch (0: all cores)
 };
 
 // A sequence of actions of the striker rod, [steps][2]: bins (multi_discrete) or commands in
@@ -81,6 +97,10 @@ struct SpawnPlan {
   int iterations = 0;               // CEM iterations run
   double random_goal_fraction = 0;  // goals among the first iteration's samples (random play)
   ActionSequence best;              // truncated to the steps of the goal when solved
+  // With a prior: whether the prior itself scores within the horizon, and the entries of
+  // best's played steps that differ from it (0 when the prior is kept).
+  bool prior_scored = false;
+  int deviations = 0;
   // Up to PlanConfig::goals_kept distinct scoring sequences of the last iteration, fastest
   // first, each truncated to its goal (best is the first when solved).
   std::vector<ActionSequence> goals;
@@ -101,11 +121,24 @@ int spawn_class(const TableDesc& t, const BallStart& s);
 std::string spawn_class_name(const TableDesc& t, int c);
 
 // Searches every start in turn. `cfg` must have the striker rod's task (Task::striker or
-// Task::game). progress(i, plan) is called after each spawn. Throws std::invalid_argument
-// for a bad PlanConfig (naming the field).
+// Task::game). progress(i, plan) is called after each spawn. priors, when given, holds one
+// sequence per start (shorter ones are padded with the rod held still) to search from
+// (above). Throws std::invalid_argument for a bad PlanConfig (naming the field) or a
+// priors list of another size.
 std::vector<SpawnPlan> plan_spawns(const EnvConfig& cfg, const std::vector<BallStart>& starts,
                                    const OpponentFactory& opponent, const PlanConfig& pc,
-                                   const std::function<void(int, const SpawnPlan&)>& progress = {});
+                                   const std::function<void(int, const SpawnPlan&)>& progress = {},
+                                   const std::vector<ActionSequence>* priors = nullptr);
+
+// What `policy` plays in the first episodes of a batch of `count` environments of `cfg` and
+// `seed` (the spawns sample_spawns(cfg, count, seed) gives) against the opponent, for at
+// most `horizon` steps each: with a deterministic policy and opponent, the sequence that
+// replays its play from each spawn, as plan_spawns' priors. `scored`, when given, gets
+// whether each first episode ended in a goal within the horizon.
+std::vector<ActionSequence> policy_sequences(const EnvConfig& cfg, int count, uint64_t seed,
+                                             Policy& policy, const OpponentFactory& opponent,
+                                             int horizon, int threads,
+                                             std::vector<uint8_t>* scored = nullptr);
 
 // A policy that plays a fixed sequence per environment, one action per act() call (steps
 // past a sequence's end hold the rod still: the centre bin, or command 0).

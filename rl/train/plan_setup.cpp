@@ -36,10 +36,11 @@ PlanSetup plan_setup(TrainConfig tc, const std::string& opponent, const std::str
 
 PlanOutcome search_spawns(const PlanSetup& setup, const std::vector<BallStart>& starts,
                           const PlanConfig& pc,
-                          const std::function<void(int, const SpawnPlan&)>& progress) {
+                          const std::function<void(int, const SpawnPlan&)>& progress,
+                          const std::vector<ActionSequence>* priors) {
   PlanOutcome o;
   const auto t0 = Clock::now();
-  o.plans = plan_spawns(setup.env, starts, setup.factory(), pc, progress);
+  o.plans = plan_spawns(setup.env, starts, setup.factory(), pc, progress, priors);
   o.wall_s = seconds_since(t0);
   o.summary = plan_summary_json(setup.env, pc, setup.opponent_name, pc.seed, o.wall_s, o.plans,
                                 summarise(o.plans));

@@ -47,6 +47,7 @@ struct PlanOutcome {
 };
 PlanOutcome search_spawns(const PlanSetup& setup, const std::vector<BallStart>& starts,
                           const PlanConfig& pc,
-                          const std::function<void(int, const SpawnPlan&)>& progress);
+                          const std::function<void(int, const SpawnPlan&)>& progress,
+                          const std::vector<ActionSequence>* priors = nullptr);
 
 }  // namespace foos

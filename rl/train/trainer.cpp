@@ -85,9 +85,10 @@ AgentSpec make_agent_spec(const TrainConfig& cfg, const TrainSetup& setup, int o
 }
 
 Trainer::Trainer(const TrainConfig& cfg, const std::optional<AgentCheckpoint>& opponent_ckpt,
-                 const Demonstrations* demos)
+                 const Demonstrations* demos, std::optional<Agent> init_agent)
     : cfg_(cfg) {
-  init(opponent_ckpt, std::nullopt);
+  if (init_agent) init_agent->samples = init_agent->rollouts = init_agent->updates = 0;
+  init(opponent_ckpt, std::move(init_agent), "init agent");
   if (!cfg_.pretrain.empty() && !demos)
     throw std::invalid_argument(fmt::format(
         "pretrain {}: the demonstrations were not loaded (the caller passes them)", cfg_.pretrain));
@@ -113,8 +114,8 @@ Trainer::Trainer(const TrainConfig& cfg, const std::optional<AgentCheckpoint>& o
 
 Trainer::~Trainer() = default;
 
-void Trainer::init(const std::optional<AgentCheckpoint>& opponent_ckpt,
-                   std::optional<Agent> agent) {
+void Trainer::init(const std::optional<AgentCheckpoint>& opponent_ckpt, std::optional<Agent> agent,
+                   const char* source) {
   setup_ = resolve_setup(cfg_);
   env_cfg_ = make_env_config(cfg_);
   const int E = cfg_.num_envs;
@@ -128,7 +129,8 @@ void Trainer::init(const std::optional<AgentCheckpoint>& opponent_ckpt,
   Agent fresh(spec, cfg_.seed);
   if (agent && (agent->net.num_params() != fresh.net.num_params() ||
                 agent->spec().net.obs_dim != spec.net.obs_dim))
-    throw std::invalid_argument("resume checkpoint: its networks do not match the training config");
+    throw std::invalid_argument(
+        fmt::format("{}: its networks do not match the training config", source));
   learner_ =
       std::make_unique<Learner>(agent ? std::move(*agent) : std::move(fresh), role, 0, 0, cfg_);
   if (cfg_.record_obs_histograms) {

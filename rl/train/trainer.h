@@ -55,8 +55,11 @@ class Trainer {
   // its checkpoint file by the caller (opponent_ckpt) so that rl/ does not depend on files;
   // so are the demonstrations of cfg.pretrain (`demos`): the agent is behaviour-cloned on
   // them (rl/train/pretrain.h) before it takes its first observation.
+  // With `init`, the run starts from that agent's networks and normalisers instead (its
+  // sample and rollout counts restart at 0; foos train --init), cloned on `demos` first when
+  // given. Throws std::invalid_argument when its networks do not match the config's.
   Trainer(const TrainConfig& cfg, const std::optional<AgentCheckpoint>& opponent_ckpt,
-          const Demonstrations* demos = nullptr);
+          const Demonstrations* demos = nullptr, std::optional<Agent> init = std::nullopt);
   // Continue from a checkpoint() of this trainer (agent plus trainer_state_json); the
   // continuation is bit-identical to the uninterrupted run.
   Trainer(const TrainConfig& cfg, const std::optional<AgentCheckpoint>& opponent_ckpt,
@@ -92,7 +95,9 @@ class Trainer {
 
  private:
   // The batch, the opponent and the learner (playing `agent`, or a fresh agent when null).
-  void init(const std::optional<AgentCheckpoint>& opponent_ckpt, std::optional<Agent> agent);
+  // `source` names the agent in errors.
+  void init(const std::optional<AgentCheckpoint>& opponent_ckpt, std::optional<Agent> agent,
+            const char* source = "resume checkpoint");
   void restore_state(const std::string& text);
 
   TrainConfig cfg_;

@@ -125,6 +125,73 @@ TEST(Plan, SimplifiedGoalsScoreAndNeedEveryEntryTheyKeep) {
   EXPECT_LT(simple_active, raw_active / 2) << simple_active << " of " << raw_active;
 }
 
+// Entries of a's first `steps` steps that differ from b's (b held still past its end).
+int differing(const ActionSequence& a, const ActionSequence& b, int steps, int centre) {
+  int n = 0;
+  for (size_t k = 0; k < size_t(steps) * 2; ++k)
+    n += a.bins[k] != (k < b.bins.size() ? b.bins[k] : centre);
+  return n;
+}
+
+TEST(Plan, APriorThatScoresIsKeptAndOneThatDoesNotIsChangedLittle) {
+  const EnvConfig cfg = striker_task();
+  const int centre = (cfg.action_bins - 1) / 2;
+  const std::vector<BallStart> starts = sample_spawns(cfg, 4, 11);
+  const PlanConfig pc = small_plan();
+  const std::vector<SpawnPlan> raw = plan_spawns(cfg, starts, nullptr, pc);
+  // priors: the search's own goals for spawns 0 and 1 (they score), the rod held still for
+  // 2 and 3 (a ball at rest in front of the striker never scores by itself)
+  std::vector<ActionSequence> priors(starts.size());
+  for (size_t i = 0; i < starts.size(); ++i) {
+    ASSERT_TRUE(raw[i].solved);
+    priors[i].space = cfg.action_space;
+    if (i < 2) priors[i] = raw[i].best;
+  }
+  PlanConfig guided = pc;
+  guided.seed = 4;  // another stream: a kept prior is not the same draw found again
+  const std::vector<SpawnPlan> p = plan_spawns(cfg, starts, nullptr, guided, {}, &priors);
+  ASSERT_EQ(p.size(), starts.size());
+  for (size_t i = 0; i < 2; ++i) {
+    EXPECT_TRUE(p[i].prior_scored);
+    ASSERT_TRUE(p[i].solved);
+    EXPECT_EQ(p[i].deviations, 0);
+    EXPECT_EQ(p[i].best.bins, raw[i].best.bins);  // a scoring prior is kept
+  }
+  for (size_t i = 2; i < 4; ++i) {
+    EXPECT_FALSE(p[i].prior_scored);
+    ASSERT_TRUE(p[i].solved) << "spawn " << i;
+    const EndedEpisode e = replay(cfg, starts[i], p[i].best);
+    EXPECT_TRUE(e.events & kEventGoal);
+    EXPECT_EQ(e.steps, p[i].steps_to_goal);
+    EXPECT_EQ(p[i].deviations, differing(p[i].best, priors[i], p[i].steps_to_goal, centre));
+    // the unguided search moves the rod in most entries; from the still rod, the correction
+    // moves it in far fewer
+    const int unguided = differing(raw[i].best, priors[i], raw[i].steps_to_goal, centre);
+    EXPECT_LT(p[i].deviations, unguided / 2) << p[i].deviations << " against " << unguided;
+  }
+  std::vector<ActionSequence> too_few(1);
+  EXPECT_THROW(plan_spawns(cfg, starts, nullptr, guided, {}, &too_few), std::invalid_argument);
+}
+
+TEST(Plan, PolicySequencesReplayWhatThePolicyPlayedFromEachSpawn) {
+  const EnvConfig cfg = striker_task();
+  const std::vector<BallStart> starts = sample_spawns(cfg, 3, 11);
+  const std::vector<SpawnPlan> raw = plan_spawns(cfg, starts, nullptr, small_plan());
+  // the "policy": the plans, played in the batch that draws those spawns
+  std::vector<ActionSequence> played;
+  for (const SpawnPlan& p : raw) played.push_back(p.best);
+  SequencePolicy policy(cfg.action_space, cfg.action_bins);
+  policy.set_sequences(&played);
+  std::vector<uint8_t> scored;
+  const std::vector<ActionSequence> got =
+      policy_sequences(cfg, 3, 11, policy, nullptr, 30, 1, &scored);
+  ASSERT_EQ(got.size(), 3u);
+  for (size_t i = 0; i < got.size(); ++i) {
+    EXPECT_TRUE(scored[i]);
+    EXPECT_EQ(got[i].bins, raw[i].best.bins);  // up to the goal, where the episode ended
+  }
+}
+
 TEST(Plan, ABallBehindTheStrikerRodIsNeverSolved) {
   const EnvConfig cfg = striker_task();
   // at rest just behind the striker rod: the episode ends at once (behind the striker)
@@ -152,6 +219,19 @@ TEST(Plan, BadConfigsNameTheField) {
     FAIL();
   } catch (const std::invalid_argument& e) {
     EXPECT_NE(std::string(e.what()).find("elite_fraction"), std::string::npos) << e.what();
+  }
+  for (const char* field : {"prior_probability", "deviation_cost"}) {
+    PlanConfig q = small_plan();
+    if (std::string(field) == "prior_probability")
+      q.prior_probability = 1;
+    else
+      q.deviation_cost = -1;
+    try {
+      plan_spawns(striker_task(), sample_spawns(striker_task(), 1, 1), nullptr, q);
+      FAIL() << field;
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find(field), std::string::npos) << e.what();
+    }
   }
 }
 
@@ -334,6 +414,61 @@ TEST(FoosPlan, PlansWritesDemonstrationsAndTrainPretrainsOnThem) {
                 &out),
             0);
   EXPECT_NE(out.find("junk.demos"), std::string::npos) << out;
+  fs::remove_all(dir);
+}
+
+TEST(FoosPlan, APriorAgentIsSearchedFromAndTrainInitFineTunesIt) {
+  const fs::path dir = fs::temp_directory_path() / "foos_plan_prior_e2e";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  std::string out;
+  const std::string agent_dir = (dir / "agent").string();
+  ASSERT_EQ(run("train --role striker --preset throughput --samples 8192 --threads 1 --quiet "
+                "--out " +
+                    agent_dir,
+                &out),
+            0)
+      << out;
+  const std::string agent = agent_dir + "/agent.ckpt", demos = (dir / "c.demos").string();
+  ASSERT_EQ(
+      run("plan --spawns 4 --population 256 --threads 1 --prior " + agent + " --demos " + demos,
+          &out),
+      0)
+      << out;
+  // what the agent scores by itself, and what the search changed
+  EXPECT_NE(out.find("prior: " + agent + " scores from"), std::string::npos) << out;
+  EXPECT_NE(out.find("kept where it scores"), std::string::npos) << out;
+  const Demonstrations d = load_demonstrations(demos);
+  EXPECT_GE(d.episodes.size(), 1u);
+
+  // a fine-tune of the agent on them: cloned, then PPO from its networks
+  const std::string tuned = (dir / "tuned").string();
+  ASSERT_EQ(run("train --role striker --preset throughput --samples 8192 --threads 1 --quiet "
+                "--init " +
+                    agent + " --pretrain " + demos + " --out " + tuned,
+                &out),
+            0)
+      << out;
+  EXPECT_NE(out.find("starting from the networks of " + agent), std::string::npos) << out;
+  EXPECT_TRUE(fs::exists(fs::path(tuned) / "pretrain.json"));
+
+  // a goalkeeper is no striker's start, --init does not change on resume, --prior needs spawns
+  const std::string keeper_dir = (dir / "keeper").string();
+  ASSERT_EQ(run("train --role goalkeeper --preset throughput --samples 8192 --threads 1 --quiet "
+                "--out " +
+                    keeper_dir,
+                &out),
+            0)
+      << out;
+  EXPECT_NE(run("train --role striker --preset throughput --samples 8192 --threads 1 --init " +
+                    keeper_dir + "/agent.ckpt --out " + (dir / "bad").string(),
+                &out),
+            0);
+  EXPECT_NE(out.find("--init " + keeper_dir + "/agent.ckpt"), std::string::npos) << out;
+  EXPECT_NE(run("train --resume " + tuned + " --init " + agent, &out), 0);
+  EXPECT_NE(out.find("--init cannot change on resume"), std::string::npos) << out;
+  EXPECT_NE(run("plan --ball 0.3395,0.0175,0.05,0,0,0 --prior " + agent, &out), 0);
+  EXPECT_NE(out.find("--prior"), std::string::npos) << out;
   fs::remove_all(dir);
 }
 

@@ -320,6 +320,25 @@ TEST(Trainer, SameSeedIsBitIdenticalAndResumeContinuesExactly) {
   EXPECT_EQ(one.agent().net.params, a.agent().net.params);
 }
 
+// --init: a run starts from the given agent's networks and normalisers, its counts at 0.
+TEST(Trainer, AnInitAgentIsWhereTheRunStarts) {
+  const TrainConfig c = tiny_config(11);
+  Trainer a(c, std::nullopt);
+  a.train_rollout();
+  const Agent trained = a.agent();
+  TrainConfig other = tiny_config(12);  // another seed: a fresh agent would differ
+  Trainer b(other, std::nullopt, nullptr, trained);
+  EXPECT_EQ(b.agent().net.params, trained.net.params);
+  EXPECT_EQ(b.agent().samples, 0);
+  EXPECT_EQ(b.agent().rollouts, 0);
+  Trainer fresh(other, std::nullopt);
+  EXPECT_NE(fresh.agent().net.params, trained.net.params);
+  // networks of another size are refused
+  TrainConfig wide = other;
+  wide.actor_layers = {32, 32};
+  EXPECT_THROW(Trainer(wide, std::nullopt, nullptr, trained), std::invalid_argument);
+}
+
 // Self-imitation (sil_updates > 0) keeps its store in the trainer state: a resumed run goes on
 // bit-identically, and the store changes what the agent learns.
 TEST(Trainer, SelfImitationResumesExactlyAndChangesTheUpdate) {
