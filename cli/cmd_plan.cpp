@@ -142,37 +142,24 @@ int run_plan(const PlanArgs& a, const CLI::App& cmd) {
   if (!a.prior.empty()) {
     if (!a.ball.empty())
       throw std::invalid_argument("--prior: search from the training spawns (leave out --ball)");
-    PolicySpec spec = checkpoint_policy_spec(a.prior, true);
-    spec.load_checkpoint("--prior");
-    std::unique_ptr<Policy> me = make_policy(spec, Role::striker, cfg, 0);
-    std::vector<uint8_t> scored;
-    priors =
-        policy_sequences(cfg, a.spawns, a.seed, *me, opponent, pc.horizon, pc.threads, &scored);
-    int n = 0;
-    for (uint8_t x : scored) n += x;
-    fmt::print("prior: {} scores from {} of {} spawns within {} steps\n", a.prior, n, a.spawns,
+    int scored = 0;
+    priors = prior_sequences(setup, a.prior, a.spawns, a.seed, pc, "--prior", &scored);
+    fmt::print("prior: {} scores from {} of {} spawns within {} steps\n", a.prior, scored, a.spawns,
                pc.horizon);
   }
   PlanProgress progress(a.quiet, starts.size());
   const PlanOutcome o = search_spawns(
       setup, starts, pc, [&](int i, const SpawnPlan& p) { progress.report(i, p); },
       priors.empty() ? nullptr : &priors);
-  if (!priors.empty()) {
-    int kept = 0, changed = 0, entries = 0, unsolved = 0;
-    for (const SpawnPlan& p : o.plans) {
-      if (!p.solved)
-        ++unsolved;
-      else if (p.deviations == 0)
-        ++kept;
-      else
-        ++changed, entries += p.deviations;
-    }
-    fmt::print(
-        "prior: kept where it scores ({} spawns), changed in {} spawns ({:.1f} entries each on "
-        "average), no goal found in {}\n",
-        kept, changed, changed ? double(entries) / changed : 0.0, unsolved);
-  }
   const std::vector<SpawnPlan>& plans = o.plans;
+  if (!priors.empty()) {
+    const nlohmann::json& p = o.summary["prior"];
+    fmt::print(
+        "prior: kept where it scores ({} spawns), changed in {} spawns ({:.1f} actions each on "
+        "average), no goal found in {}\n",
+        p["kept"].get<int>(), p["changed"].get<int>(), p["mean_changes"].get<double>(),
+        int(plans.size()) - p["kept"].get<int>() - p["changed"].get<int>());
+  }
   print_summary(cfg, pc, opponent_name, o.wall_s, plans.size(), summarise(plans));
   if (!a.json.empty()) write_text_atomic(a.json, o.summary.dump(2) + "\n");
   if (!a.demos.empty()) write_demonstrations(a.demos, cmd, cfg, plans, opponent, opponent_name);

@@ -81,13 +81,18 @@ def tournament(strikers, goalkeepers, episodes=100, seed=1, threads=0, config=No
 
 def plan(opponent=None, spawns=300, seed=1, preset="throughput", config=None,
          action_space=None, population=4096, horizon=30, iterations=8, demos_per_spawn=1,
-         simplify=False, threads=0, ball=None, demos=None, return_demos=False, quiet=True):
+         simplify=False, threads=0, ball=None, demos=None, return_demos=False, quiet=True,
+         prior=None, prior_probability=0.9, deviation_cost=0.05):
     """The open-loop search of ``foos plan``: the cross-entropy method over the striker's action
     sequences from ``spawns`` training spawns (or one ``ball`` state [x, y, z, vx, vy, vz])
     against ``opponent`` (none, idle, tracker or a goalkeeper checkpoint; None: the training
     config's, the empty goal by default). ``config`` is a training config (docs/training.md)
     over ``preset``. ``simplify`` reduces every kept scoring sequence to the actions its goal
-    needs, the others holding the rod still (``foos plan --simplify``).
+    needs, the others holding the rod still (``foos plan --simplify``). ``prior`` (a striker
+    checkpoint) searches for the smallest change to that agent's own deterministic play that
+    scores (``foos plan --prior``; ``prior_probability`` and ``deviation_cost`` as there): the
+    summary's "prior" then says how often it scored by itself and how many actions the
+    corrections change, and each spawn's "changes".
 
     Returns the summary ``foos plan --json`` writes (a dict: "all" and "classes" with the
     solved fraction and steps to goal, and every spawn), or (summary, demonstrations) with
@@ -102,7 +107,8 @@ def plan(opponent=None, spawns=300, seed=1, preset="throughput", config=None,
                              int(demos_per_spawn), bool(simplify), int(threads),
                              None if ball is None else [float(v) for v in ball],
                              "" if demos is None else os.fspath(demos), bool(return_demos),
-                             bool(quiet))
+                             bool(quiet), "" if prior is None else os.fspath(prior),
+                             float(prior_probability), float(deviation_cost))
     summary = json.loads(summary)
     return (summary, d) if return_demos else summary
 

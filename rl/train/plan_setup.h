@@ -38,8 +38,19 @@ struct PlanSetup {
 PlanSetup plan_setup(TrainConfig tc, const std::string& opponent, const std::string& action_space,
                      uint64_t seed, const std::string& option);
 
+// foos plan --prior: the striker checkpoint's own deterministic play against the setup's
+// goalkeeper from the first `spawns` training spawns of `seed` (policy_sequences), as
+// plan_spawns' priors; `scored` gets how many of them score within pc.horizon. Throws
+// std::invalid_argument naming `option` when there is no such file, CheckpointError when the
+// agent does not play the striker rod of the setup's game.
+std::vector<ActionSequence> prior_sequences(const PlanSetup& setup, const std::string& checkpoint,
+                                            int spawns, uint64_t seed, const PlanConfig& pc,
+                                            const std::string& option, int* scored);
+
 // The search from every start in turn (plan_spawns), timed, with its summary as foos plan
-// --json writes it (rl/search/plan_summary.h). progress(i, plan) after each spawn.
+// --json writes it (rl/search/plan_summary.h). progress(i, plan) after each spawn; with
+// priors, the summary's "prior" says how often the prior scored by itself, and each spawn
+// the actions its goal changes ("changes").
 struct PlanOutcome {
   std::vector<SpawnPlan> plans;
   double wall_s = 0;

@@ -137,6 +137,21 @@ def test_plan_gives_the_commands_summary_and_demonstrations(tmp_path):
         foos.plan(config={"learning_rat": 1}, **args)
 
 
+def test_plan_from_a_prior_agent_corrects_its_own_play(checkpoints):
+    args = dict(spawns=3, seed=2, population=256, horizon=20, iterations=3)
+    s = foos.plan(opponent="idle", prior=checkpoints["striker"], **args)
+    p = s["prior"]
+    assert 0 <= p["scored"] <= 3
+    assert p["kept"] + p["changed"] == s["all"]["solved"]
+    assert p["kept"] <= p["scored"]  # only a prior that scores can be kept unchanged
+    assert all(sp["changes"] >= 0 and "prior_scored" in sp for sp in s["spawns"])
+    assert sum(sp["prior_scored"] for sp in s["spawns"]) == p["scored"]
+    with pytest.raises(ValueError, match="prior"):
+        foos.plan(opponent="idle", prior=checkpoints["striker"], ball=[0.3395, 0.0175, 0.05, 0, 0, 0])
+    with pytest.raises(ValueError, match="prior"):
+        foos.plan(opponent="idle", prior="no/such.ckpt", **args)
+
+
 TINY_LEAGUE = {"ensemble": 2, "iterations": 1, "rollouts_per_iteration": 2, "warm_start": False,
                "episodes_per_pair": 4, "cross_episodes_per_pair": 2, "train": TINY_TRAIN}
 
