@@ -137,25 +137,32 @@ int run_plan(const PlanArgs& a, const CLI::App& cmd) {
   const std::vector<BallStart> starts = plan_starts(a, cfg);
   PlanConfig pc = a.plan;
   pc.seed = a.seed;
-  // --prior: the agent's own deterministic play from the same spawns, to search from
-  std::vector<ActionSequence> priors;
-  if (!a.prior.empty()) {
-    if (!a.ball.empty())
-      throw std::invalid_argument("--prior: search from the training spawns (leave out --ball)");
-    int scored = 0;
-    priors = prior_sequences(setup, a.prior, a.spawns, a.seed, pc, "--prior", &scored);
-    fmt::print("prior: {} scores from {} of {} spawns within {} steps\n", a.prior, scored, a.spawns,
-               pc.horizon);
-  }
+  if (a.prior.empty() && (cmd.count("--prior-probability") || cmd.count("--change-cost")))
+    throw std::invalid_argument("--prior-probability and --change-cost need --prior AGENT");
+  if (!a.prior.empty() && !a.ball.empty())
+    throw std::invalid_argument("--prior: search from the training spawns (leave out --ball)");
+  if (!a.prior.empty() && (a.plan.simplify || a.plan.goals_kept != 1))
+    throw std::invalid_argument(
+        "--prior keeps one goal per spawn, the smallest change to the agent's play: leave out "
+        "--simplify and --demos-per-spawn");
   PlanProgress progress(a.quiet, starts.size());
-  const PlanOutcome o = search_spawns(
-      setup, starts, pc, [&](int i, const SpawnPlan& p) { progress.report(i, p); },
-      priors.empty() ? nullptr : &priors);
+  const auto report = [&](int i, const SpawnPlan& p) { progress.report(i, p); };
+  // --prior: from the agent's own deterministic play from the same spawns
+  const PlanOutcome o =
+      a.prior.empty() ? search_spawns(setup, starts, pc, report)
+                      : search_from_prior(setup, a.prior, a.spawns, a.seed, pc, "--prior", report);
   const std::vector<SpawnPlan>& plans = o.plans;
-  if (!priors.empty()) {
+  if (!a.prior.empty()) {
     const nlohmann::json& p = o.summary["prior"];
+    fmt::print("prior: {} scores by itself from {} of {} spawns within {} steps{}\n", a.prior,
+               p["scored"].get<int>(), a.spawns, pc.horizon,
+               p["not_reproduced"].get<int>()
+                   ? fmt::format(" ({} of them did not replay the same way in the search: a table "
+                                 "or goalkeeper that is not deterministic)",
+                                 p["not_reproduced"].get<int>())
+                   : "");
     fmt::print(
-        "prior: kept where it scores ({} spawns), changed in {} spawns ({:.1f} actions each on "
+        "prior: its play kept in {} spawns, changed in {} ({:.1f} changed entries each on "
         "average), no goal found in {}\n",
         p["kept"].get<int>(), p["changed"].get<int>(), p["mean_changes"].get<double>(),
         int(plans.size()) - p["kept"].get<int>() - p["changed"].get<int>());
@@ -215,12 +222,18 @@ Registrar reg("", [](CLI::App& app) {
                 "spawn: the smallest change to its play that scores, as demonstrations that "
                 "agree with it wherever it already scores (docs/training.md)");
   c->add_option("--prior-probability", a->plan.prior_probability,
-                "With --prior: the first distribution's weight on the prior's actions")
-      ->check(CLI::Range(0.0, 1.0))
+                "With --prior: the first distribution's weight on each of the agent's entries, "
+                "in (0, 1)")
+      ->check(CLI::Validator(
+          [](const std::string& v) -> std::string {
+            const double x = std::stod(v);
+            return x > 0 && x < 1 ? "" : "must be in (0, 1)";
+          },
+          "(0, 1)"))
       ->capture_default_str();
-  c->add_option("--deviation-cost", a->plan.deviation_cost,
-                "With --prior: a goal's score lost per action changed (a goal scores 10 - "
-                "0.01 * steps)")
+  c->add_option("--change-cost", a->plan.change_cost,
+                "With --prior: a goal's score lost per changed entry (a step's bin on one axis; "
+                "a goal scores 10 - 0.01 * steps)")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
   c->add_option("--threads", a->plan.threads, "Threads (0 = all cores)")

@@ -81,6 +81,7 @@ struct Run {
   std::optional<AgentCheckpoint> opponent;
   std::optional<Demonstrations> demos;  // cfg.pretrain's, for a fresh run
   std::optional<Agent> init;            // --init's agent, for a fresh run
+  std::string init_path;                // --init's file
 };
 
 // The newest checkpoint of the run in `dir`: agent.ckpt or the latest periodic one,
@@ -141,6 +142,7 @@ Run resolve_run(const TrainArgs& a, const CLI::App& cmd) {
     // the rod, observation channels and action space of this run's, named by the file
     expect_plays(ck, resolve_setup(cfg).role, make_env_config(cfg), "--init " + a.init);
     run.init = from_checkpoint(ck, a.init);
+    run.init_path = a.init;
     fmt::print(stderr, "foos train: starting from the networks of {}\n", a.init);
   }
   if (run.out.empty()) throw std::runtime_error("--out DIR is required");
@@ -310,6 +312,12 @@ void run_train(const TrainArgs& a, const CLI::App& cmd) {
                                              run.demos ? &*run.demos : nullptr, run.init);
   Outputs outputs;
   open_outputs(run, *tr, outputs);
+  if (!run.init_path.empty())  // a fine-tune: where it started
+    write_text_atomic(
+        (fs::path(run.out) / "init.json").string(),
+        nlohmann::json{{"file", run.init_path}, {"sha256", sha256_file_hex(run.init_path)}}.dump(
+            2) +
+            "\n");
   if (const auto& p = tr->pretrain_report()) {
     nlohmann::json j = {{"file", run.cfg.pretrain},  {"sha256", sha256_file_hex(run.cfg.pretrain)},
                         {"episodes", p->episodes},   {"steps", p->steps},
@@ -369,9 +377,10 @@ Registrar reg("", [](CLI::App& app) {
                 "Start from this agent checkpoint's networks and normalisers instead of fresh ones "
                 "(a fine-tune; its sample count restarts at 0; cloned on --pretrain first when "
                 "given)");
-  c->add_option("--pretrain", a->pretrain,
-                "Behaviour-clone the fresh agent on these demonstrations (foos plan --demos) "
-                "before PPO");
+  c->add_option(
+      "--pretrain", a->pretrain,
+      "Behaviour-clone the agent (fresh, or --init's) on these demonstrations (foos plan --demos) "
+      "before PPO");
   c->add_option("--eval-episodes", a->eval_episodes,
                 "After training, evaluate the agent and the scripted tracker over N episodes per "
                 "opponent (DIR/eval.json)")

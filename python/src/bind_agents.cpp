@@ -174,7 +174,7 @@ void bind_agents(pyb::module_& m) {
          const std::string& action_space, int spawns, uint64_t seed, int population, int horizon,
          int iterations, int demos_per_spawn, bool simplify, int threads,
          std::optional<std::vector<float>> ball, const std::string& demos_path, bool want_demos,
-         bool quiet, const std::string& prior, double prior_probability, double deviation_cost) {
+         bool quiet, const std::string& prior, double prior_probability, double change_cost) {
         TrainConfig base = train_preset(preset);
         if (!config_json.empty()) {
           const std::string table = base.table;
@@ -191,21 +191,23 @@ void bind_agents(pyb::module_& m) {
         pc.population = population, pc.horizon = horizon, pc.iterations = iterations;
         pc.goals_kept = demos_per_spawn, pc.simplify = simplify, pc.threads = threads;
         pc.seed = seed;
-        pc.prior_probability = prior_probability, pc.deviation_cost = deviation_cost;
+        pc.prior_probability = prior_probability, pc.change_cost = change_cost;
         if (!prior.empty() && ball)
           throw std::invalid_argument("prior: search from the training spawns (leave out ball)");
+        if (!prior.empty() && (simplify || demos_per_spawn != 1))
+          throw std::invalid_argument(
+              "prior keeps one goal per spawn, the smallest change to the agent's play: leave "
+              "out simplify and demos_per_spawn");
         std::string summary;
         std::optional<Demonstrations> demos;
         int lost = 0;
         {
           pyb::gil_scoped_release unlocked;
-          std::vector<ActionSequence> priors;
-          if (!prior.empty())
-            priors = prior_sequences(setup, prior, spawns, seed, pc, "prior", nullptr);
           cli::PlanProgress progress(quiet, starts.size());
-          const PlanOutcome o = search_spawns(
-              setup, starts, pc, [&](int i, const SpawnPlan& p) { progress.report(i, p); },
-              priors.empty() ? nullptr : &priors);
+          const auto report = [&](int i, const SpawnPlan& p) { progress.report(i, p); };
+          const PlanOutcome o =
+              prior.empty() ? search_spawns(setup, starts, pc, report)
+                            : search_from_prior(setup, prior, spawns, seed, pc, "prior", report);
           summary = o.summary.dump();
           if (want_demos || !demos_path.empty()) {
             demos = record_demonstrations(setup.env, o.plans, setup.factory(), setup.opponent_name,
@@ -223,7 +225,7 @@ void bind_agents(pyb::module_& m) {
       pyb::arg("horizon"), pyb::arg("iterations"), pyb::arg("demos_per_spawn"),
       pyb::arg("simplify"), pyb::arg("threads"), pyb::arg("ball"), pyb::arg("demos_path"),
       pyb::arg("want_demos"), pyb::arg("quiet"), pyb::arg("prior") = "",
-      pyb::arg("prior_probability") = 0.9, pyb::arg("deviation_cost") = 0.05);
+      pyb::arg("prior_probability") = 0.9, pyb::arg("change_cost") = 0.05);
 }
 
 }  // namespace foos::py

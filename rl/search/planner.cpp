@@ -31,7 +31,7 @@ void check(const PlanConfig& pc) {
   if (pc.goals_kept < 1) bad("goals_kept", "must be at least 1");
   if (!(pc.prior_probability > 0 && pc.prior_probability < 1))
     bad("prior_probability", "must be in (0, 1)");
-  if (!(pc.deviation_cost >= 0)) bad("deviation_cost", "must be >= 0");
+  if (!(pc.change_cost >= 0)) bad("change_cost", "must be >= 0");
 }
 
 // The search distribution over sequences of `horizon` steps of 2 axes.
@@ -48,26 +48,18 @@ struct SequenceDistribution {
       mean.assign(size_t(h) * 2, 0.0), std.assign(size_t(h) * 2, 1.0);
   }
 
-  // The first distribution about a prior of `horizon` steps (planner.h): weight w on each
-  // of its bins, the rest spread evenly (then the floor); continuous: mean the prior, std
-  // 1 - w.
+  // The first distribution about a prior of `horizon` steps (planner.h; multi_discrete):
+  // weight w on each of its bins, the rest spread evenly, then the floor.
   void centre_on(const ActionSequence& prior, double w, const PlanConfig& pc) {
-    if (space == ActionSpace::multi_discrete) {
-      for (int k = 0; k < horizon * 2; ++k) {
-        double* q = &p[size_t(k) * bins];
-        double sum = 0;
-        for (int j = 0; j < bins; ++j) {
-          q[j] = std::max(pc.min_probability,
-                          j == prior.bins[size_t(k)] ? w : (1 - w) / double(bins - 1));
-          sum += q[j];
-        }
-        for (int j = 0; j < bins; ++j) q[j] /= sum;
+    for (int k = 0; k < horizon * 2; ++k) {
+      double* q = &p[size_t(k) * bins];
+      double sum = 0;
+      for (int j = 0; j < bins; ++j) {
+        q[j] = std::max(pc.min_probability,
+                        j == prior.bins[size_t(k)] ? w : (1 - w) / double(bins - 1));
+        sum += q[j];
       }
-    } else {
-      for (int k = 0; k < horizon * 2; ++k) {
-        mean[size_t(k)] = prior.values[size_t(k)];
-        std[size_t(k)] = std::max(pc.min_std, 1 - w);
-      }
+      for (int j = 0; j < bins; ++j) q[j] /= sum;
     }
   }
 
@@ -148,17 +140,23 @@ struct Outcome {
   int steps = 0;
   double ret = 0;
   uint8_t events = 0;
-  int deviations = 0;         // entries of the played steps that differ from the prior
-  double deviation_cost = 0;  // PlanConfig::deviation_cost with a prior, else 0
-  double score() const { return goal ? 10.0 - 0.01 * steps - deviation_cost * deviations : ret; }
+  int changes = 0;         // entries of the played steps that differ from the prior
+  double change_cost = 0;  // PlanConfig::change_cost with a prior, else 0
+  double score() const { return goal ? 10.0 - 0.01 * steps - change_cost * changes : ret; }
 };
 
-// Entries of q's first `steps` steps that differ from `prior` (of at least as many steps).
-int deviations(const ActionSequence& q, const ActionSequence& prior, int steps) {
+// The ranking of the search: every goal before every miss, then by score (a goal's score
+// can fall below a miss's return with a large change cost or horizon).
+bool better(const Outcome& a, const Outcome& b) {
+  if (a.goal != b.goal) return a.goal;
+  return a.score() > b.score();
+}
+
+// Entries (a step's bin on one axis) of q's first `steps` steps that differ from `prior`'s
+// (multi_discrete; both of at least as many steps).
+int changes(const ActionSequence& q, const ActionSequence& prior, int steps) {
   int n = 0;
-  for (size_t k = 0; k < size_t(steps) * 2; ++k)
-    n += q.space == ActionSpace::multi_discrete ? q.bins[k] != prior.bins[k]
-                                                : q.values[k] != prior.values[k];
+  for (size_t k = 0; k < size_t(steps) * 2; ++k) n += q.bins[k] != prior.bins[k];
   return n;
 }
 
@@ -311,9 +309,27 @@ std::vector<SpawnPlan> plan_spawns(const EnvConfig& cfg, const std::vector<BallS
                                    const std::function<void(int, const SpawnPlan&)>& progress,
                                    const std::vector<ActionSequence>* priors) {
   check(pc);
-  if (priors && priors->size() != starts.size())
-    throw std::invalid_argument(
-        fmt::format("plan: {} priors for {} spawns", priors->size(), starts.size()));
+  if (priors) {
+    if (priors->size() != starts.size())
+      throw std::invalid_argument(
+          fmt::format("plan: {} priors for {} spawns", priors->size(), starts.size()));
+    if (cfg.action_space != ActionSpace::multi_discrete)
+      throw std::invalid_argument(
+          "plan: a prior needs the multi_discrete action space (a change is a changed bin)");
+    if (pc.simplify || pc.goals_kept != 1)
+      throw std::invalid_argument(
+          "plan: from a prior the search keeps one goal per spawn, the smallest change; leave "
+          "out simplify and goals_kept");
+    for (size_t i = 0; i < priors->size(); ++i) {
+      const ActionSequence& q = (*priors)[i];
+      bool ok = q.space == ActionSpace::multi_discrete && q.bins.size() % 2 == 0;
+      for (int32_t b : q.bins) ok = ok && b >= 0 && b < cfg.action_bins;
+      if (!ok)
+        throw std::invalid_argument(fmt::format(
+            "plan: the prior of spawn {} is not a sequence of [steps][2] bins in [0, {})", i,
+            cfg.action_bins));
+    }
+  }
   const int centre = (cfg.action_bins - 1) / 2;
   const int P = pc.population;
   const int n_elite = std::max(1, int(std::lround(pc.elite_fraction * P)));
@@ -329,7 +345,6 @@ std::vector<SpawnPlan> plan_spawns(const EnvConfig& cfg, const std::vector<BallS
     ActionSequence prior;
     if (priors) {
       prior = resized((*priors)[si], pc.horizon, centre);
-      prior.space = cfg.action_space;
       dist.centre_on(prior, pc.prior_probability, pc);
     }
     std::vector<ActionSequence> pop(static_cast<size_t>(P));
@@ -346,8 +361,8 @@ std::vector<SpawnPlan> plan_spawns(const EnvConfig& cfg, const std::vector<BallS
       if (priors) {
         for (int e = 0; e < P; ++e) {
           Outcome& x = o[size_t(e)];
-          x.deviation_cost = pc.deviation_cost;
-          if (x.goal) x.deviations = deviations(pop[size_t(e)], prior, x.steps);
+          x.change_cost = pc.change_cost;
+          if (x.goal) x.changes = changes(pop[size_t(e)], prior, x.steps);
         }
         if (it == 0) plan.prior_scored = o[0].goal;
       }
@@ -360,11 +375,11 @@ std::vector<SpawnPlan> plan_spawns(const EnvConfig& cfg, const std::vector<BallS
       std::iota(order.begin(), order.end(), 0);
       // stable: ties go to the lower index, so the result does not depend on the sort
       std::stable_sort(order.begin(), order.end(),
-                       [&](int a, int b) { return o[size_t(a)].score() > o[size_t(b)].score(); });
+                       [&](int a, int b) { return better(o[size_t(a)], o[size_t(b)]); });
       const Outcome& top = o[size_t(order[0])];
-      const bool improved = !have_best || top.score() > best_o.score();
-      // a better goal: faster, or (with a prior) as fast with fewer changes to it
-      const bool faster = have_best && best_o.goal && top.goal && top.score() > best_o.score();
+      const bool improved = !have_best || better(top, best_o);
+      // a better goal: faster, or (with a prior) a higher score for its speed and changes
+      const bool better_goal = have_best && best_o.goal && top.goal && better(top, best_o);
       if (improved) {
         plan.best = pop[size_t(order[0])];
         best_o = top;
@@ -381,7 +396,7 @@ std::vector<SpawnPlan> plan_spawns(const EnvConfig& cfg, const std::vector<BallS
         for (const ActionSequence& h : plan.goals) seen = seen || same(h, q);
         if (!seen) plan.goals.push_back(std::move(q));
       }
-      if (best_o.goal && have_best && it > 0 && !faster) break;
+      if (best_o.goal && have_best && it > 0 && !better_goal) break;
       order.resize(size_t(n_elite));
       dist.refit(pop, order, pc);
     }
@@ -389,7 +404,7 @@ std::vector<SpawnPlan> plan_spawns(const EnvConfig& cfg, const std::vector<BallS
     plan.steps_to_goal = best_o.goal ? best_o.steps : 0;
     plan.best_return = best_o.ret;
     plan.best_events = best_o.events;
-    plan.deviations = best_o.deviations;
+    plan.changes = best_o.changes;
     if (plan.solved) {  // the steps after the goal were never played
       plan.best = truncated(plan.best, best_o.steps);
       if (plan.goals.empty() || !same(plan.goals.front(), plan.best))
@@ -402,8 +417,7 @@ std::vector<SpawnPlan> plan_spawns(const EnvConfig& cfg, const std::vector<BallS
         BatchEnv small(cfg, std::max(1, entries), pc.seed, pc.threads);
         small.set_ball_start(starts[si]);
         std::unique_ptr<Policy> them_small = opponent ? opponent() : nullptr;  // per batch
-        simplify_goals(small, me, them_small.get(), plan.goals, pc.horizon,
-                       (cfg.action_bins - 1) / 2);
+        simplify_goals(small, me, them_small.get(), plan.goals, pc.horizon, centre);
       }
     }
     plans.push_back(std::move(plan));
@@ -424,6 +438,9 @@ class RecordingPolicy : public Policy {
   std::string name() const override { return inner_.name(); }
   bool needs_observations() const override { return inner_.needs_observations(); }
   ActionKind action_kind() const override { return inner_.action_kind(); }
+  const float* own_observations() const override { return inner_.own_observations(); }
+  std::vector<uint64_t> rng_state() const override { return inner_.rng_state(); }
+  void set_rng_state(const std::vector<uint64_t>& r) override { inner_.set_rng_state(r); }
   void act(const ActRequest& req, int32_t* bins, float* actions) override {
     inner_.act(req, bins, actions);
     int row = 0;
@@ -453,6 +470,12 @@ std::vector<ActionSequence> policy_sequences(const EnvConfig& cfg, int count, ui
                                              int horizon, int threads,
                                              std::vector<uint8_t>* scored) {
   if (count < 1) throw std::invalid_argument("plan: the number of spawns must be at least 1");
+  // what the sequences hold: bins for multi_discrete, commands for continuous
+  const ActionKind want =
+      cfg.action_space == ActionSpace::multi_discrete ? ActionKind::bins : ActionKind::continuous;
+  if (policy.action_kind() != want)
+    throw std::invalid_argument(fmt::format("plan: {} does not act in the table's {} action space",
+                                            policy.name(), action_space_name(cfg.action_space)));
   BatchEnv env(cfg, count, seed, threads);
   std::vector<ActionSequence> out(static_cast<size_t>(count));
   for (ActionSequence& q : out) q.space = cfg.action_space;

@@ -14,23 +14,27 @@
 //            and axis for continuous); the best sequence so far replaces the first sample
 //   play     up to `horizon` steps, stopping early once every first episode has ended
 //   score    a goal: 10 - 0.01 * steps (a faster goal is better); otherwise the raw
-//            striker return of the steps played (the shaping then ranks the misses)
+//            striker return of the steps played (the shaping then ranks the misses); every
+//            goal ranks before every miss
 //   refit    the distribution moves towards the `elite_fraction` best (weight 1 - smoothing)
 // The search stops after `iterations`, or once a goal was found and the best sequence did
-// not get faster in the last iteration.
+// not get better (faster, or with a prior: a higher score) in the last iteration.
 //
 // From a prior (plan_spawns' priors: what a policy already plays from each spawn,
-// policy_sequences()). The search looks for the smallest change to the prior that scores:
-// the first distribution puts prior_probability on each of the prior's entries (the rest
-// spread evenly; continuous: a Gaussian of std 1 - prior_probability about them), the prior
-// itself is the first sample of the first iteration, and a goal scores
-// 10 - 0.01 * steps - deviation_cost * (entries of its played steps that differ from the
-// prior's). So a prior that scores is kept unless a change of n entries scores
-// 100 * deviation_cost * n steps sooner, and a correction changes as few entries as it
-// can. Demonstrations made this way agree with the policy wherever it already scores, and
-// differ where it must change, unlike independent plans, whose every entry carries the
-// search's noise: a DAgger-style correction of the policy rather than a new expert
-// (docs/training.md: the corrections change about one action, and a fine-tune on them did
+// policy_sequences(); multi_discrete only). The search looks for the smallest change to the
+// prior that scores. A change is an entry (one step's bin on one axis) that differs from
+// the prior's. The first distribution puts prior_probability on each of the prior's entries
+// (the rest spread evenly), the prior itself is the first sample of the first iteration,
+// and a goal scores 10 - 0.01 * steps - change_cost * changes over its played steps. So a
+// prior that scores is kept unless n changes score 100 * change_cost * n steps sooner, and
+// a correction changes as few entries as the search finds. One goal is kept per spawn (no
+// simplify: it would hold entries still rather than give them back to the prior).
+// Demonstrations made this way equal the policy's own play wherever it scores, and differ
+// from its open-loop sequence in a few entries where it does not, unlike independent
+// plans, whose every entry carries the search's noise. After the first change the states
+// differ from the policy's own, so the entries after it that equal the prior's are the
+// open-loop sequence, not necessarily what the policy would play there
+// (docs/training.md: the corrections change about one entry, and a fine-tune on them did
 // not carry over to other spawns).
 //
 // Simplification (PlanConfig::simplify). A scoring sequence carries the search's noise in
@@ -70,7 +74,7 @@ struct PlanConfig {
                                    // the fastest of the last iteration, for demonstrations
   bool simplify = false;           // reduce every kept goal to the actions it needs (below)
   double prior_probability = 0.9;  // with priors: the first distribution's weight on them
-  double deviation_cost = 0.05;    // with priors: a goal's score lost per entry changed
+  double change_cost = 0.05;       // with priors: a goal's score lost per entry changed
   uint64_t seed = 0;               // of the sampling stream (per spawn: seed and spawn index)
   int threads = 0;                 // of the batch (0: all cores)
 };
@@ -95,12 +99,14 @@ struct SpawnPlan {
   double best_return = 0;           // raw striker return of the best sequence's first episode
   uint8_t best_events = 0;          // events that ended it (0: it ran past the horizon)
   int iterations = 0;               // CEM iterations run
-  double random_goal_fraction = 0;  // goals among the first iteration's samples (random play)
+  double random_goal_fraction = 0;  // goals among the first iteration's samples (random play;
+                                    // with a prior: samples about the prior)
   ActionSequence best;              // truncated to the steps of the goal when solved
-  // With a prior: whether the prior itself scores within the horizon, and the entries of
-  // best's played steps that differ from it (0 when the prior is kept).
+  // With a prior: whether the prior itself scores within the horizon (as the search replays
+  // it), and the changes of best: its played steps' entries that differ from the prior's
+  // (0 when the prior is kept).
   bool prior_scored = false;
-  int deviations = 0;
+  int changes = 0;
   // Up to PlanConfig::goals_kept distinct scoring sequences of the last iteration, fastest
   // first, each truncated to its goal (best is the first when solved).
   std::vector<ActionSequence> goals;

@@ -44,40 +44,39 @@ PlanOutcome search_spawns(const PlanSetup& setup, const std::vector<BallStart>& 
   o.wall_s = seconds_since(t0);
   o.summary = plan_summary_json(setup.env, pc, setup.opponent_name, pc.seed, o.wall_s, o.plans,
                                 summarise(o.plans));
-  if (priors) {
-    int scored = 0, kept = 0, changed = 0, changes = 0;
-    for (size_t i = 0; i < o.plans.size(); ++i) {
-      const SpawnPlan& p = o.plans[i];
-      scored += p.prior_scored;
-      if (p.solved && p.deviations == 0) ++kept;
-      if (p.solved && p.deviations > 0) ++changed, changes += p.deviations;
-      o.summary["spawns"][i]["prior_scored"] = p.prior_scored;
-      o.summary["spawns"][i]["changes"] = p.deviations;
-    }
-    o.summary["prior"] = {{"prior_probability", pc.prior_probability},
-                          {"deviation_cost", pc.deviation_cost},
-                          {"scored", scored},
-                          {"kept", kept},
-                          {"changed", changed},
-                          {"mean_changes", changed ? double(changes) / changed : 0.0}};
-  }
   return o;
 }
 
-std::vector<ActionSequence> prior_sequences(const PlanSetup& setup, const std::string& checkpoint,
-                                            int spawns, uint64_t seed, const PlanConfig& pc,
-                                            const std::string& option, int* scored) {
+PlanOutcome search_from_prior(const PlanSetup& setup, const std::string& checkpoint, int spawns,
+                              uint64_t seed, const PlanConfig& pc, const std::string& option,
+                              const std::function<void(int, const SpawnPlan&)>& progress) {
   PolicySpec spec = checkpoint_policy_spec(checkpoint, true);
   spec.load_checkpoint(option);
   std::unique_ptr<Policy> me = make_policy(spec, Role::striker, setup.env, 0);
-  std::vector<uint8_t> goal;
-  std::vector<ActionSequence> out = policy_sequences(setup.env, spawns, seed, *me, setup.factory(),
-                                                     pc.horizon, pc.threads, &goal);
-  if (scored) {
-    *scored = 0;
-    for (uint8_t g : goal) *scored += g;
+  std::vector<uint8_t> scored;
+  const std::vector<ActionSequence> priors = policy_sequences(
+      setup.env, spawns, seed, *me, setup.factory(), pc.horizon, pc.threads, &scored);
+  PlanOutcome o =
+      search_spawns(setup, sample_spawns(setup.env, spawns, seed), pc, progress, &priors);
+  int by_agent = 0, lost = 0, kept = 0, changed = 0, changes = 0;
+  for (size_t i = 0; i < o.plans.size(); ++i) {
+    const SpawnPlan& p = o.plans[i];
+    by_agent += scored[i];
+    lost += p.prior_scored != bool(scored[i]);
+    if (p.solved && p.changes == 0) ++kept;
+    if (p.solved && p.changes > 0) ++changed, changes += p.changes;
+    o.summary["spawns"][i]["prior_scored"] = p.prior_scored;
+    o.summary["spawns"][i]["changes"] = p.changes;
   }
-  return out;
+  o.summary["prior"] = {{"agent", checkpoint},
+                        {"prior_probability", pc.prior_probability},
+                        {"change_cost", pc.change_cost},
+                        {"scored", by_agent},
+                        {"not_reproduced", lost},
+                        {"kept", kept},
+                        {"changed", changed},
+                        {"mean_changes", changed ? double(changes) / changed : 0.0}};
+  return o;
 }
 
 }  // namespace foos

@@ -38,19 +38,8 @@ struct PlanSetup {
 PlanSetup plan_setup(TrainConfig tc, const std::string& opponent, const std::string& action_space,
                      uint64_t seed, const std::string& option);
 
-// foos plan --prior: the striker checkpoint's own deterministic play against the setup's
-// goalkeeper from the first `spawns` training spawns of `seed` (policy_sequences), as
-// plan_spawns' priors; `scored` gets how many of them score within pc.horizon. Throws
-// std::invalid_argument naming `option` when there is no such file, CheckpointError when the
-// agent does not play the striker rod of the setup's game.
-std::vector<ActionSequence> prior_sequences(const PlanSetup& setup, const std::string& checkpoint,
-                                            int spawns, uint64_t seed, const PlanConfig& pc,
-                                            const std::string& option, int* scored);
-
 // The search from every start in turn (plan_spawns), timed, with its summary as foos plan
-// --json writes it (rl/search/plan_summary.h). progress(i, plan) after each spawn; with
-// priors, the summary's "prior" says how often the prior scored by itself, and each spawn
-// the actions its goal changes ("changes").
+// --json writes it (rl/search/plan_summary.h). progress(i, plan) after each spawn.
 struct PlanOutcome {
   std::vector<SpawnPlan> plans;
   double wall_s = 0;
@@ -60,5 +49,18 @@ PlanOutcome search_spawns(const PlanSetup& setup, const std::vector<BallStart>& 
                           const PlanConfig& pc,
                           const std::function<void(int, const SpawnPlan&)>& progress,
                           const std::vector<ActionSequence>* priors = nullptr);
+
+// foos plan --prior: the search from a striker checkpoint's own deterministic play
+// (policy_sequences against the setup's goalkeeper, from the first `spawns` training spawns
+// of `seed`). Its summary also has "prior": the agent, prior_probability, change_cost,
+// "scored" (spawns the agent scores from by itself within the horizon), "not_reproduced"
+// (spawns where the search's replay of its play ends otherwise: a table or goalkeeper that
+// is not deterministic), "kept" (goals that are its play unchanged), "changed" and
+// "mean_changes"; and each spawn "prior_scored" and "changes". Throws
+// std::invalid_argument naming `option` when there is no such file, CheckpointError when
+// the agent does not play the setup's striker rod.
+PlanOutcome search_from_prior(const PlanSetup& setup, const std::string& checkpoint, int spawns,
+                              uint64_t seed, const PlanConfig& pc, const std::string& option,
+                              const std::function<void(int, const SpawnPlan&)>& progress);
 
 }  // namespace foos

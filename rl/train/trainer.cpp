@@ -85,10 +85,10 @@ AgentSpec make_agent_spec(const TrainConfig& cfg, const TrainSetup& setup, int o
 }
 
 Trainer::Trainer(const TrainConfig& cfg, const std::optional<AgentCheckpoint>& opponent_ckpt,
-                 const Demonstrations* demos, std::optional<Agent> init_agent)
+                 const Demonstrations* demos, std::optional<Agent> init_agent,
+                 const std::string& init_name)
     : cfg_(cfg) {
-  if (init_agent) init_agent->samples = init_agent->rollouts = init_agent->updates = 0;
-  init(opponent_ckpt, std::move(init_agent), "init agent");
+  init(opponent_ckpt, std::move(init_agent), init_name, true);
   if (!cfg_.pretrain.empty() && !demos)
     throw std::invalid_argument(fmt::format(
         "pretrain {}: the demonstrations were not loaded (the caller passes them)", cfg_.pretrain));
@@ -115,7 +115,7 @@ Trainer::Trainer(const TrainConfig& cfg, const std::optional<AgentCheckpoint>& o
 Trainer::~Trainer() = default;
 
 void Trainer::init(const std::optional<AgentCheckpoint>& opponent_ckpt, std::optional<Agent> agent,
-                   const char* source) {
+                   const std::string& source, bool weights_only) {
   setup_ = resolve_setup(cfg_);
   env_cfg_ = make_env_config(cfg_);
   const int E = cfg_.num_envs;
@@ -127,10 +127,32 @@ void Trainer::init(const std::optional<AgentCheckpoint>& opponent_ckpt, std::opt
   for (Channel c : env_cfg_.effective_channels()) channels.push_back(channel_name(c));
   const AgentSpec spec = make_agent_spec(cfg_, setup_, env_->obs_dim(role), channels);
   Agent fresh(spec, cfg_.seed);
-  if (agent && (agent->net.num_params() != fresh.net.num_params() ||
-                agent->spec().net.obs_dim != spec.net.obs_dim))
-    throw std::invalid_argument(
-        fmt::format("{}: its networks do not match the training config", source));
+  if (agent) {
+    const AgentSpec& a = agent->spec();
+    const char* differs = a.role != spec.role                             ? "role"
+                          : a.net.obs_dim != spec.net.obs_dim             ? "observation size"
+                          : a.net.head != spec.net.head                   ? "action_space"
+                          : a.net.nvec != spec.net.nvec                   ? "action_bins"
+                          : a.net.actor_layers != spec.net.actor_layers   ? "actor_layers"
+                          : a.net.critic_layers != spec.net.critic_layers ? "critic_layers"
+                          : a.obs_norm != spec.obs_norm                   ? "obs_norm"
+                                                                          : nullptr;
+    if (differs || agent->net.num_params() != fresh.net.num_params())
+      throw std::invalid_argument(
+          fmt::format("{}: its networks do not match the training config ({} differs)", source,
+                      differs ? differs : "the parameter count"));
+  }
+  if (agent && weights_only) {
+    // --init: the agent's networks and its normalisers' statistics in a fresh agent of this
+    // config, so that the optimiser, the random stream, the counts and the return
+    // normaliser's per-environment accumulators are this run's own
+    fresh.net.params = agent->net.params;
+    const RunningMeanStd& o = agent->obs_norm.stats();
+    fresh.obs_norm.set_stats(o.mean(), o.var(), o.count());
+    const RunningMeanStd& r = agent->ret_norm.stats();
+    fresh.ret_norm.set_stats(r.mean(), r.var(), r.count());
+    agent.reset();
+  }
   learner_ =
       std::make_unique<Learner>(agent ? std::move(*agent) : std::move(fresh), role, 0, 0, cfg_);
   if (cfg_.record_obs_histograms) {

@@ -55,11 +55,14 @@ class Trainer {
   // its checkpoint file by the caller (opponent_ckpt) so that rl/ does not depend on files;
   // so are the demonstrations of cfg.pretrain (`demos`): the agent is behaviour-cloned on
   // them (rl/train/pretrain.h) before it takes its first observation.
-  // With `init`, the run starts from that agent's networks and normalisers instead (its
-  // sample and rollout counts restart at 0; foos train --init), cloned on `demos` first when
-  // given. Throws std::invalid_argument when its networks do not match the config's.
+  // With `init`, the run starts from that agent's networks and its normalisers' statistics
+  // instead (foos train --init); the optimiser, the random stream (cfg.seed) and the counts
+  // are fresh. Cloned on `demos` first when given. Throws std::invalid_argument naming the
+  // first of role, observation size, action space and bins, layers and obs_norm that
+  // differs.
   Trainer(const TrainConfig& cfg, const std::optional<AgentCheckpoint>& opponent_ckpt,
-          const Demonstrations* demos = nullptr, std::optional<Agent> init = std::nullopt);
+          const Demonstrations* demos = nullptr, std::optional<Agent> init = std::nullopt,
+          const std::string& init_name = "init agent");
   // Continue from a checkpoint() of this trainer (agent plus trainer_state_json); the
   // continuation is bit-identical to the uninterrupted run.
   Trainer(const TrainConfig& cfg, const std::optional<AgentCheckpoint>& opponent_ckpt,
@@ -95,9 +98,10 @@ class Trainer {
 
  private:
   // The batch, the opponent and the learner (playing `agent`, or a fresh agent when null).
-  // `source` names the agent in errors.
+  // `source` names the agent in errors (init_name: --init's file); with weights_only only its
+  // networks and its normalisers' statistics are taken (--init), else all of it (a resume).
   void init(const std::optional<AgentCheckpoint>& opponent_ckpt, std::optional<Agent> agent,
-            const char* source = "resume checkpoint");
+            const std::string& source = "resume checkpoint", bool weights_only = false);
   void restore_state(const std::string& text);
 
   TrainConfig cfg_;

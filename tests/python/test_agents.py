@@ -141,11 +141,14 @@ def test_plan_from_a_prior_agent_corrects_its_own_play(checkpoints):
     args = dict(spawns=3, seed=2, population=256, horizon=20, iterations=3)
     s = foos.plan(opponent="idle", prior=checkpoints["striker"], **args)
     p = s["prior"]
+    assert p["agent"] == str(checkpoints["striker"])
+    assert p["not_reproduced"] == 0  # the idle keeper is deterministic: the play replays
     assert 0 <= p["scored"] <= 3
-    assert p["kept"] + p["changed"] == s["all"]["solved"]
     assert p["kept"] <= p["scored"]  # only a prior that scores can be kept unchanged
-    assert all(sp["changes"] >= 0 and "prior_scored" in sp for sp in s["spawns"])
-    assert sum(sp["prior_scored"] for sp in s["spawns"]) == p["scored"]
+    # a spawn whose prior did not score needs a change to be solved
+    for sp in s["spawns"]:
+        if sp["solved"] and not sp["prior_scored"]:
+            assert sp["changes"] > 0
     with pytest.raises(ValueError, match="prior"):
         foos.plan(opponent="idle", prior=checkpoints["striker"], ball=[0.3395, 0.0175, 0.05, 0, 0, 0])
     with pytest.raises(ValueError, match="prior"):

@@ -154,7 +154,7 @@ TEST(Plan, APriorThatScoresIsKeptAndOneThatDoesNotIsChangedLittle) {
   for (size_t i = 0; i < 2; ++i) {
     EXPECT_TRUE(p[i].prior_scored);
     ASSERT_TRUE(p[i].solved);
-    EXPECT_EQ(p[i].deviations, 0);
+    EXPECT_EQ(p[i].changes, 0);
     EXPECT_EQ(p[i].best.bins, raw[i].best.bins);  // a scoring prior is kept
   }
   for (size_t i = 2; i < 4; ++i) {
@@ -163,14 +163,24 @@ TEST(Plan, APriorThatScoresIsKeptAndOneThatDoesNotIsChangedLittle) {
     const EndedEpisode e = replay(cfg, starts[i], p[i].best);
     EXPECT_TRUE(e.events & kEventGoal);
     EXPECT_EQ(e.steps, p[i].steps_to_goal);
-    EXPECT_EQ(p[i].deviations, differing(p[i].best, priors[i], p[i].steps_to_goal, centre));
+    EXPECT_EQ(p[i].changes, differing(p[i].best, priors[i], p[i].steps_to_goal, centre));
     // the unguided search moves the rod in most entries; from the still rod, the correction
     // moves it in far fewer
     const int unguided = differing(raw[i].best, priors[i], raw[i].steps_to_goal, centre);
-    EXPECT_LT(p[i].deviations, unguided / 2) << p[i].deviations << " against " << unguided;
+    EXPECT_LT(p[i].changes, unguided / 2) << p[i].changes << " against " << unguided;
   }
   std::vector<ActionSequence> too_few(1);
   EXPECT_THROW(plan_spawns(cfg, starts, nullptr, guided, {}, &too_few), std::invalid_argument);
+  std::vector<ActionSequence> bad_bin = priors;
+  bad_bin[1].bins[0] = cfg.action_bins;  // outside [0, bins)
+  EXPECT_THROW(plan_spawns(cfg, starts, nullptr, guided, {}, &bad_bin), std::invalid_argument);
+  PlanConfig simplify = guided;  // one goal per spawn from a prior: no simplify
+  simplify.simplify = true;
+  EXPECT_THROW(plan_spawns(cfg, starts, nullptr, simplify, {}, &priors), std::invalid_argument);
+  EnvConfig continuous = cfg;  // a change is a changed bin
+  continuous.action_space = ActionSpace::continuous;
+  EXPECT_THROW(plan_spawns(continuous, starts, nullptr, guided, {}, &priors),
+               std::invalid_argument);
 }
 
 TEST(Plan, PolicySequencesReplayWhatThePolicyPlayedFromEachSpawn) {
@@ -190,6 +200,25 @@ TEST(Plan, PolicySequencesReplayWhatThePolicyPlayedFromEachSpawn) {
     EXPECT_TRUE(scored[i]);
     EXPECT_EQ(got[i].bins, raw[i].best.bins);  // up to the goal, where the episode ended
   }
+  // a policy that never scores (the rod held still) is recorded for the whole horizon, and
+  // the search, replaying it from the spawn, finds what it found in its own batch
+  std::vector<ActionSequence> still(3);
+  for (ActionSequence& q : still) q.space = cfg.action_space;
+  policy.set_sequences(&still);
+  const std::vector<ActionSequence> idle =
+      policy_sequences(cfg, 3, 11, policy, nullptr, 30, 1, &scored);
+  for (size_t i = 0; i < idle.size(); ++i) {
+    EXPECT_FALSE(scored[i]);
+    EXPECT_EQ(idle[i].steps(), 30);
+  }
+  std::vector<ActionSequence> mixed = {got[0], idle[1], got[2]};
+  const std::vector<SpawnPlan> p = plan_spawns(cfg, starts, nullptr, small_plan(), {}, &mixed);
+  EXPECT_TRUE(p[0].prior_scored);
+  EXPECT_FALSE(p[1].prior_scored);
+  EXPECT_TRUE(p[2].prior_scored);
+  // a policy acting in another action space is refused
+  SequencePolicy continuous(ActionSpace::continuous, cfg.action_bins);
+  EXPECT_THROW(policy_sequences(cfg, 3, 11, continuous, nullptr, 30, 1), std::invalid_argument);
 }
 
 TEST(Plan, ABallBehindTheStrikerRodIsNeverSolved) {
@@ -220,12 +249,12 @@ TEST(Plan, BadConfigsNameTheField) {
   } catch (const std::invalid_argument& e) {
     EXPECT_NE(std::string(e.what()).find("elite_fraction"), std::string::npos) << e.what();
   }
-  for (const char* field : {"prior_probability", "deviation_cost"}) {
+  for (const char* field : {"prior_probability", "change_cost"}) {
     PlanConfig q = small_plan();
     if (std::string(field) == "prior_probability")
       q.prior_probability = 1;
     else
-      q.deviation_cost = -1;
+      q.change_cost = -1;
     try {
       plan_spawns(striker_task(), sample_spawns(striker_task(), 1, 1), nullptr, q);
       FAIL() << field;
@@ -436,8 +465,9 @@ TEST(FoosPlan, APriorAgentIsSearchedFromAndTrainInitFineTunesIt) {
       0)
       << out;
   // what the agent scores by itself, and what the search changed
-  EXPECT_NE(out.find("prior: " + agent + " scores from"), std::string::npos) << out;
-  EXPECT_NE(out.find("kept where it scores"), std::string::npos) << out;
+  EXPECT_NE(out.find("prior: " + agent + " scores by itself from"), std::string::npos) << out;
+  EXPECT_NE(out.find("its play kept in"), std::string::npos) << out;
+  EXPECT_EQ(out.find("did not replay"), std::string::npos) << out;  // idle keeper: replays
   const Demonstrations d = load_demonstrations(demos);
   EXPECT_GE(d.episodes.size(), 1u);
 
@@ -451,6 +481,8 @@ TEST(FoosPlan, APriorAgentIsSearchedFromAndTrainInitFineTunesIt) {
       << out;
   EXPECT_NE(out.find("starting from the networks of " + agent), std::string::npos) << out;
   EXPECT_TRUE(fs::exists(fs::path(tuned) / "pretrain.json"));
+  const nlohmann::json init = nlohmann::json::parse(std::ifstream(fs::path(tuned) / "init.json"));
+  EXPECT_EQ(init["file"], agent);
 
   // a goalkeeper is no striker's start, --init does not change on resume, --prior needs spawns
   const std::string keeper_dir = (dir / "keeper").string();
@@ -469,6 +501,12 @@ TEST(FoosPlan, APriorAgentIsSearchedFromAndTrainInitFineTunesIt) {
   EXPECT_NE(out.find("--init cannot change on resume"), std::string::npos) << out;
   EXPECT_NE(run("plan --ball 0.3395,0.0175,0.05,0,0,0 --prior " + agent, &out), 0);
   EXPECT_NE(out.find("--prior"), std::string::npos) << out;
+  EXPECT_NE(run("plan --spawns 2 --change-cost 0.1", &out), 0);  // nothing to change
+  EXPECT_NE(out.find("need --prior"), std::string::npos) << out;
+  EXPECT_NE(run("plan --spawns 2 --simplify --prior " + agent, &out), 0);
+  EXPECT_NE(out.find("--simplify"), std::string::npos) << out;
+  EXPECT_NE(run("plan --spawns 2 --prior-probability 1 --prior " + agent, &out), 0);
+  EXPECT_NE(out.find("(0, 1)"), std::string::npos) << out;
   fs::remove_all(dir);
 }
 

@@ -329,14 +329,30 @@ TEST(Trainer, AnInitAgentIsWhereTheRunStarts) {
   TrainConfig other = tiny_config(12);  // another seed: a fresh agent would differ
   Trainer b(other, std::nullopt, nullptr, trained);
   EXPECT_EQ(b.agent().net.params, trained.net.params);
+  // the observation statistics go on from the agent's, with the run's first observations
+  EXPECT_EQ(b.agent().obs_norm.stats().count(),
+            trained.obs_norm.stats().count() + other.num_envs);
+  Trainer fresh_stats(other, std::nullopt);
+  EXPECT_EQ(fresh_stats.agent().obs_norm.stats().count(), 1e-4 + other.num_envs);
+  // the run's own: counts, optimiser and random stream
+  EXPECT_GT(trained.adam.steps(), 0);
+  EXPECT_EQ(b.agent().adam.steps(), 0);
   EXPECT_EQ(b.agent().samples, 0);
   EXPECT_EQ(b.agent().rollouts, 0);
+  EXPECT_EQ(b.agent().updates, 0);
+  EXPECT_EQ(b.agent().rng.state(), Agent(trained.spec(), other.seed).rng.state());
   Trainer fresh(other, std::nullopt);
   EXPECT_NE(fresh.agent().net.params, trained.net.params);
   // networks of another size are refused
   TrainConfig wide = other;
   wide.actor_layers = {32, 32};
-  EXPECT_THROW(Trainer(wide, std::nullopt, nullptr, trained), std::invalid_argument);
+  try {
+    Trainer(wide, std::nullopt, nullptr, trained, "--init a.ckpt");
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("--init a.ckpt"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("actor_layers"), std::string::npos) << e.what();
+  }
 }
 
 // Self-imitation (sil_updates > 0) keeps its store in the trainer state: a resumed run goes on
