@@ -33,7 +33,9 @@ Registrar reg("", [](CLI::App& app) {
                 "striker (section 4) or game (section 5); default: the task the checkpoints "
                 "were trained in, striker for scripted policies")
       ->check(CLI::IsMember({"striker", "game"}));
-  c->add_option("--episodes", o->episodes, "Play until at least this many episodes have ended")
+  c->add_option("--episodes", o->episodes,
+                "Episodes to count: every environment's first ceil(N / envs), so that long "
+                "episodes count as often as short ones")
       ->check(CLI::Range(1L, 1L << 40))
       ->capture_default_str();
   c->add_option("--envs", o->envs, "Environments stepped in lockstep")

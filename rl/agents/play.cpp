@@ -164,6 +164,14 @@ PlayResult run_play(const PlayOptions& o, const PlayWatcher& watch) {
   const int E = o.envs;
   RunnerOptions ropt;
   ropt.final_snapshots = bool(watch);
+  // every environment's first ceil(episodes / E) episodes: stopping once N episodes have
+  // ended would count the short ones (quick goals) more often than the long ones still
+  // running at that moment, and overstate the goal rate
+  const long per_env = (o.episodes + E - 1) / E;
+  if (per_env > (1L << 30))
+    throw std::invalid_argument(fmt::format(
+        "--episodes {} over --envs {}: at most 2^30 episodes per environment", o.episodes, E));
+  ropt.episodes_per_env = int(per_env);
   EpisodeRunner runner(
       env, {Match(0, E).set(Role::striker, striker.get()).set(Role::goalkeeper, keeper.get())},
       ropt);
@@ -172,7 +180,7 @@ PlayResult run_play(const PlayOptions& o, const PlayWatcher& watch) {
 
   PlayResult r;
   r.task = task_name(cfg.task);
-  while (runner.tally(0).episodes < o.episodes) {
+  while (!runner.quota_met()) {
     runner.play_step();
     if (watch) watch(env, runner.final_snapshots());
   }

@@ -1,11 +1,13 @@
 // Evaluation episodes between two policies (foos play): goal rate with its Wilson 95%
 // interval, behind-striker rate, mean return, episode length.
 //
-// Counting is the episode runner's (rl/agents/episode_runner.h), as in foos sim: the batch is
-// stepped in lockstep and every episode that ends in a step is counted. play stops after
-// the first step at which at least `episodes` episodes have ended, so `foos sim --steps
-// <steps of play>` with the same seed, batch size and policies counts exactly the same
-// episodes. A caller that records (foos play --record: view/replay.h) watches every step.
+// Counting is the episode runner's (rl/agents/episode_runner.h): the batch is stepped in
+// lockstep, and every environment counts its first ceil(episodes / envs) episodes
+// (RunnerOptions::episodes_per_env), as the tournament counts its two per environment. So
+// short and long episodes count alike. (Stopping once `episodes` had ended, as until
+// 2026-12-24, counted the quick goals more often than the long episodes still running then,
+// and overstated the goal rate when there were few episodes per environment.) A caller that
+// records (foos play --record: view/replay.h) watches every step.
 #pragma once
 
 #include <functional>

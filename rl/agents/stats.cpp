@@ -17,8 +17,9 @@ void wilson_interval(long k, long n, double* lo, double* hi) {
   const double denom = 1 + z * z / nn;
   const double centre = (p + z * z / (2 * nn)) / denom;
   const double half = z * std::sqrt(p * (1 - p) / nn + z * z / (4 * nn * nn)) / denom;
-  *lo = std::max(0.0, centre - half);
-  *hi = std::min(1.0, centre + half);
+  // at p = 0 (p = 1) the bound is 0 (1) exactly; rounding would leave it a few ulps off
+  *lo = k <= 0 ? 0.0 : std::max(0.0, centre - half);
+  *hi = k >= n ? 1.0 : std::min(1.0, centre + half);
 }
 
 std::vector<double> bradley_terry_ratings(const std::vector<int64_t>& goals,

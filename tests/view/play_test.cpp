@@ -1,5 +1,6 @@
-// foos play between scripted policies counts exactly what foos sim counts with the same
-// seed, batch size and number of steps; the Wilson interval is the textbook one.
+// foos play counts every environment's first ceil(N / envs) episodes, as the tournament
+// counts its two per environment: between scripted policies both give the same numbers
+// with the same seed and batch; the Wilson interval is the textbook one.
 #include <fmt/core.h>
 #include <gtest/gtest.h>
 
@@ -7,6 +8,7 @@
 #include <cstdio>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <tuple>
 
 #include "rl/agents/play.h"
 #include "view/replay.h"
@@ -34,37 +36,54 @@ struct Matchup {
   long seed;
 };
 
-class PlayVsSim : public ::testing::TestWithParam<Matchup> {};
+class PlayVsTournament : public ::testing::TestWithParam<Matchup> {};
 
-TEST_P(PlayVsSim, SameCountsAsFoosSim) {
+// A tournament of one pair plays episodes_per_pair / 2 environments numbered from 0, two
+// episodes each; foos play with that many environments and episodes plays the same balls.
+TEST_P(PlayVsTournament, SameCountsAsTheTournament) {
   const Matchup m = GetParam();
-  const std::string common =
-      fmt::format(" --striker {} --goalkeeper {} --task {} --envs {} --seed {} --threads 2",
-                  m.striker, m.keeper, m.task, m.envs, m.seed);
-  const auto play = run_json("play --episodes 300 --json" + common);
-  const long steps = play["steps"].get<long>();
-  const auto sim = run_json(fmt::format("sim --steps {}", steps) + common);
-  EXPECT_GE(play["episodes"].get<long>(), 300);
-  for (const char* k : {"episodes", "goals", "behind_striker", "stopped", "timeouts"})
-    EXPECT_EQ(play[k].get<long>(), sim[k].get<long>()) << k;
-  EXPECT_DOUBLE_EQ(play["goal_rate"].get<double>(), sim["goal_rate"].get<double>());
+  const int episodes = 2 * m.envs;
+  const auto play = run_json(
+      fmt::format("play --striker {} --goalkeeper {} --task game --envs {} --episodes {} --seed {} "
+                  "--threads 2 --json",
+                  m.striker, m.keeper, m.envs, episodes, m.seed));
+  const auto t = run_json(fmt::format(
+      "tournament --strikers {} --goalkeepers {} --episodes {} --seed {} --threads 2 --json",
+      m.striker, m.keeper, episodes, m.seed));
+  const auto& pair = t["pairs"][0];
+  EXPECT_EQ(play["episodes"].get<long>(), episodes);  // exactly two per environment
+  EXPECT_EQ(play["episodes"].get<long>(), pair["episodes"].get<long>());
+  EXPECT_DOUBLE_EQ(play["goal_rate"].get<double>(), pair["goal_rate"].get<double>());
   EXPECT_DOUBLE_EQ(play["mean_episode_steps"].get<double>(),
-                   sim["mean_episode_steps"].get<double>());
+                   pair["mean_episode_steps"].get<double>());
   EXPECT_DOUBLE_EQ(play["behind_striker_rate"].get<double>(),
-                   double(sim["behind_striker"].get<long>()) / double(sim["episodes"].get<long>()));
+                   pair["behind_striker_rate"].get<double>());
   const auto ci = play["goal_rate_ci95"];
   EXPECT_LE(ci[0].get<double>(), play["goal_rate"].get<double>());
   EXPECT_GE(ci[1].get<double>(), play["goal_rate"].get<double>());
 }
 
-INSTANTIATE_TEST_SUITE_P(Scripted, PlayVsSim,
-                         ::testing::Values(Matchup{"tracker", "none", "striker", 16, 1},
+INSTANTIATE_TEST_SUITE_P(Scripted, PlayVsTournament,
+                         ::testing::Values(Matchup{"tracker", "idle", "game", 16, 1},
                                            Matchup{"random", "tracker", "game", 32, 7},
                                            Matchup{"tracker", "tracker", "game", 7, 3}),
                          [](const ::testing::TestParamInfo<Matchup>& i) {
-                           return std::string(i.param.striker) + "_vs_" + i.param.keeper + "_" +
-                                  i.param.task;
+                           return std::string(i.param.striker) + "_vs_" + i.param.keeper;
                          });
+
+// Stopping once N episodes have ended would count the short ones more often than the long
+// ones still running then (a quick goal ends first): with a few episodes per environment
+// the goal rate came out far above the tournament's. Every environment counts as many.
+TEST(Play, CountsTheSameNumberOfEpisodesInEveryEnvironment) {
+  for (const auto& [envs, episodes, counted] :
+       {std::tuple{16, 40, 48}, std::tuple{16, 48, 48}, std::tuple{5, 1, 5}}) {
+    const auto r = run_json(fmt::format(
+        "play --striker tracker --goalkeeper none --task striker --envs {} --episodes {} "
+        "--seed 1 --threads 1 --json",
+        envs, episodes));
+    EXPECT_EQ(r["episodes"].get<long>(), counted) << envs << " x " << episodes;
+  }
+}
 
 TEST(Play, WilsonIntervalMatchesTheFormula) {
   double lo, hi;
@@ -75,6 +94,12 @@ TEST(Play, WilsonIntervalMatchesTheFormula) {
   wilson_interval(0, 10, &lo, &hi);
   EXPECT_DOUBLE_EQ(lo, 0.0);
   EXPECT_NEAR(hi, 0.27754, 1e-4);
+  for (long n : {7, 14, 1000}) {  // exactly 0 and 1 at the ends, whatever the rounding
+    wilson_interval(0, n, &lo, &hi);
+    EXPECT_EQ(lo, 0.0) << n;
+    wilson_interval(n, n, &lo, &hi);
+    EXPECT_EQ(hi, 1.0) << n;
+  }
 }
 
 TEST(Play, RecordsTheRequestedEnvironments) {
