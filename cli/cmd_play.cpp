@@ -34,8 +34,8 @@ Registrar reg("", [](CLI::App& app) {
                 "were trained in, striker for scripted policies")
       ->check(CLI::IsMember({"striker", "game"}));
   c->add_option("--episodes", o->episodes,
-                "Episodes to count: every environment's first ceil(N / envs), so that long "
-                "episodes count as often as short ones")
+                "At least N episodes: every environment counts its first ceil(N / envs), so "
+                "that long episodes count as often as short ones")
       ->check(CLI::Range(1L, 1L << 40))
       ->capture_default_str();
   c->add_option("--envs", o->envs, "Environments stepped in lockstep")

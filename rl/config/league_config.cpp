@@ -239,6 +239,13 @@ LeagueConfig league_preset(const std::string& name) {
       // score 46.1 % against a keeper trained alone (N2: 42.1 %) and 85.0 % against idle
       // (N2: 84.0 %), 80.3 % against tracker (N2: 81.2 %); its keepers concede 1.7 %.
       c.striker_opponent_mix = "idle+tracker+idle+tracker";
+      // League I5 ("League I5 becomes the default", 2026-12-24): NM with 5 iterations, not 3.
+      // Over five seeds the strikers' mean rating rises at every iteration, +87 from
+      // iteration 1 to 5 (NM: +64 from 1 to 3); its final strikers score 85.9 % against idle
+      // and 83.4 % against tracker (NM: 85.0 and 80.3 %), 67.7 and 51.9 % from the middle
+      // figure (NM: 66.2 and 44.4 %); its keepers concede 1.5 % (NM: 1.7 %). Two more
+      // iterations cost about two minutes.
+      c.iterations = 5;
     }
   } else {
     std::string all;

@@ -15,21 +15,24 @@ from conftest import FOOS_BIN, TINY_TRAIN, run_foos
 
 
 def play_in_python(agent, n, episodes, seed, task, opponent):
-    """foos play's loop through VectorEnv: step until at least `episodes` have ended."""
+    """foos play's loop through VectorEnv: every environment counts its first
+    ceil(episodes / n) episodes."""
     env = foos.VectorEnv(n, task=task, role="striker", opponent=opponent, seed=seed,
                          config={"task": {"action_space": agent.action_space}})
     obs, _ = env.reset()
-    ended = goals = behind = steps_sum = 0
+    quota = -(-episodes // n)
+    counted = np.zeros(n, dtype=np.int64)
+    goals = behind = steps_sum = 0
     ret = 0.0
-    while ended < episodes:
+    while (counted < quota).any():
         obs, rew, term, trunc, infos = env.step(agent.act(obs))
-        done = infos["_final_obs"]
-        ended += int(done.sum())
+        done = infos["_final_obs"] & (counted < quota)
+        counted += done
         goals += int(((infos["events"] & foos.EVENT_GOAL) != 0)[done].sum())
         behind += int(((infos["events"] & foos.EVENT_BEHIND_STRIKER) != 0)[done].sum())
         steps_sum += int(infos["episode"]["l"][done].sum())
         ret += float(infos["episode"]["r"][done].astype(np.float64).sum())
-    return ended, goals, behind, steps_sum, ret
+    return int(counted.sum()), goals, behind, steps_sum, ret
 
 
 @pytest.mark.parametrize("name,task,opponent", [
@@ -51,7 +54,7 @@ def test_a_loaded_agent_plays_as_foos_play(checkpoints, tmp_path, name, task, op
                  "--json")
     j = json.loads(r.stdout)
     ended, goals, behind, steps_sum, ret = play_in_python(agent, 24, 150, 3, task, opponent)
-    assert ended == j["episodes"]
+    assert ended == j["episodes"] == 24 * 7  # ceil(150 / 24) = 7 per environment
     assert goals == j["goals"]
     assert behind == j["behind_striker"]
     assert steps_sum / ended == pytest.approx(j["mean_episode_steps"], rel=1e-12)

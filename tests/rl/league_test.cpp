@@ -110,16 +110,16 @@ TEST(League, EveryKeyIsDocumentedInLeagueMd) {
     EXPECT_NE(ref.find("| `" + it.key() + "` |"), std::string::npos) << it.key();
 }
 
-// The quick preset holds league NM (N2 with half of the strikers' environments learned);
-// examples/league-n2.json, league-hs.json, league-h.json,
-// league-k.json, league-z5.json and league-before-z5.json (docs/league.md), the defaults before it,
-// are valid league configs over quick.
+// The quick preset holds league I5 (NM with 5 iterations); examples/league-nm.json,
+// league-n2.json, league-hs.json, league-h.json, league-k.json, league-k4.json, league-z5.json,
+// league-before-z5.json and league-long-strikers.json (docs/league.md), the defaults before it
+// and the variants measured, are valid league configs over quick.
 TEST(League, TheExampleConfigIsValid) {
-  // quick is league NM (N2, that is HS with two agents per side, with half of the strikers'
-  // environments learned); HS is H with the strikers' training in front of the striker; H is K with
-  // 3 opponents drawn from the history, the mixes repeated to keep K's learned shares; K is Z5 with
-  // the keepers' mix and the iterations' entropy; the examples are the defaults before it, for the
-  // comparisons
+  // quick is league I5 (NM with 5 iterations; NM is N2, that is HS with two agents per side,
+  // with half of the strikers' environments learned); HS is H with the strikers' training in front
+  // of the striker; H is K with 3 opponents drawn from the history, the mixes repeated to keep K's
+  // learned shares; K is Z5 with the keepers' mix and the iterations' entropy; the examples are the
+  // defaults before it, for the comparisons
   const LeagueConfig q = league_preset("quick");
   EXPECT_EQ(q.striker_training_spawns, "striker");
   EXPECT_EQ(league_preset("fast").striker_training_spawns, "alternate");
@@ -150,6 +150,22 @@ TEST(League, TheExampleConfigIsValid) {
   }
   EXPECT_EQ(
       load_league_config(std::string(FOOS_SOURCE_DIR) + "/examples/league-n2.json", q).ensemble, 2);
+  // league I5: quick runs 5 iterations; every example keeps the 3 it was measured with, and
+  // examples/league-nm.json is NM, quick before I5
+  EXPECT_EQ(q.iterations, 5);
+  EXPECT_EQ(league_preset("fast").iterations, 3);
+  EXPECT_EQ(league_preset("paper").iterations, 3);
+  for (const char* name : {"nm", "n2", "hs", "h", "k", "k4", "z5", "before-z5", "long-strikers"}) {
+    const std::string f = std::string(FOOS_SOURCE_DIR) + "/examples/league-" + name + ".json";
+    const LeagueConfig e = load_league_config(f, q);
+    validate(e, f);
+    EXPECT_EQ(e.iterations, 3) << name;
+  }
+  // NM is quick but for its iterations
+  LeagueConfig nm =
+      load_league_config(std::string(FOOS_SOURCE_DIR) + "/examples/league-nm.json", q);
+  nm.iterations = q.iterations;
+  EXPECT_EQ(league_config_to_json(nm), league_config_to_json(q));
   EXPECT_EQ(league_preset("fast").history_opponents, 0) << "fast keeps K's keys";
   EXPECT_EQ(league_preset("fast").goalkeeper_opponent_mix, "tracker");
   EXPECT_EQ(league_preset("paper").history_opponents, 0);

@@ -28,10 +28,9 @@ nlohmann::json run_json(const std::string& args) {
   return nlohmann::json::parse(out);
 }
 
-struct Matchup {
+struct Matchup {  // in the game: the tournament plays nothing else
   const char* striker;
   const char* keeper;
-  const char* task;
   int envs;
   long seed;
 };
@@ -64,9 +63,9 @@ TEST_P(PlayVsTournament, SameCountsAsTheTournament) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Scripted, PlayVsTournament,
-                         ::testing::Values(Matchup{"tracker", "idle", "game", 16, 1},
-                                           Matchup{"random", "tracker", "game", 32, 7},
-                                           Matchup{"tracker", "tracker", "game", 7, 3}),
+                         ::testing::Values(Matchup{"tracker", "idle", 16, 1},
+                                           Matchup{"random", "tracker", 32, 7},
+                                           Matchup{"tracker", "tracker", 7, 3}),
                          [](const ::testing::TestParamInfo<Matchup>& i) {
                            return std::string(i.param.striker) + "_vs_" + i.param.keeper;
                          });
@@ -94,7 +93,7 @@ TEST(Play, WilsonIntervalMatchesTheFormula) {
   wilson_interval(0, 10, &lo, &hi);
   EXPECT_DOUBLE_EQ(lo, 0.0);
   EXPECT_NEAR(hi, 0.27754, 1e-4);
-  for (long n : {7, 14, 1000}) {  // exactly 0 and 1 at the ends, whatever the rounding
+  for (long n : {7, 10, 14, 1000}) {  // exactly 0 and 1 at the ends, whatever the rounding
     wilson_interval(0, n, &lo, &hi);
     EXPECT_EQ(lo, 0.0) << n;
     wilson_interval(n, n, &lo, &hi);
