@@ -204,4 +204,14 @@ void EpisodeRunner::clear_tallies() {
   for (auto& s : reward_sums_) s = {0.0, 0.0};
 }
 
+EpisodeRunner first_episode_runner(BatchEnv& env, Policy* striker, Policy* goalkeeper) {
+  RunnerOptions opt;
+  opt.episodes_per_env = 1;
+  EpisodeRunner runner(
+      env, {Match(0, env.num_envs()).set(Role::striker, striker).set(Role::goalkeeper, goalkeeper)},
+      opt);
+  runner.reset();
+  return runner;
+}
+
 }  // namespace foos

@@ -154,4 +154,9 @@ class EpisodeRunner {
   int64_t steps_ = 0;
 };
 
+// A runner over all of `env` in which every environment plays its first episode, `striker`
+// against `goalkeeper` (null: an empty goal), and counts that one alone; reset, so the
+// first play_step() plays it (the search, its demonstrations and policy_sequences).
+EpisodeRunner first_episode_runner(BatchEnv& env, Policy* striker, Policy* goalkeeper);
+
 }  // namespace foos

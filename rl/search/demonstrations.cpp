@@ -44,11 +44,7 @@ Demonstrations record_demonstrations(const EnvConfig& cfg, const std::vector<Spa
     SequencePolicy me(cfg.action_space, cfg.action_bins);
     me.set_sequences(&p.goals);
     std::unique_ptr<Policy> them = opponent ? opponent() : nullptr;
-    RunnerOptions opt;
-    opt.episodes_per_env = 1;
-    EpisodeRunner runner(
-        env, {Match(0, G).set(Role::striker, &me).set(Role::goalkeeper, them.get())}, opt);
-    runner.reset();
+    EpisodeRunner runner = first_episode_runner(env, &me, them.get());
     std::vector<DemoEpisode> eps(static_cast<size_t>(G));
     std::vector<uint8_t> ok(static_cast<size_t>(G), 0);
     int longest = 0;

@@ -165,10 +165,7 @@ std::vector<Outcome> play(BatchEnv& env, SequencePolicy& me, Policy* them,
                           const std::vector<ActionSequence>& pop, int horizon) {
   const int P = env.num_envs();
   me.set_sequences(&pop);
-  RunnerOptions opt;
-  opt.episodes_per_env = 1;
-  EpisodeRunner runner(env, {Match(0, P).set(Role::striker, &me).set(Role::goalkeeper, them)}, opt);
-  runner.reset();
+  EpisodeRunner runner = first_episode_runner(env, &me, them);
   std::vector<Outcome> out(static_cast<size_t>(P));
   std::vector<uint8_t> ended(size_t(P), 0);
   for (int t = 0; t < horizon && !runner.quota_met(); ++t) {
@@ -482,11 +479,7 @@ std::vector<ActionSequence> policy_sequences(const EnvConfig& cfg, int count, ui
   std::vector<uint8_t> ended(size_t(count), 0), goal(size_t(count), 0);
   RecordingPolicy me(policy, out, ended);
   std::unique_ptr<Policy> them = opponent ? opponent() : nullptr;
-  RunnerOptions opt;
-  opt.episodes_per_env = 1;
-  EpisodeRunner runner(
-      env, {Match(0, count).set(Role::striker, &me).set(Role::goalkeeper, them.get())}, opt);
-  runner.reset();
+  EpisodeRunner runner = first_episode_runner(env, &me, them.get());
   for (int t = 0; t < horizon && !runner.quota_met(); ++t) {
     runner.play_step();
     for (const EndedEpisode& e : runner.ended()) {
