@@ -226,7 +226,8 @@ Registrar reg("", [](CLI::App& app) {
                 "in (0, 1)")
       ->check(CLI::Validator(
           [](const std::string& v) -> std::string {
-            const double x = std::stod(v);
+            double x = 0;
+            if (!CLI::detail::lexical_cast(v, x)) return "'" + v + "' is not a number";
             return x > 0 && x < 1 ? "" : "must be in (0, 1)";
           },
           "(0, 1)"))

@@ -507,6 +507,8 @@ TEST(FoosPlan, APriorAgentIsSearchedFromAndTrainInitFineTunesIt) {
   EXPECT_NE(out.find("--simplify"), std::string::npos) << out;
   EXPECT_NE(run("plan --spawns 2 --prior-probability 1 --prior " + agent, &out), 0);
   EXPECT_NE(out.find("(0, 1)"), std::string::npos) << out;
+  EXPECT_NE(run("plan --spawns 2 --prior-probability abc --prior " + agent, &out), 0);
+  EXPECT_NE(out.find("'abc' is not a number"), std::string::npos) << out;
   fs::remove_all(dir);
 }
 
