@@ -82,7 +82,7 @@ def tournament(strikers, goalkeepers, episodes=100, seed=1, threads=0, config=No
 def plan(opponent=None, spawns=300, seed=1, preset="throughput", config=None,
          action_space=None, population=4096, horizon=30, iterations=8, demos_per_spawn=1,
          simplify=False, threads=0, ball=None, demos=None, return_demos=False, quiet=True,
-         prior=None, prior_probability=0.9, change_cost=0.05):
+         prior=None, prior_probability=None, change_cost=None):
     """The open-loop search of ``foos plan``: the cross-entropy method over the striker's action
     sequences from ``spawns`` training spawns (or one ``ball`` state [x, y, z, vx, vy, vz])
     against ``opponent`` (none, idle, tracker or a goalkeeper checkpoint; None: the training
@@ -90,9 +90,10 @@ def plan(opponent=None, spawns=300, seed=1, preset="throughput", config=None,
     over ``preset``. ``simplify`` reduces every kept scoring sequence to the actions its goal
     needs, the others holding the rod still (``foos plan --simplify``). ``prior`` (a striker
     checkpoint) searches for the smallest change to that agent's own deterministic play that
-    scores (``foos plan --prior``; ``prior_probability`` and ``change_cost`` as there): the
-    summary's "prior" then says how often it scored by itself, how often its play was kept
-    and changed and by how many entries on average, and each spawn's "changes".
+    scores (``foos plan --prior``; ``prior_probability`` and ``change_cost`` as there, None:
+    its defaults): the summary's "prior" then says how often it scored by itself, how often
+    its play was kept and changed and by how many entries on average, and each spawn's
+    "changes".
 
     Returns the summary ``foos plan --json`` writes (a dict: "all" and "classes" with the
     solved fraction and steps to goal, and every spawn), or (summary, demonstrations) with
@@ -108,7 +109,8 @@ def plan(opponent=None, spawns=300, seed=1, preset="throughput", config=None,
                              None if ball is None else [float(v) for v in ball],
                              "" if demos is None else os.fspath(demos), bool(return_demos),
                              bool(quiet), "" if prior is None else os.fspath(prior),
-                             float(prior_probability), float(change_cost))
+                             None if prior_probability is None else float(prior_probability),
+                             None if change_cost is None else float(change_cost))
     summary = json.loads(summary)
     return (summary, d) if return_demos else summary
 

@@ -174,7 +174,8 @@ void bind_agents(pyb::module_& m) {
          const std::string& action_space, int spawns, uint64_t seed, int population, int horizon,
          int iterations, int demos_per_spawn, bool simplify, int threads,
          std::optional<std::vector<float>> ball, const std::string& demos_path, bool want_demos,
-         bool quiet, const std::string& prior, double prior_probability, double change_cost) {
+         bool quiet, const std::string& prior, std::optional<double> prior_probability,
+         std::optional<double> change_cost) {
         TrainConfig base = train_preset(preset);
         if (!config_json.empty()) {
           const std::string table = base.table;
@@ -191,7 +192,9 @@ void bind_agents(pyb::module_& m) {
         pc.population = population, pc.horizon = horizon, pc.iterations = iterations;
         pc.goals_kept = demos_per_spawn, pc.simplify = simplify, pc.threads = threads;
         pc.seed = seed;
-        pc.prior_probability = prior_probability, pc.change_cost = change_cost;
+        // None: foos plan's own (PlanConfig's)
+        if (prior_probability) pc.prior_probability = *prior_probability;
+        if (change_cost) pc.change_cost = *change_cost;
         if (!prior.empty() && ball)
           throw std::invalid_argument("prior: search from the training spawns (leave out ball)");
         if (!prior.empty() && (simplify || demos_per_spawn != 1))
@@ -225,7 +228,7 @@ void bind_agents(pyb::module_& m) {
       pyb::arg("horizon"), pyb::arg("iterations"), pyb::arg("demos_per_spawn"),
       pyb::arg("simplify"), pyb::arg("threads"), pyb::arg("ball"), pyb::arg("demos_path"),
       pyb::arg("want_demos"), pyb::arg("quiet"), pyb::arg("prior") = "",
-      pyb::arg("prior_probability") = 0.9, pyb::arg("change_cost") = 0.05);
+      pyb::arg("prior_probability") = pyb::none(), pyb::arg("change_cost") = pyb::none());
 }
 
 }  // namespace foos::py

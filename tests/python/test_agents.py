@@ -145,6 +145,11 @@ def test_plan_from_a_prior_agent_corrects_its_own_play(checkpoints):
     s = foos.plan(opponent="idle", prior=checkpoints["striker"], **args)
     p = s["prior"]
     assert p["agent"] == str(checkpoints["striker"])
+    # None keeps foos plan's defaults; given, they reach the search
+    assert (p["prior_probability"], p["change_cost"]) == (0.9, 0.05)
+    q = foos.plan(opponent="idle", prior=checkpoints["striker"], prior_probability=0.5,
+                  change_cost=0.2, **args)["prior"]
+    assert (q["prior_probability"], q["change_cost"]) == (0.5, 0.2)
     assert p["not_reproduced"] == 0  # the idle keeper is deterministic: the play replays
     assert 0 <= p["scored"] <= 3
     assert p["kept"] <= p["scored"]  # only a prior that scores can be kept unchanged
