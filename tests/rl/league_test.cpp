@@ -112,8 +112,8 @@ TEST(League, EveryKeyIsDocumentedInLeagueMd) {
 
 // The quick preset holds league I5 (NM with 5 iterations); examples/league-nm.json,
 // league-n2.json, league-hs.json, league-h.json, league-k.json, league-k4.json, league-z5.json,
-// league-before-z5.json and league-long-strikers.json (docs/league.md), the defaults before it
-// and the variants measured, are valid league configs over quick.
+// league-before-z5.json, league-long-strikers.json and league-s3.json (docs/league.md), the
+// defaults before it and the variants measured, are valid league configs over quick.
 TEST(League, TheExampleConfigIsValid) {
   // quick is league I5 (NM with 5 iterations; NM is N2, that is HS with two agents per side,
   // with half of the strikers' environments learned); HS is H with the strikers' training in front
@@ -166,6 +166,25 @@ TEST(League, TheExampleConfigIsValid) {
       load_league_config(std::string(FOOS_SOURCE_DIR) + "/examples/league-nm.json", q);
   nm.iterations = q.iterations;
   EXPECT_EQ(league_config_to_json(nm), league_config_to_json(q));
+  // league S3 (docs/league.md, "League S3"): quick's rollouts of both sides, a striker's warm
+  // start three times a keeper's and its iterations five times
+  const LeagueConfig s3 =
+      load_league_config(std::string(FOOS_SOURCE_DIR) + "/examples/league-s3.json", q);
+  validate(s3, "examples/league-s3.json");
+  const auto warm_start = [](const LeagueConfig& c) {
+    return int64_t(c.ensemble) * (2 * c.warm_start_rollouts + c.warm_start_striker_extra_rollouts);
+  };
+  const auto per_iteration = [](const LeagueConfig& c) {
+    return int64_t(c.ensemble) *
+           (2 * c.rollouts_per_iteration + c.striker_extra_rollouts_per_iteration);
+  };
+  EXPECT_EQ(warm_start(s3), warm_start(q));
+  EXPECT_EQ(per_iteration(s3), per_iteration(q));
+  EXPECT_EQ(s3.warm_start_rollouts + s3.warm_start_striker_extra_rollouts,
+            3 * s3.warm_start_rollouts);
+  EXPECT_EQ(s3.rollouts_per_iteration + s3.striker_extra_rollouts_per_iteration,
+            5 * s3.rollouts_per_iteration);
+  EXPECT_EQ(s3.iterations, q.iterations);
   EXPECT_EQ(league_preset("fast").history_opponents, 0) << "fast keeps K's keys";
   EXPECT_EQ(league_preset("fast").goalkeeper_opponent_mix, "tracker");
   EXPECT_EQ(league_preset("paper").history_opponents, 0);
