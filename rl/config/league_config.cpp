@@ -114,6 +114,18 @@ ConfigSchema<L> make_league_schema() {
             "deterministic scripted keepers, so that every plan replays; with both, spawn j is "
             "planned against part j mod k: the clone sees the keepers it then trains against "
             "(docs/league.md)")
+      .integer("warm_start_dagger_rounds", &L::warm_start_dagger_rounds, Range::in(0, 10),
+               "closed-loop rounds after the cloning (as in DAgger): play each clone from the "
+               "warm start's spawns, search from the states it reached where it did not score, "
+               "and clone again on all the demonstrations (docs/league.md, \"Closed-loop "
+               "demonstrations\"); 0: none")
+      .list("warm_start_dagger_prefixes", &L::warm_start_dagger_prefixes, 1, 30, "",
+            "the clone's own steps after which each round searches, per spawn it missed (a "
+            "state a clone reached, then planned from)")
+      .integer("warm_start_dagger_demos_per_state", &L::warm_start_dagger_demos_per_state,
+               Range::in(1, 4096), "scoring sequences kept per searched state")
+      .integer("warm_start_dagger_epochs", &L::warm_start_dagger_epochs, Range::in(1, 10000),
+               "cloning passes over all the demonstrations after each round")
       .handled("warm_start_train", "an object", "training-config keys",
                "training-config keys over `train` for the warm start alone (its cloning and "
                "PPO), e.g. `{\"n_epochs\": 20, \"ent_coef\": 0.001}`: only the "

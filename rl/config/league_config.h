@@ -86,6 +86,16 @@ struct LeagueConfig {
   // the goalkeepers the search plans against: "tracker", "idle", or both joined by '+'
   // (spawn j is planned against part j mod k); deterministic, so every plan replays
   std::string warm_start_demos_opponent = "tracker";
+  // Closed-loop demonstrations (docs/league.md, as in DAgger): after the cloning, this many
+  // rounds each play every clone from the warm start's spawns against the demonstrations'
+  // keepers, search from the states it reached after each of warm_start_dagger_prefixes
+  // steps of every spawn it did not score from (rl/search/planner.h, prefixes), add up to
+  // warm_start_dagger_demos_per_state scoring sequences per state to the demonstrations, and
+  // clone every striker on all of them for warm_start_dagger_epochs more passes.
+  int warm_start_dagger_rounds = 0;
+  std::vector<int> warm_start_dagger_prefixes = {1, 2, 4, 8};
+  int warm_start_dagger_demos_per_state = 4;
+  int warm_start_dagger_epochs = 30;
   // Training-config keys over `train` for the warm start alone (cloning and PPO), a JSON
   // object of PPO and cloning keys only (warm_start_train_keys()); "{}": train's own.
   std::string warm_start_train = "{}";

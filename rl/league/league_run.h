@@ -6,6 +6,8 @@
 
 #include <tbb/task_arena.h>
 
+#include <nlohmann/json.hpp>
+
 #include <atomic>
 #include <filesystem>
 #include <functional>
@@ -112,6 +114,11 @@ class LeagueRun {
   // the warm start (warm_start.cpp): iteration 0's agents trained before the league
   bool warm_start();
   Demonstrations warm_start_demonstrations();
+  // one closed-loop round of the warm start (warm_start_dagger_rounds; 1 is the first):
+  // plays every clone from the warm start's spawns and, when `search`, appends to `demos`
+  // what the search finds from the states it reached where it did not score. Returns the
+  // round's report (each clone's spawns scored, the states searched and solved).
+  nlohmann::json warm_start_closed_loop(int round, bool search, Demonstrations& demos);
   void final_sweep();
   // rank 0: the final agents' play (rl/agents/play_style.h) into final/play_style.json
   void final_play_style();

@@ -7,6 +7,15 @@
 //                   once and kept in warm-start/striker.demos (a resumed league reads them)
 //   cloning         every striker is behaviour-cloned on them (rl/train/pretrain.h), each
 //                   with its own minibatch stream, the strikers in parallel
+//   closed loop     warm_start_dagger_rounds rounds (as in DAgger, Ross, Gordon and Bagnell
+//                   2011): every clone plays the spawns against the same keepers; from each
+//                   spawn it missed, the search plans after warm_start_dagger_prefixes steps
+//                   of its own play (planner.h, prefixes), from the states it reached; the
+//                   scoring sequences join the demonstrations, labelling those states with
+//                   what scores from them, and every striker is cloned on all of them for
+//                   warm_start_dagger_epochs more passes. Open-loop plans start with the
+//                   rods at rest; a clone that drifts from them stands where no plan
+//                   started, and these rounds plan from there
 //   settings        the cloning and the training below use train with warm_start_train's
 //                   optimisation keys over it; the league's iterations use train
 //   training        every agent trains warm_start_rollouts rollouts against a scripted
@@ -25,6 +34,7 @@
 #include <filesystem>
 #include <nlohmann/json.hpp>
 
+#include "rl/agents/agent_policy.h"
 #include "rl/league/league_run.h"
 #include "rl/nets/seeds.h"
 #include "rl/search/demonstrations.h"
@@ -92,6 +102,74 @@ Demonstrations LeagueRun::warm_start_demonstrations() {
   return d;
 }
 
+nlohmann::json LeagueRun::warm_start_closed_loop(int round, bool search, Demonstrations& demos) {
+  const auto start = Clock::now();
+  const int n = cfg_.ensemble;
+  std::vector<ScriptedKind> keepers = scripted_mix_from_name(cfg_.warm_start_demos_opponent);
+  if (keepers.empty()) keepers = {scripted_kind_from_name(cfg_.warm_start_demos_opponent)};
+  const size_t k = keepers.size();
+  const int spawns = cfg_.warm_start_spawns;
+  // the warm start's spawns (warm_start_demonstrations): environment j of a batch of this
+  // seed starts from spawn j, so policy_sequences plays each clone from the same ones
+  const uint64_t spawn_seed = derive_seed(cfg_.seed, SeedUse::league_plan);
+  const std::vector<BallStart> starts = sample_spawns(env_cfg_, spawns, spawn_seed);
+  PlanConfig pc;
+  pc.goals_kept = cfg_.warm_start_dagger_demos_per_state;
+  pc.simplify = cfg_.warm_start_demos_simplify;
+  pc.seed = derive_seed(cfg_.seed, SeedUse::league_dagger, uint64_t(round));
+  pc.threads = cfg_.threads;
+  nlohmann::json scored_by = nlohmann::json::array();
+  int64_t searched = 0, solved = 0, episodes = 0, steps = 0;
+  arena_.execute([&] {
+    for (int i = 0; i < n; ++i) {
+      int scored_all = 0;
+      for (size_t part = 0; part < k; ++part) {
+        const PolicySpec keeper = scripted_policy_spec(keepers[part]);
+        const OpponentFactory opponent = [&]() -> std::unique_ptr<Policy> {
+          return make_policy(keeper, Role::goalkeeper, env_cfg_, 0);
+        };
+        AgentPolicy me(ens_.agents[int(Role::striker)][size_t(i)], "clone", 0, true);
+        std::vector<uint8_t> scored;
+        const std::vector<ActionSequence> own = policy_sequences(
+            env_cfg_, spawns, spawn_seed, me, opponent, pc.horizon, cfg_.threads, &scored);
+        std::vector<BallStart> from;
+        std::vector<ActionSequence> prefixes;
+        for (size_t j = part; j < size_t(spawns); j += k) {
+          scored_all += scored[j];
+          if (scored[j] || !search) continue;
+          for (int m : cfg_.warm_start_dagger_prefixes) {
+            // a state the clone reached before its episode ended (or its horizon)
+            if (m >= own[j].steps()) continue;
+            ActionSequence q = own[j];
+            q.bins.resize(q.space == ActionSpace::multi_discrete ? size_t(m) * 2 : 0);
+            q.values.resize(q.space == ActionSpace::multi_discrete ? 0 : size_t(m) * 2);
+            from.push_back(starts[j]);
+            prefixes.push_back(std::move(q));
+          }
+        }
+        if (from.empty()) continue;
+        const std::vector<SpawnPlan> plans =
+            plan_spawns(env_cfg_, from, opponent, pc, {}, nullptr, &prefixes);
+        searched += int64_t(plans.size());
+        for (const SpawnPlan& p : plans) solved += p.solved;
+        Demonstrations d = record_demonstrations(env_cfg_, plans, opponent, keeper.name());
+        episodes += int64_t(d.episodes.size());
+        steps += d.total_steps();
+        for (auto& e : d.episodes) demos.episodes.push_back(std::move(e));
+      }
+      scored_by.push_back(scored_all);
+    }
+  });
+  return {{"round", round},
+          {"clones_scored", scored_by},
+          {"spawns", spawns},
+          {"states_searched", searched},
+          {"states_solved", solved},
+          {"demonstration_episodes_added", episodes},
+          {"demonstration_steps_added", steps},
+          {"search_s", seconds_since(start)}};
+}
+
 bool LeagueRun::warm_start() {
   const int n = cfg_.ensemble;
   const auto start = Clock::now();
@@ -122,6 +200,31 @@ bool LeagueRun::warm_start() {
                       {"first_nll", cloned[size_t(i)].first_nll},
                       {"final_nll", cloned[size_t(i)].final_nll},
                       {"accuracy", cloned[size_t(i)].accuracy}});
+  // the closed-loop rounds, then the clones' spawns scored after the last
+  Demonstrations all = cfg_.warm_start_dagger_rounds > 0 ? demos : Demonstrations{};
+  nlohmann::json closed_loop = nlohmann::json::array();
+  for (int r = 1; r <= cfg_.warm_start_dagger_rounds + 1 && cfg_.warm_start_dagger_rounds > 0;
+       ++r) {
+    const bool search = r <= cfg_.warm_start_dagger_rounds;
+    report(search ? fmt::format("warm start: closed loop {}/{}", r, cfg_.warm_start_dagger_rounds)
+                  : std::string("warm start: closed loop, the clones' play"),
+           0, n);
+    nlohmann::json j = warm_start_closed_loop(r, search, all);
+    if (search) {
+      const auto t0 = Clock::now();
+      arena_.execute([&] {
+        tbb::parallel_for(0, n, [&](int i) {
+          TrainConfig t = agent_train_config(Role::striker, "", &warm);
+          t.pretrain_epochs = cfg_.warm_start_dagger_epochs;
+          t.seed = derive_seed(cfg_.seed, SeedUse::league_dagger, uint64_t(1000 * r + i));
+          pretrain_agent(ens_.agents[int(Role::striker)][size_t(i)], all, t);
+        });
+      });
+      j["cloning_s"] = seconds_since(t0);
+      j["demonstration_episodes"] = int64_t(all.episodes.size());
+    }
+    closed_loop.push_back(std::move(j));
+  }
   const double clone_s = seconds_since(start) - search_s;
   std::vector<PolicySpec> opponents(size_t(n), keeper);
   opponents.insert(opponents.end(), size_t(n), striker);
@@ -145,6 +248,7 @@ bool LeagueRun::warm_start() {
                       {"demonstrations_opponent", cfg_.warm_start_demos_opponent},
                       {"train", nlohmann::json::parse(cfg_.warm_start_train)},
                       {"clones", clones},
+                      {"closed_loop", closed_loop},
                       {"rollouts", cfg_.warm_start_rollouts},
                       {"striker_extra_rollouts", cfg_.warm_start_striker_extra_rollouts},
                       {"striker_opponent", keeper.name()},

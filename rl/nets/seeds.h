@@ -30,6 +30,8 @@ enum class SeedUse {
                          // (0: the warm start's)
   league_extra_frozen,   // their frozen opponent of match `index` (as league_frozen)
   league_history,        // the history opponents drawn for learner `index` (iteration 1000 + k)
+  league_dagger,         // the warm start's closed-loop round `index`: its search (index)
+                         // and its cloning of striker i (1000 * index + i)
 };
 
 // SplitMix64's finaliser (Steele, Lea, Flood 2014).
@@ -89,6 +91,8 @@ inline uint64_t derive_seed(uint64_t seed, SeedUse use, uint64_t index = 0) {
       return league(9);
     case SeedUse::league_history:
       return league(10);
+    case SeedUse::league_dagger:
+      return league(11);
   }
   return seed;
 }

@@ -51,7 +51,9 @@ Demonstrations record_demonstrations(const EnvConfig& cfg, const std::vector<Spa
     for (const ActionSequence& q : p.goals) longest = std::max(longest, q.steps());
     row.resize(size_t(D));
     for (int t = 0; t < longest && !runner.quota_met(); ++t) {
-      for (int e = 0; e < G; ++e) {
+      // a prefix's steps (planner.h) are the policy's own play: they are replayed, not kept
+      const bool keep = t >= p.prefix_steps;
+      for (int e = 0; e < G && keep; ++e) {
         const ActionSequence& q = p.goals[size_t(e)];
         if (t >= q.steps()) continue;
         DemoEpisode& ep = eps[size_t(e)];
@@ -65,7 +67,7 @@ Demonstrations record_demonstrations(const EnvConfig& cfg, const std::vector<Spa
                             &q.values[size_t(t) * 2] + 2);
       }
       runner.play_step();
-      for (int e = 0; e < G; ++e)
+      for (int e = 0; e < G && keep; ++e)
         if (t < p.goals[size_t(e)].steps())
           eps[size_t(e)].rewards.push_back(runner.reward(Role::striker)[e]);
       for (const EndedEpisode& x : runner.ended()) {
@@ -81,6 +83,7 @@ Demonstrations record_demonstrations(const EnvConfig& cfg, const std::vector<Spa
         ++lost;
         continue;
       }
+      if (eps[size_t(e)].steps() == 0) continue;  // the prefix itself scored
       eps[size_t(e)].start = p.start;
       d.episodes.push_back(std::move(eps[size_t(e)]));
     }

@@ -14,7 +14,7 @@
 namespace foos {
 
 struct DemoEpisode {
-  BallStart start{};
+  BallStart start{};           // the spawn its plan replays from (after a prefix: see below)
   std::vector<float> obs;      // [steps][obs_dim], raw (unnormalised)
   std::vector<int32_t> bins;   // [steps][2] (multi_discrete)
   std::vector<float> actions;  // [steps][2] (continuous)
@@ -40,7 +40,9 @@ struct Demonstrations {
 // not depend on the batch size, so it follows the same trajectory) and records the
 // striker's raw observation, action and reward at each step. A plan whose replay does not
 // end in a goal at its step (an opponent that is not deterministic) is left out and counted
-// in `not_reproduced`.
+// in `not_reproduced`. A plan searched after a prefix (SpawnPlan::prefix_steps) keeps the
+// steps from the prefix's end: its episode starts in the state the prefix reached, not at
+// `start`; one whose prefix alone scored keeps nothing.
 Demonstrations record_demonstrations(const EnvConfig& cfg, const std::vector<SpawnPlan>& plans,
                                      const OpponentFactory& opponent,
                                      const std::string& opponent_name,

@@ -63,6 +63,19 @@ struct SequenceDistribution {
     }
   }
 
+  // Planner.h's prefixes: the first prefix.steps() steps become the prefix's actions, with
+  // certainty (no floor), so that every sample plays it. Again after every refit.
+  void pin(const ActionSequence& prefix) {
+    for (int k = 0; k < prefix.steps() * 2; ++k) {
+      if (space == ActionSpace::multi_discrete) {
+        double* q = &p[size_t(k) * bins];
+        for (int j = 0; j < bins; ++j) q[j] = j == prefix.bins[size_t(k)] ? 1.0 : 0.0;
+      } else {
+        mean[size_t(k)] = prefix.values[size_t(k)], std[size_t(k)] = 0.0;
+      }
+    }
+  }
+
   void sample(Rng& rng, ActionSequence& out) const {
     out.space = space;
     if (space == ActionSpace::multi_discrete) {
@@ -203,9 +216,10 @@ ActionSequence resized(ActionSequence q, int steps, int centre) {
   return q;
 }
 
-// PlanConfig::simplify, in place (planner.h). `env` is reset to the spawn by play().
+// PlanConfig::simplify, in place (planner.h); the first `fixed` steps (a prefix) stay as
+// they are. `env` is reset to the spawn by play().
 void simplify_goals(BatchEnv& env, SequencePolicy& me, Policy* them,
-                    std::vector<ActionSequence>& goals, int horizon, int centre) {
+                    std::vector<ActionSequence>& goals, int horizon, int centre, int fixed) {
   std::vector<uint8_t> done(goals.size(), 0);
   for (;;) {
     std::vector<ActionSequence> pop;
@@ -213,7 +227,7 @@ void simplify_goals(BatchEnv& env, SequencePolicy& me, Policy* them,
     for (size_t g = 0; g < goals.size(); ++g) {
       if (done[g]) continue;
       const ActionSequence& q = goals[g];
-      for (size_t k = 0; k < size_t(q.steps()) * 2; ++k) {
+      for (size_t k = size_t(fixed) * 2; k < size_t(q.steps()) * 2; ++k) {
         if (neutral(q, k, centre)) continue;
         ActionSequence c = q;
         if (c.space == ActionSpace::multi_discrete)
@@ -304,8 +318,34 @@ std::string spawn_class_name(const TableDesc&, int c) {
 std::vector<SpawnPlan> plan_spawns(const EnvConfig& cfg, const std::vector<BallStart>& starts,
                                    const OpponentFactory& opponent, const PlanConfig& pc,
                                    const std::function<void(int, const SpawnPlan&)>& progress,
-                                   const std::vector<ActionSequence>* priors) {
+                                   const std::vector<ActionSequence>* priors,
+                                   const std::vector<ActionSequence>* prefixes) {
   check(pc);
+  if (prefixes) {
+    if (priors)
+      throw std::invalid_argument(
+          "plan: priors and prefixes do not go together (a prior is searched about, a prefix "
+          "is played as given)");
+    if (prefixes->size() != starts.size())
+      throw std::invalid_argument(
+          fmt::format("plan: {} prefixes for {} spawns", prefixes->size(), starts.size()));
+    for (size_t i = 0; i < prefixes->size(); ++i) {
+      const ActionSequence& q = (*prefixes)[i];
+      bool ok = q.space == cfg.action_space;
+      if (q.space == ActionSpace::multi_discrete) {
+        ok = ok && q.bins.size() % 2 == 0;
+        for (int32_t b : q.bins) ok = ok && b >= 0 && b < cfg.action_bins;
+      } else {
+        ok = ok && q.values.size() % 2 == 0;
+        for (float v : q.values) ok = ok && v >= -1.0f && v <= 1.0f;
+      }
+      if (!ok)
+        throw std::invalid_argument(fmt::format(
+            "plan: the prefix of spawn {} is not a sequence of [steps][2] actions of the "
+            "table's {} action space",
+            i, action_space_name(cfg.action_space)));
+    }
+  }
   if (priors) {
     if (priors->size() != starts.size())
       throw std::invalid_argument(
@@ -338,7 +378,12 @@ std::vector<SpawnPlan> plan_spawns(const EnvConfig& cfg, const std::vector<BallS
     SequencePolicy me(cfg.action_space, cfg.action_bins);
     std::unique_ptr<Policy> them = opponent ? opponent() : nullptr;
     Rng rng(pc.seed, kRngStreamPlan + si);
-    SequenceDistribution dist(cfg.action_space, pc.horizon, cfg.action_bins);
+    // with a prefix, its steps come first and the search's horizon after them
+    const ActionSequence* prefix = prefixes ? &(*prefixes)[si] : nullptr;
+    const int fixed = prefix ? prefix->steps() : 0;
+    const int horizon = fixed + pc.horizon;
+    SequenceDistribution dist(cfg.action_space, horizon, cfg.action_bins);
+    if (prefix) dist.pin(*prefix);
     ActionSequence prior;
     if (priors) {
       prior = resized((*priors)[si], pc.horizon, centre);
@@ -348,13 +393,14 @@ std::vector<SpawnPlan> plan_spawns(const EnvConfig& cfg, const std::vector<BallS
     SpawnPlan plan;
     plan.start = starts[si];
     plan.spawn_class = spawn_class(cfg.table, starts[si]);
+    plan.prefix_steps = fixed;
     Outcome best_o;
     bool have_best = false;
     for (int it = 0; it < pc.iterations; ++it) {
       for (int e = 0; e < P; ++e) dist.sample(rng, pop[size_t(e)]);
       if (have_best) pop[0] = plan.best;  // elitism: the best so far is always re-tried
       if (priors && it == 0) pop[0] = prior;
-      std::vector<Outcome> o = play(env, me, them.get(), pop, pc.horizon);
+      std::vector<Outcome> o = play(env, me, them.get(), pop, horizon);
       if (priors) {
         for (int e = 0; e < P; ++e) {
           Outcome& x = o[size_t(e)];
@@ -396,6 +442,7 @@ std::vector<SpawnPlan> plan_spawns(const EnvConfig& cfg, const std::vector<BallS
       if (best_o.goal && have_best && it > 0 && !better_goal) break;
       order.resize(size_t(n_elite));
       dist.refit(pop, order, pc);
+      if (prefix) dist.pin(*prefix);
     }
     plan.solved = best_o.goal;
     plan.steps_to_goal = best_o.goal ? best_o.steps : 0;
@@ -414,7 +461,7 @@ std::vector<SpawnPlan> plan_spawns(const EnvConfig& cfg, const std::vector<BallS
         BatchEnv small(cfg, std::max(1, entries), pc.seed, pc.threads);
         small.set_ball_start(starts[si]);
         std::unique_ptr<Policy> them_small = opponent ? opponent() : nullptr;  // per batch
-        simplify_goals(small, me, them_small.get(), plan.goals, pc.horizon, centre);
+        simplify_goals(small, me, them_small.get(), plan.goals, horizon, centre, fixed);
       }
     }
     plans.push_back(std::move(plan));

@@ -37,6 +37,18 @@
 // (docs/training.md: the corrections change about one entry, and a fine-tune on them did
 // not carry over to other spawns).
 //
+// From prefixes (closed-loop demonstrations, as in DAgger: Ross, Gordon and Bagnell 2011;
+// docs/league.md, "Closed-loop demonstrations"). A clone of open-loop plans drifts from
+// them: it holds the rod one step too long, or swings one step early, and then stands in a
+// state no plan started from. With prefixes[i], start i's sequences begin with that prefix,
+// played as given (the distribution is one-hot there: every sample repeats it), and the
+// search plans the `horizon` steps after it. With the policy's own play as the prefix
+// (policy_sequences) and a deterministic opponent, the searched part starts from the very
+// state the policy reached after the prefix's steps. Goals and `best` hold the prefix, so
+// they replay from the spawn; SpawnPlan::prefix_steps says where the search's part begins,
+// and record_demonstrations keeps only the steps from there: the states the policy visited,
+// labelled with what scores from them. Simplify leaves the prefix as it is. Not with priors.
+//
 // Simplification (PlanConfig::simplify). A scoring sequence carries the search's noise in
 // every entry that does not decide the goal: each bin is drawn from a distribution floored
 // at min_probability, and the search stops at the first goal that does not get faster. So
@@ -107,6 +119,8 @@ struct SpawnPlan {
   // (0 when the prior is kept).
   bool prior_scored = false;
   int changes = 0;
+  // With prefixes: the steps of the prefix at the start of best and of every goal.
+  int prefix_steps = 0;
   // Up to PlanConfig::goals_kept distinct scoring sequences of the last iteration, fastest
   // first, each truncated to its goal (best is the first when solved).
   std::vector<ActionSequence> goals;
@@ -129,12 +143,15 @@ std::string spawn_class_name(const TableDesc& t, int c);
 // Searches every start in turn. `cfg` must have the striker rod's task (Task::striker or
 // Task::game). progress(i, plan) is called after each spawn. priors, when given, holds one
 // sequence per start (shorter ones are padded with the rod held still) to search from
-// (above). Throws std::invalid_argument for a bad PlanConfig (naming the field) or a
-// priors list of another size.
+// (above). prefixes, when given, holds one sequence per start to search after (above; an
+// empty one: from the spawn). Throws std::invalid_argument for a bad PlanConfig (naming the
+// field), a priors or prefixes list of another size, a prefix of another action space or
+// out-of-range bins, or both lists.
 std::vector<SpawnPlan> plan_spawns(const EnvConfig& cfg, const std::vector<BallStart>& starts,
                                    const OpponentFactory& opponent, const PlanConfig& pc,
                                    const std::function<void(int, const SpawnPlan&)>& progress = {},
-                                   const std::vector<ActionSequence>* priors = nullptr);
+                                   const std::vector<ActionSequence>* priors = nullptr,
+                                   const std::vector<ActionSequence>* prefixes = nullptr);
 
 // What `policy` plays in the first episodes of a batch of `count` environments of `cfg` and
 // `seed` (the spawns sample_spawns(cfg, count, seed) gives) against the opponent, for at

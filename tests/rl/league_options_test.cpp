@@ -115,6 +115,71 @@ TEST(LeagueOptions, AWarmStartedLeagueResumesFromAKillInItsWarmStart) {
   test::expect_same_league(whole, killed);
 }
 
+// warm_start_dagger_rounds: after the cloning, each round plays the clones from the warm
+// start's spawns, searches from the states they reached where they missed, and clones again
+// on all the demonstrations. The report counts it; a kill after it resumes to the same files.
+TEST(LeagueOptions, TheClosedLoopRoundsSearchFromTheClonesStatesAndResume) {
+  nlohmann::json j = nlohmann::json::parse(kWarm);
+  j["warm_start_spawns"] = 6;
+  j["warm_start_demos_opponent"] = "idle";
+  j["warm_start_dagger_rounds"] = 2;
+  j["warm_start_dagger_prefixes"] = {1, 3};
+  j["warm_start_dagger_demos_per_state"] = 2;
+  j["warm_start_dagger_epochs"] = 2;
+  const fs::path cfg = fresh_config("dagger.json", j.dump());
+  const fs::path base = cfg.parent_path();
+  const fs::path whole = base / "whole", killed = base / "killed", open = base / "open";
+  test::FoosRun c = run("league --no-report --config " + cfg.string() + " --out " + whole.string());
+  ASSERT_EQ(c.rc, 0) << c.out;
+  EXPECT_THAT(c.out, HasSubstr("closed loop 1/2"));
+  const nlohmann::json w = read_json(whole / "warm-start/report.json");
+  ASSERT_EQ(w["closed_loop"].size(), 3u);  // two rounds, then the clones' play after them
+  int64_t episodes = w["demonstration_episodes"].get<int64_t>();
+  for (int r = 0; r < 3; ++r) {
+    const nlohmann::json& x = w["closed_loop"][size_t(r)];
+    EXPECT_EQ(x["round"], r + 1);
+    ASSERT_EQ(x["clones_scored"].size(), 2u);
+    int missed = 0;
+    for (const auto& n : x["clones_scored"]) {
+      EXPECT_GE(n.get<int>(), 0);
+      EXPECT_LE(n.get<int>(), 6);
+      missed += 6 - n.get<int>();
+    }
+    // at most one search per missed spawn and prefix; kept: up to 2 per solved state
+    EXPECT_LE(x["states_searched"].get<int>(), 2 * missed);
+    EXPECT_LE(x["states_solved"].get<int>(), x["states_searched"].get<int>());
+    EXPECT_LE(x["demonstration_episodes_added"].get<int>(), 2 * x["states_solved"].get<int>());
+    if (r < 2) {
+      episodes += x["demonstration_episodes_added"].get<int64_t>();
+      EXPECT_EQ(x["demonstration_episodes"].get<int64_t>(), episodes);
+    } else {
+      EXPECT_EQ(x["states_searched"], 0);  // the last entry only plays
+    }
+  }
+  // the cached demonstrations stay the search's from the spawns
+  EXPECT_EQ(
+      int64_t(load_demonstrations((whole / "warm-start/striker.demos").string()).episodes.size()),
+      w["demonstration_episodes"].get<int64_t>());
+  // the same league without the rounds clones other strikers
+  nlohmann::json plain = j;
+  plain["warm_start_dagger_rounds"] = 0;
+  std::ofstream(base / "plain.json") << plain.dump();
+  c = run("league --no-report --config " + (base / "plain.json").string() + " --out " +
+          open.string());
+  ASSERT_EQ(c.rc, 0) << c.out;
+  EXPECT_TRUE(read_json(open / "warm-start/report.json")["closed_loop"].empty());
+  EXPECT_NE(test::read_file_text(whole / "iter-0/strikers/striker-0.ckpt"),
+            test::read_file_text(open / "iter-0/strikers/striker-0.ckpt"));
+  // killed in the warm start's training, after the rounds: the resume does them again and
+  // ends with the files of the uninterrupted league
+  c = run("league --no-report --config " + cfg.string() + " --out " + killed.string(),
+          "FOOS_LEAGUE_KILL_AT=train:0:1");
+  EXPECT_TRUE(c.killed) << c.out;
+  c = run("league --no-report --resume " + killed.string());
+  ASSERT_EQ(c.rc, 0) << c.out;
+  test::expect_same_league(whole, killed);
+}
+
 // warm_start_striker_extra_rollouts: after the rollouts every agent trains, the strikers
 // alone train more, in a batch of their own. The goalkeepers are those of the league without
 // them, byte for byte; the strikers' first rows of progress are too, and theirs go on after

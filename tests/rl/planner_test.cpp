@@ -221,6 +221,88 @@ TEST(Plan, PolicySequencesReplayWhatThePolicyPlayedFromEachSpawn) {
   EXPECT_THROW(policy_sequences(cfg, 3, 11, continuous, nullptr, 30, 1), std::invalid_argument);
 }
 
+// Closed-loop search (planner.h, prefixes): the prefix is played as given, the search plans
+// from the state it reached, simplify leaves it alone, and the demonstrations keep only the
+// steps after it, starting from that state.
+TEST(Plan, APrefixIsPlayedAsGivenAndTheSearchPlansFromWhereItLeftTheBall) {
+  const EnvConfig cfg = striker_task();
+  const int centre = (cfg.action_bins - 1) / 2;
+  const std::vector<BallStart> starts = sample_spawns(cfg, 3, 11);
+  // a drift no plan starts from: three steps of a lateral command (not neutral, so that
+  // simplify would hold it still if it could), a fourth with the rod at rest
+  ActionSequence drift;
+  drift.space = cfg.action_space;
+  drift.bins = {centre + 2, centre, centre + 2, centre, centre - 1, centre, centre, centre};
+  const int m = drift.steps();
+  const std::vector<ActionSequence> prefixes(starts.size(), drift);
+  PlanConfig pc = small_plan();
+  pc.goals_kept = 3;
+  pc.simplify = true;
+  const std::vector<SpawnPlan> p = plan_spawns(cfg, starts, nullptr, pc, {}, nullptr, &prefixes);
+  ASSERT_EQ(p.size(), starts.size());
+  for (size_t i = 0; i < p.size(); ++i) {
+    EXPECT_EQ(p[i].prefix_steps, m);
+    ASSERT_TRUE(p[i].solved) << "spawn " << i;
+    EXPECT_GT(p[i].steps_to_goal, m);
+    EXPECT_LE(p[i].steps_to_goal, m + pc.horizon);  // the horizon counts after the prefix
+    for (const ActionSequence* q : {&p[i].best, &p[i].goals.front(), &p[i].goals.back()}) {
+      ASSERT_GT(q->steps(), m);
+      EXPECT_EQ(std::vector<int32_t>(q->bins.begin(), q->bins.begin() + 2 * m), drift.bins);
+      const EndedEpisode e = replay(cfg, starts[i], *q);  // from the spawn, prefix first
+      EXPECT_TRUE(e.events & kEventGoal);
+      EXPECT_EQ(e.steps, q->steps());
+    }
+  }
+  // the demonstrations start where the prefix left the rod and the ball
+  const Demonstrations d = record_demonstrations(cfg, p, nullptr, "none");
+  ASSERT_FALSE(d.episodes.empty());
+  BatchEnv env(cfg, 1, 5, 1);
+  env.set_ball_start(starts[0]);
+  SequencePolicy me(cfg.action_space, cfg.action_bins);
+  const std::vector<ActionSequence> just = {drift};
+  me.set_sequences(&just);
+  RunnerOptions opt;
+  opt.episodes_per_env = 1;
+  EpisodeRunner runner(env, {Match(0, 1).set(Role::striker, &me)}, opt);
+  runner.reset();
+  for (int t = 0; t < m; ++t) runner.play_step();
+  std::vector<float> after(size_t(d.obs_dim));
+  env.write_observation_row(Role::striker, 0, after.data());
+  const DemoEpisode& first = d.episodes.front();
+  EXPECT_EQ(first.steps(), p[0].goals.front().steps() - m);
+  EXPECT_EQ(std::vector<float>(first.obs.begin(), first.obs.begin() + d.obs_dim), after);
+  EXPECT_EQ(first.bins[0], p[0].goals.front().bins[size_t(2 * m)]);
+  // the same prefix held still from the spawn is a plan from the spawn: not the same state
+  std::vector<float> at_spawn(size_t(d.obs_dim));
+  BatchEnv fresh(cfg, 1, 5, 1);
+  fresh.set_ball_start(starts[0]);
+  fresh.reset(nullptr, nullptr);
+  fresh.write_observation_row(Role::striker, 0, at_spawn.data());
+  EXPECT_NE(at_spawn, after);
+  // refused: priors with prefixes, a list of another size, another action space, bad bins
+  EXPECT_THROW(plan_spawns(cfg, starts, nullptr, small_plan(), {}, &prefixes, &prefixes),
+               std::invalid_argument);
+  const std::vector<ActionSequence> one(1, drift);
+  EXPECT_THROW(plan_spawns(cfg, starts, nullptr, pc, {}, nullptr, &one), std::invalid_argument);
+  std::vector<ActionSequence> other = prefixes;
+  other[2].space = ActionSpace::continuous;
+  EXPECT_THROW(plan_spawns(cfg, starts, nullptr, pc, {}, nullptr, &other), std::invalid_argument);
+  other = prefixes;
+  other[1].bins[3] = cfg.action_bins;
+  EXPECT_THROW(plan_spawns(cfg, starts, nullptr, pc, {}, nullptr, &other), std::invalid_argument);
+  // continuous: the prefix's commands are played as given
+  EnvConfig cont = cfg;
+  cont.action_space = ActionSpace::continuous;
+  ActionSequence c;
+  c.space = ActionSpace::continuous;
+  c.values = {0.4f, 0.0f, 0.4f, 0.0f};
+  const std::vector<ActionSequence> cp(1, c);
+  const std::vector<SpawnPlan> q =
+      plan_spawns(cont, {starts[0]}, nullptr, small_plan(), {}, nullptr, &cp);
+  ASSERT_TRUE(q[0].solved);
+  EXPECT_EQ(std::vector<float>(q[0].best.values.begin(), q[0].best.values.begin() + 4), c.values);
+}
+
 TEST(Plan, ABallBehindTheStrikerRodIsNeverSolved) {
   const EnvConfig cfg = striker_task();
   // at rest just behind the striker rod: the episode ends at once (behind the striker)
