@@ -126,6 +126,10 @@ ConfigSchema<L> make_league_schema() {
                Range::in(1, 4096), "scoring sequences kept per searched state")
       .integer("warm_start_dagger_epochs", &L::warm_start_dagger_epochs, Range::in(1, 10000),
                "cloning passes over all the demonstrations after each round")
+      .integer("warm_start_dagger_population", &L::warm_start_dagger_population,
+               Range::in(2, 65536),
+               "sequences per iteration of each closed-loop search (foos plan's population; "
+               "the warm start's own search plays 4096)")
       .handled("warm_start_train", "an object", "training-config keys",
                "training-config keys over `train` for the warm start alone (its cloning and "
                "PPO), e.g. `{\"n_epochs\": 20, \"ent_coef\": 0.001}`: only the "

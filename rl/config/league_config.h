@@ -91,11 +91,13 @@ struct LeagueConfig {
   // keepers, search from the states it reached after each of warm_start_dagger_prefixes
   // steps of every spawn it did not score from (rl/search/planner.h, prefixes), add up to
   // warm_start_dagger_demos_per_state scoring sequences per state to the demonstrations, and
-  // clone every striker on all of them for warm_start_dagger_epochs more passes.
+  // clone every striker on all of them for warm_start_dagger_epochs more passes. Each
+  // state's search plays warm_start_dagger_population sequences per iteration.
   int warm_start_dagger_rounds = 0;
   std::vector<int> warm_start_dagger_prefixes = {1, 2, 4, 8};
   int warm_start_dagger_demos_per_state = 4;
   int warm_start_dagger_epochs = 30;
+  int warm_start_dagger_population = 4096;  // sequences per iteration of each state's search
   // Training-config keys over `train` for the warm start alone (cloning and PPO), a JSON
   // object of PPO and cloning keys only (warm_start_train_keys()); "{}": train's own.
   std::string warm_start_train = "{}";

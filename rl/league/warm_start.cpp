@@ -114,6 +114,7 @@ nlohmann::json LeagueRun::warm_start_closed_loop(int round, bool search, Demonst
   const uint64_t spawn_seed = derive_seed(cfg_.seed, SeedUse::league_plan);
   const std::vector<BallStart> starts = sample_spawns(env_cfg_, spawns, spawn_seed);
   PlanConfig pc;
+  pc.population = cfg_.warm_start_dagger_population;
   pc.goals_kept = cfg_.warm_start_dagger_demos_per_state;
   pc.simplify = cfg_.warm_start_demos_simplify;
   pc.seed = derive_seed(cfg_.seed, SeedUse::league_dagger, uint64_t(round));
