@@ -185,6 +185,15 @@ TEST(League, TheExampleConfigIsValid) {
   EXPECT_EQ(s3.rollouts_per_iteration + s3.striker_extra_rollouts_per_iteration,
             5 * s3.rollouts_per_iteration);
   EXPECT_EQ(s3.iterations, q.iterations);
+  // league DG (docs/league.md, "Closed-loop demonstrations"): quick with two closed-loop
+  // rounds of the warm start, every other key quick's
+  LeagueConfig dg =
+      load_league_config(std::string(FOOS_SOURCE_DIR) + "/examples/league-dg.json", q);
+  validate(dg, "examples/league-dg.json");
+  EXPECT_EQ(dg.warm_start_dagger_rounds, 2);
+  EXPECT_EQ(q.warm_start_dagger_rounds, 0);
+  dg.warm_start_dagger_rounds = q.warm_start_dagger_rounds;
+  EXPECT_EQ(league_config_to_json(dg), league_config_to_json(q));
   EXPECT_EQ(league_preset("fast").history_opponents, 0) << "fast keeps K's keys";
   EXPECT_EQ(league_preset("fast").goalkeeper_opponent_mix, "tracker");
   EXPECT_EQ(league_preset("paper").history_opponents, 0);
