@@ -158,6 +158,18 @@ struct Outcome {
   double score() const { return goal ? 10.0 - 0.01 * steps - change_cost * changes : ret; }
 };
 
+// Whether q is a sequence of [steps][2] actions of cfg's action space: bins in [0, bins),
+// or commands in [-1, 1].
+bool valid_sequence(const ActionSequence& q, const EnvConfig& cfg) {
+  if (q.space != cfg.action_space) return false;
+  if (q.space == ActionSpace::multi_discrete)
+    return q.bins.size() % 2 == 0 && std::all_of(q.bins.begin(), q.bins.end(), [&](int32_t b) {
+             return b >= 0 && b < cfg.action_bins;
+           });
+  return q.values.size() % 2 == 0 &&
+         std::all_of(q.values.begin(), q.values.end(), [](float v) { return v >= -1 && v <= 1; });
+}
+
 // The ranking of the search: every goal before every miss, then by score (a goal's score
 // can fall below a miss's return with a large change cost or horizon).
 bool better(const Outcome& a, const Outcome& b) {
@@ -329,22 +341,12 @@ std::vector<SpawnPlan> plan_spawns(const EnvConfig& cfg, const std::vector<BallS
     if (prefixes->size() != starts.size())
       throw std::invalid_argument(
           fmt::format("plan: {} prefixes for {} spawns", prefixes->size(), starts.size()));
-    for (size_t i = 0; i < prefixes->size(); ++i) {
-      const ActionSequence& q = (*prefixes)[i];
-      bool ok = q.space == cfg.action_space;
-      if (q.space == ActionSpace::multi_discrete) {
-        ok = ok && q.bins.size() % 2 == 0;
-        for (int32_t b : q.bins) ok = ok && b >= 0 && b < cfg.action_bins;
-      } else {
-        ok = ok && q.values.size() % 2 == 0;
-        for (float v : q.values) ok = ok && v >= -1.0f && v <= 1.0f;
-      }
-      if (!ok)
+    for (size_t i = 0; i < prefixes->size(); ++i)
+      if (!valid_sequence((*prefixes)[i], cfg))
         throw std::invalid_argument(fmt::format(
             "plan: the prefix of spawn {} is not a sequence of [steps][2] actions of the "
             "table's {} action space",
             i, action_space_name(cfg.action_space)));
-    }
   }
   if (priors) {
     if (priors->size() != starts.size())
@@ -358,10 +360,7 @@ std::vector<SpawnPlan> plan_spawns(const EnvConfig& cfg, const std::vector<BallS
           "plan: from a prior the search keeps one goal per spawn, the smallest change; leave "
           "out simplify and goals_kept");
     for (size_t i = 0; i < priors->size(); ++i) {
-      const ActionSequence& q = (*priors)[i];
-      bool ok = q.space == ActionSpace::multi_discrete && q.bins.size() % 2 == 0;
-      for (int32_t b : q.bins) ok = ok && b >= 0 && b < cfg.action_bins;
-      if (!ok)
+      if (!valid_sequence((*priors)[i], cfg))
         throw std::invalid_argument(fmt::format(
             "plan: the prior of spawn {} is not a sequence of [steps][2] bins in [0, {})", i,
             cfg.action_bins));
