@@ -59,14 +59,21 @@ PolicySpec warm_start_opponent(const std::string& text, const char* key) {
   }
 }
 
+// The keepers warm_start_demos_opponent names: one kind, or the parts of a mixture (spawn j
+// is planned against part j mod k).
+std::vector<ScriptedKind> demos_keepers(const std::string& text) {
+  std::vector<ScriptedKind> keepers = scripted_mix_from_name(text);
+  if (keepers.empty()) keepers = {scripted_kind_from_name(text)};
+  return keepers;
+}
+
 }  // namespace
 
 Demonstrations LeagueRun::warm_start_demonstrations() {
   const std::string file = path("warm-start/striker.demos");
   if (root() && fs::exists(file)) return load_demonstrations(file);
   report("warm start: search", 0, cfg_.ensemble);
-  std::vector<ScriptedKind> keepers = scripted_mix_from_name(cfg_.warm_start_demos_opponent);
-  if (keepers.empty()) keepers = {scripted_kind_from_name(cfg_.warm_start_demos_opponent)};
+  const std::vector<ScriptedKind> keepers = demos_keepers(cfg_.warm_start_demos_opponent);
   const size_t k = keepers.size();
   PlanConfig pc;
   pc.goals_kept = cfg_.warm_start_demos_per_spawn;
@@ -105,8 +112,7 @@ Demonstrations LeagueRun::warm_start_demonstrations() {
 nlohmann::json LeagueRun::warm_start_closed_loop(int round, bool search, Demonstrations& demos) {
   const auto start = Clock::now();
   const int n = cfg_.ensemble;
-  std::vector<ScriptedKind> keepers = scripted_mix_from_name(cfg_.warm_start_demos_opponent);
-  if (keepers.empty()) keepers = {scripted_kind_from_name(cfg_.warm_start_demos_opponent)};
+  const std::vector<ScriptedKind> keepers = demos_keepers(cfg_.warm_start_demos_opponent);
   const size_t k = keepers.size();
   const int spawns = cfg_.warm_start_spawns;
   // the warm start's spawns (warm_start_demonstrations): environment j of a batch of this
