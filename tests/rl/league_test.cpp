@@ -112,7 +112,8 @@ TEST(League, EveryKeyIsDocumentedInLeagueMd) {
 
 // The quick preset holds league I5 (NM with 5 iterations); examples/league-nm.json,
 // league-n2.json, league-hs.json, league-h.json, league-k.json, league-k4.json, league-z5.json,
-// league-before-z5.json, league-long-strikers.json and league-s3.json (docs/league.md), the
+// league-before-z5.json, league-long-strikers.json, league-s3.json, league-dg.json and
+// league-cd.json (docs/league.md), the
 // defaults before it and the variants measured, are valid league configs over quick.
 TEST(League, TheExampleConfigIsValid) {
   // quick is league I5 (NM with 5 iterations; NM is N2, that is HS with two agents per side,
@@ -194,6 +195,19 @@ TEST(League, TheExampleConfigIsValid) {
   EXPECT_EQ(q.warm_start_dagger_rounds, 0);
   dg.warm_start_dagger_rounds = q.warm_start_dagger_rounds;
   EXPECT_EQ(league_config_to_json(dg), league_config_to_json(q));
+  // league CD (docs/league.md, "League CD"): quick with a [64, 64] critic, the actor's width
+  // kept, and one closed-loop round of 1024 sequences per state
+  LeagueConfig cd =
+      load_league_config(std::string(FOOS_SOURCE_DIR) + "/examples/league-cd.json", q);
+  validate(cd, "examples/league-cd.json");
+  EXPECT_EQ(cd.train.critic_layers, (std::vector<int>{64, 64}));
+  EXPECT_EQ(cd.train.actor_layers, q.train.actor_layers);
+  EXPECT_EQ(cd.warm_start_dagger_rounds, 1);
+  EXPECT_EQ(cd.warm_start_dagger_population, 1024);
+  cd.train.critic_layers = q.train.critic_layers;
+  cd.warm_start_dagger_rounds = q.warm_start_dagger_rounds;
+  cd.warm_start_dagger_population = q.warm_start_dagger_population;
+  EXPECT_EQ(league_config_to_json(cd), league_config_to_json(q));
   EXPECT_EQ(league_preset("fast").history_opponents, 0) << "fast keeps K's keys";
   EXPECT_EQ(league_preset("fast").goalkeeper_opponent_mix, "tracker");
   EXPECT_EQ(league_preset("paper").history_opponents, 0);
