@@ -60,6 +60,10 @@ Registrar reg("", [](CLI::App& app) {
   c->add_option("--params", *params,
                 "Comma-separated parameters to sweep (default: the 11 table parameters and "
                 "the sensors' observation_latency, action_latency, position_noise, frame_drop)");
+  c->add_option("--target", o->target,
+                "Share of the nominal rate each setting inside the ranges should keep; each is "
+                "judged on its paired 95 % interval (meets, misses or undecided)")
+      ->capture_default_str();
   c->add_option("--seed", o->seed, "Seed (environments and policies)")->capture_default_str();
   c->add_option("--threads", o->threads, "Threads (0 = all cores)")
       ->check(CLI::Range(0, 1024))
@@ -118,6 +122,19 @@ Registrar reg("", [](CLI::App& app) {
                  m["worst_inside_ranges"]["value"].get<double>(), metric,
                  m["worst_inside_ranges"]["rate"].get<double>(),
                  100 * m["worst_inside_ranges"]["ratio"].get<double>());
+    // every setting inside the ranges against the target, on its paired interval
+    const nlohmann::json& t = m["against_target"];
+    auto listed = [&](const nlohmann::json& names) {
+      std::string out;
+      for (const auto& n : names) out += (out.empty() ? "" : ", ") + n.get<std::string>();
+      return out.empty() ? std::string() : " (" + out + ")";
+    };
+    fmt::print(
+        "  against the target {:.2f} of nominal, {} settings inside the ranges: {} meet it "
+        "beyond the noise, {} miss it beyond the noise{}, {} undecided{}\n",
+        m["target"].get<double>(), t["meets"].size() + t["misses"].size() + t["undecided"].size(),
+        t["meets"].size(), t["misses"].size(), listed(t["misses"]), t["undecided"].size(),
+        t["undecided"].empty() ? "" : " (more episodes decide)");
     fmt::print("  {} pairs; wrote {} and {}\n", m["pairs"].size(), json_path, html_path);
   });
 });

@@ -44,6 +44,31 @@ std::string robustness_report_html(const json& m) {
         striker ? "as a share of the nominal rate," : "the nominal conceded rate as a share of it,",
         100 * w.at("ratio").get<double>());
   }
+  if (m.contains("against_target")) {
+    // every setting inside the ranges: what the agent keeps of its nominal rate, on the
+    // episodes paired with the nominal table's, and the verdict against the target
+    const json& t = m["against_target"];
+    intro += fmt::format(
+        "<p>Against the target of {:.2f} of the nominal rate, on each setting's paired 95 % "
+        "interval: {} settings inside the ranges meet it, {} miss it, {} are undecided (more "
+        "episodes decide).</p>",
+        m.at("target").get<double>(), t.at("meets").size(), t.at("misses").size(),
+        t.at("undecided").size());
+    std::string rows;
+    for (const json& s : m.at("singles"))
+      for (const json& p : s.at("points")) {
+        if (!p.at("inside_range").get<bool>() || !p.contains("kept")) continue;
+        rows += fmt::format(
+            "<tr><td>{}</td><td>{}</td><td>{:.4f}</td><td>{:.3f}</td><td>{:.3f} to "
+            "{:.3f}</td><td>{}</td></tr>",
+            html_escape(s.at("param").get<std::string>()), value_text(p.at("value").get<double>()),
+            p.at("rate").get<double>(), p.at("kept").get<double>(),
+            p.at("kept_ci95")[0].get<double>(), p.at("kept_ci95")[1].get<double>(),
+            html_escape(p.at("verdict").get<std::string>()));
+      }
+    intro += "<table><tr><th>parameter</th><th>value</th><th>" + metric +
+             "</th><th>kept</th><th>95 % interval</th><th>verdict</th></tr>" + rows + "</table>";
+  }
   report.add_section("Summary", intro);
 
   std::string charts;

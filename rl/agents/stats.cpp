@@ -22,6 +22,17 @@ void wilson_interval(long k, long n, double* lo, double* hi) {
   *hi = k >= n ? 1.0 : std::min(1.0, centre + half);
 }
 
+PairedRatio paired_ratio_interval(long both, long only1, long only2) {
+  if (both < 0 || only1 < 0 || only2 < 0)
+    throw std::invalid_argument("paired_ratio_interval: counts must be non-negative");
+  double a = double(both), b = double(only1), c = double(only2);
+  if (a + b <= 0 || a + c <= 0) b += 0.5, c += 0.5;
+  const double z = 1.959963984540054;
+  const double log_ratio = std::log((a + b) / (a + c));
+  const double sd = std::sqrt((b + c) / ((a + b) * (a + c)));
+  return {std::exp(log_ratio), std::exp(log_ratio - z * sd), std::exp(log_ratio + z * sd)};
+}
+
 std::vector<double> bradley_terry_ratings(const std::vector<int64_t>& goals,
                                           const std::vector<int64_t>& games, int S, int G) {
   if (S < 1 || G < 1 || goals.size() != size_t(S) * G || games.size() != goals.size())

@@ -131,10 +131,33 @@ namespace {
 struct Rate {
   long episodes = 0, goals = 0;
   double rate = 0, lo = 0, hi = 0;
+  // per environment: 1 if its counted episode ended in a goal. Environment i plays the same
+  // spawn with the same seeds at every setting, so these pair across settings.
+  std::vector<uint8_t> scored;
   json to_json() const {
     return {{"rate", rate}, {"ci95", {lo, hi}}, {"episodes", episodes}, {"goals", goals}};
   }
 };
+
+// What the agent keeps of its nominal rate at a setting, from the paired episodes: a striker
+// keeps rate / nominal, a keeper nominal / rate (its conceded rate kept down), with the
+// paired interval of stats.h; the verdict against the target: `meets` (the whole interval at
+// or above it), `misses` (the whole interval below it) or `undecided` (more episodes decide).
+json kept_share(const Rate& base, const Rate& r, bool higher_is_better, double target) {
+  long both = 0, base_only = 0, setting_only = 0;
+  for (size_t i = 0; i < r.scored.size(); ++i) {
+    both += base.scored[i] && r.scored[i];
+    base_only += base.scored[i] && !r.scored[i];
+    setting_only += !base.scored[i] && r.scored[i];
+  }
+  const PairedRatio k = higher_is_better ? paired_ratio_interval(both, setting_only, base_only)
+                                         : paired_ratio_interval(both, base_only, setting_only);
+  const char* verdict = k.lo >= target ? "meets" : k.hi < target ? "misses" : "undecided";
+  return {{"kept", k.ratio},
+          {"kept_ci95", {k.lo, k.hi}},
+          {"paired", {{"both", both}, {"nominal_only", base_only}, {"setting_only", setting_only}}},
+          {"verdict", verdict}};
+}
 
 // Plays one setting: opt.episodes environments, one counted episode each.
 class Evaluator {
@@ -152,9 +175,14 @@ class Evaluator {
     EpisodeRunner runner(
         env, {Match(0, envs).set(role_, mine.get()).set(other(role_), theirs.get())}, ro);
     runner.write_observations();
-    while (!runner.quota_met()) runner.play_step();
-    const EpisodeTally& t = runner.tally(0);
     Rate r;
+    r.scored.assign(size_t(envs), 0);
+    while (!runner.quota_met()) {
+      runner.play_step();
+      for (const EndedEpisode& e : runner.ended())
+        r.scored[size_t(e.env)] = (e.events & kEventGoal) != 0;
+    }
+    const EpisodeTally& t = runner.tally(0);
     r.episodes = long(t.episodes);
     r.goals = long(t.goals);
     r.rate = t.goal_rate();
@@ -185,6 +213,11 @@ json run_robustness(const RobustnessOptions& o, const RobustnessProgress& progre
   if (o.episodes < 1) throw std::invalid_argument("--episodes must be at least 1");
   if (o.points < 2 || o.grid < 2)
     throw std::invalid_argument("--points and --grid must be at least 2");
+  if (!(o.target > 0 && o.target <= 10))
+    throw std::invalid_argument(
+        fmt::format("--target {}: give the share of the nominal rate to keep, in (0, 10], e.g. "
+                    "0.9",
+                    o.target));
   const auto t0 = std::chrono::steady_clock::now();
   PolicySpec agent = parse_policy_spec(o.agent);
   if (agent.kind == PolicySpec::Kind::none)
@@ -278,10 +311,12 @@ json run_robustness(const RobustnessOptions& o, const RobustnessProgress& progre
   };
 
   const Evaluator eval(o, role, agent, opponent);
+  const bool higher_is_better = role == Role::striker;
   const Rate base = eval.play(nominal);
   tick();
   json singles = json::array();
   std::vector<double> sensitivity;
+  json meets = json::array(), misses = json::array(), undecided = json::array();
   for (const RobustnessAxis& a : axes) {
     json points = json::array();
     double worst = 0;
@@ -292,6 +327,12 @@ json run_robustness(const RobustnessOptions& o, const RobustnessProgress& progre
       json p = r.to_json();
       p["value"] = v;
       p["inside_range"] = a.inside(v);
+      p.update(kept_share(base, r, higher_is_better, o.target));
+      if (a.inside(v)) {
+        const std::string setting = fmt::format("{}={:.4g}", a.name, v);
+        const std::string verdict = p["verdict"];
+        (verdict == "meets" ? meets : verdict == "misses" ? misses : undecided).push_back(setting);
+      }
       points.push_back(p);
       worst = std::max(worst, std::fabs(r.rate - base.rate));
       tick();
@@ -350,7 +391,6 @@ json run_robustness(const RobustnessOptions& o, const RobustnessProgress& progre
   // the worst setting inside the ranges, one parameter at a time, against the nominal rate
   json worst;
   double worst_ratio = HUGE_VAL;
-  const bool higher_is_better = role == Role::striker;
   for (const json& s : singles)
     for (const json& p : s["points"]) {
       if (!p["inside_range"].get<bool>()) continue;
@@ -359,8 +399,11 @@ json run_robustness(const RobustnessOptions& o, const RobustnessProgress& progre
       const double ratio =
           higher_is_better ? (base.rate > 0 ? r / base.rate : 1.0) : (r > 0 ? base.rate / r : 1.0);
       if (ratio < worst_ratio)
-        worst_ratio = ratio,
-        worst = {{"param", s["param"]}, {"value", p["value"]}, {"rate", r}, {"ratio", ratio}};
+        worst_ratio = ratio, worst = {{"param", s["param"]},
+                                      {"value", p["value"]},
+                                      {"rate", r},
+                                      {"ratio", ratio},
+                                      {"kept_ci95", p["kept_ci95"]}};
     }
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return {{"agent", o.agent},
@@ -375,6 +418,8 @@ json run_robustness(const RobustnessOptions& o, const RobustnessProgress& progre
           {"singles", singles},
           {"pairs", pair_maps},
           {"worst_inside_ranges", worst},
+          {"target", o.target},
+          {"against_target", {{"meets", meets}, {"misses", misses}, {"undecided", undecided}}},
           {"wall_s", wall}};
 }
 

@@ -31,6 +31,9 @@ struct RobustnessOptions {
   std::vector<std::string> params;  // the parameters swept; empty = all
   uint64_t seed = 1;
   int threads = 0;
+  // the share of the nominal rate every setting inside the ranges should keep; each setting
+  // is judged on the 95 % interval of its paired ratio (rl/agents/stats.h)
+  double target = 0.9;
 };
 
 // One swept parameter: a table parameter (randomize.NAME) or a sensor (sensors.NAME).

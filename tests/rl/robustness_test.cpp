@@ -2,11 +2,14 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <filesystem>
 #include <nlohmann/json.hpp>
+#include <random>
 
 #include "engine/randomize.h"
 #include "rl/agents/agent_checkpoint.h"
+#include "rl/agents/stats.h"
 #include "rl/files/checkpoint_io.h"
 #include "rl/sim2real/robustness.h"
 #include "tests/file_text.h"
@@ -50,6 +53,49 @@ TEST(Robustness, AxesSpanTheRangesAndBeyond) {
   const std::vector<double> l = axis(axes, "observation_latency").values(9);
   EXPECT_EQ(l, (std::vector<double>{0, 1, 2, 3}));
   EXPECT_THROW(robustness_axes(cfg, {"ball_mass"}), std::invalid_argument);
+}
+
+// The paired interval of stats.h: outcomes that agree carry no noise of the ratio, and on
+// simulated paired episodes with known rates the 95 % interval covers the true ratio 95 % of
+// the time, narrower than the interval that treats the settings as independent.
+TEST(Robustness, ThePairedRatioIntervalCoversTheTrueRatio) {
+  const PairedRatio same = paired_ratio_interval(50, 0, 0);
+  EXPECT_EQ(same.ratio, 1.0);
+  EXPECT_EQ(same.lo, 1.0);
+  EXPECT_EQ(same.hi, 1.0);
+  const PairedRatio none = paired_ratio_interval(0, 0, 0);  // no event: all but unknown
+  EXPECT_EQ(none.ratio, 1.0);
+  EXPECT_LT(none.lo, 0.1);
+  EXPECT_GT(none.hi, 10.0);
+  EXPECT_NEAR(paired_ratio_interval(100, 34, 110).ratio, 134.0 / 210.0, 1e-12);
+  EXPECT_THROW(paired_ratio_interval(-1, 0, 0), std::invalid_argument);
+
+  // 2000 episodes, rates 3 % and 4 % (true ratio 0.75): the second condition replays the
+  // first's draw in 70 % of the episodes, a fresh one in the rest
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> U(0.0, 1.0);
+  const double p1 = 0.03, p2 = 0.04, truth = p1 / p2;
+  const int reps = 2000, n = 2000;
+  int covered = 0;
+  double paired_width = 0, independent_width = 0;
+  for (int rep = 0; rep < reps; ++rep) {
+    long both = 0, only1 = 0, only2 = 0;
+    for (int i = 0; i < n; ++i) {
+      const double u = U(rng), v = U(rng) < 0.7 ? u : U(rng);
+      const bool e1 = u < p1, e2 = v < p2;
+      both += e1 && e2, only1 += e1 && !e2, only2 += !e1 && e2;
+    }
+    const PairedRatio k = paired_ratio_interval(both, only1, only2);
+    covered += k.lo <= truth && truth <= k.hi;
+    paired_width += std::log(k.hi / k.lo);
+    // the same counts as two independent samples: Var ln = 1/k1 - 1/n + 1/k2 - 1/n
+    const double k1 = double(both + only1), k2 = double(both + only2);
+    independent_width += 2 * 1.96 * std::sqrt(1 / k1 - 1.0 / n + 1 / k2 - 1.0 / n);
+  }
+  // the coverage of 2000 intervals has a standard error of 0.005 at 95 %
+  EXPECT_GE(covered, int(0.93 * reps));
+  EXPECT_LE(covered, int(0.97 * reps));
+  EXPECT_LT(paired_width, 0.8 * independent_width);
 }
 
 TEST(Robustness, ASettingFixesItsParameterInEveryEpisode) {
@@ -146,12 +192,40 @@ TEST(Robustness, AScriptedPlayerIsMappedForItsRod) {
       goals += p["goals"].get<long>();
     }
   EXPECT_GT(goals, 0) << "the tracker striker scores against the tracker keeper somewhere";
+  // lateral_speed 3.5 m/s is the nominal table: the same episodes, so every outcome pairs and
+  // the keeper keeps exactly its rate
+  const nlohmann::json& at_nominal = m["singles"][1]["points"][1];
+  ASSERT_EQ(m["singles"][1]["param"], "lateral_speed");
+  ASSERT_DOUBLE_EQ(at_nominal["value"].get<double>(), 3.5);
+  EXPECT_EQ(at_nominal["goals"], m["nominal"]["goals"]);
+  EXPECT_EQ(at_nominal["paired"]["nominal_only"], 0);
+  EXPECT_EQ(at_nominal["paired"]["setting_only"], 0);
+  EXPECT_EQ(at_nominal["paired"]["both"], m["nominal"]["goals"]);
+  EXPECT_EQ(at_nominal["kept"].get<double>(), 1.0);
+  EXPECT_EQ(at_nominal["kept_ci95"], nlohmann::json({1.0, 1.0}));
+  EXPECT_EQ(at_nominal["verdict"], "meets");
+  // every setting inside the ranges has one verdict against the target
+  size_t inside = 0;
+  for (const auto& s : m["singles"])
+    for (const auto& p : s["points"]) {
+      inside += p["inside_range"].get<bool>();
+      const double kept = p["kept"], lo = p["kept_ci95"][0], hi = p["kept_ci95"][1];
+      EXPECT_TRUE(lo <= kept && kept <= hi) << p.dump();
+    }
+  const nlohmann::json& t = m["against_target"];
+  EXPECT_EQ(m["target"].get<double>(), 0.9);
+  EXPECT_EQ(t["meets"].size() + t["misses"].size() + t["undecided"].size(), inside);
   ASSERT_EQ(run_foos(args + (dir / "again").string(), &out, "foos_robustness"), 0) << out;
   EXPECT_EQ(nlohmann::json::parse(out)["singles"], m["singles"]);
   EXPECT_EQ(run_foos("robustness tracker --out " + (dir / "x").string(), &out, "foos_robustness"),
             2);
   EXPECT_THAT(out, HasSubstr("AGENT 'tracker' is a scripted policy: give --role striker or "
                              "--role goalkeeper"));
+  EXPECT_EQ(
+      run_foos("robustness tracker --role goalkeeper --target 0 --out " + (dir / "x").string(),
+               &out, "foos_robustness"),
+      2);
+  EXPECT_THAT(out, HasSubstr("--target 0: give the share of the nominal rate to keep"));
   fs::remove_all(dir);
 }
 
