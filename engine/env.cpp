@@ -103,6 +103,7 @@ int channel_dim(const EnvConfig& cfg, Role r, Channel c) {
     case Channel::own_rod:
     case Channel::ball:
     case Channel::opponent:
+    case Channel::motors:
       return 4;
     case Channel::player_positions:
       return int(cfg.table.rod(r).figure_offsets.size());
@@ -501,8 +502,8 @@ void BatchEnv::step_chunks(const StepOutputs& out) {
 // --- observations -----------------------------------------------------------------------
 
 // The widest observation: own rod 4, player positions kMaxFigures, ball 4, contact 1,
-// in range 1, opponent 4 (channels are listed at most once).
-constexpr int kMaxObsDim = 4 + kMaxFigures + 4 + 1 + 1 + 4;
+// in range 1, opponent 4, motors 4 (channels are listed at most once).
+constexpr int kMaxObsDim = 4 + kMaxFigures + 4 + 1 + 1 + 4 + 4;
 
 // The observation of `role`, feature by feature, in channel order (domain.md,
 // "Observations"), for one environment (F = float) or a chunk (F = FloatW): `get` reads a
@@ -563,6 +564,16 @@ static void observation_features(const EnvConfig& cfg, const StepParams& p, bool
       case Channel::opponent:
         rod_values(other(role));
         break;
+      case Channel::motors: {
+        // the episode's servo limits (randomize), each over the table's minus 1: 0 on the
+        // nominal table, exactly (the lanes then hold the table's values)
+        const EpisodeParams& e = s.params;
+        emit(get(e.lat_speed) / p.lat_speed - one);
+        emit(get(e.lat_dv) / p.lat_dv - one);
+        emit(get(e.ang_speed) / p.ang_speed - one);
+        emit(get(e.ang_dv) / p.ang_dv - one);
+        break;
+      }
     }
   }
 }

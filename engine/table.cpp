@@ -22,8 +22,8 @@ const char* kTaskNames[] = {"striker", "game"};
 const char* kActionSpaceNames[] = {"multi_discrete", "continuous"};
 const char* kTerminalShapingNames[] = {"paper", "invariant"};
 const char* kGameSpawnNames[] = {"alternate", "striker", "goalkeeper"};
-const char* kChannelNames[] = {"own_rod", "player_positions", "ball",
-                               "contact", "in_range",         "opponent"};
+const char* kChannelNames[] = {"own_rod",  "player_positions", "ball",  "contact",
+                               "in_range", "opponent",         "motors"};
 
 template <size_t N>
 int index_of(const char* (&names)[N], const std::string& s) {
@@ -208,8 +208,10 @@ ConfigKey<EnvConfig> channels_key() {
           joined(kChannelNames),
           "",
           "channel groups in order: `own_rod` (4), `player_positions` (one per figure), `ball` "
-          "(4), `contact` (1), `in_range` (1), `opponent` (4); empty: the paper's final space, "
-          "`own_rod, player_positions, ball`, plus `opponent` in the game",
+          "(4), `contact` (1), `in_range` (1), `opponent` (4), `motors` (4: the episode's servo "
+          "limits, lateral and angular speed and acceleration, each over the table's minus 1; "
+          "docs/sim-to-real.md); empty: the paper's final space, `own_rod, player_positions, "
+          "ball`, plus `opponent` in the game",
           [](const json& v, EnvConfig& c) -> std::string {
             if (!v.is_array()) return "must be an array of channel names, got " + v.dump();
             std::vector<Channel> out;

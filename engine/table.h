@@ -38,8 +38,16 @@ const char* action_space_name(ActionSpace a);
 ActionSpace action_space_from_name(const std::string& name);  // throws ConfigError
 
 // Observation channel groups (domain.md, "Observations").
-enum class Channel : int { own_rod = 0, player_positions, ball, contact, in_range, opponent };
-inline constexpr int kNumChannels = 6;
+enum class Channel : int {
+  own_rod = 0,
+  player_positions,
+  ball,
+  contact,
+  in_range,
+  opponent,
+  motors
+};
+inline constexpr int kNumChannels = 7;
 const char* channel_name(Channel c);
 Channel channel_from_name(const std::string& name);
 

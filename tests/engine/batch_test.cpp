@@ -399,7 +399,7 @@ TEST(Observations, ChunkWriterEqualsRowWriter) {
   for (Task task : {Task::striker, Task::game}) {
     const EnvConfig cfg =
         with_channels(task, {Channel::ball, Channel::in_range, Channel::own_rod, Channel::opponent,
-                             Channel::player_positions, Channel::contact});
+                             Channel::player_positions, Channel::motors, Channel::contact});
     const int E = 2 * lanes::kLanes + 5;
     BatchEnv env(cfg, E, 8);
     std::vector<float> obs[2];

@@ -222,6 +222,46 @@ std::vector<float> settled_angular_speeds(const EnvConfig& cfg, int n, float cmd
   return w;
 }
 
+// The `motors` channel shows every environment its episode's servo limits, each over the
+// table's minus 1, for both rods and at every episode; the nominal table reads 0 exactly.
+TEST(Randomize, TheMotorsChannelShowsEachEpisodesServoLimits) {
+  EnvConfig cfg = game();
+  cfg.channels = {Channel::own_rod, Channel::motors};
+  const RandomParam motors[4] = {RandomParam::lateral_speed, RandomParam::lateral_accel,
+                                 RandomParam::angular_speed, RandomParam::angular_accel};
+  const DrawRange ranges[4] = {{3.0f, 4.0f}, {45.0f, 135.0f}, {107.5f, 182.5f}, {4750, 12250}};
+  for (int k = 0; k < 4; ++k)
+    cfg.randomize.on[int(motors[k])] = true, cfg.randomize.range[int(motors[k])] = ranges[k];
+  const int n = 37;  // a partial last chunk
+  BatchEnv env(cfg, n, 5, 1);
+  ASSERT_EQ(env.obs_dim(Role::goalkeeper), 8);
+  std::vector<float> obs(size_t(n) * 8);
+  const TableDesc& t = cfg.table;
+  const float nominal[4] = {t.lateral_speed, t.lateral_accel, t.angular_speed, t.angular_accel};
+  int later_episodes = 0;
+  for (int round = 0; round < 4; ++round) {
+    for (Role r : {Role::goalkeeper, Role::striker}) {
+      env.write_observations(r, obs.data());
+      const int d = env.obs_dim(r);
+      for (int i = 0; i < n; ++i) {
+        const PhysicsValues v = draw_physics(cfg, 5, env.env_id(i), env.state().episode[i]);
+        for (int k = 0; k < 4; ++k)
+          EXPECT_NEAR(obs[size_t(i) * d + d - 4 + k], v[int(motors[k])] / nominal[k] - 1.0f, 1e-5f)
+              << "environment " << i << ", feature " << k;
+      }
+    }
+    for (int i = 0; i < n; ++i) later_episodes += env.state().episode[i] > 0;
+    play(env, 150, 5);
+  }
+  EXPECT_GT(later_episodes, 0) << "the channel was checked beyond the first episodes";
+  EnvConfig plain = game();
+  plain.channels = cfg.channels;
+  BatchEnv nominal_table(plain, n, 5, 1);
+  nominal_table.write_observations(Role::striker, obs.data());
+  for (int i = 0; i < n; ++i)
+    for (int k = 4; k < 8; ++k) EXPECT_EQ(obs[size_t(i) * 8 + k], 0.0f) << i;
+}
+
 TEST(Randomize, ACommandAsksForTheTablesSpeedAndTheDrawnLimitClipsIt) {
   // a servo tracks the speed it is asked for, in rad/s, and saturates at its own limit:
   // with the limit drawn from [120, 170] rad/s, a command of 0.4 turns every rod at
