@@ -50,7 +50,9 @@ struct RobustnessAxis {
   // range.hi - range.lo, or a fifth of the nominal value for a range of one point); whole
   // numbers for a latency, each once
   std::vector<double> values(int n) const;
-  bool inside(double v) const { return v >= range.lo - 1e-9 && v <= range.hi + 1e-9; }
+  // compared as the float the table stores: a value computed in double at an end of the
+  // range (0.55) lies a few ulps of a float from the end as stored (0.550000012)
+  bool inside(double v) const { return float(v) >= range.lo && float(v) <= range.hi; }
 };
 const std::vector<std::string>& sensor_axis_names();
 // Every axis of `cfg` (its ranges, or the defaults: RandomizeDesc::real_table,

@@ -49,6 +49,13 @@ TEST(Robustness, AxesSpanTheRangesAndBeyond) {
   EXPECT_FALSE(e.randomized);
   EXPECT_EQ(e.range, RandomizeDesc::real_table().range[int(RandomParam::wall_restitution)]);
   for (double x : e.values(9)) EXPECT_TRUE(x >= 0 && x <= 1) << x;
+  // the ends of a range that no float holds exactly lie inside it
+  const RobustnessAxis& r = axis(robustness_axes(game(), {"wall_restitution"}), "wall_restitution");
+  ASSERT_EQ(r.range, (DrawRange{0.55f, 0.85f}));
+  const std::vector<double> rv = r.values(5);
+  EXPECT_TRUE(!r.inside(rv[0]) && r.inside(rv[1]) && r.inside(rv[2]) && r.inside(rv[3]) &&
+              !r.inside(rv[4]))
+      << rv[1] << " " << rv[3];
   // a latency: whole steps, each once, from 0
   const std::vector<double> l = axis(axes, "observation_latency").values(9);
   EXPECT_EQ(l, (std::vector<double>{0, 1, 2, 3}));
