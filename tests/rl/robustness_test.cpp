@@ -50,7 +50,8 @@ TEST(Robustness, AxesSpanTheRangesAndBeyond) {
   EXPECT_EQ(e.range, RandomizeDesc::real_table().range[int(RandomParam::wall_restitution)]);
   for (double x : e.values(9)) EXPECT_TRUE(x >= 0 && x <= 1) << x;
   // the ends of a range that no float holds exactly lie inside it
-  const RobustnessAxis& r = axis(robustness_axes(game(), {"wall_restitution"}), "wall_restitution");
+  const std::vector<RobustnessAxis> restitution = robustness_axes(game(), {"wall_restitution"});
+  const RobustnessAxis& r = restitution.front();
   ASSERT_EQ(r.range, (DrawRange{0.55f, 0.85f}));
   const std::vector<double> rv = r.values(5);
   EXPECT_TRUE(!r.inside(rv[0]) && r.inside(rv[1]) && r.inside(rv[2]) && r.inside(rv[3]) &&
