@@ -136,6 +136,7 @@ TEST(Robustness, CommandWritesTheMapAndTheReport) {
             0)
       << out;
   EXPECT_THAT(out, HasSubstr("(striker) against tracker: nominal goal rate"));
+  EXPECT_THAT(out, HasSubstr("against the target 0.90 of nominal, "));
   const nlohmann::json m = nlohmann::json::parse(read_file_text(dir / "map" / "robustness.json"));
   EXPECT_EQ(m["role"], "striker");
   EXPECT_EQ(m["singles"].size(), 3u);
