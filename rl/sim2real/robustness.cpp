@@ -388,22 +388,20 @@ json run_robustness(const RobustnessOptions& o, const RobustnessProgress& progre
                          {"ci95_lo", lo},
                          {"ci95_hi", hi}});
   }
-  // the worst setting inside the ranges, one parameter at a time, against the nominal rate
+  // the worst setting inside the ranges, one parameter at a time: the least it keeps of its
+  // nominal rate (kept_share, the same ratio as the verdicts')
   json worst;
-  double worst_ratio = HUGE_VAL;
+  double worst_kept = HUGE_VAL;
   for (const json& s : singles)
     for (const json& p : s["points"]) {
       if (!p["inside_range"].get<bool>()) continue;
-      const double r = p["rate"].get<double>();
-      // the striker keeps its rate; the keeper keeps its conceded rate down
-      const double ratio =
-          higher_is_better ? (base.rate > 0 ? r / base.rate : 1.0) : (r > 0 ? base.rate / r : 1.0);
-      if (ratio < worst_ratio)
-        worst_ratio = ratio, worst = {{"param", s["param"]},
-                                      {"value", p["value"]},
-                                      {"rate", r},
-                                      {"ratio", ratio},
-                                      {"kept_ci95", p["kept_ci95"]}};
+      const double kept = p["kept"].get<double>();
+      if (kept < worst_kept)
+        worst_kept = kept, worst = {{"param", s["param"]},
+                                    {"value", p["value"]},
+                                    {"rate", p["rate"]},
+                                    {"ratio", kept},
+                                    {"kept_ci95", p["kept_ci95"]}};
     }
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return {{"agent", o.agent},
