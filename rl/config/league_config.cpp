@@ -262,6 +262,20 @@ LeagueConfig league_preset(const std::string& name) {
       // figure (NM: 66.2 and 44.4 %); its keepers concede 1.5 % (NM: 1.7 %). Two more
       // iterations cost about two minutes.
       c.iterations = 5;
+      // League CD2S ("League CD2S becomes the default", 2026-12-25): I5 with a [64, 64]
+      // critic (the actor keeps [128, 128]), whose cheaper updates pay for two closed-loop
+      // rounds of the warm start's demonstrations (1024 sequences per searched state), and
+      // a third of the keepers' rollouts moved to the strikers at the same total: a keeper
+      // trains 400 warm-start rollouts and 200 per iteration, a striker 656 and 400. Over
+      // five seeds its final strikers score more against idle and tracker than I5's, and its
+      // keepers concede less (docs/league.md); examples/league-i5.json restores I5.
+      c.train.critic_layers = {64, 64};
+      c.warm_start_dagger_rounds = 2;
+      c.warm_start_dagger_population = 1024;
+      c.warm_start_rollouts = 400;
+      c.warm_start_striker_extra_rollouts = 256;
+      c.rollouts_per_iteration = 200;
+      c.striker_extra_rollouts_per_iteration = 200;
     }
   } else {
     std::string all;

@@ -68,9 +68,12 @@ fs::path fresh_config(const char* name, const std::string& json) {
 
 // A tiny league with every option of the issue on: the warm start (trained in front of the
 // striker only), policy-invariant terminal shaping, the possession rule and selection by the
-// events' return.
+// events' return. Quick's closed-loop rounds and strikers' extra rollouts are off here; each
+// test of them sets its own.
 const char* kWarm = R"({"ensemble": 2, "iterations": 1, "rollouts_per_iteration": 2,
-  "episodes_per_pair": 8, "cross_episodes_per_pair": 4, "selection": "event_return",
+  "warm_start_dagger_rounds": 0, "warm_start_striker_extra_rollouts": 0,
+  "striker_extra_rollouts_per_iteration": 0, "episodes_per_pair": 8,
+  "cross_episodes_per_pair": 4, "selection": "event_return",
   "warm_start": true, "warm_start_rollouts": 3, "warm_start_spawns": 3,
   "warm_start_demos_per_spawn": 4, "warm_start_game_spawns": "striker",
   "game": {"reward": {"terminal_shaping": "invariant"}, "episode": {"possession_limit": 2}},
@@ -249,7 +252,7 @@ TEST(LeagueOptions, TheStrikersExtraRolloutsLeaveTheKeepersAsTheyWere) {
 // the files of an uninterrupted league.
 TEST(LeagueOptions, TheStrikersExtraRolloutsOfAnIterationLeaveItsKeepersAsTheyWere) {
   const char* plain_keys = R"({"ensemble": 2, "iterations": 1, "rollouts_per_iteration": 2,
-    "episodes_per_pair": 4, "cross_episodes_per_pair": 2, "warm_start": false,
+    "striker_extra_rollouts_per_iteration": 0, "episodes_per_pair": 4, "cross_episodes_per_pair": 2, "warm_start": false,
     "train": {"num_envs": 8, "n_steps_per_env": 32, "minibatch_size": 64, "n_epochs": 2,
               "actor_layers": [16], "critic_layers": [16]}})";
   const fs::path cfg = fresh_config("plain.json", plain_keys);

@@ -110,14 +110,16 @@ TEST(League, EveryKeyIsDocumentedInLeagueMd) {
     EXPECT_NE(ref.find("| `" + it.key() + "` |"), std::string::npos) << it.key();
 }
 
-// The quick preset holds league I5 (NM with 5 iterations); examples/league-nm.json,
+// The quick preset holds league CD2S (I5 with a smaller critic, two closed-loop rounds and
+// more of the rollouts to the strikers); examples/league-i5.json, league-nm.json,
 // league-n2.json, league-hs.json, league-h.json, league-k.json, league-k4.json, league-z5.json,
 // league-before-z5.json, league-long-strikers.json, league-s3.json, league-dg.json and
 // league-cd.json (docs/league.md), the
 // defaults before it and the variants measured, are valid league configs over quick.
 TEST(League, TheExampleConfigIsValid) {
-  // quick is league I5 (NM with 5 iterations; NM is N2, that is HS with two agents per side,
-  // with half of the strikers' environments learned); HS is H with the strikers' training in front
+  // quick is league CD2S, I5 with three changes (below); I5 is NM with 5 iterations (NM is
+  // N2, that is HS with two agents per side, with half of the strikers' environments
+  // learned); HS is H with the strikers' training in front
   // of the striker; H is K with 3 opponents drawn from the history, the mixes repeated to keep K's
   // learned shares; K is Z5 with the keepers' mix and the iterations' entropy; the examples are the
   // defaults before it, for the comparisons
@@ -162,13 +164,41 @@ TEST(League, TheExampleConfigIsValid) {
     validate(e, f);
     EXPECT_EQ(e.iterations, 3) << name;
   }
-  // NM is quick but for its iterations
+  // league CD2S, quick since 2026-12-25: I5 (examples/league-i5.json) with a [64, 64] critic,
+  // two closed-loop rounds of 1024 sequences, and a third of the keepers' rollouts moved to the
+  // strikers, at I5's total
+  const LeagueConfig i5 =
+      load_league_config(std::string(FOOS_SOURCE_DIR) + "/examples/league-i5.json", q);
+  validate(i5, "examples/league-i5.json");
+  EXPECT_EQ(q.train.critic_layers, (std::vector<int>{64, 64}));
+  EXPECT_EQ(q.train.actor_layers, (std::vector<int>{128, 128}));
+  EXPECT_EQ(i5.train.critic_layers, (std::vector<int>{128, 128}));
+  EXPECT_EQ(q.warm_start_dagger_rounds, 2);
+  EXPECT_EQ(q.warm_start_dagger_population, 1024);
+  EXPECT_EQ(i5.warm_start_dagger_rounds, 0);
+  EXPECT_EQ(q.warm_start_rollouts, 400);
+  EXPECT_EQ(q.warm_start_rollouts + q.warm_start_striker_extra_rollouts, 656);
+  EXPECT_EQ(q.rollouts_per_iteration, 200);
+  EXPECT_EQ(q.rollouts_per_iteration + q.striker_extra_rollouts_per_iteration, 400);
+  EXPECT_EQ(i5.warm_start_rollouts, 528);
+  EXPECT_EQ(i5.rollouts_per_iteration, 300);
+  EXPECT_EQ(i5.warm_start_striker_extra_rollouts + i5.striker_extra_rollouts_per_iteration, 0);
+  LeagueConfig cd2s = i5;
+  cd2s.train.critic_layers = q.train.critic_layers;
+  cd2s.warm_start_dagger_rounds = q.warm_start_dagger_rounds;
+  cd2s.warm_start_dagger_population = q.warm_start_dagger_population;
+  cd2s.warm_start_rollouts = q.warm_start_rollouts;
+  cd2s.warm_start_striker_extra_rollouts = q.warm_start_striker_extra_rollouts;
+  cd2s.rollouts_per_iteration = q.rollouts_per_iteration;
+  cd2s.striker_extra_rollouts_per_iteration = q.striker_extra_rollouts_per_iteration;
+  EXPECT_EQ(league_config_to_json(cd2s), league_config_to_json(q)) << "I5 but for these keys";
+  // NM is I5 but for its iterations
   LeagueConfig nm =
       load_league_config(std::string(FOOS_SOURCE_DIR) + "/examples/league-nm.json", q);
-  nm.iterations = q.iterations;
-  EXPECT_EQ(league_config_to_json(nm), league_config_to_json(q));
-  // league S3 (docs/league.md, "League S3"): quick's rollouts of both sides, a striker's warm
-  // start three times a keeper's and its iterations five times
+  nm.iterations = i5.iterations;
+  EXPECT_EQ(league_config_to_json(nm), league_config_to_json(i5));
+  // league S3 (docs/league.md, "League S3"): I5's rollouts of both sides (and quick's), a
+  // striker's warm start three times a keeper's and its iterations five times
   const LeagueConfig s3 =
       load_league_config(std::string(FOOS_SOURCE_DIR) + "/examples/league-s3.json", q);
   validate(s3, "examples/league-s3.json");
@@ -179,35 +209,36 @@ TEST(League, TheExampleConfigIsValid) {
     return int64_t(c.ensemble) *
            (2 * c.rollouts_per_iteration + c.striker_extra_rollouts_per_iteration);
   };
-  EXPECT_EQ(warm_start(s3), warm_start(q));
-  EXPECT_EQ(per_iteration(s3), per_iteration(q));
+  EXPECT_EQ(warm_start(s3), warm_start(i5));
+  EXPECT_EQ(per_iteration(s3), per_iteration(i5));
+  EXPECT_EQ(warm_start(q), warm_start(i5));
+  EXPECT_EQ(per_iteration(q), per_iteration(i5));
   EXPECT_EQ(s3.warm_start_rollouts + s3.warm_start_striker_extra_rollouts,
             3 * s3.warm_start_rollouts);
   EXPECT_EQ(s3.rollouts_per_iteration + s3.striker_extra_rollouts_per_iteration,
             5 * s3.rollouts_per_iteration);
   EXPECT_EQ(s3.iterations, q.iterations);
-  // league DG (docs/league.md, "Closed-loop demonstrations"): quick with two closed-loop
-  // rounds of the warm start, every other key quick's
+  // league DG (docs/league.md, "Closed-loop demonstrations"): I5 with two closed-loop
+  // rounds of the warm start, every other key I5's
   LeagueConfig dg =
       load_league_config(std::string(FOOS_SOURCE_DIR) + "/examples/league-dg.json", q);
   validate(dg, "examples/league-dg.json");
   EXPECT_EQ(dg.warm_start_dagger_rounds, 2);
-  EXPECT_EQ(q.warm_start_dagger_rounds, 0);
-  dg.warm_start_dagger_rounds = q.warm_start_dagger_rounds;
-  EXPECT_EQ(league_config_to_json(dg), league_config_to_json(q));
-  // league CD (docs/league.md, "League CD"): quick with a [64, 64] critic, the actor's width
+  dg.warm_start_dagger_rounds = i5.warm_start_dagger_rounds;
+  EXPECT_EQ(league_config_to_json(dg), league_config_to_json(i5));
+  // league CD (docs/league.md, "League CD"): I5 with a [64, 64] critic, the actor's width
   // kept, and one closed-loop round of 1024 sequences per state
   LeagueConfig cd =
       load_league_config(std::string(FOOS_SOURCE_DIR) + "/examples/league-cd.json", q);
   validate(cd, "examples/league-cd.json");
   EXPECT_EQ(cd.train.critic_layers, (std::vector<int>{64, 64}));
-  EXPECT_EQ(cd.train.actor_layers, q.train.actor_layers);
+  EXPECT_EQ(cd.train.actor_layers, i5.train.actor_layers);
   EXPECT_EQ(cd.warm_start_dagger_rounds, 1);
   EXPECT_EQ(cd.warm_start_dagger_population, 1024);
-  cd.train.critic_layers = q.train.critic_layers;
-  cd.warm_start_dagger_rounds = q.warm_start_dagger_rounds;
-  cd.warm_start_dagger_population = q.warm_start_dagger_population;
-  EXPECT_EQ(league_config_to_json(cd), league_config_to_json(q));
+  cd.train.critic_layers = i5.train.critic_layers;
+  cd.warm_start_dagger_rounds = i5.warm_start_dagger_rounds;
+  cd.warm_start_dagger_population = i5.warm_start_dagger_population;
+  EXPECT_EQ(league_config_to_json(cd), league_config_to_json(i5));
   EXPECT_EQ(league_preset("fast").history_opponents, 0) << "fast keeps K's keys";
   EXPECT_EQ(league_preset("fast").goalkeeper_opponent_mix, "tracker");
   EXPECT_EQ(league_preset("paper").history_opponents, 0);
@@ -224,11 +255,11 @@ TEST(League, TheExampleConfigIsValid) {
             .striker_training_spawns,
         "alternate")
         << name << ": the iterations as they were measured";
-  // quick is league N2: HS's samples over two agents per side, each trained twice as long;
-  // every example keeps the four agents per side and the samples it was measured with
+  // I5 is league N2 with 5 iterations: HS's samples over two agents per side, each trained
+  // twice as long; every example keeps the four agents per side and the samples it was
+  // measured with
   EXPECT_EQ(q.ensemble, 2);
-  EXPECT_EQ(q.rollouts_per_iteration, 300);
-  EXPECT_EQ(int64_t(q.ensemble) * (2 * q.warm_start_rollouts + 2 * 3 * q.rollouts_per_iteration),
+  EXPECT_EQ(int64_t(i5.ensemble) * (2 * i5.warm_start_rollouts + 2 * 3 * i5.rollouts_per_iteration),
             int64_t(4) * (2 * 264 + 2 * 3 * 150))
       << "the samples of league HS";
   for (const char* name : {"hs", "h", "k", "k4", "z5", "before-z5", "long-strikers"}) {
@@ -246,7 +277,6 @@ TEST(League, TheExampleConfigIsValid) {
   EXPECT_EQ(q.train.ent_coef, 0.001);
   EXPECT_EQ(q.opponent_pool, "history");
   EXPECT_EQ(q.warm_start_game_spawns, "striker");
-  EXPECT_EQ(q.warm_start_rollouts, 528);
   EXPECT_EQ(q.warm_start_demos_opponent, "idle");
   EXPECT_EQ(warm_start_train_config(q).n_epochs, 10);
   EXPECT_EQ(q.train.n_epochs, 5);  // the iterations keep the throughput preset's
@@ -272,7 +302,7 @@ TEST(League, TheExampleConfigIsValid) {
   EXPECT_EQ(z.train.sil_updates, q.train.sil_updates) << "train's other keys stay quick's";
   EXPECT_EQ(z.warm_start_rollouts, 264);
   // the strikers' longer warm start, with every game in front of the striker
-  EXPECT_EQ(q.warm_start_striker_extra_rollouts, 0);
+  EXPECT_EQ(i5.warm_start_striker_extra_rollouts, 0);
   const LeagueConfig l =
       load_league_config(std::string(FOOS_SOURCE_DIR) + "/examples/league-long-strikers.json", q);
   validate(l, "examples/league-long-strikers.json");
