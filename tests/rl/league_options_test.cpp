@@ -252,7 +252,8 @@ TEST(LeagueOptions, TheStrikersExtraRolloutsLeaveTheKeepersAsTheyWere) {
 // the files of an uninterrupted league.
 TEST(LeagueOptions, TheStrikersExtraRolloutsOfAnIterationLeaveItsKeepersAsTheyWere) {
   const char* plain_keys = R"({"ensemble": 2, "iterations": 1, "rollouts_per_iteration": 2,
-    "striker_extra_rollouts_per_iteration": 0, "episodes_per_pair": 4, "cross_episodes_per_pair": 2, "warm_start": false,
+    "striker_extra_rollouts_per_iteration": 0, "episodes_per_pair": 4,
+    "cross_episodes_per_pair": 2, "warm_start": false,
     "train": {"num_envs": 8, "n_steps_per_env": 32, "minibatch_size": 64, "n_epochs": 2,
               "actor_layers": [16], "critic_layers": [16]}})";
   const fs::path cfg = fresh_config("plain.json", plain_keys);
